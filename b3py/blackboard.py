@@ -1,0 +1,86 @@
+"""The blackboard: one per agent, with behavior3js's three scopes (global, tree, node-in-tree).
+
+A tree keeps no per-agent state of its own: everything an agent's tick changes lives here, so one
+loaded tree can serve thousands of agents. Per tree, the node flags live in a ``bytearray`` (one
+byte a node) and node memory is created only for nodes that use it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class TreeMemory:
+    """Everything one tree remembers for one agent."""
+
+    __slots__ = ("values", "nodes", "flags", "open_nodes", "index")
+
+    def __init__(self) -> None:
+        self.values: dict[str, Any] = {}
+        self.nodes: dict[str, dict[str, Any]] = {}
+        self.flags: bytearray = bytearray()
+        self.open_nodes: list = []
+        self.index: dict[str, int] | None = None
+
+    def node(self, node_id: str) -> dict[str, Any]:
+        m = self.nodes.get(node_id)
+        if m is None:
+            m = self.nodes[node_id] = {}
+        return m
+
+
+class Blackboard:
+    """Key/value memory of one agent. Scopes are tested for truthiness, as in behavior3js."""
+
+    __slots__ = ("_base", "_trees", "__weakref__")
+
+    def __init__(self) -> None:
+        self._base: dict[str, Any] = {}
+        self._trees: dict[str, TreeMemory] = {}
+
+    def _tree(self, tree_scope: str) -> TreeMemory:
+        m = self._trees.get(tree_scope)
+        if m is None:
+            m = self._trees[tree_scope] = TreeMemory()
+        return m
+
+    def get(self, key: str, tree_scope: str | None = None, node_scope: str | None = None) -> Any:
+        """The value of ``key`` in the given scope, or ``None`` when it is not set."""
+        if not tree_scope:
+            return self._base.get(key)
+        mem = self._tree(tree_scope)
+        if node_scope:
+            if key == "isOpen" and mem.index is not None and node_scope in mem.index:
+                i = mem.index[node_scope]
+                return bool(mem.flags[i]) if i < len(mem.flags) else False
+            d = mem.nodes.get(node_scope)
+            return None if d is None else d.get(key)
+        if key == "openNodes":
+            return list(mem.open_nodes)
+        if key == "nodeMemory":
+            return mem.nodes
+        return mem.values.get(key)
+
+    def set(self, key: str, value: Any, tree_scope: str | None = None,
+            node_scope: str | None = None) -> None:
+        """Set ``key`` in the given scope."""
+        if not tree_scope:
+            self._base[key] = value
+            return
+        mem = self._tree(tree_scope)
+        if node_scope:
+            if key == "isOpen" and mem.index is not None and node_scope in mem.index:
+                mem.flags[mem.index[node_scope]] = 1 if value else 0
+                return
+            mem.node(node_scope)[key] = value
+            return
+        if key == "openNodes":
+            mem.open_nodes = list(value)
+            return
+        mem.values[key] = value
+
+    def __contains__(self, key: str) -> bool:
+        return key in self._base
+
+    def __repr__(self) -> str:
+        return f"Blackboard(keys={sorted(self._base)!r}, trees={len(self._trees)})"

@@ -1,0 +1,115 @@
+"""Built-in composites: Sequence, Priority, MemSequence, MemPriority (behavior3js) and Parallel."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from .node import Composite
+from .properties import Int, Prop
+from .status import ERROR, FAILURE, RUNNING, SUCCESS, Status
+
+if TYPE_CHECKING:
+    from .tick import Tick
+
+
+class Sequence(Composite):
+    """Ticks children in order until one does not succeed; no memory between ticks."""
+
+    builtin = True
+
+    def tick(self, tick: Tick) -> Status:
+        for ex in self._execs:
+            s = ex(tick)
+            if s != SUCCESS:
+                return s
+        return SUCCESS
+
+
+class Priority(Composite):
+    """Selector: ticks children in order until one does not fail (ERROR stops it too)."""
+
+    builtin = True
+
+    def tick(self, tick: Tick) -> Status:
+        for ex in self._execs:
+            s = ex(tick)
+            if s != FAILURE:
+                return s
+        return FAILURE
+
+
+class MemSequence(Composite):
+    """A Sequence that resumes from the child that was RUNNING."""
+
+    builtin = True
+
+    def open(self, tick: Tick) -> None:
+        tick.memory(self)["runningChild"] = 0
+
+    def tick(self, tick: Tick) -> Status:
+        mem = tick.memory(self)
+        execs = self._execs
+        for i in range(mem.get("runningChild", 0), len(execs)):
+            s = execs[i](tick)
+            if s != SUCCESS:
+                if s == RUNNING:
+                    mem["runningChild"] = i
+                return s
+        return SUCCESS
+
+
+class MemPriority(Composite):
+    """A Priority that resumes from the child that was RUNNING."""
+
+    builtin = True
+
+    def open(self, tick: Tick) -> None:
+        tick.memory(self)["runningChild"] = 0
+
+    def tick(self, tick: Tick) -> Status:
+        mem = tick.memory(self)
+        execs = self._execs
+        for i in range(mem.get("runningChild", 0), len(execs)):
+            s = execs[i](tick)
+            if s != FAILURE:
+                if s == RUNNING:
+                    mem["runningChild"] = i
+                return s
+        return FAILURE
+
+
+class Parallel(Composite):
+    """Ticks every child each tick (the paper's Parallel; not in behavior3js).
+
+    ERROR if any child errs; else SUCCESS once ``minSuccess`` children succeeded (-1: all),
+    else FAILURE once ``minFailure`` failed, else RUNNING. Children left open are closed when it
+    finishes.
+    """
+
+    builtin = True
+    props = (
+        Prop("minSuccess", Int(), -1, "children that must succeed (-1: all of them)", min=-1),
+        Prop("minFailure", Int(), 1, "children whose failure fails the Parallel", min=1),
+    )
+    minSuccess: int
+    minFailure: int
+
+    def tick(self, tick: Tick) -> Status:
+        ns = nf = 0
+        err = False
+        for ex in self._execs:
+            s = ex(tick)
+            if s == SUCCESS:
+                ns += 1
+            elif s == FAILURE:
+                nf += 1
+            elif s != RUNNING:
+                err = True
+        if err:
+            return ERROR
+        need = len(self._execs) if self.minSuccess < 0 else self.minSuccess
+        if ns >= need:
+            return SUCCESS
+        if nf >= self.minFailure:
+            return FAILURE
+        return RUNNING

@@ -1,0 +1,199 @@
+"""Built-in decorators: Inverter, Limiter, MaxTime, Repeater, RepeatUntilFailure, RepeatUntilSuccess.
+
+Every decorator returns ERROR when it has no child. In the default mode the Limiter really
+limits (fix D of semantics.md) and bad parameters are load errors (fix E); in
+``compat="behavior3js"`` mode the reference's parameter coercions are reproduced.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from .node import Decorator
+from .properties import Int, Number, Prop
+from .status import ERROR, FAILURE, RUNNING, SUCCESS, Status
+
+if TYPE_CHECKING:
+    from .tick import Tick
+
+
+def _js_falsy(v: Any) -> bool:
+    return v is None or v is False or v == "" or (isinstance(v, (int, float)) and v == 0)
+
+
+class Inverter(Decorator):
+    """SUCCESS↔FAILURE; RUNNING and ERROR pass through."""
+
+    builtin = True
+
+    def tick(self, tick: Tick) -> Status:
+        ex = self._child_exec
+        if ex is None:
+            return ERROR
+        s = ex(tick)
+        if s == SUCCESS:
+            return FAILURE
+        if s == FAILURE:
+            return SUCCESS
+        return s
+
+
+class Limiter(Decorator):
+    """Lets its child complete at most ``maxLoop`` times, then returns FAILURE without ticking it.
+
+    The count survives activations (in behavior3js it is reset on every open, so it never limits;
+    ``compat="behavior3js"`` keeps that).
+    """
+
+    builtin = True
+    title = "Limit <maxLoop> Activations"
+    props = (Prop("maxLoop", Int(), 1, "completed activations allowed", min=1),)
+    maxLoop: int
+
+    def _convert(self, p: Prop, raw: Any, compat: bool) -> Any:
+        if _js_falsy(raw):
+            raise ValueError("maxLoop parameter in Limiter decorator is an obligatory parameter"
+                             f" (a number ≥ 1, got {raw!r})")
+        if compat:
+            return Int().convert(raw)  # negative loads (and always fails) in the reference
+        return p.convert(raw)
+
+    def open(self, tick: Tick) -> None:
+        mem = tick.memory(self)
+        if self._compat or "i" not in mem:
+            mem["i"] = 0
+
+    def tick(self, tick: Tick) -> Status:
+        ex = self._child_exec
+        if ex is None:
+            return ERROR
+        mem = tick.memory(self)
+        i = mem.get("i", 0)
+        if i < self.maxLoop:
+            s = ex(tick)
+            if s == SUCCESS or s == FAILURE:
+                mem["i"] = i + 1
+            return s
+        return FAILURE
+
+
+class MaxTime(Decorator):
+    """FAILURE once its child has been running longer than ``maxTime`` ms (tree clock)."""
+
+    builtin = True
+    title = "Max <maxTime>ms"
+    props = (Prop("maxTime", Number(), 0, "milliseconds", min=0, min_exclusive=True),)
+    maxTime: float
+
+    def _convert(self, p: Prop, raw: Any, compat: bool) -> Any:
+        if _js_falsy(raw):
+            raise ValueError("maxTime parameter in MaxTime decorator is an obligatory parameter"
+                             f" (milliseconds > 0, got {raw!r})")
+        if compat:
+            return Number().convert(raw)
+        return p.convert(raw)
+
+    def open(self, tick: Tick) -> None:
+        tick.memory(self)["startTime"] = tick.tree.clock()
+
+    def tick(self, tick: Tick) -> Status:
+        ex = self._child_exec
+        if ex is None:
+            return ERROR
+        now = tick.tree.clock()
+        s = ex(tick)
+        if now - tick.memory(self)["startTime"] > self.maxTime:
+            return FAILURE
+        return s
+
+
+class _Repeat(Decorator):
+    props = (Prop("maxLoop", Int(), -1, "repetitions (-1: forever)", min=-1),)
+    maxLoop: int
+
+    def _convert(self, p: Prop, raw: Any, compat: bool) -> Any:
+        if compat:
+            return -1 if _js_falsy(raw) else Int().convert(raw)  # JS22: maxLoop || -1
+        v = p.convert(raw)
+        if v == 0:
+            raise ValueError("must be -1 (forever) or ≥ 1, got 0")
+        return v
+
+    def open(self, tick: Tick) -> None:
+        tick.memory(self)["i"] = 0
+
+
+class Repeater(_Repeat):
+    """Repeats its child inside one tick until ``maxLoop`` completions; RUNNING/ERROR leave."""
+
+    builtin = True
+    title = "Repeat <maxLoop>x"
+
+    def tick(self, tick: Tick) -> Status:
+        ex = self._child_exec
+        if ex is None:
+            return ERROR
+        mem = tick.memory(self)
+        i = mem.get("i", 0)
+        n = self.maxLoop
+        s = SUCCESS
+        while n < 0 or i < n:
+            s = ex(tick)
+            if s == SUCCESS or s == FAILURE:
+                i += 1
+            else:
+                break
+        mem["i"] = i
+        return s
+
+
+class RepeatUntilFailure(_Repeat):
+    """Repeats while its child succeeds; returns the first other status (or SUCCESS when done)."""
+
+    builtin = True
+    title = "Repeat Until Failure"
+
+    def tick(self, tick: Tick) -> Status:
+        ex = self._child_exec
+        if ex is None:
+            return ERROR
+        mem = tick.memory(self)
+        i = mem.get("i", 0)
+        n = self.maxLoop
+        s = ERROR
+        while n < 0 or i < n:
+            s = ex(tick)
+            if s == SUCCESS:
+                i += 1
+            else:
+                break
+        mem["i"] = i
+        return s
+
+
+class RepeatUntilSuccess(_Repeat):
+    """Repeats while its child fails; returns the first other status (or FAILURE when done)."""
+
+    builtin = True
+    title = "Repeat Until Success"
+
+    def tick(self, tick: Tick) -> Status:
+        ex = self._child_exec
+        if ex is None:
+            return ERROR
+        mem = tick.memory(self)
+        i = mem.get("i", 0)
+        n = self.maxLoop
+        s = ERROR
+        while n < 0 or i < n:
+            s = ex(tick)
+            if s == FAILURE:
+                i += 1
+            else:
+                break
+        mem["i"] = i
+        return s
+
+
+__all__ = ["Inverter", "Limiter", "MaxTime", "Repeater", "RepeatUntilFailure",
+           "RepeatUntilSuccess", "RUNNING"]

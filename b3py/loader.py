@@ -1,0 +1,476 @@
+"""Reading Behavior3 files: detect the format, check it in one pass, build the tree.
+
+Every defect found is collected with the file, a JSON pointer and what was expected, and raised
+together as one ``LoadError``. Nothing else escapes: user node constructors that raise are
+reported as problems too.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from . import schemas
+from .analysis import loop_problems
+from .errors import B3Error, LoadError, Problem, _Collector, pointer, short_json
+from .node import BaseNode, SubTree
+from .registry import Registry
+from .status import CATEGORIES, COMPOSITE, DECORATOR
+from .tree import BehaviorTree
+
+
+def max_depth() -> int:
+    """Deepest tree the runtime can tick: each level costs about three Python frames."""
+    return max(10, (sys.getrecursionlimit() - 100) // 3)
+
+
+@dataclass
+class Document:
+    """A parsed file: its data, its detected format and where it came from."""
+
+    data: Any
+    format: str
+    file: str
+    base: str = ""  # pointer prefix of the part that holds the project or tree
+
+    @property
+    def project(self) -> Any:
+        return self.data if self.format != "editor .b3 file" else self.data.get("data")
+
+
+def read_source(source: Any) -> tuple[Any, str]:
+    """Parse ``source`` (a path, a JSON string or parsed data); return (data, display name)."""
+    if isinstance(source, (dict, list)):
+        return source, "<data>"
+    if isinstance(source, os.PathLike) or (isinstance(source, str) and
+                                           not source.lstrip().startswith(("{", "["))):
+        path = Path(source)
+        name = str(source)
+        try:
+            text = path.read_text(encoding="utf-8-sig")
+        except FileNotFoundError:
+            raise LoadError([Problem(name, "", "no such file")]) from None
+        except IsADirectoryError:
+            raise LoadError([Problem(name, "", "is a directory, expected a JSON file")]) from None
+        except (OSError, UnicodeDecodeError) as e:
+            raise LoadError([Problem(name, "", f"cannot read: {e}")]) from None
+        return parse_json(text, name), name
+    if isinstance(source, (str, bytes)):
+        text = source.decode("utf-8", "replace") if isinstance(source, bytes) else source
+        return parse_json(text, "<string>"), "<string>"
+    raise LoadError([Problem("<data>", "", f"expected a path, a JSON string or parsed JSON, got "
+                             f"{type(source).__name__}")])
+
+
+def parse_json(text: str, name: str) -> Any:
+    def no_constants(c: str) -> Any:
+        raise ValueError(f"{c} is not JSON")
+    try:
+        return json.loads(text, parse_constant=no_constants)
+    except json.JSONDecodeError as e:
+        raise LoadError([Problem(name, "", f"invalid JSON at line {e.lineno}, column {e.colno}: "
+                                 f"{e.msg}")]) from None
+    except (ValueError, RecursionError) as e:
+        raise LoadError([Problem(name, "", f"invalid JSON: {e}")]) from None
+
+
+def detect(data: Any) -> str | None:
+    """The format of parsed data, from its content (the editor never reads version/scope)."""
+    if isinstance(data, list):
+        return "node list"
+    if not isinstance(data, dict):
+        return None
+    if isinstance(data.get("data"), dict) and ("trees" in data["data"] or
+                                                data["data"].get("scope") == "project"):
+        return "editor .b3 file"
+    if data.get("scope") == "project" or "trees" in data:
+        return "editor-0.3 project"
+    if "nodes" in data or "root" in data:
+        if "version" in data or data.get("scope") == "tree":
+            return "editor-0.3 tree"
+        nodes = data.get("nodes")
+        entries = [n for n in nodes.values() if isinstance(n, dict)] if isinstance(nodes, dict) else []
+        has_display = any("display" in n for n in entries) or "display" in data
+        if not has_display:
+            return "behavior3js dump"
+        if any("parameters" in n for n in entries) or "id" not in data:
+            return "editor-0.1 tree"
+        return "editor-0.3 tree"
+    return None
+
+
+def read_document(source: Any) -> Document:
+    data, name = read_source(source)
+    fmt = detect(data)
+    if fmt is None:
+        raise LoadError([Problem(name, "", "not a Behavior3 file: expected an editor tree "
+                                 "({root, nodes}), a project ({trees}), a .b3 file ({data}) or "
+                                 f"a node list ([...]), got {short_json(data)}")])
+    doc = Document(data, fmt, name, "/data" if fmt == "editor .b3 file" else "")
+    probs = list(schemas.check(data, schemas.FORMAT_SCHEMAS[fmt], name))
+    if probs:
+        raise LoadError(probs)
+    return doc
+
+
+# ---- checking one tree ------------------------------------------------------------------
+@dataclass
+class TreeInfo:
+    """What checking a tree found: resolved classes, structure and problems."""
+
+    spec: dict
+    ptr: str  # pointer of the tree object
+    classes: dict[str, Any] = field(default_factory=dict)  # key -> class or ("tree", id)
+    kids: dict[str, list[str]] = field(default_factory=dict)
+    reachable: list[str] = field(default_factory=list)
+    ok: bool = True
+
+
+class _Checker:
+    def __init__(self, doc: Document, registry: Registry, compat: bool, declared: bool):
+        self.doc = doc
+        self.col = _Collector(doc.file)
+        self.registry = registry
+        self.compat = compat
+        proj = doc.project
+        self.trees: list[dict] = proj.get("trees", []) if doc.format.endswith(("project", "file")) \
+            else [proj]
+        self.tree_ptrs = ([f"{doc.base}/trees/{i}" for i in range(len(self.trees))]
+                          if doc.format.endswith(("project", "file")) else [""])
+        self.tree_ids = {t.get("id"): i for i, t in enumerate(self.trees) if t.get("id")}
+        custom = (proj.get("custom_nodes") if isinstance(proj, dict) else None) or []
+        for t in self.trees:
+            custom = custom + (t.get("custom_nodes") or [])
+        self.declared = {d["name"]: d for d in custom if isinstance(d, dict) and "name" in d}
+        if declared:
+            self.registry = registry.copy()
+            self.registry.add_stand_ins(self.declared.values())
+        self.infos: dict[int, TreeInfo] = {}
+
+    def check_tree(self, i: int) -> TreeInfo:
+        if i in self.infos:
+            return self.infos[i]
+        spec = self.trees[i]
+        ptr = self.tree_ptrs[i]
+        info = TreeInfo(spec, ptr)
+        self.infos[i] = info
+        err, warn = self.col.error, self.col.warn
+        n_before = len(self.col.errors)
+        nodes: dict = spec.get("nodes") or {}
+        parents: dict[str, str] = {}
+        for key, ns in nodes.items():
+            np = f"{ptr}/nodes/{pointer(key)[1:]}"
+            name = ns["name"]
+            cls: Any = self.registry.get(name)
+            if cls is None and name in self.tree_ids:
+                cls = ("tree", name)
+            if cls is None:
+                hint = self.registry.suggest(name, [*self.declared, *self.tree_ids])
+                msg = f"unknown node name {name!r}"
+                if name in self.declared:
+                    d = self.declared[name]
+                    msg += (f": it is declared in custom_nodes as a {d.get('category', 'composite')}"
+                            " but no class is registered for it; pass names={" + repr(name) +
+                            ": YourClass} (or --nodes module:attr), or use --declared stand-ins")
+                elif hint:
+                    msg += "; did you mean " + " or ".join(repr(h) for h in hint) + "?"
+                else:
+                    msg += "; register a class for it (names=... or --nodes module:attr)"
+                err(f"{np}/name", msg)
+                continue
+            info.classes[key] = cls
+            category = "tree" if isinstance(cls, tuple) else cls.category
+            d = self.declared.get(name)
+            if d is not None and not isinstance(cls, tuple) and not cls.builtin:
+                dc = d.get("category") or COMPOSITE
+                if dc in CATEGORIES and dc != category:
+                    err(f"{np}/name", f"{name!r} is declared in custom_nodes as a {dc}, but the "
+                        f"registered class {cls.__name__} is a {category}")
+            if "id" in ns and ns["id"] != key:
+                err(f"{np}/id", f"id {ns['id']!r} differs from its key {key!r} in /nodes; "
+                    "children and root refer to nodes by key")
+            children = ns.get("children") or []
+            child = ns.get("child")
+            if children and category != COMPOSITE:
+                err(f"{np}/children", f"{name!r} is a {category}: only composites have children"
+                    + ("; use child" if category == DECORATOR else ""))
+                children = []
+            if child is not None and category != DECORATOR:
+                err(f"{np}/child", f"{name!r} is a {category}: only decorators have a child"
+                    + ("; use children" if category == COMPOSITE else ""))
+                child = None
+            refs = [(f"{np}/children/{j}", c) for j, c in enumerate(children)]
+            if child is not None:
+                refs.append((f"{np}/child", child))
+            kid_keys = []
+            for rp, c in refs:
+                if c not in nodes:
+                    err(rp, f"no node with id {c!r} in {ptr}/nodes")
+                    continue
+                if c in parents:
+                    err(rp, f"node {c!r} has two parents: {parents[c]} and {rp}; a node has one "
+                        "parent (give the second use its own node)")
+                    continue
+                parents[c] = rp
+                kid_keys.append(c)
+            info.kids[key] = kid_keys
+            params = ns.get("parameters")
+            if params and not isinstance(cls, tuple):
+                keys = {p.key for p in cls.props}
+                lost = [k for k in params if k in keys and k not in (ns.get("properties") or {})]
+                if lost:
+                    warn(f"{np}/parameters", "0.1.x parameters are ignored since behavior3js 0.2 "
+                         f"(only properties are read): move {', '.join(map(repr, lost))} to "
+                         "properties")
+        root = spec.get("root")
+        if root is None:
+            if nodes:
+                warn(f"{ptr}/root", "the tree has no root (nothing is connected to the editor's "
+                     "Root block): ticking it returns ERROR")
+        elif root not in nodes:
+            err(f"{ptr}/root", f"no node with id {root!r} in {ptr}/nodes")
+            root = None
+        # reachability and cycles (iterative DFS keeps deep trees from exhausting the stack)
+        seen: set[str] = set()
+        order: list[str] = []
+        if root is not None and root in info.classes or root is not None and root in nodes:
+            on_path: set[str] = set()
+            stack: list[tuple[str, int]] = [(root, 0)]
+            on_path.add(root)
+            seen.add(root)
+            order.append(root)
+            while stack:
+                k, j = stack[-1]
+                kids = info.kids.get(k, [])
+                if j >= len(kids):
+                    stack.pop()
+                    on_path.discard(k)
+                    continue
+                stack[-1] = (k, j + 1)
+                c = kids[j]
+                if c in on_path:
+                    err(parents[c], f"cycle: node {c!r} is its own ancestor")
+                    continue
+                if c in seen:
+                    continue
+                seen.add(c)
+                on_path.add(c)
+                order.append(c)
+                stack.append((c, 0))
+        info.reachable = order
+        orphans = [k for k in nodes if k not in seen]
+        for k in orphans:
+            warn(f"{ptr}/nodes/{pointer(k)[1:]}", f"{nodes[k]['name']!r} node is not reachable "
+                 "from the root (an orphan): it is kept but never ticked")
+        info.ok = len(self.col.errors) == n_before
+        return info
+
+
+# ---- building ---------------------------------------------------------------------------
+class _Builder:
+    def __init__(self, checker: _Checker):
+        self.c = checker
+
+    def build(self, i: int, prefix: str, active: tuple[int, ...], via: str) -> BaseNode | None:
+        info = self.c.check_tree(i)
+        if not info.ok or not info.reachable:
+            return None
+        nodes = info.spec["nodes"]
+        made: dict[str, BaseNode] = {}
+        for key in info.reachable:
+            ns = nodes[key]
+            np = f"{info.ptr}/nodes/{pointer(key)[1:]}"
+            cls = info.classes.get(key)
+            if cls is None:
+                return None
+            nid = prefix + (ns.get("id") or key)
+            common = dict(id=nid, title=ns.get("title") or None,
+                          description=ns.get("description") or None,
+                          display=ns.get("display"))
+            if isinstance(cls, tuple):
+                j = self.c.tree_ids[cls[1]]
+                if j in active:
+                    chain = " → ".join(repr(self.c.trees[a].get("title")) for a in (*active, j))
+                    self.c.col.error(f"{np}/name", f"subtree reference cycle: {chain}")
+                    return None
+                node: BaseNode = SubTree(tree_id=cls[1], **common)
+                node.properties = dict(ns.get("properties") or {})
+                node.child = self.build(j, nid + "/", (*active, j), np)
+            else:
+                try:
+                    node = cls(properties=dict(ns.get("properties") or {}), **common)
+                except B3Error:
+                    raise
+                except Exception as e:  # user constructors may fail in any way
+                    self.c.col.error(np, f"constructing {cls.__name__} failed: "
+                                     f"{type(e).__name__}: {e}")
+                    continue
+                for key2, msg in node._configure(self.c.compat):
+                    self.c.col.error(f"{np}/properties/{pointer(key2)[1:]}",
+                                     f"{ns['name']}.{key2}: {msg}")
+            node._source_ptr = np  # type: ignore[attr-defined]
+            made[key] = node
+        for key in info.reachable:
+            node = made.get(key)
+            if node is None:
+                continue
+            kids = [made[k] for k in info.kids.get(key, []) if k in made]
+            if node.category == COMPOSITE:
+                node.children = kids
+            elif node.category == DECORATOR:
+                node.child = kids[0] if kids else None
+        return made.get(info.reachable[0])
+
+
+def _pick_tree(checker: _Checker, tree: str | None) -> int:
+    proj = checker.doc.project
+    trees = checker.trees
+    if tree is None:
+        sel = proj.get("selectedTree") if len(trees) > 1 or "trees" in proj else None
+        if sel in checker.tree_ids:
+            return checker.tree_ids[sel]
+        return 0
+    for i, t in enumerate(trees):
+        if t.get("id") == tree:
+            return i
+    hits = [i for i, t in enumerate(trees) if t.get("title") == tree]
+    if len(hits) == 1:
+        return hits[0]
+    names = [t.get("title") or t.get("id") for t in trees]
+    why = "is ambiguous (several trees have that title)" if hits else "matches no tree"
+    raise LoadError([Problem(checker.doc.file, checker.doc.base + "/trees",
+                             f"tree {tree!r} {why}; the trees are: {', '.join(map(repr, names))}")])
+
+
+def _registry(names: Any) -> Registry:
+    if names is None:
+        from .registry import default_registry
+        return default_registry()
+    if isinstance(names, Registry):
+        return names
+    if isinstance(names, Mapping):
+        from .registry import default_registry
+        r = default_registry()
+        for n, c in names.items():
+            r.register(c, name=n)
+        return r
+    raise LoadError([Problem("<names>", "", "names must be a dict name→class or a b3py.Registry")])
+
+
+def load(source: Any, names: Any = None, *, tree: str | None = None,
+         compat: str | None = None, clock: Callable[[], float] | None = None,
+         declared: bool = False) -> BehaviorTree:
+    """Load a Behavior3 file into a BehaviorTree.
+
+    ``source``: a path, a JSON string or parsed data. ``names``: a dict name → class (as
+    behavior3js's ``load(data, names)``) or a Registry. ``tree``: for a project, the tree's id
+    or title (default: the project's selectedTree, else the first). ``declared``: accept the
+    file's own custom_nodes declarations as stand-ins for unregistered classes.
+    Raises LoadError with every problem found; warnings are in ``tree.warnings``.
+    """
+    if compat not in (None, "behavior3js"):
+        raise LoadError([Problem("<load>", "", f"compat must be None or 'behavior3js', got "
+                                 f"{compat!r}")])
+    try:
+        doc = read_document(source)
+        if doc.format == "node list":
+            raise LoadError([Problem(doc.file, "", "this is a node list (custom node "
+                                     "declarations), not a tree: use b3py.read_node_list()")])
+        return _load(doc, _registry(names), tree, compat, clock, declared)
+    except B3Error:
+        raise
+    except RecursionError:
+        raise LoadError([Problem(str(source)[:80], "", "the file nests too deeply to read")]) from None
+
+
+def _load(doc: Document, registry: Registry, tree: str | None, compat: str | None,
+          clock: Any, declared: bool) -> BehaviorTree:
+    checker = _Checker(doc, registry, compat == "behavior3js", declared)
+    for i in range(len(checker.trees)):
+        checker.check_tree(i)
+    sel = _pick_tree(checker, tree)
+    if not checker.trees:
+        checker.col.error(doc.base + "/trees", "the project has no trees")
+        checker.col.raise_if_errors()
+    root = _Builder(checker).build(sel, "", (sel,), "")
+    checker.col.raise_if_errors()
+    spec = checker.trees[sel]
+    ptr = checker.tree_ptrs[sel]
+    if root is not None:
+        _structure_checks(checker, root, ptr)
+    checker.col.raise_if_errors()
+    try:
+        bt = BehaviorTree(root, title=spec.get("title") or "The behavior tree",
+                          description=spec.get("description") or "",
+                          properties=spec.get("properties") or {}, compat=compat, clock=clock,
+                          id=spec.get("id"))
+    except B3Error as e:
+        raise LoadError([Problem(doc.file, ptr, str(e))]) from None
+    bt.display = spec.get("display")
+    bt.source = doc
+    bt.warnings = checker.col.warnings  # type: ignore[attr-defined]
+    bt.selected_index = sel  # type: ignore[attr-defined]
+    bt.declared = checker.declared  # type: ignore[attr-defined]
+    return bt
+
+
+def _structure_checks(checker: _Checker, root: BaseNode, ptr: str) -> None:
+    limit = max_depth()
+    depth = 0
+    stack = [(root, 1)]
+    while stack:
+        n, d = stack.pop()
+        depth = max(depth, d)
+        kids = n.children or ([n.child] if n.child is not None else [])
+        stack.extend((k, d + 1) for k in kids)
+    if depth > limit:
+        checker.col.error(f"{ptr}/root", f"the tree is {depth} levels deep (subtrees expanded); "
+                          f"b3py ticks at most {limit} levels (sys.getrecursionlimit() "
+                          f"{sys.getrecursionlimit()})")
+        return
+    for node, key, msg in loop_problems(root, checker.compat):
+        p = getattr(node, "_source_ptr", ptr)
+        checker.col.error(f"{p}/properties/{key}", msg)
+
+
+def validate(source: Any, names: Any = None, *, compat: str | None = None,
+             declared: bool = False) -> tuple[list[Problem], list[Problem], str | None]:
+    """Check a file without keeping the tree: (errors, warnings, format). Every tree of a
+    project is checked and built."""
+    try:
+        doc = read_document(source)
+    except LoadError as e:
+        return e.problems, e.warnings, None
+    if doc.format == "node list":
+        return [], [], doc.format
+    registry = _registry(names)
+    checker = _Checker(doc, registry, compat == "behavior3js", declared)
+    if not checker.trees:
+        checker.col.error(doc.base + "/trees", "the project has no trees")
+    for i in range(len(checker.trees)):
+        checker.check_tree(i)
+    for i in range(len(checker.trees)):
+        before = len(checker.col.errors)
+        root = _Builder(checker).build(i, "", (i,), "")
+        if root is not None and len(checker.col.errors) == before:
+            _structure_checks(checker, root, checker.tree_ptrs[i])
+    errors = list(dict.fromkeys(checker.col.errors))
+    warnings = list(dict.fromkeys(checker.col.warnings))
+    return errors, warnings, doc.format
+
+
+def read_node_list(source: Any) -> list[dict]:
+    """The custom-node declarations of a node-list file (or of a tree/project's custom_nodes)."""
+    doc = read_document(source)
+    if doc.format == "node list":
+        return list(doc.data)
+    proj = doc.project
+    out = list(proj.get("custom_nodes") or [])
+    for t in proj.get("trees", []):
+        out += t.get("custom_nodes") or []
+    return out

@@ -1,0 +1,332 @@
+"""Node base classes and the fixed driver that runs their hooks.
+
+User code overrides the hooks ``enter/open/tick/close/exit(self, tick)``; the driver that calls
+them (behavior3js's ``_execute``) is not a method to override but a closure the tree builds for
+each node when it is wired: it knows the tree's mode, whether the class overrides any hook, and
+whether tracing is on, so the hot path does only the work that node needs.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, ClassVar
+
+from .errors import RegistryError
+from .properties import Prop
+from .status import ACTION, COMPOSITE, CONDITION, DECORATOR, ERROR, RUNNING, TREE, Status
+
+if TYPE_CHECKING:
+    from .tick import Tick
+
+_RESERVED = {"id", "name", "title", "description", "properties", "children", "child", "category",
+             "display", "props", "tick", "open", "close", "enter", "exit", "memory"}
+_TEMPLATE = re.compile(r"<(\w+)>")
+
+
+class BaseNode:
+    """Base of every node. Subclass one of Action, Condition, Composite, Decorator.
+
+    Class attributes: ``name`` (registry name, default the class name), ``title`` (default
+    title, may hold ``<key>`` templates), ``description``, ``props`` (declared properties).
+    """
+
+    category: ClassVar[str] = ""
+    name: ClassVar[str] = "BaseNode"
+    title: ClassVar[str | None] = None
+    description: ClassVar[str] = ""
+    props: ClassVar[tuple[Prop, ...]] = ()
+    builtin: ClassVar[bool] = False
+
+    _execute: Callable[[Tick], Any]
+    _closer: Callable[[Tick], None]
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "name" not in cls.__dict__:
+            cls.name = cls.__name__
+        if "builtin" not in cls.__dict__:
+            cls.builtin = False
+        seen = set()
+        for p in cls.props:
+            if not isinstance(p, Prop):
+                raise RegistryError(f"{cls.__name__}.props must hold Prop objects, got {p!r}")
+            if p.key in _RESERVED or p.key.startswith("_") or p.key in seen:
+                raise RegistryError(f"{cls.__name__}: property name {p.key!r} is reserved or repeated")
+            seen.add(p.key)
+
+    def __init__(self, *, id: str | None = None, title: str | None = None,
+                 description: str | None = None, properties: dict | None = None,
+                 display: dict | None = None, **props: Any) -> None:
+        cls = type(self)
+        self.id: str = id if id else _new_id()
+        self.title = title if title else (cls.title or cls.name)  # type: ignore[misc]
+        self.description = description if description else (cls.description or "")  # type: ignore[misc]
+        merged = {p.key: p.default for p in cls.props if p.default is not None}
+        if properties:
+            merged.update(properties)
+        merged.update(props)
+        self.properties: dict[str, Any] = merged
+        self.display = display
+        self.children: list[BaseNode] = []
+        self.child: BaseNode | None = None
+        self._idx = -1
+        self._tree: Any = None
+        self._compat = False
+        self._configured = False
+
+    # ---- configuration -------------------------------------------------------------------
+    def _configure(self, compat: bool) -> list[tuple[str, str]]:
+        """Convert declared properties to attributes; return (key, message) for each bad one."""
+        self._compat = compat
+        errors: list[tuple[str, str]] = []
+        for p in type(self).props:
+            raw = self.properties.get(p.key, p.default)
+            try:
+                value = self._convert(p, raw, compat)
+            except ValueError as e:
+                errors.append((p.key, str(e)))
+                value = p.default
+            setattr(self, p.key, value)
+        if not errors:
+            errors.extend(self.check(compat))
+        self._configured = not errors
+        return errors
+
+    def _convert(self, p: Prop, raw: Any, compat: bool) -> Any:
+        return p.convert(raw)
+
+    def check(self, compat: bool) -> list[tuple[str, str]]:
+        """Cross-property checks after conversion; return (key, message) pairs. Override."""
+        return []
+
+    # ---- the user hooks ----------------------------------------------------------------
+    def enter(self, tick: Tick) -> None:
+        """Called every time the node is executed, before anything else."""
+
+    def open(self, tick: Tick) -> None:
+        """Called when the node starts an activation (it was not open)."""
+
+    def tick(self, tick: Tick) -> Status:
+        """The node's work; return a Status."""
+        return None  # type: ignore[return-value]  # as behavior3js's base: undefined
+
+    def close(self, tick: Tick) -> None:
+        """Called once an activation ends: it returned non-RUNNING, or it was abandoned."""
+
+    def exit(self, tick: Tick) -> None:
+        """Called every time the node is executed, last."""
+
+    # ---- helpers ------------------------------------------------------------------------
+    def display_title(self) -> str:
+        """The title with ``<key>`` templates filled from the properties, as the editor shows it."""
+        def sub(m: re.Match) -> str:
+            k = m.group(1)
+            return str(self.properties[k]) if k in self.properties else m.group(0)
+        return _TEMPLATE.sub(sub, self.title or "")
+
+    def __repr__(self) -> str:
+        return f"<{type(self).name} {self.title!r} id={self.id[:8]}>"
+
+
+class Action(BaseNode):
+    """A leaf that does something."""
+
+    category = ACTION
+    name = "Action"
+
+
+class Condition(BaseNode):
+    """A leaf that checks something; should return SUCCESS or FAILURE."""
+
+    category = CONDITION
+    name = "Condition"
+
+
+class Composite(BaseNode):
+    """A node with ordered children."""
+
+    category = COMPOSITE
+    name = "Composite"
+
+    def __init__(self, children: list[BaseNode] | tuple = (), **kw: Any) -> None:
+        super().__init__(**kw)
+        self.children = list(children)
+        self._execs: tuple = ()
+
+
+class Decorator(BaseNode):
+    """A node with at most one child; without a child it returns ERROR."""
+
+    category = DECORATOR
+    name = "Decorator"
+
+    def __init__(self, child: BaseNode | None = None, **kw: Any) -> None:
+        super().__init__(**kw)
+        self.child = child
+        self._child_exec: Callable | None = None
+
+
+class SubTree(BaseNode):
+    """A project's subtree reference: runs the referenced tree's root in place, as its child."""
+
+    category = TREE
+    name = "SubTree"
+    builtin = True
+
+    def __init__(self, child: BaseNode | None = None, *, tree_id: str = "", **kw: Any) -> None:
+        super().__init__(**kw)
+        self.child = child
+        self.tree_id = tree_id
+        self._child_exec: Callable | None = None
+
+    def tick(self, tick: Tick) -> Status:
+        ex = self._child_exec
+        if ex is None:
+            return ERROR
+        return ex(tick)
+
+
+def _new_id() -> str:
+    import uuid
+    return str(uuid.uuid4())
+
+
+def _overrides(node: BaseNode, hook: str) -> bool:
+    return getattr(type(node), hook) is not getattr(BaseNode, hook)
+
+
+# ---- the driver ------------------------------------------------------------------------
+def close_above(tick: Tick, node: BaseNode) -> None:
+    """Fix C: a node finishing while descendants are open closes them first, deepest first."""
+    stack = tick._stack
+    i = len(stack) - 1
+    while i >= 0 and stack[i] is not node:
+        i -= 1
+    if i < 0:
+        return
+    flags = tick._flags
+    while len(stack) - 1 > i:
+        d = stack.pop()
+        if flags[d._idx]:
+            d._closer(tick)
+    stack.pop()
+
+
+def wire(node: BaseNode, compat: bool, tracer: Any) -> None:
+    """Build ``node._execute`` and ``node._closer`` for the tree's mode and tracing state."""
+    idx = node._idx
+    tick_fn = node.tick
+    enter, open_, close, exit_ = node.enter, node.open, node.close, node.exit
+    hooked = any(_overrides(node, h) for h in ("enter", "open", "close", "exit"))
+    nid = node.id
+
+    if tracer is not None:
+        ev = tracer.event
+
+        def closer(tick: Tick) -> None:
+            tick._flags[idx] = 0
+            ev("close", nid)
+            close(tick)
+
+        def execute(tick: Tick) -> Any:
+            tick._push(node)
+            ev("enter", nid)
+            enter(tick)
+            flags = tick._flags
+            if not flags[idx]:
+                flags[idx] = 1
+                ev("open", nid)
+                open_(tick)
+            s = tick_fn(tick)
+            ev("tick", nid, s)
+            if s != RUNNING:
+                stack = tick._stack
+                if compat:
+                    if stack:
+                        stack.pop()
+                elif stack[-1] is node:
+                    stack.pop()
+                else:
+                    close_above(tick, node)
+                flags[idx] = 0
+                ev("close", nid)
+                close(tick)
+            ev("exit", nid)
+            exit_(tick)
+            return s
+
+    elif compat:
+        def closer(tick: Tick) -> None:
+            tick._flags[idx] = 0
+            close(tick)
+
+        def execute(tick: Tick) -> Any:
+            tick._push(node)
+            enter(tick)
+            flags = tick._flags
+            if not flags[idx]:
+                flags[idx] = 1
+                open_(tick)
+            s = tick_fn(tick)
+            if s != RUNNING:
+                stack = tick._stack
+                if stack:
+                    stack.pop()  # quirk C: whatever is on top
+                flags[idx] = 0
+                close(tick)
+            exit_(tick)
+            return s
+
+    elif hooked:
+        def closer(tick: Tick) -> None:
+            tick._flags[idx] = 0
+            close(tick)
+
+        def execute(tick: Tick) -> Any:
+            tick._push(node)
+            enter(tick)
+            flags = tick._flags
+            if not flags[idx]:
+                flags[idx] = 1
+                open_(tick)
+            s = tick_fn(tick)
+            if s != RUNNING:
+                stack = tick._stack
+                if stack[-1] is node:
+                    stack.pop()
+                else:
+                    close_above(tick, node)
+                flags[idx] = 0
+                close(tick)
+            exit_(tick)
+            return s
+
+    else:  # the hot path: no hooks to call
+        def closer(tick: Tick) -> None:
+            tick._flags[idx] = 0
+
+        def execute(tick: Tick) -> Any:
+            tick._push(node)
+            flags = tick._flags
+            flags[idx] = 1
+            s = tick_fn(tick)
+            if s != RUNNING:
+                stack = tick._stack
+                if stack[-1] is node:
+                    stack.pop()
+                else:
+                    close_above(tick, node)
+                flags[idx] = 0
+            return s
+
+    node._execute = execute
+    node._closer = closer
+
+
+__all__ = ["BaseNode", "Action", "Condition", "Composite", "Decorator", "SubTree",
+           "CATEGORY_BASES"]
+
+CATEGORY_BASES: dict[str, type[BaseNode]] = {
+    ACTION: Action, CONDITION: Condition, COMPOSITE: Composite, DECORATOR: Decorator,
+}

@@ -1,0 +1,49 @@
+"""The per-call tick object: what a node's hooks receive."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .blackboard import Blackboard, TreeMemory
+    from .tree import BehaviorTree
+
+
+class Tick:
+    """Made anew for each ``tree.tick()``. ``tick.tree``, ``tick.blackboard``, ``tick.target``.
+
+    ``_stack`` holds the nodes entered and not yet closed in this tick, in entry order;
+    ``_flags`` and ``_mem`` are the agent's open flags and node memory for this tree.
+    """
+
+    __slots__ = ("tree", "blackboard", "target", "_stack", "_push", "_flags", "_mem", "_now",
+                 "tracer")
+
+    def __init__(self, tree: BehaviorTree, blackboard: Blackboard, target: Any,
+                 mem: TreeMemory, tracer: Any = None):
+        self.tree = tree
+        self.blackboard = blackboard
+        self.target = target
+        self._stack: list = []
+        self._push = self._stack.append
+        self._flags = mem.flags
+        self._mem = mem
+        self._now: int | None = None
+        self.tracer = tracer
+
+    def memory(self, node: Any) -> dict[str, Any]:
+        """The calling node's own memory for this agent and tree (behavior3js's node scope)."""
+        nodes = self._mem.nodes
+        m = nodes.get(node.id)
+        if m is None:
+            m = nodes[node.id] = {}
+        return m
+
+    def now(self) -> int:
+        """The tree clock in milliseconds (injectable through ``load(clock=...)``)."""
+        return self.tree.clock()
+
+    @property
+    def open_nodes(self) -> list:
+        """The nodes entered in this tick and not closed yet (a copy)."""
+        return list(self._stack)

@@ -1,0 +1,182 @@
+"""BehaviorTree: a loaded tree, ticked for any number of agents (one Blackboard each)."""
+
+from __future__ import annotations
+
+import time
+import uuid
+from collections.abc import Callable, Iterator
+from typing import Any
+
+from .blackboard import Blackboard, TreeMemory
+from .errors import TreeError
+from .node import BaseNode, close_above, wire
+from .status import ERROR, Status
+from .tick import Tick
+
+COMPAT_MODES = (None, "behavior3js")
+
+
+def monotonic_ms() -> int:
+    """The default tree clock: integer milliseconds from a monotonic source."""
+    return time.monotonic_ns() // 1_000_000
+
+
+class BehaviorTree:
+    """A tree of node instances. It holds no per-agent state: that is in the Blackboard.
+
+    ``compat="behavior3js"`` reproduces the reference runtime's quirks A–D; the default fixes
+    them (``semantics.md``).
+    """
+
+    def __init__(self, root: BaseNode | None = None, *, title: str = "The behavior tree",
+                 description: str = "", properties: dict | None = None,
+                 compat: str | None = None, clock: Callable[[], float] | None = None,
+                 id: str | None = None) -> None:
+        if compat not in COMPAT_MODES:
+            raise TreeError(f"compat must be None or 'behavior3js', got {compat!r}")
+        self.id = str(uuid.uuid4())
+        self.file_id = id
+        self.title = title
+        self.description = description
+        self.properties = dict(properties or {})
+        self.compat = compat
+        self.clock: Callable[[], float] = clock or monotonic_ms
+        self.root = root
+        self.tracer: Any = None
+        self.display: dict | None = None
+        self.source: Any = None  # set by the loader: what the tree was read from
+        self._nodes: list[BaseNode] = []
+        self._index: dict[str, int] = {}
+        self._build()
+
+    # ---- structure ----------------------------------------------------------------------
+    def _build(self) -> None:
+        nodes: list[BaseNode] = []
+        index: dict[str, int] = {}
+        problems: list[str] = []
+        if self.root is not None:
+            stack = [self.root]
+            while stack:
+                n = stack.pop()
+                if n._tree is not None and n._tree is not self:
+                    raise TreeError(f"node {n!r} already belongs to another tree")
+                if n.id in index:
+                    raise TreeError(f"node id {n.id!r} appears twice in the tree (a node may have"
+                                    " one parent only)")
+                n._idx = len(nodes)
+                index[n.id] = n._idx
+                nodes.append(n)
+                n._tree = self
+                kids = n.children if n.children else ([n.child] if n.child is not None else [])
+                stack.extend(reversed(kids))
+        compat = self.compat == "behavior3js"
+        for n in nodes:
+            if not n._configured or n._compat != compat:
+                for key, msg in n._configure(compat):
+                    problems.append(f"{n!r} property {key!r}: {msg}")
+        if problems:
+            raise TreeError("invalid node properties:\n  " + "\n  ".join(problems))
+        self._nodes = nodes
+        self._index = index
+        self._wire()
+
+    def _wire(self) -> None:
+        compat = self.compat == "behavior3js"
+        for n in self._nodes:
+            wire(n, compat, self.tracer)
+        for n in self._nodes:
+            if n.children:
+                n._execs = tuple(c._execute for c in n.children)  # type: ignore[attr-defined]
+            elif hasattr(n, "_execs"):
+                n._execs = ()  # type: ignore[attr-defined]
+            if hasattr(n, "_child_exec"):
+                n._child_exec = n.child._execute if n.child is not None else None  # type: ignore[attr-defined]
+
+    def trace(self, tracer: Any) -> None:
+        """Attach a Tracer (or None to detach). Re-wires the drivers; untraced costs nothing."""
+        self.tracer = tracer
+        self._wire()
+
+    def nodes(self) -> Iterator[BaseNode]:
+        """Every node reachable from the root, depth first, in child order."""
+        return iter(self._nodes)
+
+    def find(self, node_id: str) -> BaseNode:
+        try:
+            return self._nodes[self._index[node_id]]
+        except KeyError:
+            raise TreeError(f"no node with id {node_id!r} in tree {self.title!r}") from None
+
+    def __len__(self) -> int:
+        return len(self._nodes)
+
+    # ---- ticking ------------------------------------------------------------------------
+    def memory(self, blackboard: Blackboard) -> TreeMemory:
+        mem = blackboard._trees.get(self.id)
+        if mem is None or mem.index is not self._index:
+            mem = blackboard._tree(self.id)
+            if len(mem.flags) != len(self._nodes):
+                mem.flags = bytearray(len(self._nodes))
+            mem.index = self._index
+        return mem
+
+    def tick(self, target: Any = None, blackboard: Blackboard | None = None) -> Status:
+        """Tick the tree once for the agent whose memory is ``blackboard``; return the status."""
+        if blackboard is None:
+            raise TreeError("tick needs a blackboard: tree.tick(target, b3py.Blackboard())")
+        mem = blackboard._trees.get(self.id)
+        if mem is None or mem.index is not self._index:
+            mem = self.memory(blackboard)
+        tick = Tick(self, blackboard, target, mem, self.tracer)
+        root = self.root
+        if root is None:
+            return ERROR
+        state = root._execute(tick)
+        last = mem.open_nodes
+        curr = tick._stack
+        if self.compat is None:
+            if last:
+                flags = mem.flags
+                for n in reversed(last):
+                    if flags[n._idx] and n not in curr:
+                        n._closer(tick)
+            mem.open_nodes = curr
+        else:
+            curr = list(curr)
+            start = 0
+            for i in range(min(len(last), len(curr))):
+                start = i + 1  # quirk A: set before the comparison
+                if last[i] is not curr[i]:
+                    break
+            for i in range(len(last) - 1, start - 1, -1):
+                last[i]._closer(tick)  # quirk B: closed even if already closed
+            mem.open_nodes = curr
+        return state
+
+    def close(self, target: Any = None, blackboard: Blackboard | None = None) -> None:
+        """Close every node still open for this agent, deepest first (e.g. at an episode's end).
+
+        Learning nodes use this to update on their interrupted choices.
+        """
+        if blackboard is None:
+            raise TreeError("close needs the agent's blackboard")
+        mem = self.memory(blackboard)
+        tick = Tick(self, blackboard, target, mem, self.tracer)
+        flags = mem.flags
+        for n in reversed(mem.open_nodes):
+            if flags[n._idx]:
+                n._closer(tick)
+        mem.open_nodes = []
+
+    # ---- writing ------------------------------------------------------------------------
+    def dump(self) -> dict:
+        """This tree as editor 0.3.0 JSON (a project when it uses subtrees)."""
+        from .writer import dump_tree
+        return dump_tree(self)
+
+    def __repr__(self) -> str:
+        mode = f", compat={self.compat!r}" if self.compat else ""
+        return f"<BehaviorTree {self.title!r} nodes={len(self._nodes)}{mode}>"
+
+
+__all__ = ["BehaviorTree", "monotonic_ms", "close_above"]

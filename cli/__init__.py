@@ -1,0 +1,1 @@
+"""The b3py command line (installed as the ``b3py.cli`` package)."""

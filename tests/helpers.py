@@ -1,0 +1,134 @@
+"""Helpers for the tests: sample paths, scripted leaves, random trees, the behavior3js oracle."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+import b3py
+
+ROOT = Path(__file__).resolve().parent.parent
+SHARED = Path(os.environ.get("B3PY_SHARED", ROOT.parent / "shared"))
+SAMPLES = SHARED / "behavior3-samples"
+ORACLE = Path(__file__).resolve().parent / "oracle"
+
+
+def sample(name: str) -> Path:
+    p = SAMPLES / name
+    assert p.exists(), f"missing sample {p} (set B3PY_SHARED to the shared/ folder)"
+    return p
+
+
+class Script(b3py.Action):
+    """A leaf whose statuses follow ``properties.script`` in turn, one per tick() call."""
+
+    props = (b3py.Prop("script", b3py.Json(), [1]),)
+
+    def __init__(self, **kw):
+        super().__init__(**kw)
+        self.k = 0
+
+    def tick(self, tick):
+        s = self.script[self.k % len(self.script)]
+        self.k += 1
+        return s
+
+
+class FakeClock:
+    def __init__(self, now: int = 0):
+        self.now = now
+
+    def __call__(self) -> int:
+        return self.now
+
+
+def trace_run(tree: b3py.BehaviorTree, ticks: int, clock: FakeClock | None = None,
+              step: int = 10) -> list[dict]:
+    tr = b3py.Tracer()
+    tree.trace(tr)
+    bb = b3py.Blackboard()
+    out = []
+    for _ in range(ticks):
+        if clock is not None:
+            clock.now += step
+        s = tree.tick(None, bb)
+        ev, _ = tr.take()
+        out.append({"status": b3py.status.status_name(s), "events": ev})
+    return out
+
+
+COMPOSITES = ["Sequence", "Priority", "MemSequence", "MemPriority"]
+DECORATORS = ["Inverter", "Limiter", "MaxTime", "Repeater", "RepeatUntilFailure",
+              "RepeatUntilSuccess"]
+LEAVES = ["Succeeder", "Failer", "Runner", "Error", "Wait"]
+
+
+def random_tree(rng: np.random.Generator, max_depth: int = 5) -> dict:
+    """A behavior3js-loadable tree over every core node, with scripted leaves."""
+    nodes: dict[str, dict] = {}
+
+    def make(depth: int) -> str:
+        nid = f"n{len(nodes)}"
+        spec: dict = {"id": nid, "properties": {}}
+        nodes[nid] = spec
+        r = rng.random()
+        if depth >= max_depth or r < 0.35:
+            if rng.random() < 0.6:
+                spec["name"] = "Script"
+                n = int(rng.integers(1, 5))
+                spec["properties"]["script"] = [int(x) for x in rng.choice(
+                    [1, 2, 3, 4], size=n, p=[0.36, 0.3, 0.3, 0.04])]
+            else:
+                spec["name"] = str(rng.choice(LEAVES))
+                if spec["name"] == "Wait":
+                    spec["properties"]["milliseconds"] = int(rng.choice([0, 10, 25]))
+        elif r < 0.7:
+            spec["name"] = str(rng.choice(COMPOSITES))
+            spec["children"] = [make(depth + 1) for _ in range(int(rng.integers(0, 4)))]
+        else:
+            name = str(rng.choice(DECORATORS))
+            spec["name"] = name
+            if name == "MaxTime":
+                spec["properties"]["maxTime"] = int(rng.choice([5, 15, 25]))
+            elif name != "Inverter":
+                spec["properties"]["maxLoop"] = int(rng.choice([1, 2, 3]))
+            if rng.random() < 0.95:
+                spec["child"] = make(depth + 1)
+        return nid
+
+    root = make(0)
+    return {"title": "random", "root": root, "nodes": nodes}
+
+
+def have_oracle() -> bool:
+    return shutil.which("node") is not None and (ORACLE / "node_modules" / "behavior3js").is_dir()
+
+
+def run_oracle(cases: list[dict], mode: str) -> list[list[dict]]:
+    """Run cases in behavior3js; fails (never skips) when Node.js or the package is missing."""
+    assert shutil.which("node"), "Node.js is required for the oracle tests"
+    assert (ORACLE / "node_modules" / "behavior3js").is_dir(), (
+        "behavior3js is not installed: run `npm ci --prefix tests/oracle`")
+    with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as fh:
+        json.dump(cases, fh)
+        path = fh.name
+    try:
+        out = subprocess.run(["node", str(ORACLE / "run_b3js.js"), path, mode],
+                             capture_output=True, text=True, check=True, timeout=300)
+    finally:
+        os.unlink(path)
+    return json.loads(out.stdout)
+
+
+def draw(node: b3py.BaseNode, indent: str = "") -> str:
+    """The tree as text, printed by failing tests."""
+    kids = node.children or ([node.child] if node.child is not None else [])
+    props = {k: v for k, v in node.properties.items()}
+    line = f"{indent}{type(node).name} {node.id} {props if props else ''}\n"
+    return line + "".join(draw(k, indent + "  ") for k in kids)

@@ -1,0 +1,362 @@
+"""Loading every format, the shared samples, bad input reported in one pass, and writing."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import pytest
+from helpers import SAMPLES, sample
+
+import b3py
+from b3py import ERROR, FAILURE, RUNNING, SUCCESS
+
+
+def ok(status=SUCCESS, category="action"):
+    base = {"action": b3py.Action, "condition": b3py.Condition,
+            "composite": b3py.Composite, "decorator": b3py.Decorator}[category]
+    return type(f"Dummy{category}", (base,), {"tick": lambda self, tick: status})
+
+
+def dummies(names_categories):
+    return {n: ok(SUCCESS, c) for n, c in names_categories.items()}
+
+
+def tick_once(tree):
+    return tree.tick(None, b3py.Blackboard())
+
+
+class TestSamples:
+    def test_every_sample_is_covered(self):
+        files = sorted(p.name for p in SAMPLES.glob("*.json"))
+        assert len(files) == 12
+
+    def test_editor_01x_needs_its_custom_nodes_then_succeeds(self):
+        path = sample("editor-0.1.x_tree_behavior3py-test_serialization.json")
+        with pytest.raises(b3py.LoadError, match="'A'"):
+            b3py.load(path)
+        names = dummies({"A": "composite", "B": "decorator", "C": "condition", "D": "action"})
+        assert tick_once(b3py.load(path, names)) == SUCCESS
+
+    def test_pr49_fork_tree_runs(self):
+        path = sample("editor-0.3.x-fork_tree_behavior3editor-pr49-b3.json")
+        with pytest.raises(b3py.LoadError, match="TurnTarget"):
+            b3py.load(path)
+        data = json.loads(path.read_text())
+        cats = {d["name"]: d["category"] for d in data["custom_nodes"]}
+        tree = b3py.load(path, dummies(cats))
+        assert tick_once(tree) == RUNNING
+        assert any(n.name == "Wait" and n.milliseconds == 100 for n in tree.nodes())
+
+    def test_handwritten_default_nodes_errors_through_priority(self):
+        tree = b3py.load(sample("handwritten_behavior3js-test-serialization_load-default-nodes.json"))
+        assert tick_once(tree) == ERROR
+
+    def test_handwritten_custom_nodes_need_condition(self):
+        path = sample("handwritten_behavior3js-test-serialization_load-custom-nodes.json")
+        with pytest.raises(b3py.LoadError, match="Condition"):
+            b3py.load(path)
+        tree = b3py.load(path, {"Condition": b3py.Condition})
+        assert tick_once(tree) is None  # the base Condition's tick returns nothing, as in JS
+
+    def test_all_builtin_nodes(self):
+        tree = b3py.load(sample("editor-0.3.0_tree_all-builtin-nodes.json"))
+        names = {type(n).name for n in tree.nodes()}
+        assert len(names) == 15
+        assert tree.properties == {"owner": "harness", "difficulty": 2}
+        runner = next(n for n in tree.nodes() if n.name == "Runner")
+        assert runner.properties["flag"] == "true" and runner.properties["blank"] is None
+        top = tree.root
+        assert [c.name for c in top.children] == ["RepeatUntilSuccess", "Sequence", "MaxTime",
+                                                  "RepeatUntilFailure"]
+        assert tick_once(tree) == SUCCESS  # RepeatUntilSuccess → Succeeder "Done"
+
+    def test_project_selected_tree_and_subtrees(self):
+        path = sample("editor-0.3.0_project_3-trees-subtree.json")
+        data = json.loads(path.read_text())
+        cats = {d["name"]: d["category"] for d in data["custom_nodes"]}
+        tree = b3py.load(path, dummies(cats))
+        assert tree.title == "Soldier"
+        subs = [n for n in tree.nodes() if isinstance(n, b3py.SubTree)]
+        assert len(subs) == 2 and all(s.child is not None for s in subs)
+        assert tick_once(tree) == SUCCESS
+        flee = b3py.load(path, dummies(cats), tree="Flee")
+        assert flee.title == "Flee"
+        with pytest.raises(b3py.LoadError, match="matches no tree"):
+            b3py.load(path, dummies(cats), tree="Nope")
+
+    def test_project_with_forward_subtree_reference(self):
+        tree = b3py.load(sample("editor-0.3.0_project_forward-subtree-ref.json"))
+        assert tree.title == "Main"
+        assert tick_once(tree) == FAILURE  # Sequence[Sub → Succeeder, Failer]
+
+    def test_node_list(self):
+        decls = b3py.read_node_list(sample("editor-0.3.0_nodes_custom-node-list.json"))
+        assert [d["name"] for d in decls] == ["Parallel", "Shoot", "Say", "HasAmmo", "Wander",
+                                              "Cooldown"]
+        with pytest.raises(b3py.LoadError, match="node list"):
+            b3py.load(sample("editor-0.3.0_nodes_custom-node-list.json"))
+
+    def test_orphans_and_childless_decorator(self):
+        path = sample("editor-0.3.0_tree_orphans-childless-decorator.json")
+        tree = b3py.load(path, {"HasAmmo": ok(SUCCESS, "condition")})
+        assert tick_once(tree) == ERROR  # Inverter without child
+        assert sum("orphan" in w.message for w in tree.warnings) == 5
+
+    def test_empty_and_disconnected_cycle_load_and_tick_error(self):
+        for name in ("editor-0.3.0_tree_empty.json", "editor-0.3.0_tree_disconnected-cycle.json"):
+            tree = b3py.load(sample(name))
+            assert len(tree) == 0 and tick_once(tree) == ERROR
+
+    def test_mouse_connected(self):
+        tree = b3py.load(sample("editor-0.3.0_tree_mouse-connected.json"))
+        assert [c.name for c in tree.root.children] == ["Sequence", "Sequence", "Inverter"]
+        assert tick_once(tree) == SUCCESS
+
+    def test_b3_wrapper(self, tmp_path):
+        proj = json.loads(sample("editor-0.3.0_project_forward-subtree-ref.json").read_text())
+        p = tmp_path / "game.b3"
+        p.write_text(json.dumps({"name": "game", "description": "", "data": proj, "path": str(p)}))
+        assert tick_once(b3py.load(p)) == FAILURE
+
+
+def problems(data, names=None, **kw):
+    with pytest.raises(b3py.LoadError) as ei:
+        b3py.load(data, names, **kw)
+    return ei.value.problems
+
+
+def tree_of(nodes, root="a"):
+    return {"version": "0.3.0", "scope": "tree", "root": root, "nodes": nodes}
+
+
+class TestBadInput:
+    def test_invalid_json_has_line_and_column(self, tmp_path):
+        p = tmp_path / "bad.json"
+        p.write_text('{\n  "root": "a",\n  "nodes": {,}\n}')
+        (pr,) = problems(p)
+        assert pr.file == str(p) and "line 3, column 13" in pr.message
+
+    def test_missing_file(self):
+        (pr,) = problems("/nonexistent/tree.json")
+        assert "no such file" in pr.message
+
+    def test_wrong_types_are_all_reported_with_pointers(self):
+        data = tree_of({"a": {"id": "a", "name": 5, "children": "b"},
+                        "b": {"id": "b", "name": "Succeeder", "title": 3}})
+        got = {(p.pointer, p.message) for p in problems(data)}
+        assert ("/nodes/a/name", "expected string, got 5") in got
+        assert ("/nodes/a/children", 'expected array or null, got "b"') in got
+        assert ("/nodes/b/title", "expected string or null, got 3") in got
+
+    def test_unknown_name_suggests(self):
+        (pr,) = problems(tree_of({"a": {"id": "a", "name": "Sequnce"}}))
+        assert pr.pointer == "/nodes/a/name" and "did you mean 'Sequence'" in pr.message
+
+    def test_declared_category_must_match_registered_class(self):
+        data = tree_of({"a": {"id": "a", "name": "Shoot"}})
+        data["custom_nodes"] = [{"name": "Shoot", "category": "condition"}]
+        (pr,) = problems(data, {"Shoot": ok()})
+        assert "declared in custom_nodes as a condition" in pr.message
+
+    def test_structure_defects_in_one_pass(self):
+        data = tree_of({
+            "a": {"id": "a", "name": "Sequence", "children": ["b", "zz", "c"]},
+            "b": {"id": "b", "name": "Inverter", "children": ["c"]},
+            "c": {"id": "c", "name": "Succeeder", "child": "b"},
+            "d": {"id": "d", "name": "Priority", "children": ["c"]},
+            "e": {"id": "e", "name": "MaxTime", "properties": {"maxTime": 0}, "child": "f"},
+            "f": {"id": "f", "name": "Succeeder"},
+        })
+        got = {p.pointer: p.message for p in problems(data)}
+        assert "no node with id 'zz'" in got["/nodes/a/children/1"]
+        assert "only composites have children" in got["/nodes/b/children"]
+        assert "only decorators have a child" in got["/nodes/c/child"]
+        assert "two parents" in got["/nodes/d/children/0"]
+
+    def test_dangling_root(self):
+        (pr,) = problems(tree_of({"a": {"id": "a", "name": "Succeeder"}}, root="x"))
+        assert pr.pointer == "/root"
+
+    def test_cycle(self):
+        data = tree_of({"a": {"id": "a", "name": "Sequence", "children": ["b"]},
+                        "b": {"id": "b", "name": "Inverter", "child": "a"}})
+        # a has parent b, and is the root: reachable cycle
+        msgs = [p.message for p in problems(data)]
+        assert any("cycle" in m for m in msgs)
+
+    def test_subtree_cycle(self):
+        proj = {"scope": "project", "selectedTree": "t1", "trees": [
+            {"id": "t1", "title": "One", "root": "a", "nodes": {"a": {"id": "a", "name": "t2"}}},
+            {"id": "t2", "title": "Two", "root": "b", "nodes": {"b": {"id": "b", "name": "t1"}}}]}
+        msgs = [p.message for p in problems(proj)]
+        assert any("subtree reference cycle" in m for m in msgs)
+
+    def test_property_out_of_range(self):
+        data = tree_of({"a": {"id": "a", "name": "MaxTime", "properties": {"maxTime": 0},
+                              "child": "b"}, "b": {"id": "b", "name": "Succeeder"}})
+        (pr,) = problems(data)
+        assert pr.pointer == "/nodes/a/properties/maxTime"
+        assert "obligatory" in pr.message
+        data["nodes"]["a"]["properties"]["maxTime"] = "soon"
+        (pr,) = problems(data)
+        assert "expected a number" in pr.message
+
+    def test_editor_default_maxtime_zero_is_an_error_in_compat_too(self):
+        data = tree_of({"a": {"id": "a", "name": "MaxTime", "properties": {"maxTime": 0}}})
+        assert problems(data, compat="behavior3js")[0].pointer == "/nodes/a/properties/maxTime"
+
+    def test_forever_repeater_over_succeeder(self):
+        data = tree_of({"a": {"id": "a", "name": "Repeater", "properties": {"maxLoop": -1},
+                              "child": "b"}, "b": {"id": "b", "name": "Succeeder"}})
+        (pr,) = problems(data)
+        assert pr.pointer == "/nodes/a/properties/maxLoop" and "without end" in pr.message
+        data["nodes"]["b"]["name"] = "Runner"
+        assert tick_once(b3py.load(data)) == RUNNING
+        data["nodes"]["a"]["name"] = "RepeatUntilFailure"
+        data["nodes"]["b"]["name"] = "Succeeder"
+        assert "without end" in problems(data)[0].message
+
+    def test_too_deep(self):
+        n = b3py.loader.max_depth() + 5
+        nodes = {f"n{i}": {"id": f"n{i}", "name": "Inverter", "child": f"n{i+1}"}
+                 for i in range(n)}
+        nodes[f"n{n}"] = {"id": f"n{n}", "name": "Succeeder"}
+        (pr,) = problems(tree_of(nodes, "n0"))
+        assert "levels deep" in pr.message
+
+    def test_not_a_behavior3_file(self):
+        (pr,) = problems({"hello": 1})
+        assert "not a Behavior3 file" in pr.message
+
+    def test_constructor_failure_is_reported_not_raised(self):
+        class Boom(b3py.Action):
+            def __init__(self, **kw):
+                raise ZeroDivisionError("nope")
+        (pr,) = problems(tree_of({"a": {"id": "a", "name": "Boom"}}), {"Boom": Boom})
+        assert "ZeroDivisionError" in pr.message
+
+    def test_validate_reports_warnings_and_errors(self):
+        errors, warnings, fmt = b3py.validate(
+            sample("editor-0.3.0_tree_orphans-childless-decorator.json"))
+        assert fmt == "editor-0.3 tree"
+        assert [e.pointer for e in errors] == ["/nodes/" + next(
+            k for k, v in json.loads(sample("editor-0.3.0_tree_orphans-childless-decorator.json")
+                                     .read_text())["nodes"].items() if v["name"] == "HasAmmo")
+            + "/name"]
+        assert len(warnings) == 5
+        errors, _, _ = b3py.validate(sample("editor-0.3.0_tree_orphans-childless-decorator.json"),
+                                     declared=True)
+        assert errors == []
+
+
+class TestWriting:
+    @pytest.mark.parametrize("name", ["editor-0.3.0_tree_all-builtin-nodes.json",
+                                      "editor-0.3.0_tree_mouse-connected.json",
+                                      "editor-0.3.0_tree_orphans-childless-decorator.json",
+                                      "editor-0.3.0_project_3-trees-subtree.json",
+                                      "editor-0.1.x_tree_behavior3py-test_serialization.json"])
+    def test_round_trip(self, name, tmp_path):
+        src = b3py.load(sample(name), declared=True)
+        out = tmp_path / "out.json"
+        b3py.save(src, out)
+        again = b3py.load(out, declared=True)
+        assert self.shape(again) == self.shape(src)
+        data = json.loads(out.read_text())
+        trees = data["trees"] if data["scope"] == "project" else [data]
+        for t in trees:
+            assert all("display" in n for n in t["nodes"].values())
+        if "orphans" in name:
+            orig = json.loads(sample(name).read_text())
+            assert set(data["nodes"]) == set(orig["nodes"])
+        if "all-builtin" in name:
+            orig = json.loads(sample(name).read_text())
+            for k, n in orig["nodes"].items():
+                assert data["nodes"][k]["display"] == n["display"]
+                assert data["nodes"][k].get("children") == n.get("children")
+                assert data["nodes"][k]["properties"] == n["properties"]
+        b3py.save(again, tmp_path / "again.json")
+        assert json.loads((tmp_path / "again.json").read_text()) == data
+
+    @staticmethod
+    def shape(tree):
+        return [(type(n).name, n.id, n.title, n.description, n.properties,
+                 [c.id for c in n.children], n.child.id if n.child else None)
+                for n in tree.nodes()]
+
+    def test_python_built_tree_gets_a_layout(self):
+        tree = b3py.BehaviorTree(b3py.Sequence([b3py.Succeeder(), b3py.Inverter(b3py.Failer())]))
+        d = tree.dump()
+        assert d["version"] == "0.3.0" and d["scope"] == "tree"
+        ys = [d["nodes"][c]["display"]["y"] for c in d["nodes"][d["root"]]["children"]]
+        assert ys == sorted(ys) and len(set(ys)) == 2
+        assert all(n["display"]["x"] % 12 == 0 for n in d["nodes"].values())
+        assert tick_once(b3py.load(d)) == SUCCESS  # Inverter(Failer) succeeds
+
+    def test_custom_nodes_are_declared(self):
+        data = tree_of({"a": {"id": "a", "name": "Parallel", "children": []}})
+        d = b3py.load(data).dump()
+        assert [c["name"] for c in d["custom_nodes"]] == ["Parallel"]
+        assert d["custom_nodes"][0]["properties"] == {"minSuccess": -1, "minFailure": 1}
+
+    def test_project_dump_lists_used_trees_first(self):
+        tree = b3py.load(sample("editor-0.3.0_project_forward-subtree-ref.json"))
+        d = tree.dump()
+        assert d["scope"] == "project"
+        assert [t["title"] for t in d["trees"]] == ["Sub", "Main"]
+        assert d["selectedTree"] == d["trees"][-1]["id"]
+
+
+def test_mutated_editor_files_raise_only_b3py_errors():
+    """Fuzz: mutations of real editor files never leak a foreign exception from load."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    bases = [json.loads(sample(n).read_text()) for n in (
+        "editor-0.3.0_tree_all-builtin-nodes.json", "editor-0.3.0_project_3-trees-subtree.json",
+        "editor-0.1.x_tree_behavior3py-test_serialization.json",
+        "editor-0.3.0_tree_orphans-childless-decorator.json")]
+    values = st.one_of(st.none(), st.booleans(), st.integers(-3, 3), st.floats(allow_nan=False),
+                       st.text(max_size=5), st.lists(st.text(max_size=3), max_size=3),
+                       st.dictionaries(st.text(max_size=3), st.integers(), max_size=2))
+
+    def paths(obj, pre=()):
+        yield pre
+        if isinstance(obj, dict):
+            for k, v in obj.items():
+                yield from paths(v, (*pre, k))
+        elif isinstance(obj, list):
+            for i, v in enumerate(obj):
+                yield from paths(v, (*pre, i))
+
+    @settings(max_examples=300, deadline=None, suppress_health_check=list(HealthCheck))
+    @given(st.integers(0, len(bases) - 1), st.lists(st.tuples(st.integers(0, 10**6), values,
+                                                               st.sampled_from(["set", "del", "ref"])),
+                                                     min_size=1, max_size=4),
+           st.booleans())
+    def check(which, muts, compat):
+        data = copy.deepcopy(bases[which])
+        for pick, value, op in muts:
+            ps = [p for p in paths(data) if p]
+            if not ps:
+                break
+            p = ps[pick % len(ps)]
+            parent = data
+            for k in p[:-1]:
+                parent = parent[k]
+            if op == "del":
+                del parent[p[-1]]
+            elif op == "ref":  # point a reference at some other node id
+                ids = [k for p2 in paths(data) if len(p2) >= 1 for k in [p2[-1]] if isinstance(k, str)]
+                parent[p[-1]] = ids[pick % len(ids)] if ids else value
+            else:
+                parent[p[-1]] = value
+        try:
+            tree = b3py.load(data, declared=True, compat="behavior3js" if compat else None)
+        except b3py.B3Error:
+            return
+        bb = b3py.Blackboard()
+        for _ in range(3):
+            tree.tick(None, bb)
+
+    check()

@@ -1,0 +1,318 @@
+"""One test per core node and per rule of semantics.md, in both modes where they agree."""
+
+from __future__ import annotations
+
+import pytest
+from helpers import FakeClock, Script, trace_run
+
+import b3py
+from b3py import ERROR, FAILURE, RUNNING, SUCCESS
+
+MODES = [None, "behavior3js"]
+S, F, R, E = "SUCCESS", "FAILURE", "RUNNING", "ERROR"
+
+
+def sc(*statuses, id=None):
+    return Script(id=id, script=list(statuses))
+
+
+def run(root, ticks=1, compat=None, clock=None):
+    tree = b3py.BehaviorTree(root, compat=compat, clock=clock)
+    bb = b3py.Blackboard()
+    return [tree.tick(None, bb) for _ in range(ticks)]
+
+
+def calls(trace, kinds=("open", "close")):
+    return [[f"{e[0]}:{e[1]}" for e in t["events"] if e[0] in kinds] for t in trace]
+
+
+@pytest.mark.parametrize("compat", MODES)
+class TestCoreNodes:
+    def test_leaves(self, compat):
+        assert run(b3py.Succeeder(), compat=compat) == [SUCCESS]
+        assert run(b3py.Failer(), compat=compat) == [FAILURE]
+        assert run(b3py.Runner(), compat=compat) == [RUNNING]
+        assert run(b3py.Error(), compat=compat) == [ERROR]
+
+    def test_sequence(self, compat):
+        assert run(b3py.Sequence([b3py.Succeeder(), b3py.Failer()]), compat=compat) == [FAILURE]
+        assert run(b3py.Sequence([b3py.Succeeder(), b3py.Runner()]), compat=compat) == [RUNNING]
+        assert run(b3py.Sequence([b3py.Error(), b3py.Succeeder()]), compat=compat) == [ERROR]
+        assert run(b3py.Sequence([]), compat=compat) == [SUCCESS]
+
+    def test_priority(self, compat):
+        assert run(b3py.Priority([b3py.Failer(), b3py.Succeeder()]), compat=compat) == [SUCCESS]
+        assert run(b3py.Priority([b3py.Failer(), b3py.Failer()]), compat=compat) == [FAILURE]
+        assert run(b3py.Priority([b3py.Error(), b3py.Succeeder()]), compat=compat) == [ERROR]
+        assert run(b3py.Priority([]), compat=compat) == [FAILURE]
+
+    def test_mem_sequence_resumes_from_running_child(self, compat):
+        a, b, c = sc(1, id="a"), sc(3, 1, id="b"), sc(1, id="c")
+        tree = b3py.BehaviorTree(b3py.MemSequence([a, b, c], id="m"), compat=compat)
+        trace = trace_run(tree, 2)
+        assert [t["status"] for t in trace] == [R, S]
+        assert ["enter", "a"] not in trace[1]["events"]
+        assert a.k == 1 and b.k == 2 and c.k == 1
+
+    def test_mem_priority_resumes_from_running_child(self, compat):
+        a, b = sc(2, id="a"), sc(3, 1, id="b")
+        tree = b3py.BehaviorTree(b3py.MemPriority([a, b]), compat=compat)
+        assert [t["status"] for t in trace_run(tree, 2)] == [R, S]
+        assert a.k == 1
+        assert run(b3py.MemPriority([]), compat=compat) == [FAILURE]
+        assert run(b3py.MemSequence([]), compat=compat) == [SUCCESS]
+
+    def test_inverter(self, compat):
+        assert run(b3py.Inverter(b3py.Succeeder()), compat=compat) == [FAILURE]
+        assert run(b3py.Inverter(b3py.Failer()), compat=compat) == [SUCCESS]
+        assert run(b3py.Inverter(b3py.Runner()), compat=compat) == [RUNNING]
+        assert run(b3py.Inverter(b3py.Error()), compat=compat) == [ERROR]
+
+    @pytest.mark.parametrize("cls", ["Inverter", "Limiter", "MaxTime", "Repeater",
+                                     "RepeatUntilFailure", "RepeatUntilSuccess"])
+    def test_decorator_without_child_is_error(self, compat, cls):
+        kw = {"maxTime": 10} if cls == "MaxTime" else {}
+        assert run(getattr(b3py, cls)(**kw), compat=compat) == [ERROR]
+
+    def test_repeater_loops_inside_one_tick(self, compat):
+        f = sc(2)
+        assert run(b3py.Repeater(f, maxLoop=3), compat=compat) == [FAILURE]
+        assert f.k == 3
+        s = sc(1, 3)
+        tree = b3py.BehaviorTree(b3py.Repeater(s, maxLoop=3), compat=compat)
+        bb = b3py.Blackboard()
+        assert tree.tick(None, bb) == RUNNING
+        assert s.k == 2  # S counted, then R leaves the loop
+
+    def test_repeat_until_failure_and_success(self, compat):
+        assert run(b3py.RepeatUntilFailure(sc(1, 1, 2), maxLoop=-1), compat=compat) == [FAILURE]
+        assert run(b3py.RepeatUntilFailure(sc(1), maxLoop=2), compat=compat) == [SUCCESS]
+        assert run(b3py.RepeatUntilSuccess(sc(2, 2, 1), maxLoop=-1), compat=compat) == [SUCCESS]
+        assert run(b3py.RepeatUntilSuccess(sc(2), maxLoop=2), compat=compat) == [FAILURE]
+        # the reference's RUS(2) on F,R then F: RUNNING (i=1), then FAILURE
+        assert run(b3py.RepeatUntilSuccess(sc(2, 3, 2), maxLoop=2), 2, compat=compat) == \
+            [RUNNING, FAILURE]
+
+    def test_wait_reads_the_tree_clock_with_strict_greater(self, compat):
+        clock = FakeClock(100)
+        tree = b3py.BehaviorTree(b3py.Wait(milliseconds=20), compat=compat, clock=clock)
+        bb = b3py.Blackboard()
+        got = []
+        for dt in (0, 10, 10, 1):
+            clock.now += dt
+            got.append(tree.tick(None, bb))
+        assert got == [RUNNING, RUNNING, RUNNING, SUCCESS]  # 20 is not > 20; 21 is
+        clock2 = FakeClock(0)
+        assert run(b3py.Wait(milliseconds=0), 1, compat, clock2) == [RUNNING]  # Wait(0)
+
+    def test_maxtime_samples_time_before_its_child(self, compat):
+        clock = FakeClock(0)
+
+        class Slow(b3py.Action):
+            def tick(self, tick):
+                clock.now += 50  # time passes while the child runs
+                return RUNNING
+
+        tree = b3py.BehaviorTree(b3py.MaxTime(Slow(), maxTime=60), compat=compat, clock=clock)
+        bb = b3py.Blackboard()
+        assert [tree.tick(None, bb) for _ in range(3)] == [RUNNING, RUNNING, FAILURE]
+
+    def test_parallel(self, compat):
+        P = b3py.Parallel
+        assert run(P([b3py.Succeeder(), b3py.Succeeder()]), compat=compat) == [SUCCESS]
+        assert run(P([b3py.Succeeder(), b3py.Runner()]), compat=compat) == [RUNNING]
+        assert run(P([b3py.Failer(), b3py.Runner()]), compat=compat) == [FAILURE]
+        assert run(P([b3py.Succeeder(), b3py.Error()]), compat=compat) == [ERROR]
+        assert run(P([b3py.Succeeder(), b3py.Runner()], minSuccess=1), compat=compat) == [SUCCESS]
+        assert run(P([b3py.Failer(), b3py.Failer(), b3py.Runner()], minFailure=3),
+                   compat=compat) == [RUNNING]
+
+    def test_blackboard_scopes(self, compat):
+        bb = b3py.Blackboard()
+        bb.set("k", 1)
+        bb.set("k", 2, "t")
+        bb.set("k", 3, "t", "n")
+        assert (bb.get("k"), bb.get("k", "t"), bb.get("k", "t", "n")) == (1, 2, 3)
+        assert bb.get("k", "", "n") == 1  # falsy scopes mean "no scope", as in behavior3js
+        assert bb.get("missing") is None
+        assert bb.get("openNodes", "fresh-tree") == []
+
+    def test_driver_order_enter_open_tick_close_exit(self, compat):
+        tree = b3py.BehaviorTree(b3py.Sequence([sc(1, id="a")], id="s"), compat=compat)
+        ev = trace_run(tree, 1)[0]["events"]
+        assert ev == [["enter", "s"], ["open", "s"], ["enter", "a"], ["open", "a"],
+                      ["tick", "a", S], ["close", "a"], ["exit", "a"], ["tick", "s", S],
+                      ["close", "s"], ["exit", "s"]]
+
+    def test_abandoned_branch_closes_after_new_branch_opens(self, compat):
+        # rule kept in both modes: cleanup runs after the root's exit, deepest first
+        cond = sc(1, 2, id="cond")
+        r1 = sc(3, id="r1")
+        tree = b3py.BehaviorTree(
+            b3py.Priority([b3py.Sequence([cond, b3py.Sequence([r1], id="seq2")], id="seq1"),
+                           sc(3, id="r2")], id="p"), compat=compat)
+        t2 = trace_run(tree, 2)[1]["events"]
+        names = [f"{e[0]}:{e[1]}" for e in t2]
+        assert names.index("open:r2") < names.index("close:r1")
+        assert names[-2:] == ["close:r1", "close:seq2"]
+        assert names.index("exit:p") < names.index("close:r1")
+
+    def test_one_tree_many_agents(self, compat):
+        r = sc(3, 1)  # the script counter is per node, the open flags per blackboard
+        tree = b3py.BehaviorTree(b3py.MemSequence([r]), compat=compat)
+        a, b = b3py.Blackboard(), b3py.Blackboard()
+        tree.tick(None, a)
+        assert a.get("isOpen", tree.id, r.id) is True
+        assert b.get("isOpen", tree.id, r.id) is None or b.get("isOpen", tree.id, r.id) is False
+
+    def test_tick_without_blackboard_is_a_clear_error(self, compat):
+        tree = b3py.BehaviorTree(b3py.Succeeder(), compat=compat)
+        with pytest.raises(b3py.TreeError, match="blackboard"):
+            tree.tick(None, None)
+
+
+class TestFixes:
+    """Each fix of semantics.md: the default fixes it, compat reproduces the defect."""
+
+    def skip_tree(self, compat):
+        a = sc(2, 3, 2, id="a")
+        w = b3py.Runner(id="w")
+        return b3py.BehaviorTree(b3py.Priority([a, w], id="p"), compat=compat), w
+
+    def test_A_first_divergent_node_is_closed(self):
+        tree, _ = self.skip_tree(None)
+        t = calls(trace_run(tree, 3))
+        assert "close:w" in t[1]  # A returns RUNNING on tick 2: w is abandoned and closed
+        assert "open:w" in t[2]  # and re-opened on tick 3
+
+    def test_A_compat_skips_the_close_and_the_reopen(self):
+        tree, _ = self.skip_tree("behavior3js")
+        t = calls(trace_run(tree, 3))
+        assert "close:w" not in t[1]
+        assert "open:w" not in t[2]
+
+    def test_B_each_activation_closed_once(self):
+        for compat, closes in ((None, 1), ("behavior3js", 2)):
+            b = sc(3, 1, id="b")
+            tree = b3py.BehaviorTree(b3py.Sequence([sc(1, id="a"), b], id="s"), compat=compat)
+            t = calls(trace_run(tree, 2))
+            assert t[1].count("close:b") == closes, compat
+            assert t[1].count("close:s") == closes, compat
+
+    def test_C_finishing_node_closes_open_descendants_first(self):
+        clock = FakeClock(0)
+        tree = b3py.BehaviorTree(b3py.MaxTime(b3py.Runner(id="r"), id="m", maxTime=10),
+                                 clock=clock)
+        trace = trace_run(tree, 3, clock, step=30)
+        t = calls(trace)
+        assert trace[1]["status"] == F
+        assert t[1] == ["close:r", "close:m"]
+        assert t[2] == ["open:m", "open:r"]
+
+    def test_C_compat_closes_the_child_in_cleanup_instead(self):
+        clock = FakeClock(0)
+        tree = b3py.BehaviorTree(b3py.MaxTime(b3py.Runner(id="r"), id="m", maxTime=10),
+                                 clock=clock, compat="behavior3js")
+        t = calls(trace_run(tree, 2, clock, step=30))
+        assert t[1] == ["close:m", "close:r"]
+
+    def test_C_parallel_closes_running_children_when_it_finishes(self):
+        tree = b3py.BehaviorTree(b3py.Parallel([b3py.Runner(id="r"), sc(3, 2, id="x")],
+                                               id="par", minFailure=1))
+        trace = trace_run(tree, 2)
+        assert trace[1]["status"] == F
+        assert calls(trace)[1] == ["close:x", "close:r", "close:par"]
+
+    def test_D_limiter_limits_across_activations(self):
+        for compat, want in ((None, [SUCCESS, SUCCESS, FAILURE, FAILURE]),
+                             ("behavior3js", [SUCCESS] * 4)):
+            child = sc(1)
+            assert run(b3py.Limiter(child, maxLoop=2), 4, compat) == want
+            assert child.k == (2 if compat is None else 4)
+
+    def test_E_bad_parameters_are_load_errors(self):
+        for compat in MODES:
+            with pytest.raises(b3py.TreeError, match="maxTime"):
+                b3py.BehaviorTree(b3py.MaxTime(b3py.Succeeder(), maxTime=0), compat=compat)
+            with pytest.raises(b3py.TreeError, match="maxLoop"):
+                b3py.BehaviorTree(b3py.Limiter(b3py.Succeeder(), maxLoop=0), compat=compat)
+
+    def test_repeater_maxloop_zero(self):
+        with pytest.raises(b3py.TreeError, match="maxLoop"):
+            b3py.BehaviorTree(b3py.Repeater(b3py.Succeeder(), maxLoop=0))
+        tree = b3py.BehaviorTree(b3py.Repeater(sc(1, 1, 3), maxLoop=0), compat="behavior3js")
+        assert tree.root.maxLoop == -1  # JS22: maxLoop || -1
+
+    def test_G_clock_is_injectable(self):
+        clock = FakeClock(0)
+        tree = b3py.BehaviorTree(b3py.Wait(milliseconds=1000), clock=clock)
+        bb = b3py.Blackboard()
+        assert tree.tick(None, bb) == RUNNING
+        clock.now = 1001
+        assert tree.tick(None, bb) == SUCCESS
+
+    def test_close_closes_every_open_node_deepest_first(self):
+        tree = b3py.BehaviorTree(b3py.Sequence([b3py.Runner(id="r")], id="s"))
+        tr = b3py.Tracer()
+        tree.trace(tr)
+        bb = b3py.Blackboard()
+        tree.tick(None, bb)
+        tr.take()
+        tree.close(None, bb)
+        assert tr.take()[0] == [["close", "r"], ["close", "s"]]
+        assert bb.get("openNodes", tree.id) == []
+
+    def test_status_returned_as_is_even_if_not_a_status(self):
+        class Weird(b3py.Action):
+            def tick(self, tick):
+                return None
+        assert run(b3py.Priority([Weird(), b3py.Succeeder()])) == [None]
+
+
+class TestCustomNodes:
+    def test_registry_name_defaults_to_class_name(self):
+        class MyThing(b3py.Action):
+            pass
+
+        class Named(b3py.Action):
+            name = "Other"
+        assert MyThing.name == "MyThing" and Named.name == "Other"
+
+    def test_properties_merge_over_declared_defaults(self):
+        class Shoot(b3py.Action):
+            props = (b3py.Prop("power", b3py.Number(), 2.5), b3py.Prop("tag", b3py.String(), "x"))
+
+            def tick(self, tick):
+                return SUCCESS if self.power > 3 else FAILURE
+        tree = b3py.load({"root": "a", "nodes": {"a": {"id": "a", "name": "Shoot",
+                                                        "properties": {"power": "4"}}}},
+                         {"Shoot": Shoot})
+        node = tree.root
+        assert node.properties == {"power": "4", "tag": "x"}
+        assert node.power == 4
+        assert tree.tick(None, b3py.Blackboard()) == SUCCESS
+
+    def test_reserved_property_names_are_refused(self):
+        with pytest.raises(b3py.RegistryError):
+            class Bad(b3py.Action):
+                props = (b3py.Prop("title"),)
+
+    def test_hooks_and_tick_api(self):
+        seen = []
+
+        class Probe(b3py.Action):
+            def open(self, tick):
+                seen.append(("open", tick.tree.id == tree.id, tick.target))
+
+            def tick(self, tick):
+                tick.blackboard.set("hits", (tick.blackboard.get("hits") or 0) + 1)
+                return SUCCESS
+        tree = b3py.BehaviorTree(Probe())
+        bb = b3py.Blackboard()
+        tree.tick("agent-7", bb)
+        assert seen == [("open", True, "agent-7")]
+        assert bb.get("hits") == 1
+
+    def test_title_templates(self):
+        node = b3py.Repeater(b3py.Succeeder(), maxLoop=3)
+        assert node.display_title() == "Repeat 3x"

@@ -1,0 +1,47 @@
+"""Differential tests against behavior3js 0.2.2 (npm) on random trees over all core nodes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from helpers import FakeClock, Script, draw, random_tree, run_oracle, trace_run
+
+import b3py
+
+N_TREES = 600
+TICKS = 8
+
+
+@pytest.fixture(scope="module")
+def cases():
+    rng = np.random.default_rng(20261213)
+    return [{"tree": random_tree(rng), "ticks": TICKS, "start": 1000, "step": 10}
+            for _ in range(N_TREES)]
+
+
+@pytest.mark.parametrize("compat,mode", [("behavior3js", "compat"), (None, "fixed")])
+def test_same_statuses_and_hook_calls_as_behavior3js(cases, compat, mode):
+    expected = run_oracle(cases, mode)
+    assert len(expected) == len(cases)
+    mismatches = []
+    for i, (case, want) in enumerate(zip(cases, expected)):
+        clock = FakeClock(case["start"])
+        tree = b3py.load(case["tree"], {"Script": Script}, compat=compat, clock=clock)
+        got = trace_run(tree, case["ticks"], clock, case["step"])
+        if got != want:
+            for k, (g, w) in enumerate(zip(got, want)):
+                if g != w:
+                    mismatches.append((i, k, g, w, draw(tree.root)))
+                    break
+    if mismatches:
+        i, k, g, w, text = mismatches[0]
+        pytest.fail(f"{len(mismatches)}/{len(cases)} trees differ; first: tree {i}, tick {k}\n"
+                    f"{text}\nb3py:       {g}\nbehavior3js: {w}")
+
+
+def test_the_two_modes_really_differ_on_some_trees(cases):
+    """Guards the oracle itself: quirks A-D must show on some random trees."""
+    compat = run_oracle(cases[:200], "compat")
+    fixed = run_oracle(cases[:200], "fixed")
+    differ = sum(a != b for a, b in zip(compat, fixed))
+    assert differ > 10
