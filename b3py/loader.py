@@ -364,13 +364,15 @@ def _registry(names: Any) -> Registry:
 
 def load(source: Any, names: Any = None, *, tree: str | None = None,
          compat: str | None = None, clock: Callable[[], float] | None = None,
-         declared: bool = False) -> BehaviorTree:
+         declared: bool = False, seed: Any = None, qtables: Any = None) -> BehaviorTree:
     """Load a Behavior3 file into a BehaviorTree.
 
     ``source``: a path, a JSON string or parsed data. ``names``: a dict name → class (as
     behavior3js's ``load(data, names)``) or a Registry. ``tree``: for a project, the tree's id
     or title (default: the project's selectedTree, else the first). ``declared``: accept the
-    file's own custom_nodes declarations as stand-ins for unregistered classes.
+    file's own custom_nodes declarations as stand-ins for unregistered classes. ``seed``: seeds
+    every learning node (numpy SeedSequence keyed by node id). ``qtables``: a Q-table file to load
+    into the learning nodes (a missing file is fine: learning starts from scratch).
     Raises LoadError with every problem found; warnings are in ``tree.warnings``.
     """
     if compat not in (None, "behavior3js"):
@@ -381,11 +383,17 @@ def load(source: Any, names: Any = None, *, tree: str | None = None,
         if doc.format == "node list":
             raise LoadError([Problem(doc.file, "", "this is a node list (custom node "
                                      "declarations), not a tree: use b3py.read_node_list()")])
-        return _load(doc, _registry(names), tree, compat, clock, declared)
+        bt = _load(doc, _registry(names), tree, compat, clock, declared)
     except B3Error:
         raise
     except RecursionError:
         raise LoadError([Problem(str(source)[:80], "", "the file nests too deeply to read")]) from None
+    from .learning import seed_tree
+    seed_tree(bt, seed)
+    if qtables is not None and Path(qtables).exists():
+        from . import qtable
+        qtable.load(bt, qtables)
+    return bt
 
 
 def _load(doc: Document, registry: Registry, tree: str | None, compat: str | None,

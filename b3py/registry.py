@@ -19,13 +19,14 @@ ENTRY_POINT_GROUP = "b3py.nodes"
 
 
 def builtin_classes() -> list[type[BaseNode]]:
-    from . import actions, composites, decorators
+    from . import actions, composites, decorators, learning
     return [
         composites.Sequence, composites.Priority, composites.MemSequence,
         composites.MemPriority, composites.Parallel,
         decorators.Inverter, decorators.Limiter, decorators.MaxTime, decorators.Repeater,
         decorators.RepeatUntilFailure, decorators.RepeatUntilSuccess,
         actions.Succeeder, actions.Failer, actions.Runner, actions.Error, actions.Wait,
+        learning.LearningAction, learning.LearningComposite,
     ]
 
 

@@ -1,0 +1,407 @@
+"""Learning nodes: Q-learning over primitive actions and over children (SMDP options).
+
+Implements ``learning-nodes.md``. Each node has its own state function, reward channel, Q-table
+and random generator. Everything is a node property, so trees made in the editor need no Python;
+subclasses can override ``observe``, ``reward``, ``perform`` and ``ready`` instead.
+
+Q-tables live on the node (shared by every agent that ticks the tree); the running choice, its
+start state, return and tick count live in the agent's node memory, so many agents can learn one
+policy together. Updates happen when the choice terminates (SMDP rule with ``γ^τ``) or when the
+node is closed while its choice still runs (interruption: partial return, never terminal).
+
+In ``compat="behavior3js"`` mode the reference's close defects (A, B) mean an abandoned node may
+never be closed: its interrupted choice is then neither updated nor forgotten, and it resumes on
+the next activation. Use the default mode for learning.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any, Callable
+
+import numpy as np
+
+from .errors import TreeError
+from .node import Action, BaseNode, Composite
+from .properties import Boolean, Choice, Names, Number, Prop, String
+from .status import ERROR, FAILURE, RUNNING, SUCCESS
+
+if TYPE_CHECKING:
+    from .tick import Tick
+
+SOURCE_KINDS = ("target", "blackboard", "tree")
+
+
+def parse_source(spec: str, allow_empty: bool = False) -> tuple[str, str] | None:
+    """``target.x`` / ``blackboard.x`` / ``tree.x`` → (kind, name); raises ValueError."""
+    if not spec:
+        if allow_empty:
+            return None
+        raise ValueError("expected target.<name>, blackboard.<name> or tree.<name>, got nothing")
+    kind, dot, name = spec.partition(".")
+    if not dot or kind not in SOURCE_KINDS or not name:
+        raise ValueError(f"expected target.<name>, blackboard.<name> or tree.<name>, got {spec!r}")
+    return kind, name
+
+
+def read_source(node: BaseNode, src: tuple[str, str], tick: Tick) -> Any:
+    kind, name = src
+    if kind == "target":
+        t = tick.target
+        try:
+            v = t[name] if isinstance(t, Mapping) else getattr(t, name)
+        except (KeyError, AttributeError):
+            raise TreeError(f"{node!r}: the target ({type(t).__name__}) has no {name!r} "
+                            f"(read as target.{name})") from None
+        return v() if callable(v) else v
+    if kind == "blackboard":
+        return tick.blackboard.get(name)
+    return tick.blackboard.get(name, tick.tree.id)
+
+
+def _scalar(v: Any) -> Any:
+    if isinstance(v, np.generic):
+        v = v.item()
+    if v is None or isinstance(v, (bool, int, str)):
+        return v
+    if isinstance(v, float):
+        return v if math.isfinite(v) else str(v)
+    if isinstance(v, (list, tuple)):
+        return tuple(_scalar(x) for x in v)
+    raise TreeError(f"state values must be JSON scalars (bool, number, string, null), got {v!r}")
+
+
+_COMMON_PROPS = (
+    Prop("state", Names(), "", "state sources, comma-separated: target.<name>, blackboard.<name> "
+         "or tree.<name>; empty = a single state"),
+    Prop("reward", String(), "blackboard.reward", "reward channel: target.<attribute or method>, "
+         "blackboard.<key> or tree.<key> (a blackboard key is reset to 0 once read)"),
+    Prop("alpha", Number(), 0.3, "learning rate (the first value of its schedule)", min=0, max=1),
+    Prop("alphaSchedule", Choice("constant", "visits"), "constant",
+         "constant, or visits: max(alphaMin, 1/n(s,o))"),
+    Prop("alphaMin", Number(), 0.01, "floor of the visits schedule", min=0, max=1),
+    Prop("gamma", Number(), 0.9, "discount per tick", min=0, max=1),
+    Prop("epsilon", Number(), 0.1, "exploration rate (first value of its schedule)", min=0, max=1),
+    Prop("epsilonSchedule", Choice("constant", "linear", "exponential"), "constant",
+         "linear: epsilon - epsilonDecay·n; exponential: epsilon·epsilonDecay^n (n decisions)"),
+    Prop("epsilonDecay", Number(), 0.0, "decay per decision", min=0),
+    Prop("epsilonMin", Number(), 0.0, "floor of the epsilon schedule", min=0, max=1),
+    Prop("intraOption", Boolean(), False, "intra-option updates after every tick (only valid "
+         "when the state captures the option's progress)"),
+    Prop("frozen", Boolean(), False, "evaluation mode: greedy choices, no updates"),
+    Prop("q0", Number(), 0.0, "initial Q-value"),
+)
+
+
+class _Learner:
+    """The Q-learning machinery shared by both learning nodes (a mixin over BaseNode)."""
+
+    id: str
+    title: str
+    state: tuple[str, ...]
+    reward: str  # type: ignore[assignment]
+    alpha: float
+    alphaSchedule: str
+    alphaMin: float
+    gamma: float
+    epsilon: float
+    epsilonSchedule: str
+    epsilonDecay: float
+    epsilonMin: float
+    episodic: bool
+    intraOption: bool
+    frozen: bool
+    q0: float
+
+    def _init_learning(self) -> None:
+        self.q: dict[tuple, list[float]] = {}
+        self.n: dict[tuple, list[int]] = {}
+        self.decisions = 0
+        self.rng = np.random.default_rng()
+        self.listeners: list[Callable[[BaseNode, dict], None]] = []
+
+    def _learning_check(self) -> list[tuple[str, str]]:
+        errs = []
+        try:
+            self._state_src = [parse_source(s) for s in self.state]
+        except ValueError as e:
+            errs.append(("state", str(e)))
+        try:
+            self._reward_src = parse_source(self.reward)
+        except ValueError as e:
+            errs.append(("reward", str(e)))
+        return errs
+
+    # ---- hooks a subclass may override ---------------------------------------------------
+    def observe(self, tick: Tick) -> tuple:
+        """The node's discrete state: a tuple of JSON scalars."""
+        return tuple(_scalar(read_source(self, s, tick)) for s in self._state_src)  # type: ignore[arg-type]
+
+    def reward_of(self, tick: Tick) -> float:
+        """The reward on the node's channel for this tick (read after the choice ran)."""
+        src = self._reward_src
+        v = read_source(self, src, tick)  # type: ignore[arg-type]
+        if src[0] != "target" and v:
+            if src[0] == "blackboard":
+                tick.blackboard.set(src[1], 0)
+            else:
+                tick.blackboard.set(src[1], 0, tick.tree.id)
+        return float(v or 0.0)
+
+    # ---- the learning rules ----------------------------------------------------------
+    @property
+    def choices(self) -> tuple[str, ...]:
+        raise NotImplementedError
+
+    def values(self, s: tuple) -> list[float]:
+        row = self.q.get(s)
+        if row is None:
+            row = self.q[s] = [float(self.q0)] * len(self.choices)
+            self.n[s] = [0] * len(self.choices)
+        return row
+
+    def current_epsilon(self) -> float:
+        if self.frozen:
+            return 0.0
+        e, n = self.epsilon, self.decisions
+        if self.epsilonSchedule == "linear":
+            e = e - self.epsilonDecay * n
+        elif self.epsilonSchedule == "exponential":
+            e = e * (self.epsilonDecay ** n)
+        return max(self.epsilonMin, e)
+
+    def decide(self, tick: Tick, s: tuple) -> int:
+        """ε-greedy with uniform random tie-breaking among the maximal Q-values."""
+        q = self.values(s)
+        rng = self.rng
+        eps = self.current_epsilon()
+        explored = eps > 0 and rng.random() < eps
+        if explored:
+            a = int(rng.integers(len(q)))
+        else:
+            best = max(q)
+            ties = [i for i, v in enumerate(q) if v == best]
+            a = ties[0] if len(ties) == 1 else ties[int(rng.integers(len(ties)))]
+        self.decisions += 1
+        if self.listeners or tick.tracer is not None:
+            info = {"state": list(s), "choice": self.choices[a], "q": list(q),
+                    "explored": explored}
+            if tick.tracer is not None:
+                tick.tracer.decision(self.id, info)
+            for f in self.listeners:
+                f(self, info)  # type: ignore[arg-type]
+        return a
+
+    def _alpha(self, s: tuple, a: int) -> float:
+        cnt = self.n.get(s)
+        if cnt is None:
+            cnt = self.n[s] = [0] * len(self.choices)
+        cnt[a] += 1
+        if self.alphaSchedule == "visits":
+            return max(self.alphaMin, 1.0 / cnt[a])
+        return self.alpha
+
+    def update(self, s: tuple, a: int, ret: float, k: int, s_next: tuple | None) -> None:
+        """Q(s,a) ← Q(s,a) + α[R + γ^k max Q(s',·) − Q(s,a)]; no bootstrap when s' is None."""
+        if self.frozen:
+            return
+        q = self.values(s)
+        target = ret if s_next is None else ret + (self.gamma ** k) * max(self.values(s_next))
+        q[a] += self._alpha(s, a) * (target - q[a])
+
+    def _begin(self, tick: Tick, mem: dict) -> int:
+        s = self.observe(tick)
+        a = self.decide(tick, s)
+        mem["choice"] = a
+        mem["s"] = s
+        mem["sk"] = s
+        mem["R"] = 0.0
+        mem["k"] = 0
+        return a
+
+    def _after_tick(self, tick: Tick, mem: dict, status: Any) -> None:
+        r = self.reward_of(tick)
+        k = mem["k"]
+        mem["R"] += (self.gamma ** k) * r
+        mem["k"] = k + 1
+        done = status != RUNNING
+        if self.intraOption:
+            s_next = self.observe(tick)
+            a = mem["choice"]
+            if not self.frozen:
+                q = self.values(mem["sk"])
+                if done and self.episodic:
+                    u = 0.0
+                else:
+                    u = max(self.values(s_next)) if done else self.values(s_next)[a]
+                q[a] += self._alpha(mem["sk"], a) * (r + self.gamma * u - q[a])
+            mem["sk"] = s_next
+            if done:
+                mem["choice"] = None
+            return
+        if done:
+            s_next = None if self.episodic else self.observe(tick)
+            self.update(mem["s"], mem["choice"], mem["R"], mem["k"], s_next)
+            mem["choice"] = None
+
+    def close(self, tick: Tick) -> None:
+        """Interrupted while its choice runs: update with the partial return, then forget it."""
+        mem = tick.memory(self)
+        if mem.get("choice") is None:
+            return
+        if mem["k"] > 0 and not self.intraOption:
+            self.update(mem["s"], mem["choice"], mem["R"], mem["k"], self.observe(tick))
+        mem["choice"] = None
+
+    # ---- persistence support ---------------------------------------------------------
+    def hyperparameters(self) -> dict:
+        return {p.key: getattr(self, p.key) for p in type(self).props  # type: ignore[attr-defined]
+                if p.key in ("alpha", "alphaSchedule", "alphaMin", "gamma", "epsilon",
+                             "epsilonSchedule", "epsilonDecay", "epsilonMin", "episodic",
+                             "intraOption", "q0")}
+
+    def reset(self) -> None:
+        """Forget everything learned (Q-values, visit counts, decision count)."""
+        self.q.clear()
+        self.n.clear()
+        self.decisions = 0
+
+    def seed(self, seed: int | np.random.SeedSequence | None) -> None:
+        """Derive this node's generator from a tree/run seed and the node's id."""
+        if isinstance(seed, np.random.SeedSequence):
+            ss = seed
+        else:
+            ss = np.random.SeedSequence(seed)
+        child = np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key,
+                                                               zlib.crc32(self.id.encode())))
+        self.rng = np.random.default_rng(child)
+
+
+class LearningAction(_Learner, Action):
+    """Learns which primitive action to perform in each state (an option over actions).
+
+    ``perform`` carries the chosen action out: ``target.<method>`` is called with the action's
+    name and returns a status (or a bool); ``blackboard.<key>`` / ``tree.<key>`` is set to the
+    action's name and the node succeeds. With ``ready`` set, the node returns FAILURE without
+    deciding (and learns nothing) whenever that source reads false.
+    """
+
+    builtin = True
+    title = "Learn <actions>"
+    props = (
+        Prop("actions", Names(min_items=1), "A,B", "the primitive actions (comma-separated)"),
+        Prop("perform", String(), "blackboard.action", "how a chosen action is carried out: "
+             "target.<method>(action) returns a status; blackboard.<key> is set to it"),
+        Prop("ready", String(), "", "optional precondition: target.<name>, blackboard.<name> or "
+             "tree.<name>; when false, FAILURE without a decision"),
+        *_COMMON_PROPS,
+        Prop("episodic", Boolean(), True, "one activation is one episode: no bootstrap on "
+             "termination"),
+    )
+    actions: tuple[str, ...]
+    perform: str  # type: ignore[assignment]
+    ready: str  # type: ignore[assignment]
+
+    def __init__(self, **kw: Any) -> None:
+        super().__init__(**kw)
+        self._init_learning()
+
+    @property
+    def choices(self) -> tuple[str, ...]:
+        return self.actions
+
+    def check(self, compat: bool) -> list[tuple[str, str]]:
+        errs = self._learning_check()
+        try:
+            self._perform_src = parse_source(self.perform)
+        except ValueError as e:
+            errs.append(("perform", str(e)))
+        try:
+            self._ready_src = parse_source(self.ready, allow_empty=True)
+        except ValueError as e:
+            errs.append(("ready", str(e)))
+        return errs
+
+    def is_ready(self, tick: Tick) -> bool:
+        src = self._ready_src
+        return True if src is None else bool(read_source(self, src, tick))
+
+    def do(self, tick: Tick, action: str) -> Any:
+        """Carry out ``action``; return its status."""
+        kind, name = self._perform_src
+        if kind == "target":
+            t = tick.target
+            f = t.get(name) if isinstance(t, Mapping) else getattr(t, name, None)
+            if not callable(f):
+                raise TreeError(f"{self!r}: target.{name} is not a method of the target")
+            s = f(action)
+            if s is True or s is None:
+                return SUCCESS
+            if s is False:
+                return FAILURE
+            return s
+        if kind == "blackboard":
+            tick.blackboard.set(name, action)
+        else:
+            tick.blackboard.set(name, action, tick.tree.id)
+        return SUCCESS
+
+    def tick(self, tick: Tick) -> Any:
+        mem = tick.memory(self)
+        a = mem.get("choice")
+        if a is None:
+            if not self.is_ready(tick):
+                return FAILURE
+            a = self._begin(tick, mem)
+        status = self.do(tick, self.actions[a])
+        self._after_tick(tick, mem, status)
+        return status
+
+
+class LearningComposite(_Learner, Composite):
+    """Learns which child to tick in each state; the chosen child runs until it finishes."""
+
+    builtin = True
+    title = "Learn a child"
+    props = (*_COMMON_PROPS,
+             Prop("episodic", Boolean(), False, "no bootstrap when a choice terminates"))
+
+    def __init__(self, children: Any = (), **kw: Any) -> None:
+        super().__init__(children, **kw)
+        self._init_learning()
+
+    @property
+    def choices(self) -> tuple[str, ...]:
+        return tuple(c.id for c in self.children)
+
+    def check(self, compat: bool) -> list[tuple[str, str]]:
+        return self._learning_check()
+
+    def tick(self, tick: Tick) -> Any:
+        execs = self._execs
+        if not execs:
+            return ERROR
+        mem = tick.memory(self)
+        a = mem.get("choice")
+        if a is None:
+            a = self._begin(tick, mem)
+        status = execs[a](tick)
+        self._after_tick(tick, mem, status)
+        return status
+
+
+def learning_nodes(tree: Any) -> list[_Learner]:
+    """The learning nodes of a tree, in tree order."""
+    return [n for n in tree.nodes() if isinstance(n, _Learner)]
+
+
+def seed_tree(tree: Any, seed: int | np.random.SeedSequence | None) -> None:
+    """Seed every learning node of ``tree`` from one seed (SeedSequence, keyed by node id)."""
+    ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+    for n in learning_nodes(tree):
+        n.seed(ss)
+
+
+__all__ = ["LearningAction", "LearningComposite", "learning_nodes", "seed_tree", "SUCCESS"]

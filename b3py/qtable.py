@@ -1,0 +1,160 @@
+"""Q-table files: JSON, validated against ``schemas/qtable.schema.json`` and the live tree.
+
+One document per tree, keyed by each learning node's id. States are canonical JSON values (lists
+of scalars), actions are action names or child ids. Writes are atomic; NaN and infinity are
+refused; a file that does not fit the tree is an error naming the node, never a silent reset.
+Never pickled.
+"""
+
+from __future__ import annotations
+
+import atexit
+import hashlib
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from . import schemas
+from .atomic import write_json
+from .errors import Problem, QTableError, pointer
+from .learning import LearningAction, _Learner, learning_nodes
+from .node import SubTree
+
+FORMAT = "b3py-qtable"
+VERSION = 1
+
+
+def fingerprint(tree: Any) -> str:
+    """A hash of the tree's structure: node ids, names and child order, and learning choices."""
+    parts = []
+    for n in tree.nodes():
+        name = n.tree_id if isinstance(n, SubTree) else type(n).name
+        kids = [c.id for c in n.children] or ([n.child.id] if n.child is not None else [])
+        entry: list = [n.id, name, kids]
+        if isinstance(n, _Learner):
+            entry.append(list(n.choices))
+        parts.append(entry)
+    blob = json.dumps(parts, separators=(",", ":"), ensure_ascii=False)
+    return "sha256:" + hashlib.sha256(blob.encode()).hexdigest()
+
+
+def to_document(tree: Any) -> dict:
+    nodes = {}
+    for n in learning_nodes(tree):
+        for s, row in n.q.items():
+            for v in row:
+                if not math.isfinite(v):
+                    raise QTableError(f"{n!r}: Q-value {v} in state {list(s)} is not finite; "
+                                      "refusing to save it (the file on disk is unchanged)")
+        nodes[n.id] = {
+            "name": type(n).name,  # type: ignore[attr-defined]
+            "title": n.title,
+            "kind": "actions" if isinstance(n, LearningAction) else "children",
+            "actions": list(n.choices),
+            "hyperparameters": n.hyperparameters(),
+            "decisions": n.decisions,
+            "states": [{"state": list(s), "q": list(row), "n": list(n.n.get(s, [0] * len(row)))}
+                       for s, row in n.q.items()],
+        }
+    return {"format": FORMAT, "version": VERSION,
+            "tree": {"title": tree.title, "id": tree.file_id, "fingerprint": fingerprint(tree)},
+            "nodes": nodes}
+
+
+def save(tree: Any, path: str | os.PathLike) -> None:
+    """Write every learning node's table atomically."""
+    write_json(path, to_document(tree))
+
+
+def _tuple(v: Any) -> Any:
+    return tuple(_tuple(x) for x in v) if isinstance(v, list) else v
+
+
+def read(path: str | os.PathLike) -> dict:
+    """Read and schema-check a Q-table file (no tree needed)."""
+    from .errors import LoadError
+    from .loader import read_source
+    name = str(path)
+    try:
+        data, _ = read_source(Path(path))
+    except LoadError as e:
+        raise QTableError("; ".join(str(p) for p in e.problems)) from None
+    probs = list(schemas.check(data, "qtable.schema.json", name))
+    for nid, node in (data.get("nodes") or {}).items() if isinstance(data, dict) else []:
+        if not isinstance(node, dict):
+            continue
+        width = len(node.get("actions") or [])
+        for i, st in enumerate(node.get("states") or []):
+            for key in ("q", "n"):
+                if isinstance(st, dict) and isinstance(st.get(key), list) and len(st[key]) != width:
+                    probs.append(Problem(name, pointer("nodes", nid, "states", i, key),
+                                         f"has {len(st[key])} values for {width} actions"))
+    if probs:
+        raise QTableError("\n".join(str(p) for p in probs))
+    return data
+
+
+def load(tree: Any, path: str | os.PathLike, *, check_fingerprint: bool = True) -> None:
+    """Load a file into the tree's learning nodes. All-or-nothing: on any mismatch nothing
+    changes and a QTableError names each node and problem."""
+    data = read(path)
+    name = str(path)
+    probs: list[str] = []
+    fp = fingerprint(tree)
+    if check_fingerprint and data["tree"]["fingerprint"] != fp:
+        probs.append(f"{name}:/tree/fingerprint: the table belongs to another tree structure "
+                     f"(file {data['tree']['fingerprint'][:19]}…, tree {fp[:19]}…); reset it with "
+                     "`b3py qtable reset` or load with check_fingerprint=False")
+    live = {n.id: n for n in learning_nodes(tree)}
+    staged = []
+    for nid, entry in data["nodes"].items():
+        where = f"{name}:{pointer('nodes', nid)}"
+        node = live.get(nid)
+        if node is None:
+            probs.append(f"{where}: no learning node with this id in tree {tree.title!r}")
+            continue
+        if list(node.choices) != entry["actions"]:
+            probs.append(f"{where}/actions: node {node.title!r} has actions {list(node.choices)}, "
+                         f"the file has {entry['actions']}")
+            continue
+        staged.append((node, entry))
+    if probs:
+        raise QTableError("\n".join(probs))
+    for node, entry in staged:
+        node.q = {_tuple(st["state"]): [float(v) for v in st["q"]] for st in entry["states"]}
+        node.n = {_tuple(st["state"]): [int(v) for v in st["n"]] for st in entry["states"]}
+        node.decisions = int(entry.get("decisions", 0))
+
+
+def reset(path: str | os.PathLike, node: str | None = None) -> list[str]:
+    """Empty the tables in a file (all nodes, or one by id); atomic. Returns the ids reset."""
+    data = read(path)
+    ids = list(data["nodes"]) if node is None else [node]
+    if node is not None and node not in data["nodes"]:
+        raise QTableError(f"{path}: no node {node!r}; the file has {', '.join(data['nodes'])}")
+    for nid in ids:
+        data["nodes"][nid]["states"] = []
+        data["nodes"][nid]["decisions"] = 0
+    write_json(path, data)
+    return ids
+
+
+def attach(tree: Any, path: str | os.PathLike, *, save_at_exit: bool = True) -> None:
+    """Load ``path`` if it exists, and save the tables back when the process exits."""
+    p = Path(path)
+    if p.exists():
+        load(tree, p)
+    if save_at_exit:
+        atexit.register(save, tree, p)
+
+
+def greedy(entry: dict) -> list[tuple[list, str, list[float]]]:
+    """(state, greedy action, Q-values) for each state of a node entry."""
+    out = []
+    for st in entry["states"]:
+        q = st["q"]
+        best = max(q) if q else 0
+        out.append((st["state"], entry["actions"][q.index(best)] if q else "", q))
+    return out

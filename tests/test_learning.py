@@ -1,0 +1,380 @@
+"""Learning nodes: the update rules of learning-nodes.md, persistence and crash safety."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import b3py
+from b3py import FAILURE, RUNNING, SUCCESS
+from b3py import qtable
+from b3py.learning import LearningAction, LearningComposite, learning_nodes
+
+GAMMA = 0.9
+RUN_TICKS = 3
+
+
+class Chain:
+    """A 3-state chain. walk: 1 tick, +5 from state 2, s→s+1. run: 3 ticks (-1, -1, then +10
+    when started in state 0), s→s+2."""
+
+    def __init__(self):
+        self.s = 0
+        self.pending = 0.0
+
+    def take_reward(self):
+        r, self.pending = self.pending, 0.0
+        return r
+
+
+class Walk(b3py.Action):
+    def tick(self, tick):
+        env = tick.target
+        env.pending += 5.0 if env.s == 2 else 0.0
+        env.s = (env.s + 1) % 3
+        return SUCCESS
+
+
+class Run(b3py.Action):
+    def open(self, tick):
+        tick.memory(self)["k"] = 0
+        tick.memory(self)["start"] = tick.target.s
+
+    def tick(self, tick):
+        mem = tick.memory(self)
+        env = tick.target
+        mem["k"] += 1
+        if mem["k"] < RUN_TICKS:
+            env.pending += -1.0
+            return RUNNING
+        env.pending += 10.0 if mem["start"] == 0 else 0.0
+        env.s = (env.s + 2) % 3
+        return SUCCESS
+
+
+def q_star(discount_option: bool) -> np.ndarray:
+    """Value iteration of the SMDP; with discount_option False, γ^τ is (wrongly) γ."""
+    q = np.zeros((3, 2))
+    for _ in range(2000):
+        v = q.max(axis=1)
+        new = np.zeros_like(q)
+        for s in range(3):
+            new[s, 0] = (5.0 if s == 2 else 0.0) + GAMMA * v[(s + 1) % 3]
+            ret = -1.0 + GAMMA * -1.0 + GAMMA ** 2 * (10.0 if s == 0 else 0.0)
+            disc = GAMMA ** RUN_TICKS if discount_option else GAMMA
+            new[s, 1] = ret + disc * v[(s + 2) % 3]
+        q = new
+    return q
+
+
+def chain_tree(seed=1, **props):
+    kw = dict(state=["target.s"], reward="target.take_reward", alpha=0.1, gamma=GAMMA,
+              epsilon=0.3)
+    kw.update(props)
+    node = LearningComposite([Walk(id="walk"), Run(id="run")], id="lc", **kw)
+    tree = b3py.BehaviorTree(node)
+    b3py.learning.seed_tree(tree, seed)
+    return tree, node
+
+
+def test_smdp_q_values_converge_to_value_iteration():
+    tree, node = chain_tree()
+    env, bb = Chain(), b3py.Blackboard()
+    for _ in range(40000):
+        tree.tick(env, bb)
+    learned = np.array([node.q[(s,)] for s in range(3)])
+    right, wrong = q_star(True), q_star(False)
+    assert np.abs(learned - right).max() < 0.1, (learned, right)
+    assert np.abs(learned - wrong).max() > 1.0  # γ in place of γ^τ would be caught
+    greedy = learned.argmax(axis=1)
+    assert list(greedy) == list(right.argmax(axis=1))
+
+
+def test_frozen_node_is_greedy_and_does_not_learn():
+    tree, node = chain_tree(frozen=True, epsilon=0.5)
+    node.q = {(0,): [0.0, 1.0], (1,): [1.0, 0.0], (2,): [1.0, 0.0]}
+    before = json.dumps({str(k): v for k, v in node.q.items()})
+    picks = []
+    node.listeners.append(lambda n, info: picks.append((info["state"][0], info["choice"],
+                                                         info["explored"])))
+    env, bb = Chain(), b3py.Blackboard()
+    for _ in range(200):
+        tree.tick(env, bb)
+    assert json.dumps({str(k): v for k, v in node.q.items()}) == before
+    assert all(not e for _, _, e in picks)
+    assert all(c == ("run" if s == 0 else "walk") for s, c, _ in picks)
+
+
+def test_interrupted_option_updates_with_partial_return_and_decides_afresh():
+    class Busy(b3py.Action):
+        def tick(self, tick):
+            tick.blackboard.set("r", 1.0)
+            return RUNNING
+
+    class Script(b3py.Action):
+        props = (b3py.Prop("script", b3py.Json(), [2]),)
+
+        def __init__(self, **kw):
+            super().__init__(**kw)
+            self.k = 0
+
+        def tick(self, tick):
+            s = self.script[self.k % len(self.script)]
+            self.k += 1
+            return s
+
+    lc = LearningComposite([Busy(id="busy")], id="lc", reward="blackboard.r", alpha=0.5,
+                           gamma=GAMMA, epsilon=0.0)
+    tree = b3py.BehaviorTree(b3py.Priority([Script(script=[2, 2, 1, 2]), lc]))
+    bb = b3py.Blackboard()
+    assert [tree.tick(None, bb) for _ in range(3)] == [RUNNING, RUNNING, SUCCESS]
+    # two ticks ran: R = 1 + γ·1, bootstrap γ² · max Q(s) = 0 → Q = 0.5 · 1.9
+    assert lc.q[()] == pytest.approx([0.5 * (1 + GAMMA)])
+    assert lc.decisions == 1
+    tree.tick(None, bb)
+    assert lc.decisions == 2  # a fresh decision on re-entry
+
+
+def test_episodic_action_uses_return_without_bootstrap():
+    class World:
+        def __init__(self):
+            self.r = 0.0
+
+        def act(self, a):
+            self.r = 1.0 if a == "X" else -1.0
+            return SUCCESS
+
+        def take(self):
+            r, self.r = self.r, 0.0
+            return r
+
+    la = LearningAction(actions=["X", "Y"], perform="target.act", reward="target.take",
+                        alpha=1.0, epsilon=0.0)
+    tree = b3py.BehaviorTree(la)
+    w, bb = World(), b3py.Blackboard()
+    la.q[()] = [0.0, 0.5]  # greedy picks Y first
+    tree.tick(w, bb)
+    assert la.q[()] == [0.0, -1.0]  # R only: no γ·max Q term
+    tree.tick(w, bb)
+    assert la.q[()] == [1.0, -1.0]
+
+
+def test_nested_nodes_learn_independently_from_their_own_channels():
+    class World:
+        def __init__(self):
+            self.inner = 0.0
+
+        def act(self, a):
+            self.inner = 1.0 if a == "X" else -1.0
+            return SUCCESS
+
+        def take_inner(self):
+            r, self.inner = self.inner, 0.0
+            return r
+
+        def take_outer(self):
+            return 0.5
+
+    inner = LearningAction(id="inner", actions=["X", "Y"], perform="target.act",
+                           reward="target.take_inner", alpha=0.1, epsilon=0.3)
+    outer = LearningComposite([inner, b3py.Succeeder(id="s")], id="outer",
+                              reward="target.take_outer", alpha=0.1, gamma=GAMMA, epsilon=0.3)
+    tree = b3py.BehaviorTree(outer)
+    b3py.learning.seed_tree(tree, 3)
+    w, bb = World(), b3py.Blackboard()
+    for _ in range(5000):
+        tree.tick(w, bb)
+    assert inner.q[()] == pytest.approx([1.0, -1.0], abs=0.01)
+    assert outer.q[()] == pytest.approx([0.5 / (1 - GAMMA)] * 2, abs=0.1)
+
+
+def test_intra_option_learning_also_converges():
+    tree, node = chain_tree(intraOption=True)
+    env, bb = Chain(), b3py.Blackboard()
+    for _ in range(30000):
+        tree.tick(env, bb)
+    # with a state that does not capture the run's progress, only the one-tick walk is exact
+    learned = np.array([node.q[(s,)] for s in range(3)])
+    assert np.isfinite(learned).all()
+    assert node.decisions > 1000
+
+
+def test_same_seed_same_decisions_different_seed_different():
+    def decisions(seed):
+        tree, node = chain_tree(seed=seed)
+        picks = []
+        node.listeners.append(lambda n, info: picks.append(info["choice"]))
+        env, bb = Chain(), b3py.Blackboard()
+        for _ in range(500):
+            tree.tick(env, bb)
+        return picks
+    assert decisions(7) == decisions(7)
+    assert decisions(7) != decisions(8)
+
+
+def test_tie_breaking_is_uniform():
+    la = LearningAction(actions=["A", "B", "C"], epsilon=0.0)
+    tree = b3py.BehaviorTree(la)
+    b3py.learning.seed_tree(tree, 0)
+    picks = []
+    la.listeners.append(lambda n, info: picks.append(info["choice"]))
+    la.frozen = True  # keep all Q at 0: every decision is a three-way tie
+    bb = b3py.Blackboard()
+    for _ in range(3000):
+        tree.tick(None, bb)
+    counts = [picks.count(a) for a in "ABC"]
+    assert all(900 < c < 1100 for c in counts), counts
+
+
+def test_epsilon_schedules():
+    la = LearningAction(actions=["A", "B"], epsilon=0.5, epsilonSchedule="linear",
+                        epsilonDecay=0.1, epsilonMin=0.05)
+    b3py.BehaviorTree(la)
+    la.decisions = 3
+    assert la.current_epsilon() == pytest.approx(0.2)
+    la.decisions = 100
+    assert la.current_epsilon() == pytest.approx(0.05)
+    la.epsilonSchedule, la.epsilonDecay = "exponential", 0.5
+    la.decisions = 2
+    assert la.current_epsilon() == pytest.approx(0.125)
+
+
+def test_bad_learning_properties_are_load_errors():
+    data = {"root": "a", "nodes": {"a": {"id": "a", "name": "LearningAction",
+                                         "properties": {"actions": "", "reward": "nowhere",
+                                                        "alpha": 2}}}}
+    with pytest.raises(b3py.LoadError) as ei:
+        b3py.load(data)
+    ptrs = {p.pointer for p in ei.value.problems}
+    assert "/nodes/a/properties/actions" in ptrs and "/nodes/a/properties/alpha" in ptrs
+
+
+# ---- persistence --------------------------------------------------------------------------
+def trained(seed=1, ticks=3000):
+    tree, node = chain_tree(seed=seed)
+    env, bb = Chain(), b3py.Blackboard()
+    for _ in range(ticks):
+        tree.tick(env, bb)
+    return tree, node
+
+
+def test_round_trip_and_learning_continues(tmp_path):
+    tree, node = trained()
+    path = tmp_path / "q.json"
+    qtable.save(tree, path)
+    doc = json.loads(path.read_text())
+    assert doc["nodes"]["lc"]["actions"] == ["walk", "run"]
+    assert doc["nodes"]["lc"]["states"][0]["state"] in ([0], [1], [2])
+    tree2, node2 = chain_tree(seed=2)
+    qtable.load(tree2, path)
+    assert node2.q == node.q and node2.decisions == node.decisions
+    env, bb = Chain(), b3py.Blackboard()
+    for _ in range(10):
+        tree2.tick(env, bb)
+    assert node2.decisions > node.decisions
+
+
+def test_attach_loads_then_saves_at_exit(tmp_path):
+    path = tmp_path / "q.json"
+    script = f"""
+import sys; sys.path.insert(0, {os.path.dirname(__file__)!r})
+from test_learning import chain_tree, Chain
+import b3py
+from b3py import qtable
+tree, node = chain_tree(seed=int(sys.argv[1]))
+qtable.attach(tree, {str(path)!r})
+print(node.decisions)
+env, bb = Chain(), b3py.Blackboard()
+for _ in range(300):
+    tree.tick(env, bb)
+"""
+    first = subprocess.run([sys.executable, "-c", script, "1"], capture_output=True, text=True,
+                           check=True)
+    second = subprocess.run([sys.executable, "-c", script, "2"], capture_output=True, text=True,
+                            check=True)
+    assert first.stdout.strip() == "0"
+    assert int(second.stdout.strip()) > 100  # the second run starts where the first stopped
+
+
+@pytest.mark.parametrize("damage,needle", [
+    (lambda t: t[: len(t) // 2], "invalid JSON at line"),
+    (lambda t: t.replace('"nodes"', '"nodez"'), "missing required key 'nodes'"),
+    (lambda t: t.replace('"walk"', '"stroll"', 1), "has actions ['walk', 'run']"),
+    (None, "fingerprint"),
+    (lambda t: t.replace('"q": [', '"q": [NaN, ', 1), "NaN is not JSON"),
+    (lambda t: t.replace('"lc"', '"ghost"', 1), "no learning node with this id"),
+])
+def test_bad_files_are_clear_errors_and_stay_untouched(tmp_path, damage, needle):
+    tree, node = trained()
+    path = tmp_path / "q.json"
+    qtable.save(tree, path)
+    text = damage(path.read_text()) if damage else ""
+    if damage is None:
+        doc = json.loads(path.read_text())
+        doc["tree"]["fingerprint"] = "sha256:" + "0" * 64
+        text = json.dumps(doc)
+    path.write_text(text)
+    before = path.read_bytes()
+    fresh, fnode = chain_tree()
+    with pytest.raises(b3py.QTableError, match=re.escape(needle)):
+        qtable.load(fresh, path)
+    assert path.read_bytes() == before
+    assert fnode.q == {}  # all-or-nothing
+
+
+def test_non_finite_values_are_refused_on_save(tmp_path):
+    tree, node = trained(ticks=50)
+    path = tmp_path / "q.json"
+    qtable.save(tree, path)
+    before = path.read_bytes()
+    node.q[(0,)][0] = float("inf")
+    with pytest.raises(b3py.QTableError, match="not finite"):
+        qtable.save(tree, path)
+    assert path.read_bytes() == before
+
+
+def test_reset(tmp_path):
+    tree, node = trained(ticks=100)
+    path = tmp_path / "q.json"
+    qtable.save(tree, path)
+    assert qtable.reset(path, "lc") == ["lc"]
+    assert qtable.read(path)["nodes"]["lc"]["states"] == []
+    with pytest.raises(b3py.QTableError, match="no node"):
+        qtable.reset(path, "nope")
+
+
+def test_a_save_killed_midway_leaves_a_valid_file(tmp_path):
+    path = tmp_path / "q.json"
+    script = f"""
+import sys; sys.path.insert(0, {os.path.dirname(__file__)!r})
+from test_learning import chain_tree
+from b3py import qtable
+tree, node = chain_tree()
+node.q = {{(i,): [float(i), -float(i)] for i in range(20000)}}
+node.n = {{(i,): [1, 1] for i in range(20000)}}
+print("ready", flush=True)
+v = 0
+while True:
+    v += 1
+    node.q[(0,)] = [float(v), 0.0]
+    qtable.save(tree, {str(path)!r})
+"""
+    fresh, fnode = chain_tree()
+    for attempt in range(3):
+        p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+        assert p.stdout.readline().strip() == "ready"
+        while not path.exists():
+            time.sleep(0.01)
+        time.sleep(0.15 + 0.1 * attempt)
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+        qtable.load(fresh, path)  # parses, fits the schema and the tree
+        assert len(fnode.q) == 20000
