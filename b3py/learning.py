@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import math
 import zlib
-from collections.abc import Mapping
-from typing import TYPE_CHECKING, Any, Callable
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -121,6 +121,7 @@ class _Learner:
         self.decisions = 0
         self.rng = np.random.default_rng()
         self.listeners: list[Callable[[BaseNode, dict], None]] = []
+        self.random_policy = False  # the random baseline: uniform choices, no learning
 
     def _learning_check(self) -> list[tuple[str, str]]:
         errs = []
@@ -176,7 +177,7 @@ class _Learner:
         """ε-greedy with uniform random tie-breaking among the maximal Q-values."""
         q = self.values(s)
         rng = self.rng
-        eps = self.current_epsilon()
+        eps = 1.0 if self.random_policy else self.current_epsilon()
         explored = eps > 0 and rng.random() < eps
         if explored:
             a = int(rng.integers(len(q)))
@@ -205,7 +206,7 @@ class _Learner:
 
     def update(self, s: tuple, a: int, ret: float, k: int, s_next: tuple | None) -> None:
         """Q(s,a) ← Q(s,a) + α[R + γ^k max Q(s',·) − Q(s,a)]; no bootstrap when s' is None."""
-        if self.frozen:
+        if self.frozen or self.random_policy:
             return
         q = self.values(s)
         target = ret if s_next is None else ret + (self.gamma ** k) * max(self.values(s_next))
@@ -230,7 +231,7 @@ class _Learner:
         if self.intraOption:
             s_next = self.observe(tick)
             a = mem["choice"]
-            if not self.frozen:
+            if not (self.frozen or self.random_policy):
                 q = self.values(mem["sk"])
                 if done and self.episodic:
                     u = 0.0

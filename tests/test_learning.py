@@ -14,9 +14,8 @@ import numpy as np
 import pytest
 
 import b3py
-from b3py import FAILURE, RUNNING, SUCCESS
-from b3py import qtable
-from b3py.learning import LearningAction, LearningComposite, learning_nodes
+from b3py import RUNNING, SUCCESS, qtable
+from b3py.learning import LearningAction, LearningComposite
 
 GAMMA = 0.9
 RUN_TICKS = 3
