@@ -118,6 +118,10 @@ def read_document(source: Any) -> Document:
     return doc
 
 
+def _a(word: str) -> str:
+    return ("an " if word[:1] in "aeiou" else "a ") + word
+
+
 # ---- checking one tree ------------------------------------------------------------------
 @dataclass
 class TreeInfo:
@@ -174,7 +178,7 @@ class _Checker:
                 msg = f"unknown node name {name!r}"
                 if name in self.declared:
                     d = self.declared[name]
-                    msg += (f": it is declared in custom_nodes as a {d.get('category', 'composite')}"
+                    msg += (f": it is declared in custom_nodes as {_a(d.get('category') or 'composite')}"
                             " but no class is registered for it; pass names={" + repr(name) +
                             ": YourClass} (or --nodes module:attr), or use --declared stand-ins")
                 elif hint:
@@ -182,26 +186,26 @@ class _Checker:
                 else:
                     msg += "; register a class for it (names=... or --nodes module:attr)"
                 err(f"{np}/name", msg)
-                continue
-            info.classes[key] = cls
-            category = "tree" if isinstance(cls, tuple) else cls.category
+            if cls is not None:
+                info.classes[key] = cls
+            category = None if cls is None else ("tree" if isinstance(cls, tuple) else cls.category)
             d = self.declared.get(name)
-            if d is not None and not isinstance(cls, tuple) and not cls.builtin:
+            if d is not None and cls is not None and not isinstance(cls, tuple) and not cls.builtin:
                 dc = d.get("category") or COMPOSITE
                 if dc in CATEGORIES and dc != category:
-                    err(f"{np}/name", f"{name!r} is declared in custom_nodes as a {dc}, but the "
-                        f"registered class {cls.__name__} is a {category}")
+                    err(f"{np}/name", f"{name!r} is declared in custom_nodes as {_a(dc)}, but the "
+                        f"registered class {cls.__name__} is {_a(category)}")
             if "id" in ns and ns["id"] != key:
                 err(f"{np}/id", f"id {ns['id']!r} differs from its key {key!r} in /nodes; "
                     "children and root refer to nodes by key")
             children = ns.get("children") or []
             child = ns.get("child")
-            if children and category != COMPOSITE:
-                err(f"{np}/children", f"{name!r} is a {category}: only composites have children"
+            if children and category not in (COMPOSITE, None):
+                err(f"{np}/children", f"{name!r} is {_a(category)}: only composites have children"
                     + ("; use child" if category == DECORATOR else ""))
                 children = []
-            if child is not None and category != DECORATOR:
-                err(f"{np}/child", f"{name!r} is a {category}: only decorators have a child"
+            if child is not None and category not in (DECORATOR, None):
+                err(f"{np}/child", f"{name!r} is {_a(category)}: only decorators have a child"
                     + ("; use children" if category == COMPOSITE else ""))
                 child = None
             refs = [(f"{np}/children/{j}", c) for j, c in enumerate(children)]
@@ -220,7 +224,7 @@ class _Checker:
                 kid_keys.append(c)
             info.kids[key] = kid_keys
             params = ns.get("parameters")
-            if params and not isinstance(cls, tuple):
+            if params and cls is not None and not isinstance(cls, tuple):
                 keys = {p.key for p in cls.props}
                 lost = [k for k in params if k in keys and k not in (ns.get("properties") or {})]
                 if lost:

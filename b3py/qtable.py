@@ -53,6 +53,7 @@ def to_document(tree: Any) -> dict:
             "title": n.title,
             "kind": "actions" if isinstance(n, LearningAction) else "children",
             "actions": list(n.choices),
+            "labels": [c.title for c in n.children] if n.children else list(n.choices),
             "hyperparameters": n.hyperparameters(),
             "decisions": n.decisions,
             "states": [{"state": list(s), "q": list(row), "n": list(n.n.get(s, [0] * len(row)))}

@@ -1,21 +1,392 @@
-"""``b3py``: validate, show, tick Behavior3 trees; run learning trials."""
+"""``b3py``: validate, show and tick Behavior3 trees; run learning trials; inspect Q-tables."""
 
 from __future__ import annotations
 
+import json
 import sys
+from pathlib import Path
+from typing import Any
 
 import click
 
 import b3py
+from b3py.errors import B3Error, ConfigError
+
+SEEDS = "Same seed, same result, whatever --jobs is."
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+def _registry(nodes: tuple[str, ...], plugins: bool = True) -> b3py.Registry:
+    reg = b3py.Registry()
+    if plugins:
+        reg.add_entry_points()
+    for spec in nodes:
+        reg.add_module_attr(spec)
+    return reg
+
+
+nodes_option = click.option("--nodes", "nodes", multiple=True, metavar="MODULE:ATTR",
+                            help="Register custom node classes (a class, list, dict or Registry); "
+                            "repeatable. Plugins of the b3py.nodes entry-point group load too.")
+declared_option = click.option("--declared", is_flag=True,
+                               help="Accept the file's custom_nodes declarations as stand-ins for "
+                               "classes that are not registered (actions and conditions succeed, "
+                               "composites run as Sequence, decorators pass through).")
+tree_option = click.option("--tree", "tree_name", metavar="ID|TITLE",
+                           help="For a project file: the tree to use (default: its selectedTree).")
+compat_option = click.option("--compat", type=click.Choice(["behavior3js"]), default=None,
+                             help="Reproduce behavior3js 0.2.2's quirks exactly.")
+
+
+class B3ClickError(click.ClickException):
+    """A b3py error shown the click way: its own message and exit code, no traceback."""
+
+    def __init__(self, err: B3Error):
+        super().__init__(err.show())
+        self.exit_code = err.exit_code
+
+    def show(self, file: Any = None) -> None:
+        click.echo(self.message, err=True)
+
+
+class Group(click.Group):
+    def invoke(self, ctx: click.Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except B3Error as e:
+            raise B3ClickError(e) from None
+
+
+@click.group(cls=Group,
+             context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @click.version_option(b3py.__version__, prog_name="b3py")
 def cli() -> None:
-    """Behavior3 behavior trees with learning nodes."""
+    """Behavior3 behavior trees with learning nodes.
+
+    Load trees made in the Behavior3 editor, check them, draw them, tick them, and run the
+    paper's learning experiments on them.
+    """
+
+
+# ---- validate -----------------------------------------------------------------------------
+@cli.command()
+@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@nodes_option
+@declared_option
+@compat_option
+@click.option("--strict", is_flag=True, help="Exit 1 when there are warnings (and no errors).")
+@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text",
+              show_default=True)
+def validate(files: tuple[str, ...], nodes: tuple[str, ...], declared: bool, compat: str | None,
+             strict: bool, fmt: str) -> None:
+    """Check editor files against the schemas and the node registry.
+
+    Prints every problem as FILE:/json/pointer: message. Exit 0 when clean, 1 with warnings
+    under --strict, 2 on errors.
+
+    Example: b3py validate trees/*.json --declared
+    """
+    reg = _registry(nodes)
+    all_errors, all_warnings, rows = [], [], []
+    for f in files:
+        errors, warnings, kind = b3py.validate(f, reg, compat=compat, declared=declared)
+        all_errors += errors
+        all_warnings += warnings
+        rows.append({"file": f, "format": kind, "errors": [e.to_json() for e in errors],
+                     "warnings": [w.to_json() for w in warnings]})
+        if fmt == "text":
+            for p in [*errors, *warnings]:
+                click.echo(str(p))
+            if not errors:
+                click.echo(f"{f}: ok ({kind}{f', {len(warnings)} warning(s)' if warnings else ''})",
+                           err=bool(warnings))
+    if fmt == "json":
+        click.echo(json.dumps(rows, indent=2, ensure_ascii=False))
+    if all_errors:
+        sys.exit(2)
+    if all_warnings and strict:
+        sys.exit(1)
+
+
+# ---- show ---------------------------------------------------------------------------------
+@cli.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@tree_option
+@nodes_option
+@click.option("--format", "fmt", type=click.Choice(["text", "dot"]), default="text",
+              show_default=True)
+@click.option("--ascii", "ascii_only", is_flag=True, help="Draw with ASCII characters only.")
+def show(file: str, tree_name: str | None, nodes: tuple[str, ...], fmt: str,
+         ascii_only: bool) -> None:
+    """Draw a tree: titles with <key> templates filled in, names, key properties; subtrees are
+    expanded and learning nodes marked ◆. Declared custom nodes need no classes here.
+
+    Example: b3py show trees/fire-scenario-2.json
+    """
+    from b3py.display import dot, render
+    tree = b3py.load(file, _registry(nodes), tree=tree_name, declared=True)
+    click.echo(dot(tree) if fmt == "dot" else render(tree, ascii_only), nl=False)
+
+
+# ---- nodes --------------------------------------------------------------------------------
+@cli.command("nodes")
+@nodes_option
+@click.option("--format", "fmt", type=click.Choice(["table", "editor"]), default="table",
+              show_default=True, help="editor: the node list JSON the Behavior3 editor imports "
+              "(Import > Nodes), with every property and its default.")
+@click.option("--all", "include_builtins", is_flag=True,
+              help="With --format editor: also list the editor's own built-ins.")
+def nodes_cmd(nodes: tuple[str, ...], fmt: str, include_builtins: bool) -> None:
+    """List the node registry (built-ins, plugins and --nodes classes).
+
+    Example: b3py nodes --format editor > b3py-nodes.json
+    """
+    from b3py.writer import EDITOR_BUILTINS, custom_node_entry
+    reg = _registry(nodes)
+    if fmt == "editor":
+        out = [custom_node_entry(n, c) for n, c in reg.items()
+               if include_builtins or n not in EDITOR_BUILTINS]
+        click.echo(json.dumps(out, indent=2, ensure_ascii=False))
+        return
+    rows = []
+    for n, c in reg.items():
+        props = ", ".join(f"{p.key}={p.default!r}" for p in c.props)
+        rows.append((n, c.category, "built-in" if c.builtin else "custom", props))
+    w0 = max(len(r[0]) for r in rows)
+    w1 = max(len(r[1]) for r in rows)
+    for r in rows:
+        click.echo(f"{r[0]:<{w0}}  {r[1]:<{w1}}  {r[2]:<8}  {r[3]}")
+
+
+# ---- tick ---------------------------------------------------------------------------------
+@cli.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--ticks", "-n", type=click.IntRange(min=1), default=1, show_default=True)
+@click.option("--trace", "trace_path", type=click.Path(dir_okay=False),
+              help="Write a JSON-lines trace: per tick the status and every node's "
+              "enter/open/tick/close/exit (and learning decisions).")
+@click.option("--clock-step", type=click.IntRange(min=0), default=None, metavar="MS",
+              help="Use a simulated clock advancing MS milliseconds per tick (default: real time).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the learning nodes.")
+@tree_option
+@nodes_option
+@declared_option
+@compat_option
+def tick(file: str, ticks: int, trace_path: str | None, clock_step: int | None, seed: int,
+         tree_name: str | None, nodes: tuple[str, ...], declared: bool, compat: str | None) -> None:
+    """Tick a tree whose leaves are built-ins, registered classes or --declared stand-ins.
+
+    Example: b3py tick tree.json --ticks 5 --declared --clock-step 100 --trace out.jsonl
+    """
+    from b3py.status import status_name
+    from b3py.trace import Tracer, TraceWriter
+    clock = None
+    now = [0]
+    if clock_step is not None:
+        def clock() -> int:
+            return now[0]
+    tree = b3py.load(file, _registry(nodes), tree=tree_name, compat=compat, clock=clock,
+                     declared=declared, seed=seed)
+    tracer = Tracer() if trace_path else None
+    if tracer:
+        tree.trace(tracer)
+    bb = b3py.Blackboard()
+    fh = open(trace_path, "w", encoding="utf-8") if trace_path else None  # noqa: SIM115
+    try:
+        writer = TraceWriter(fh) if fh else None
+        for i in range(1, ticks + 1):
+            if clock_step is not None:
+                now[0] += clock_step
+            s = tree.tick(None, bb)
+            click.echo(f"tick {i}: {status_name(s)}")
+            if writer and tracer:
+                writer.write(i, s, tracer)
+    finally:
+        if fh:
+            fh.close()
+
+
+# ---- trials -------------------------------------------------------------------------------
+def _experiment(path: Path) -> dict:
+    import yaml
+
+    from b3py import schemas
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise ConfigError(f"{path}: invalid YAML{where}: {getattr(e, 'problem', e)}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping of settings (scenario: fire-2, ...)")
+    probs = list(schemas.check(data, "experiment.schema.json", str(path)))
+    if probs:
+        raise ConfigError("\n".join(str(p) for p in probs))
+    return data
+
+
+def _resolve_tree(tree: str | None, base: Path, scenario: str) -> str:
+    from b3py import scenarios
+    from b3py.trees import tree_path
+    if tree is None:
+        p = scenarios.make(scenario).tree_path()
+        if p is None:
+            raise ConfigError(f"scenario {scenario!r} ships no tree: give one")
+        return str(p)
+    p = Path(tree)
+    if not p.is_absolute() and not p.exists() and (base / p).exists():
+        p = base / p
+    if not p.exists() and tree_path(tree).exists():
+        p = tree_path(tree)
+    return str(p)
+
+
+@cli.command()
+@click.argument("source", required=False, metavar="[TREE|EXPERIMENT.yaml]")
+@click.option("--scenario", help="fire-1, fire-2, or module:Class of your own.")
+@click.option("--trials", type=click.IntRange(min=1), help="[default: 30]")
+@click.option("--iterations", type=click.IntRange(min=1), help="Ticks per trial [default: 400].")
+@click.option("--seed", type=click.IntRange(min=0), help="[default: 0] " + SEEDS)
+@click.option("--out", type=click.Path(file_okay=False), help="Report folder [default: out/SCENARIO].")
+@click.option("--baseline", type=click.Choice(["random"]), help="Also run the random baseline.")
+@click.option("--jobs", "-j", type=click.IntRange(min=1), help="Worker processes [default: 1].")
+@tree_option
+def trials(source: str | None, scenario: str | None, trials: int | None, iterations: int | None,
+           seed: int | None, out: str | None, baseline: str | None, jobs: int | None,
+           tree_name: str | None) -> None:
+    """Run trials of a scenario on a tree and write an accuracy report.
+
+    Writes report.json, report.md, curves.csv, curves.png/svg (with the plot extra) and the
+    final Q-tables into --out, and prints the table. Ctrl-C stops and keeps finished trials.
+
+    Examples:
+
+      b3py trials --scenario fire-2 --baseline random
+
+      b3py trials trees/fire-scenario-2.json --scenario fire-2 --trials 30 --seed 0 --out out
+
+      b3py trials experiment.yaml
+    """
+    from b3py import report, scenarios
+    from b3py import trials as tr
+    cfg: dict[str, Any] = {}
+    base = Path.cwd()
+    tree = source
+    if source and source.endswith((".yaml", ".yml")):
+        cfg = _experiment(Path(source))
+        base = Path(source).resolve().parent
+        tree = cfg.get("tree")
+    scenario = scenario or cfg.get("scenario")
+    if not scenario:
+        raise click.UsageError("give --scenario (fire-1, fire-2, or module:Class)")
+    scenarios.make(scenario)
+    settings = tr.Settings(
+        tree=_resolve_tree(tree, base, scenario), scenario=scenario,
+        trials=trials or cfg.get("trials", 30), iterations=iterations or cfg.get("iterations", 400),
+        seed=seed if seed is not None else cfg.get("seed", 0), jobs=jobs or cfg.get("jobs", 1),
+        baseline=baseline or cfg.get("baseline"), overrides=cfg.get("overrides") or {},
+        tree_name=tree_name or cfg.get("tree_name"))
+    out_dir = Path(out or (base / cfg["out"] if "out" in cfg else Path("out") / scenario))
+    total = settings.trials * (2 if settings.baseline else 1)
+    if sys.stderr.isatty():
+        with click.progressbar(length=total, label="trials", file=sys.stderr) as bar:
+            result = tr.run(settings, bar.update)
+    else:
+        result = tr.run(settings)
+    rep = report.write(result, out_dir)
+    click.echo(report.markdown(rep), nl=False)
+    click.echo(f"\nwrote {out_dir}/report.json, report.md, curves.csv"
+               + (", curves.png, curves.svg" if rep["_plots"] else
+                  " (no plot: pip install 'b3py[plot]')") + ", qtables/"
+               + f"  ·  {result['cpu_seconds']:.2f} s CPU")
+    if result["interrupted"]:
+        click.echo("interrupted: the report holds the finished trials only", err=True)
+        sys.exit(130)
+
+
+# ---- qtable -------------------------------------------------------------------------------
+@cli.group()
+def qtable() -> None:
+    """Inspect, compare and reset Q-table files."""
+
+
+@qtable.command("show")
+@click.argument("file", type=click.Path(dir_okay=False))
+def qtable_show(file: str) -> None:
+    """Print each node's table: state × action, the greedy choice marked *.
+
+    Example: b3py qtable show out/fire-2/qtables/trial-000.json
+    """
+    from b3py import qtable as qt
+    data = qt.read(file)
+    for nid, entry in data["nodes"].items():
+        acts = entry["actions"]
+        labels = [a if len(a) <= 13 else a[:12] + "…" for a in entry.get("labels") or acts]
+        click.echo(f"{entry.get('title') or nid}  ({entry['name']}, id {nid})")
+        width = max([len(json.dumps(s["state"])) for s in entry["states"]] + [5])
+        click.echo("  " + "state".ljust(width) + "".join(f"{a:>14}" for a in labels))
+        for state, best, q in qt.greedy(entry):
+            cells = "".join(f"{v:>13.3f}{'*' if acts[i] == best else ' '}" for i, v in enumerate(q))
+            click.echo("  " + json.dumps(state).ljust(width) + cells)
+        if not entry["states"]:
+            click.echo("  (empty)")
+
+
+@qtable.command("diff")
+@click.argument("a", type=click.Path(dir_okay=False))
+@click.argument("b", type=click.Path(dir_okay=False))
+@click.option("--tolerance", type=float, default=1e-9, show_default=True)
+def qtable_diff(a: str, b: str, tolerance: float) -> None:
+    """Show where two Q-tables differ (values and greedy choices). Exit 1 when they differ.
+
+    Example: b3py qtable diff run1.json run2.json
+    """
+    from b3py import qtable as qt
+    da, db = qt.read(a), qt.read(b)
+    differ = False
+    for nid in sorted(set(da["nodes"]) | set(db["nodes"])):
+        ea, eb = da["nodes"].get(nid), db["nodes"].get(nid)
+        if ea is None or eb is None:
+            click.echo(f"{nid}: only in {a if eb is None else b}")
+            differ = True
+            continue
+        if ea["actions"] != eb["actions"]:
+            click.echo(f"{nid}: actions differ: {ea['actions']} vs {eb['actions']}")
+            differ = True
+            continue
+        sa = {json.dumps(s["state"]): s["q"] for s in ea["states"]}
+        sb = {json.dumps(s["state"]): s["q"] for s in eb["states"]}
+        for st in sorted(set(sa) | set(sb)):
+            qa, qb = sa.get(st), sb.get(st)
+            if qa is None or qb is None:
+                click.echo(f"{nid} {st}: only in {a if qb is None else b}")
+                differ = True
+            elif any(abs(x - y) > tolerance for x, y in zip(qa, qb)):
+                ga, gb = ea["actions"][qa.index(max(qa))], eb["actions"][qb.index(max(qb))]
+                click.echo(f"{nid} {st}: {qa} vs {qb}" + (f"  greedy {ga} → {gb}" if ga != gb
+                                                           else ""))
+                differ = True
+    if not differ:
+        click.echo("same")
+    sys.exit(1 if differ else 0)
+
+
+@qtable.command("reset")
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--node", "node_id", metavar="ID", help="Reset only this node's table.")
+def qtable_reset(file: str, node_id: str | None) -> None:
+    """Empty the tables of a Q-table file (atomic; the tree fingerprint is kept).
+
+    Example: b3py qtable reset qtables.json --node 6e3f...
+    """
+    from b3py import qtable as qt
+    ids = qt.reset(file, node_id)
+    click.echo(f"reset {len(ids)} node(s): {', '.join(ids)}")
 
 
 def main() -> None:
+    """Entry point: B3Errors print their message and exit with their code, never a traceback."""
     try:
         cli.main(standalone_mode=False)
     except click.exceptions.Exit as e:
@@ -23,9 +394,13 @@ def main() -> None:
     except click.ClickException as e:
         e.show()
         sys.exit(e.exit_code)
-    except click.Abort:
+    except (click.Abort, KeyboardInterrupt):
         click.echo("aborted", err=True)
         sys.exit(130)
-    except b3py.B3Error as e:
+    except B3Error as e:
         click.echo(e.show(), err=True)
         sys.exit(e.exit_code)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,150 @@
+"""Accuracy reports of ``b3py trials``: report.json, report.md, curves.csv, plots, Q-tables."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import platform
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import __version__, scenarios
+from .atomic import write_json, write_text
+from .trials import mean_curves, mean_table, moving_mean
+
+WINDOW = 20
+
+
+def _clean(v: Any) -> Any:
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_clean(x) for x in v]
+    if isinstance(v, np.generic):
+        return _clean(v.item())
+    return v
+
+
+def build(run: dict) -> dict:
+    """The report document (see schemas/report.schema.json)."""
+    s = run["settings"]
+    scn = scenarios.make(s.scenario)
+    res = run["results"]
+    arms = sorted({r["arm"] for r in res}, key=lambda a: a != "learning")
+    tables = {a: mean_table(res, a, scn.behaviours) for a in arms}
+    curves = {a: mean_curves(res, a) for a in arms}
+    learning = [r for r in res if r["arm"] == "learning"]
+    return _clean({
+        "format": "b3py-report", "version": 1,
+        "settings": {"tree": s.tree, "tree_name": s.tree_name, "scenario": s.scenario,
+                     "trials": s.trials, "iterations": s.iterations, "seed": s.seed,
+                     "jobs": s.jobs, "baseline": s.baseline, "overrides": s.overrides},
+        "versions": {"b3py": __version__, "python": platform.python_version(),
+                     "numpy": np.__version__},
+        "interrupted": run["interrupted"],
+        "trials_done": len(learning),
+        "cpu_seconds": run["cpu_seconds"],
+        "behaviours": list(scn.behaviours),
+        "paper": scn.paper_table,
+        "mean": tables,
+        "per_trial": [{"trial": r["trial"], "arm": r["arm"], "accuracy": r["accuracy"],
+                       "expected_ticks": r["counts"], "policy_ok": r["policy_ok"]} for r in res],
+        "policies": [{"trial": r["trial"], "nodes": r["policies"]} for r in learning],
+        "policies_ok": sum(all(r["policy_ok"].values()) for r in learning),
+        "curves": {a: {t: {"mean": v, "moving_mean": moving_mean(v, WINDOW)}
+                       for t, v in c.items()} for a, c in curves.items()},
+    })
+
+
+def markdown(rep: dict) -> str:
+    s = rep["settings"]
+    beh = rep["behaviours"]
+    lines = [f"# {s['scenario']}: accuracy of behaviour usage", "",
+             f"Tree `{s['tree']}`, {rep['trials_done']} trials × {s['iterations']} iterations, "
+             f"seed {s['seed']}" + (" (interrupted: finished trials only)" if rep["interrupted"]
+                                    else "") + ".", "",
+             "| | " + " | ".join(beh) + " |", "|---" * (len(beh) + 1) + "|"]
+
+    def row(label: str, table: dict) -> str:
+        return f"| {label} | " + " | ".join("–" if table.get(b) is None else f"{table[b]:.3f}"
+                                          for b in beh) + " |"
+
+    lines.append(row("b3py", rep["mean"]["learning"]))
+    if rep.get("paper"):
+        lines.append(row("paper", rep["paper"]))
+    if "random" in rep["mean"]:
+        lines.append(row("random baseline", rep["mean"]["random"]))
+    lines += ["", f"Greedy policies equal to the expert's in {rep['policies_ok']} of "
+              f"{rep['trials_done']} trials.", "", "Learning-node accuracy (moving mean of "
+              f"{WINDOW} iterations) at iterations 20, 50, 100 and the last:", ""]
+    for arm, curves in rep["curves"].items():
+        for title, c in curves.items():
+            mm = c["moving_mean"]
+            pts = [mm[i] if i < len(mm) else None for i in (19, 49, 99, len(mm) - 1)]
+            lines.append(f"- {arm} · {title}: " + ", ".join("–" if p is None else f"{p:.3f}"
+                                                           for p in pts))
+    return "\n".join(lines) + "\n"
+
+
+def curves_csv(rep: dict) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["arm", "node", "iteration", "accuracy", "moving_mean"])
+    for arm, curves in rep["curves"].items():
+        for title, c in curves.items():
+            for i, (v, m) in enumerate(zip(c["mean"], c["moving_mean"])):
+                w.writerow([arm, title, i, "" if v is None else f"{v:.6g}",
+                            "" if m is None else f"{m:.6g}"])
+    return buf.getvalue()
+
+
+def plot(rep: dict, out: Path) -> list[Path]:
+    """PNG and SVG of the learning curves against the baseline; [] without matplotlib."""
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return []
+    fig, ax = plt.subplots(figsize=(7, 4), dpi=120)
+    for arm, curves in rep["curves"].items():
+        for title, c in curves.items():
+            y = [np.nan if v is None else v for v in c["moving_mean"]]
+            ax.plot(y, label=f"{title} ({arm})", linestyle="-" if arm == "learning" else "--")
+    ax.set_xlabel("iteration")
+    ax.set_ylabel(f"decision accuracy ({WINDOW}-iteration moving mean)")
+    ax.set_ylim(0, 1.05)
+    ax.set_title(f"{rep['settings']['scenario']}: {rep['trials_done']} trials")
+    ax.legend(loc="lower right", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    paths = []
+    for ext in ("png", "svg"):
+        p = out / f"curves.{ext}"
+        tmp = out / f".curves.tmp.{ext}"
+        fig.savefig(tmp)
+        tmp.replace(p)
+        paths.append(p)
+    plt.close(fig)
+    return paths
+
+
+def write(run: dict, out: str | Path) -> dict:
+    """Write every report file into ``out``; return the report document."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rep = build(run)
+    write_json(out / "report.json", rep)
+    write_text(out / "report.md", markdown(rep))
+    write_text(out / "curves.csv", curves_csv(rep))
+    rep["_plots"] = [str(p) for p in plot(rep, out)]
+    qdir = out / "qtables"
+    for r in run["results"]:
+        if "qtable" in r:
+            write_json(qdir / f"trial-{r['trial']:03d}.json", r["qtable"])
+    return rep
