@@ -44,17 +44,25 @@ class MemSequence(Composite):
     builtin = True
 
     def open(self, tick: Tick) -> None:
-        tick.memory(self)["runningChild"] = 0
+        nodes = tick._mem.nodes
+        m = nodes.get(self.id)
+        if m is None:
+            nodes[self.id] = {"runningChild": 0}
+        else:
+            m["runningChild"] = 0
 
     def tick(self, tick: Tick) -> Status:
-        mem = tick.memory(self)
+        mem = tick._mem.nodes[self.id]  # open() made it
         execs = self._execs
-        for i in range(mem.get("runningChild", 0), len(execs)):
+        i = mem["runningChild"]
+        n = len(execs)
+        while i < n:
             s = execs[i](tick)
             if s != SUCCESS:
                 if s == RUNNING:
                     mem["runningChild"] = i
                 return s
+            i += 1
         return SUCCESS
 
 
@@ -64,17 +72,25 @@ class MemPriority(Composite):
     builtin = True
 
     def open(self, tick: Tick) -> None:
-        tick.memory(self)["runningChild"] = 0
+        nodes = tick._mem.nodes
+        m = nodes.get(self.id)
+        if m is None:
+            nodes[self.id] = {"runningChild": 0}
+        else:
+            m["runningChild"] = 0
 
     def tick(self, tick: Tick) -> Status:
-        mem = tick.memory(self)
+        mem = tick._mem.nodes[self.id]  # open() made it
         execs = self._execs
-        for i in range(mem.get("runningChild", 0), len(execs)):
+        i = mem["runningChild"]
+        n = len(execs)
+        while i < n:
             s = execs[i](tick)
             if s != FAILURE:
                 if s == RUNNING:
                     mem["runningChild"] = i
                 return s
+            i += 1
         return FAILURE
 
 

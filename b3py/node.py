@@ -278,18 +278,26 @@ def wire(node: BaseNode, compat: bool, tracer: Any) -> None:
             exit_(tick)
             return s
 
-    elif hooked:
+    elif hooked:  # call only the hooks the class overrides
+        enter_h = enter if _overrides(node, "enter") else None
+        open_h = open_ if _overrides(node, "open") else None
+        close_h = close if _overrides(node, "close") else None
+        exit_h = exit_ if _overrides(node, "exit") else None
+
         def closer(tick: Tick) -> None:
             tick._flags[idx] = 0
-            close(tick)
+            if close_h is not None:
+                close_h(tick)
 
         def execute(tick: Tick) -> Any:
             tick._push(node)
-            enter(tick)
+            if enter_h is not None:
+                enter_h(tick)
             flags = tick._flags
             if not flags[idx]:
                 flags[idx] = 1
-                open_(tick)
+                if open_h is not None:
+                    open_h(tick)
             s = tick_fn(tick)
             if s != RUNNING:
                 stack = tick._stack
@@ -298,8 +306,10 @@ def wire(node: BaseNode, compat: bool, tracer: Any) -> None:
                 else:
                     close_above(tick, node)
                 flags[idx] = 0
-                close(tick)
-            exit_(tick)
+                if close_h is not None:
+                    close_h(tick)
+            if exit_h is not None:
+                exit_h(tick)
             return s
 
     else:  # the hot path: no hooks to call

@@ -83,8 +83,90 @@ def _message(err: Any) -> str:
     return err.message
 
 
+def _errors(v: Any, doc: Any, file: str, base: str) -> list[Problem]:
+    from .errors import pointer
+    errs = sorted(v.iter_errors(doc), key=lambda e: list(map(str, e.absolute_path)))
+    return [Problem(file, base + pointer(*e.absolute_path), _message(e)) for e in errs]
+
+
+_TREE_FORMATS = {"editor-tree-0.1.schema.json", "editor-tree-0.3.schema.json",
+                 "behavior3js-dump.schema.json"}
+_OPAQUE = {"properties", "parameters"}  # the node schema never looks inside these
+
+
+def _shape(v: Any, depth: int = 0, key: str = "") -> Any:
+    """What the node schema can see of a value: types, key sets, empty strings; not values."""
+    if isinstance(v, dict):
+        if depth >= 2 or key in _OPAQUE:
+            return "object"
+        return tuple(sorted((k, _shape(x, depth + 1, k)) for k, x in v.items()))
+    if isinstance(v, list):
+        return "array" if depth >= 2 else ("a", frozenset(_shape(x, 2) for x in v))
+    if isinstance(v, str):
+        return ("s", v != "") if depth < 2 else "string"
+    return type(v).__name__
+
+
+class _NodeChecker:
+    """Checks node entries one by one against the node schema, once per distinct shape.
+
+    Large trees repeat a handful of node shapes; validating each shape once keeps a
+    10,000-node file well under a second while the schema stays the only definition.
+    """
+
+    def __init__(self) -> None:
+        self.v = validator("common.schema.json").evolve(
+            schema={"$ref": "urn:b3py:schema:common#/$defs/node"})
+        self.ok: set = set()
+
+    def check(self, node: Any, file: str, base: str) -> list[Problem]:
+        try:
+            key = _shape(node)
+            if key in self.ok:
+                return []
+        except TypeError:
+            key = None
+        probs = _errors(self.v, node, file, base)
+        if not probs and key is not None:
+            self.ok.add(key)
+        return probs
+
+
+def _check_tree(doc: Any, filename: str, file: str, base: str, nodes_ck: _NodeChecker
+                ) -> list[Problem]:
+    from .errors import pointer
+    if not isinstance(doc, dict) or not isinstance(doc.get("nodes"), dict):
+        return _errors(validator(filename), doc, file, base)
+    shallow = dict(doc)
+    nodes = shallow.pop("nodes")
+    shallow["nodes"] = {}
+    probs = _errors(validator(filename), shallow, file, base)
+    for k, n in nodes.items():
+        probs += nodes_ck.check(n, file, base + pointer("nodes", k))
+    return probs
+
+
 def check(doc: Any, filename: str, file: str, base: str = "") -> Iterator[Problem]:
     """Every schema violation of ``doc``, each with its JSON pointer."""
-    from .errors import pointer
-    for err in sorted(validator(filename).iter_errors(doc), key=lambda e: list(map(str, e.absolute_path))):
-        yield Problem(file, base + pointer(*err.absolute_path), _message(err))
+    ck = _NodeChecker()
+    if filename in _TREE_FORMATS:
+        yield from _check_tree(doc, filename, file, base, ck)
+        return
+    if filename in ("editor-project-0.3.schema.json", "editor-b3-file.schema.json"):
+        inner = doc.get("data") if filename == "editor-b3-file.schema.json" and \
+            isinstance(doc, dict) else doc
+        pre = base + ("/data" if inner is not doc else "")
+        trees = inner.get("trees") if isinstance(inner, dict) else None
+        if isinstance(trees, list):
+            stripped = dict(inner)
+            stripped["trees"] = [{**t, "nodes": {}} if isinstance(t, dict) and
+                                 isinstance(t.get("nodes"), dict) else t for t in trees]
+            outer = {**doc, "data": stripped} if inner is not doc else stripped
+            yield from _errors(validator(filename), outer, file, base)
+            for i, t in enumerate(trees):
+                if isinstance(t, dict) and isinstance(t.get("nodes"), dict):
+                    from .errors import pointer
+                    for k, n in t["nodes"].items():
+                        yield from ck.check(n, file, pre + pointer("trees", i, "nodes", k))
+            return
+    yield from _errors(validator(filename), doc, file, base)

@@ -16,8 +16,7 @@ class Tick:
     ``_flags`` and ``_mem`` are the agent's open flags and node memory for this tree.
     """
 
-    __slots__ = ("tree", "blackboard", "target", "_stack", "_push", "_flags", "_mem", "_now",
-                 "tracer")
+    __slots__ = ("tree", "blackboard", "target", "_stack", "_push", "_flags", "_mem", "tracer")
 
     def __init__(self, tree: BehaviorTree, blackboard: Blackboard, target: Any,
                  mem: TreeMemory, tracer: Any = None):
@@ -25,10 +24,9 @@ class Tick:
         self.blackboard = blackboard
         self.target = target
         self._stack: list = []
-        self._push = self._stack.append
+        self._push = self._stack.append  # bound once: the driver's hottest call
         self._flags = mem.flags
         self._mem = mem
-        self._now: int | None = None
         self.tracer = tracer
 
     def memory(self, node: Any) -> dict[str, Any]:

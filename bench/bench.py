@@ -1,0 +1,233 @@
+"""Tick-path benchmark: node executions per second, b3py against its peers, side by side.
+
+Run from the repository root after the README's set-up:  .venv/bin/python bench/bench.py
+Options: --seconds S (per tree and runtime, default 3), --skip-js, --skip-py-trees.
+
+Rows: b3py default, b3py compat="behavior3js", py_trees (same shapes, root.tick_once()) and
+behavior3js 0.2.2 on Node.js. Counts are node executions (each _execute / tick of a node), taken
+from a traced tick for b3py, from nodeCount for behavior3js, and from the visited nodes for
+py_trees. Also: load + validate time of a 10,000-node file, and the memory one agent costs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+import b3py
+
+HERE = Path(__file__).resolve().parent
+
+
+class Alternate(b3py.Action):
+    """RUNNING, SUCCESS, RUNNING, ... (per node, like the JS and py_trees versions)."""
+
+    def __init__(self, **kw):
+        super().__init__(**kw)
+        self.k = 0
+
+    def tick(self, tick):
+        self.k += 1
+        return b3py.RUNNING if self.k % 2 else b3py.SUCCESS
+
+
+def seq_of_seqs(outer: int, inner: int, last_fails: bool, top: str) -> b3py.BaseNode:
+    kids = [b3py.Sequence([b3py.Failer() if last_fails and j == inner - 1 else b3py.Succeeder()
+                           for j in range(inner)]) for _ in range(outer)]
+    return b3py.Priority(kids) if top == "priority" else b3py.Sequence(kids)
+
+
+def mem_chain(depth: int) -> b3py.BaseNode:
+    node: b3py.BaseNode = Alternate()
+    for _ in range(depth):
+        node = b3py.MemSequence([Alternate(), node])
+    return node
+
+
+SHAPES = {
+    "sequence-1101": lambda: seq_of_seqs(100, 10, False, "sequence"),
+    "priority-1101": lambda: seq_of_seqs(100, 10, True, "priority"),
+    "memsequence-chain-10": lambda: mem_chain(10),
+    "tree-10001": lambda: seq_of_seqs(1000, 9, False, "sequence"),
+}
+
+
+def executions_per_tick(make, compat) -> float:
+    """Mean node executions per tick over a long traced run (stateful trees vary per tick)."""
+    tree = b3py.BehaviorTree(make(), compat=compat)
+    tr = b3py.Tracer()
+    tree.trace(tr)
+    bb = b3py.Blackboard()
+    ticks = max(4, min(1000, 200_000 // len(tree)))
+    n = 0
+    for _ in range(ticks):
+        tree.tick(None, bb)
+        n += sum(1 for e in tr.take()[0] if e[0] == "enter")
+    return n / ticks
+
+
+def bench_b3py(make, compat, seconds: float) -> float:
+    per_tick = executions_per_tick(make, compat)
+    tree = b3py.BehaviorTree(make(), compat=compat)
+    bb = b3py.Blackboard()
+    tick = tree.tick
+    ticks = 0
+    gc.collect()
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        for _ in range(10):
+            tick(None, bb)
+        ticks += 10
+    return per_tick * ticks / (time.perf_counter() - t0)
+
+
+def bench_py_trees(name: str, seconds: float) -> float | None:
+    try:
+        import py_trees
+        from py_trees.common import Status
+    except ImportError:
+        return None
+
+    class PAlt(py_trees.behaviour.Behaviour):
+        def __init__(self, name):
+            super().__init__(name)
+            self.k = 0
+
+        def update(self):
+            self.k += 1
+            return Status.RUNNING if self.k % 2 else Status.SUCCESS
+
+    def leaf(fail):
+        return (py_trees.behaviours.Failure if fail else py_trees.behaviours.Success)(name="l")
+
+    def seqs(outer, inner, last_fails, top):
+        kids = [py_trees.composites.Sequence("s", memory=False, children=[
+            leaf(last_fails and j == inner - 1) for j in range(inner)]) for _ in range(outer)]
+        if top == "priority":
+            return py_trees.composites.Selector("p", memory=False, children=kids)
+        return py_trees.composites.Sequence("s", memory=False, children=kids)
+
+    def chain(depth):
+        node = PAlt("a")
+        for _ in range(depth):
+            node = py_trees.composites.Sequence("m", memory=True, children=[PAlt("a"), node])
+        return node
+
+    make = {"sequence-1101": lambda: seqs(100, 10, False, "sequence"),
+            "priority-1101": lambda: seqs(100, 10, True, "priority"),
+            "memsequence-chain-10": lambda: chain(10),
+            "tree-10001": lambda: seqs(1000, 9, False, "sequence")}[name]
+    root = make()
+    # py_trees has no node counter: count the nodes whose status was set in one tick
+    root.tick_once()
+    per_tick = 0
+    samples = max(4, min(400, 100_000 // sum(1 for _ in root.iterate())))
+    for _ in range(samples):
+        for n in root.iterate():
+            n._b3_seen = False
+        for n in root.iterate():
+            orig = n.tick
+            def wrapped(orig=orig, n=n):
+                n._b3_seen = True
+                yield from orig()
+            n.tick = wrapped
+        root.tick_once()
+        per_tick += sum(1 for n in root.iterate() if n._b3_seen)
+        for n in root.iterate():
+            del n.tick
+    per_tick /= samples
+    root = make()
+    ticks = 0
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        root.tick_once()
+        ticks += 1
+    return per_tick * ticks / (time.perf_counter() - t0)
+
+
+def bench_js(seconds: float) -> dict | None:
+    if not shutil.which("node") or not (HERE.parent / "tests/oracle/node_modules/behavior3js").is_dir():
+        return None
+    out = subprocess.run(["node", str(HERE / "b3js_bench.js"), str(seconds)], capture_output=True,
+                         text=True, check=True)
+    return {k: v["nodes_per_s"] for k, v in json.loads(out.stdout).items()}
+
+
+def load_time() -> tuple[float, float, int]:
+    tree = b3py.BehaviorTree(SHAPES["tree-10001"]())
+    data = tree.dump()
+    text = json.dumps(data)
+    t0 = time.perf_counter()
+    b3py.load(text)
+    t_load = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    errors, _, _ = b3py.validate(text)
+    t_val = time.perf_counter() - t0
+    assert not errors
+    return t_load, t_val, len(data["nodes"])
+
+
+def agent_cost() -> tuple[float, float]:
+    tree = b3py.BehaviorTree(SHAPES["sequence-1101"]())
+    gc.collect()
+    tracemalloc.start()
+    before = tracemalloc.take_snapshot()
+    boards = [b3py.Blackboard() for _ in range(1000)]
+    for bb in boards:
+        tree.tick(None, bb)
+    after = tracemalloc.take_snapshot()
+    tracemalloc.stop()
+    per_agent = sum(s.size_diff for s in after.compare_to(before, "filename")) / 1000
+    t0 = time.perf_counter()
+    for bb in boards:
+        tree.tick(None, bb)
+    per_tick = (time.perf_counter() - t0) / 1000
+    return per_agent, per_tick
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seconds", type=float, default=3.0)
+    ap.add_argument("--skip-js", action="store_true")
+    ap.add_argument("--skip-py-trees", action="store_true")
+    args = ap.parse_args()
+    try:
+        from importlib.metadata import version
+        ptv = version("py_trees")
+    except Exception:
+        ptv = "not installed (pip install 'b3py[bench]')"
+    print(f"b3py {b3py.__version__} · Python {platform.python_version()} · py_trees {ptv} · "
+          f"node {subprocess.run(['node', '--version'], capture_output=True, text=True).stdout.strip() if shutil.which('node') else 'absent'}"
+          f" · {os.cpu_count()} cores · {args.seconds:g} s per row")
+    js = None if args.skip_js else bench_js(args.seconds)
+    print(f"\n{'tree':<22}{'runtime':<26}{'node executions/s':>20}{'ratio to b3py':>16}")
+    for name, make in SHAPES.items():
+        base = bench_b3py(make, None, args.seconds)
+        rows = [("b3py default", base), ("b3py compat=behavior3js", bench_b3py(make, "behavior3js",
+                                                                          args.seconds))]
+        if not args.skip_py_trees:
+            rows.append((f"py_trees {ptv.split()[0]}", bench_py_trees(name, args.seconds)))
+        if js is not None:
+            rows.append(("behavior3js 0.2.2 (node)", js[name]))
+        for label, rate in rows:
+            if rate is None:
+                continue
+            print(f"{name:<22}{label:<26}{rate:>20,.0f}{rate / base:>15.2f}x")
+    t_load, t_val, n = load_time()
+    print(f"\nload a {n:,}-node editor file: {t_load * 1000:.0f} ms; validate it: {t_val * 1000:.0f} ms")
+    per_agent, per_tick = agent_cost()
+    print(f"1,000 agents on one 1,101-node tree: {per_agent / 1024:.1f} KiB per agent "
+          f"(its blackboard), {per_tick * 1e6:.0f} µs per agent tick")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
