@@ -194,6 +194,12 @@ def agent_cost() -> tuple[float, float]:
     return per_agent, per_tick
 
 
+def _node_version() -> str:
+    if not shutil.which("node"):
+        return "absent"
+    return subprocess.run(["node", "--version"], capture_output=True, text=True).stdout.strip()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seconds", type=float, default=3.0)
@@ -206,7 +212,7 @@ def main() -> None:
     except Exception:
         ptv = "not installed (pip install 'b3py[bench]')"
     print(f"b3py {b3py.__version__} · Python {platform.python_version()} · py_trees {ptv} · "
-          f"node {subprocess.run(['node', '--version'], capture_output=True, text=True).stdout.strip() if shutil.which('node') else 'absent'}"
+          f"node {_node_version()}"
           f" · {os.cpu_count()} cores · {args.seconds:g} s per row")
     js = None if args.skip_js else bench_js(args.seconds)
     print(f"\n{'tree':<22}{'runtime':<26}{'node executions/s':>20}{'ratio to b3py':>16}")

@@ -166,3 +166,24 @@ def test_qtable_commands(runner, tmp_path):
     bad.write_text('{"format": "b3py-qtable"')
     r = runner.invoke(cli, ["qtable", "show", str(bad)])
     assert r.exit_code == 2 and "invalid JSON" in r.output
+
+
+def test_ctrl_c_stops_cleanly_and_keeps_finished_trials(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    out = tmp_path / "o"
+    code = ("import sys; from b3py.cli.main import main; sys.argv = ['b3py', 'trials', "
+            f"'--scenario', 'fire-2', '--trials', '100000', '--out', {str(out)!r}]; main()")
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, env={**os.environ})
+    time.sleep(2.5)
+    p.send_signal(signal.SIGINT)
+    stdout, stderr = p.communicate(timeout=60)
+    assert p.returncode == 130, stderr
+    assert "Traceback" not in stderr and "interrupted" in stderr
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["interrupted"] is True and rep["trials_done"] > 0
+    assert len(list((out / "qtables").glob("*.json"))) == rep["trials_done"]

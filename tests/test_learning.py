@@ -377,3 +377,37 @@ while True:
         p.wait()
         qtable.load(fresh, path)  # parses, fits the schema and the tree
         assert len(fnode.q) == 20000
+
+
+def test_decisions_are_reported_to_the_trace():
+    tree, node = chain_tree()
+    tr = b3py.Tracer()
+    tree.trace(tr)
+    tree.tick(Chain(), b3py.Blackboard())
+    events, decisions = tr.take()
+    assert decisions[0]["node"] == "lc" and decisions[0]["state"] == [0]
+    assert decisions[0]["choice"] in ("walk", "run") and len(decisions[0]["q"]) == 2
+    assert isinstance(decisions[0]["explored"], bool)
+
+
+def test_learning_nodes_load_from_an_editor_file_with_a_seed(tmp_path):
+    tree, node = chain_tree()
+    data = tree.dump()
+    names = {"Walk": Walk, "Run": Run}
+
+    def picks(seed):
+        t = b3py.load(data, names, seed=seed)
+        lc = t.root
+        got = []
+        lc.listeners.append(lambda n, info: got.append(info["choice"]))
+        env, bb = Chain(), b3py.Blackboard()
+        for _ in range(300):
+            t.tick(env, bb)
+        return got, t
+    a, ta = picks(11)
+    b, _ = picks(11)
+    assert a == b
+    path = tmp_path / "q.json"
+    qtable.save(ta, path)
+    again = b3py.load(data, names, seed=1, qtables=path)
+    assert again.root.q == ta.root.q

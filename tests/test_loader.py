@@ -360,3 +360,32 @@ def test_mutated_editor_files_raise_only_b3py_errors():
             tree.tick(None, bb)
 
     check()
+
+
+def test_entry_point_plugins_are_registered(monkeypatch):
+    import importlib.metadata as md
+
+    class Plugged(b3py.Action):
+        def tick(self, tick):
+            return SUCCESS
+
+    class EP:
+        name, value = "demo", "demo.nodes:NODES"
+
+        def load(self):
+            return [Plugged]
+
+    monkeypatch.setattr(md, "entry_points", lambda group=None: [EP()] if group == "b3py.nodes"
+                        else [])
+    tree = b3py.load({"root": "a", "nodes": {"a": {"id": "a", "name": "Plugged"}}})
+    assert tick_once(tree) == SUCCESS
+
+
+def test_one_tree_serves_many_agents_without_copies():
+    tree = b3py.BehaviorTree(b3py.Sequence([b3py.MemSequence([b3py.Runner()])]))
+    boards = [b3py.Blackboard() for _ in range(1000)]
+    for bb in boards:
+        assert tree.tick(None, bb) == RUNNING
+    assert len(tree) == 3
+    mem = boards[0]._trees[tree.id]
+    assert len(mem.flags) == 3 and len(mem.open_nodes) == 3
