@@ -6,6 +6,7 @@ defects, unless ``compat="behavior3js"``).
 
 from __future__ import annotations
 
+from . import learning, qtable, scenarios  # noqa: E402
 from .actions import Error, Failer, Runner, Succeeder, Wait
 from .blackboard import Blackboard
 from .composites import MemPriority, MemSequence, Parallel, Priority, Sequence
@@ -20,6 +21,7 @@ from .errors import (
                          ScenarioError,
                          TreeError,
 )
+from .learning import LearningAction, LearningComposite  # noqa: E402
 from .loader import load, read_node_list, validate
 from .node import Action, BaseNode, Composite, Condition, Decorator, SubTree
 from .properties import Boolean, Choice, Int, Json, Names, Number, Prop, String
@@ -49,7 +51,8 @@ __all__ = [
     "Parallel", "Priority", "Problem", "Prop", "QTableError", "Registry", "RegistryError",
     "RepeatUntilFailure", "RepeatUntilSuccess", "Repeater", "Runner", "ScenarioError",
     "Sequence", "Status", "String", "SubTree", "Succeeder", "Tick", "Tracer", "TreeError",
-    "Wait", "default_registry", "load", "read_node_list", "save", "validate",
+    "Wait", "default_registry", "LearningAction", "LearningComposite", "learning", "qtable",
+    "scenarios", "load", "read_node_list", "save", "validate",
     "SUCCESS", "FAILURE", "RUNNING", "ERROR", "ACTION", "COMPOSITE", "CONDITION", "DECORATOR",
     "__version__",
 ]
