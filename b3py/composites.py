@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, ClassVar
 
 from .node import Composite
 from .properties import Int, Prop
@@ -38,60 +38,47 @@ class Priority(Composite):
         return FAILURE
 
 
-class MemSequence(Composite):
+class _Mem(Composite):
+    """Resumes from the child that was RUNNING; ``go_on`` is the status that moves on."""
+
+    go_on: ClassVar[int]
+
+    def open(self, tick: Tick) -> None:
+        nodes = tick._mem.nodes
+        m = nodes.get(self.id)
+        if m is None:
+            nodes[self.id] = {"runningChild": 0}
+        else:
+            m["runningChild"] = 0
+
+    def tick(self, tick: Tick) -> Status:
+        mem = tick._mem.nodes[self.id]  # open() made it
+        execs = self._execs
+        go_on = self.go_on
+        i = mem["runningChild"]
+        n = len(execs)
+        while i < n:
+            s = execs[i](tick)
+            if s != go_on:
+                if s == RUNNING:
+                    mem["runningChild"] = i
+                return s
+            i += 1
+        return go_on  # type: ignore[return-value]
+
+
+class MemSequence(_Mem):
     """A Sequence that resumes from the child that was RUNNING."""
 
     builtin = True
-
-    def open(self, tick: Tick) -> None:
-        nodes = tick._mem.nodes
-        m = nodes.get(self.id)
-        if m is None:
-            nodes[self.id] = {"runningChild": 0}
-        else:
-            m["runningChild"] = 0
-
-    def tick(self, tick: Tick) -> Status:
-        mem = tick._mem.nodes[self.id]  # open() made it
-        execs = self._execs
-        i = mem["runningChild"]
-        n = len(execs)
-        while i < n:
-            s = execs[i](tick)
-            if s != SUCCESS:
-                if s == RUNNING:
-                    mem["runningChild"] = i
-                return s
-            i += 1
-        return SUCCESS
+    go_on = SUCCESS
 
 
-class MemPriority(Composite):
+class MemPriority(_Mem):
     """A Priority that resumes from the child that was RUNNING."""
 
     builtin = True
-
-    def open(self, tick: Tick) -> None:
-        nodes = tick._mem.nodes
-        m = nodes.get(self.id)
-        if m is None:
-            nodes[self.id] = {"runningChild": 0}
-        else:
-            m["runningChild"] = 0
-
-    def tick(self, tick: Tick) -> Status:
-        mem = tick._mem.nodes[self.id]  # open() made it
-        execs = self._execs
-        i = mem["runningChild"]
-        n = len(execs)
-        while i < n:
-            s = execs[i](tick)
-            if s != FAILURE:
-                if s == RUNNING:
-                    mem["runningChild"] = i
-                return s
-            i += 1
-        return FAILURE
+    go_on = FAILURE
 
 
 class Parallel(Composite):

@@ -7,7 +7,7 @@ limits (fix D of semantics.md) and bad parameters are load errors (fix E); in
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from .node import Decorator
 from .properties import Int, Number, Prop
@@ -147,52 +147,42 @@ class Repeater(_Repeat):
         return s
 
 
-class RepeatUntilFailure(_Repeat):
+class _RepeatUntil(_Repeat):
+    again: ClassVar[int]  # the child status that repeats
+
+    def tick(self, tick: Tick) -> Status:
+        ex = self._child_exec
+        if ex is None:
+            return ERROR
+        mem = tick.memory(self)
+        i = mem.get("i", 0)
+        n = self.maxLoop
+        again = self.again
+        s = ERROR
+        while n < 0 or i < n:
+            s = ex(tick)
+            if s == again:
+                i += 1
+            else:
+                break
+        mem["i"] = i
+        return s
+
+
+class RepeatUntilFailure(_RepeatUntil):
     """Repeats while its child succeeds; returns the first other status (or SUCCESS when done)."""
 
     builtin = True
     title = "Repeat Until Failure"
-
-    def tick(self, tick: Tick) -> Status:
-        ex = self._child_exec
-        if ex is None:
-            return ERROR
-        mem = tick.memory(self)
-        i = mem.get("i", 0)
-        n = self.maxLoop
-        s = ERROR
-        while n < 0 or i < n:
-            s = ex(tick)
-            if s == SUCCESS:
-                i += 1
-            else:
-                break
-        mem["i"] = i
-        return s
+    again = SUCCESS
 
 
-class RepeatUntilSuccess(_Repeat):
+class RepeatUntilSuccess(_RepeatUntil):
     """Repeats while its child fails; returns the first other status (or FAILURE when done)."""
 
     builtin = True
     title = "Repeat Until Success"
-
-    def tick(self, tick: Tick) -> Status:
-        ex = self._child_exec
-        if ex is None:
-            return ERROR
-        mem = tick.memory(self)
-        i = mem.get("i", 0)
-        n = self.maxLoop
-        s = ERROR
-        while n < 0 or i < n:
-            s = ex(tick)
-            if s == FAILURE:
-                i += 1
-            else:
-                break
-        mem["i"] = i
-        return s
+    again = FAILURE
 
 
 __all__ = ["Inverter", "Limiter", "MaxTime", "Repeater", "RepeatUntilFailure",

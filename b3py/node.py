@@ -213,12 +213,57 @@ def close_above(tick: Tick, node: BaseNode) -> None:
     stack.pop()
 
 
+_FACTORIES: dict[tuple, Callable] = {}
+
+
+def _factory(key: tuple) -> Callable:
+    """The driver for one combination of (compat, enter, open, close, exit overridden).
+
+    Generated once per combination so the hot path has no "is this hook overridden?" tests:
+    a node that overrides nothing runs push, flag, tick, pop. Hooks a class does not override are
+    no-ops, so skipping them is unobservable; only the traced driver calls every hook.
+    """
+    f = _FACTORIES.get(key)
+    if f is not None:
+        return f
+    compat, has_enter, has_open, has_close, has_exit = key
+    ind = "        "
+    if compat:  # quirk C: pop whatever is on top
+        finish = [ind + "    stack = tick._stack", ind + "    if stack:", ind + "        stack.pop()"]
+    else:  # fix C: close open descendants first
+        finish = [ind + "    stack = tick._stack", ind + "    if stack[-1] is node:",
+                  ind + "        stack.pop()", ind + "    else:",
+                  ind + "        close_above(tick, node)"]
+    lines = ["def factory(node, idx, tick_fn, enter, open_, close, exit_):",
+             "    def closer(tick):", "        tick._flags[idx] = 0"]
+    if has_close:
+        lines.append("        close(tick)")
+    lines += ["    def execute(tick):", ind + "tick._push(node)"]
+    if has_enter:
+        lines.append(ind + "enter(tick)")
+    lines.append(ind + "flags = tick._flags")
+    if has_open:
+        lines += [ind + "if not flags[idx]:", ind + "    flags[idx] = 1", ind + "    open_(tick)"]
+    else:
+        lines.append(ind + "flags[idx] = 1")
+    lines += [ind + "s = tick_fn(tick)", ind + "if s != RUNNING:", *finish,
+              ind + "    flags[idx] = 0"]
+    if has_close:
+        lines.append(ind + "    close(tick)")
+    if has_exit:
+        lines.append(ind + "exit_(tick)")
+    lines += [ind + "return s", "    return execute, closer"]
+    ns: dict[str, Any] = {"RUNNING": RUNNING, "close_above": close_above}
+    exec(compile("\n".join(lines), f"<b3py driver {key}>", "exec"), ns)  # noqa: S102
+    f = _FACTORIES[key] = ns["factory"]
+    return f
+
+
 def wire(node: BaseNode, compat: bool, tracer: Any) -> None:
     """Build ``node._execute`` and ``node._closer`` for the tree's mode and tracing state."""
     idx = node._idx
     tick_fn = node.tick
     enter, open_, close, exit_ = node.enter, node.open, node.close, node.exit
-    hooked = any(_overrides(node, h) for h in ("enter", "open", "close", "exit"))
     nid = node.id
 
     if tracer is not None:
@@ -256,79 +301,9 @@ def wire(node: BaseNode, compat: bool, tracer: Any) -> None:
             exit_(tick)
             return s
 
-    elif compat:
-        def closer(tick: Tick) -> None:
-            tick._flags[idx] = 0
-            close(tick)
-
-        def execute(tick: Tick) -> Any:
-            tick._push(node)
-            enter(tick)
-            flags = tick._flags
-            if not flags[idx]:
-                flags[idx] = 1
-                open_(tick)
-            s = tick_fn(tick)
-            if s != RUNNING:
-                stack = tick._stack
-                if stack:
-                    stack.pop()  # quirk C: whatever is on top
-                flags[idx] = 0
-                close(tick)
-            exit_(tick)
-            return s
-
-    elif hooked:  # call only the hooks the class overrides
-        enter_h = enter if _overrides(node, "enter") else None
-        open_h = open_ if _overrides(node, "open") else None
-        close_h = close if _overrides(node, "close") else None
-        exit_h = exit_ if _overrides(node, "exit") else None
-
-        def closer(tick: Tick) -> None:
-            tick._flags[idx] = 0
-            if close_h is not None:
-                close_h(tick)
-
-        def execute(tick: Tick) -> Any:
-            tick._push(node)
-            if enter_h is not None:
-                enter_h(tick)
-            flags = tick._flags
-            if not flags[idx]:
-                flags[idx] = 1
-                if open_h is not None:
-                    open_h(tick)
-            s = tick_fn(tick)
-            if s != RUNNING:
-                stack = tick._stack
-                if stack[-1] is node:
-                    stack.pop()
-                else:
-                    close_above(tick, node)
-                flags[idx] = 0
-                if close_h is not None:
-                    close_h(tick)
-            if exit_h is not None:
-                exit_h(tick)
-            return s
-
-    else:  # the hot path: no hooks to call
-        def closer(tick: Tick) -> None:
-            tick._flags[idx] = 0
-
-        def execute(tick: Tick) -> Any:
-            tick._push(node)
-            flags = tick._flags
-            flags[idx] = 1
-            s = tick_fn(tick)
-            if s != RUNNING:
-                stack = tick._stack
-                if stack[-1] is node:
-                    stack.pop()
-                else:
-                    close_above(tick, node)
-                flags[idx] = 0
-            return s
+    else:
+        key = (compat,) + tuple(_overrides(node, h) for h in ("enter", "open", "close", "exit"))
+        execute, closer = _factory(key)(node, idx, tick_fn, enter, open_, close, exit_)
 
     node._execute = execute
     node._closer = closer

@@ -75,9 +75,12 @@ def executions_per_tick(make, compat) -> float:
     return n / ticks
 
 
-def bench_b3py(make, compat, seconds: float) -> float:
+def bench_b3py(make, compat, seconds: float, traced: bool = False) -> float:
     per_tick = executions_per_tick(make, compat)
     tree = b3py.BehaviorTree(make(), compat=compat)
+    tracer = b3py.Tracer() if traced else None
+    if tracer:
+        tree.trace(tracer)
     bb = b3py.Blackboard()
     tick = tree.tick
     ticks = 0
@@ -87,6 +90,8 @@ def bench_b3py(make, compat, seconds: float) -> float:
         for _ in range(10):
             tick(None, bb)
         ticks += 10
+        if tracer:
+            tracer.take()
     return per_tick * ticks / (time.perf_counter() - t0)
 
 
@@ -218,8 +223,9 @@ def main() -> None:
     print(f"\n{'tree':<22}{'runtime':<26}{'node executions/s':>20}{'ratio to b3py':>16}")
     for name, make in SHAPES.items():
         base = bench_b3py(make, None, args.seconds)
-        rows = [("b3py default", base), ("b3py compat=behavior3js", bench_b3py(make, "behavior3js",
-                                                                          args.seconds))]
+        rows = [("b3py default", base),
+                ("b3py compat=behavior3js", bench_b3py(make, "behavior3js", args.seconds)),
+                ("b3py default, traced", bench_b3py(make, None, args.seconds / 2, traced=True))]
         if not args.skip_py_trees:
             rows.append((f"py_trees {ptv.split()[0]}", bench_py_trees(name, args.seconds)))
         if js is not None:

@@ -178,7 +178,7 @@ def test_ctrl_c_stops_cleanly_and_keeps_finished_trials(tmp_path):
     code = ("import sys; from b3py.cli.main import main; sys.argv = ['b3py', 'trials', "
             f"'--scenario', 'fire-2', '--trials', '100000', '--out', {str(out)!r}]; main()")
     p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True, env={**os.environ})
+                         stderr=subprocess.PIPE, text=True, env={**os.environ}, cwd=tmp_path)
     time.sleep(2.5)
     p.send_signal(signal.SIGINT)
     stdout, stderr = p.communicate(timeout=60)

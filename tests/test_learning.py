@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 import pytest
+from helpers import Script
 
 import b3py
 from b3py import RUNNING, SUCCESS, qtable
@@ -117,18 +118,6 @@ def test_interrupted_option_updates_with_partial_return_and_decides_afresh():
         def tick(self, tick):
             tick.blackboard.set("r", 1.0)
             return RUNNING
-
-    class Script(b3py.Action):
-        props = (b3py.Prop("script", b3py.Json(), [2]),)
-
-        def __init__(self, **kw):
-            super().__init__(**kw)
-            self.k = 0
-
-        def tick(self, tick):
-            s = self.script[self.k % len(self.script)]
-            self.k += 1
-            return s
 
     lc = LearningComposite([Busy(id="busy")], id="lc", reward="blackboard.r", alpha=0.5,
                            gamma=GAMMA, epsilon=0.0)
@@ -296,9 +285,9 @@ for _ in range(300):
     tree.tick(env, bb)
 """
     first = subprocess.run([sys.executable, "-c", script, "1"], capture_output=True, text=True,
-                           check=True)
+                           check=True, cwd=tmp_path)
     second = subprocess.run([sys.executable, "-c", script, "2"], capture_output=True, text=True,
-                            check=True)
+                            check=True, cwd=tmp_path)
     assert first.stdout.strip() == "0"
     assert int(second.stdout.strip()) > 100  # the second run starts where the first stopped
 
@@ -368,7 +357,8 @@ while True:
 """
     fresh, fnode = chain_tree()
     for attempt in range(3):
-        p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+        p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True,
+                             cwd=tmp_path)
         assert p.stdout.readline().strip() == "ready"
         while not path.exists():
             time.sleep(0.01)
