@@ -136,20 +136,10 @@ class BehaviorTree:
         curr = tick._stack
         if self.compat is None:
             if last:
-                # skip the common prefix (still running); close what is left and still open
-                p = 0
-                m = min(len(last), len(curr))
-                while p < m and last[p] is curr[p]:
-                    p += 1
-                if p < len(last):
-                    flags = mem.flags
-                    rest = curr[p:]
-                    if len(rest) > 8:
-                        rest = set(rest)  # type: ignore[assignment]
-                    for i in range(len(last) - 1, p - 1, -1):
-                        n = last[i]
-                        if flags[n._idx] and n not in rest:
-                            n._closer(tick)
+                flags = mem.flags
+                for n in reversed(last):  # deepest first
+                    if flags[n._idx] and n not in curr:
+                        n._closer(tick)
             mem.open_nodes = curr
         else:
             curr = list(curr)
