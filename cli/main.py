@@ -167,12 +167,16 @@ def nodes_cmd(nodes: tuple[str, ...], fmt: str, include_builtins: bool) -> None:
 @click.option("--clock-step", type=click.IntRange(min=0), default=None, metavar="MS",
               help="Use a simulated clock advancing MS milliseconds per tick (default: real time).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the learning nodes.")
+@click.option("--qtables", type=click.Path(dir_okay=False), default=None,
+              help="Q-table file: loaded if it exists, saved after the last tick (default: the "
+              "tree's qtable property, if set).")
 @tree_option
 @nodes_option
 @declared_option
 @compat_option
 def tick(file: str, ticks: int, trace_path: str | None, clock_step: int | None, seed: int,
-         tree_name: str | None, nodes: tuple[str, ...], declared: bool, compat: str | None) -> None:
+         qtables: str | None, tree_name: str | None, nodes: tuple[str, ...], declared: bool,
+         compat: str | None) -> None:
     """Tick a tree whose leaves are built-ins, registered classes or --declared stand-ins.
 
     Example: b3py tick tree.json --ticks 5 --declared --clock-step 100 --trace out.jsonl
@@ -185,7 +189,10 @@ def tick(file: str, ticks: int, trace_path: str | None, clock_step: int | None, 
         def clock() -> int:
             return now[0]
     tree = b3py.load(file, _registry(nodes), tree=tree_name, compat=compat, clock=clock,
-                     declared=declared, seed=seed)
+                     declared=declared, seed=seed, qtables=qtables)
+    from b3py.learning import learning_nodes
+    from b3py.loader import qtable_path
+    q_out = qtables or qtable_path(tree)
     tracer = Tracer() if trace_path else None
     if tracer:
         tree.trace(tracer)
@@ -203,6 +210,9 @@ def tick(file: str, ticks: int, trace_path: str | None, clock_step: int | None, 
     finally:
         if fh:
             fh.close()
+    if q_out is not None and learning_nodes(tree):
+        b3py.qtable.save(tree, q_out)
+        click.echo(f"saved Q-tables to {q_out}")
 
 
 # ---- trials -------------------------------------------------------------------------------

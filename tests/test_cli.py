@@ -187,3 +187,15 @@ def test_ctrl_c_stops_cleanly_and_keeps_finished_trials(tmp_path):
     rep = json.loads((out / "report.json").read_text())
     assert rep["interrupted"] is True and rep["trials_done"] > 0
     assert len(list((out / "qtables").glob("*.json"))) == rep["trials_done"]
+
+
+def test_tick_saves_and_reloads_q_tables(runner, tmp_path):
+    tree = b3py.BehaviorTree(b3py.LearningAction(id="la", actions=["L", "R"], epsilon=0.5),
+                             properties={"qtable": "brain.json"})
+    path = tmp_path / "t.json"
+    b3py.save(tree, path)
+    r = runner.invoke(cli, ["tick", str(path), "--ticks", "5"])
+    assert r.exit_code == 0 and "saved Q-tables" in r.output
+    first = b3py.qtable.read(tmp_path / "brain.json")["nodes"]["la"]["decisions"]
+    runner.invoke(cli, ["tick", str(path), "--ticks", "5"])
+    assert b3py.qtable.read(tmp_path / "brain.json")["nodes"]["la"]["decisions"] == first + 5

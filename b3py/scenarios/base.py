@@ -10,6 +10,14 @@ import numpy as np
 from ..node import BaseNode
 
 
+def as_generator(seed: int | np.random.SeedSequence | np.random.Generator | None
+                 ) -> np.random.Generator:
+    """A seed, a SeedSequence or a Generator as a Generator (Gymnasium's ``reset(seed=...)``)."""
+    if isinstance(seed, np.random.Generator):
+        return seed
+    return np.random.default_rng(seed)
+
+
 class Scenario:
     """A simulated world family. Subclasses set the class attributes and implement the methods.
 
@@ -27,8 +35,11 @@ class Scenario:
         """Node classes the scenario's trees use (besides b3py's built-ins)."""
         return []
 
-    def reset(self, rng: np.random.Generator) -> Any:
-        """A fresh world for one trial, drawing all its randomness from ``rng``."""
+    def reset(self, seed: int | np.random.SeedSequence | np.random.Generator | None = None) -> Any:
+        """A fresh world for one trial, drawing all its randomness from one generator."""
+        return self.make_world(as_generator(seed))
+
+    def make_world(self, rng: np.random.Generator) -> Any:
         raise NotImplementedError
 
     def score(self, world: Any, node: Any, info: dict) -> bool | None:

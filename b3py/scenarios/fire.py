@@ -213,7 +213,7 @@ class FireScenario(Scenario):
     def nodes(self) -> list[type]:
         return [HasVictim, HasFire, SaveVictim, ChangeRoom]
 
-    def reset(self, rng: np.random.Generator) -> FireWorld:
+    def make_world(self, rng: np.random.Generator) -> FireWorld:
         return FireWorld(self.variant, rng)
 
     @staticmethod
