@@ -197,20 +197,20 @@ def _overrides(node: BaseNode, hook: str) -> bool:
 
 
 # ---- the driver ------------------------------------------------------------------------
-def close_above(tick: Tick, node: BaseNode) -> None:
-    """Fix C: a node finishing while descendants are open closes them first, deepest first."""
+def close_above(tick: Tick, node: BaseNode, popped: BaseNode) -> None:
+    """Fix C: ``node`` finished but ``popped`` (taken off the top) is a descendant still open.
+
+    Close the open descendants deepest first, down to ``node``, which leaves the stack too.
+    """
     stack = tick._stack
-    i = len(stack) - 1
-    while i >= 0 and stack[i] is not node:
-        i -= 1
-    if i < 0:
-        return
     flags = tick._flags
-    while len(stack) - 1 > i:
-        d = stack.pop()
+    d = popped
+    while d is not node:
         if flags[d._idx]:
             d._closer(tick)
-    stack.pop()
+        if not stack:
+            return
+        d = stack.pop()
 
 
 _FACTORIES: dict[tuple, Callable] = {}
@@ -230,10 +230,9 @@ def _factory(key: tuple) -> Callable:
     ind = "        "
     if compat:  # quirk C: pop whatever is on top
         finish = [ind + "    stack = tick._stack", ind + "    if stack:", ind + "        stack.pop()"]
-    else:  # fix C: close open descendants first
-        finish = [ind + "    stack = tick._stack", ind + "    if stack[-1] is node:",
-                  ind + "        stack.pop()", ind + "    else:",
-                  ind + "        close_above(tick, node)"]
+    else:  # fix C: close open descendants first (rare: the popped entry is not the node)
+        finish = [ind + "    top = tick._stack.pop()", ind + "    if top is not node:",
+                  ind + "        close_above(tick, node, top)"]
     lines = ["def factory(node, idx, tick_fn, enter, open_, close, exit_):",
              "    def closer(tick):", "        tick._flags[idx] = 0"]
     if has_close:
@@ -290,10 +289,10 @@ def wire(node: BaseNode, compat: bool, tracer: Any) -> None:
                 if compat:
                     if stack:
                         stack.pop()
-                elif stack[-1] is node:
-                    stack.pop()
                 else:
-                    close_above(tick, node)
+                    top = stack.pop()
+                    if top is not node:
+                        close_above(tick, node, top)
                 flags[idx] = 0
                 ev("close", nid)
                 close(tick)

@@ -9,7 +9,7 @@ from typing import Any
 
 from .blackboard import Blackboard, TreeMemory
 from .errors import TreeError
-from .node import BaseNode, close_above, wire
+from .node import BaseNode, wire
 from .status import ERROR, Status
 from .tick import Tick
 
@@ -179,4 +179,4 @@ class BehaviorTree:
         return f"<BehaviorTree {self.title!r} nodes={len(self._nodes)}{mode}>"
 
 
-__all__ = ["BehaviorTree", "monotonic_ms", "close_above"]
+__all__ = ["BehaviorTree", "monotonic_ms"]

@@ -5,6 +5,7 @@ const path = require('path');
 const b3 = require(path.join(__dirname, '..', 'tests', 'oracle', 'node_modules', 'behavior3js'));
 global.b3 = b3;
 const secs = parseFloat(process.argv[2] || '2');
+const rounds = parseInt(process.argv[3] || '5', 10);
 
 const Alternate = b3.Class(b3.Action, {
   name: 'Alternate',
@@ -40,14 +41,17 @@ for (const [name, make] of Object.entries(shapes)) {
   const tree = new b3.BehaviorTree();
   tree.root = make();
   const bb = new b3.Blackboard();
-  let nodes = 0;
-  const t0 = process.hrtime.bigint();
-  const limit = BigInt(Math.round(secs * 1e9));
-  let ticks = 0;
-  while (process.hrtime.bigint() - t0 < limit) {
-    for (let i = 0; i < 10; i++) { tree.tick(null, bb); nodes += bb.get('nodeCount', tree.id); ticks++; }
+  let best = 0;
+  for (let r = 0; r < rounds; r++) { // best of several rounds, as bench.py does
+    let nodes = 0;
+    const t0 = process.hrtime.bigint();
+    const limit = BigInt(Math.round((secs / rounds) * 1e9));
+    while (process.hrtime.bigint() - t0 < limit) {
+      for (let i = 0; i < 10; i++) { tree.tick(null, bb); nodes += bb.get('nodeCount', tree.id); }
+    }
+    const dt = Number(process.hrtime.bigint() - t0) / 1e9;
+    best = Math.max(best, nodes / dt);
   }
-  const dt = Number(process.hrtime.bigint() - t0) / 1e9;
-  out[name] = {nodes_per_s: nodes / dt, ticks};
+  out[name] = {nodes_per_s: best};
 }
 process.stdout.write(JSON.stringify(out));

@@ -3,10 +3,12 @@
 Run from the repository root after the README's set-up:  .venv/bin/python bench/bench.py
 Options: --seconds S (per tree and runtime, default 3), --skip-js, --skip-py-trees.
 
-Rows: b3py default, b3py compat="behavior3js", py_trees (same shapes, root.tick_once()) and
-behavior3js 0.2.2 on Node.js. Counts are node executions (each _execute / tick of a node), taken
-from a traced tick for b3py, from nodeCount for behavior3js, and from the visited nodes for
-py_trees. Also: load + validate time of a 10,000-node file, and the memory one agent costs.
+Each rate is the best of 5 rounds (the machine is shared). Rows: b3py default, b3py
+compat="behavior3js", b3py default with a Tracer attached, py_trees (same shapes,
+root.tick_once()) and behavior3js 0.2.2 on Node.js. Counts are node executions (each _execute /
+tick of a node), taken from a long traced run for b3py, from nodeCount for behavior3js, and from
+the visited nodes for py_trees. Also: load + validate time of a 10,000-node file, and the memory
+one agent costs.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from pathlib import Path
 import b3py
 
 HERE = Path(__file__).resolve().parent
+ROUNDS = 5
 
 
 class Alternate(b3py.Action):
@@ -83,16 +86,19 @@ def bench_b3py(make, compat, seconds: float, traced: bool = False) -> float:
         tree.trace(tracer)
     bb = b3py.Blackboard()
     tick = tree.tick
-    ticks = 0
+    best = 0.0
     gc.collect()
-    t0 = time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        for _ in range(10):
-            tick(None, bb)
-        ticks += 10
-        if tracer:
-            tracer.take()
-    return per_tick * ticks / (time.perf_counter() - t0)
+    for _ in range(ROUNDS):  # best of several rounds: the machine is shared and noisy
+        ticks = 0
+        t0 = time.perf_counter()
+        while time.perf_counter() - t0 < seconds / ROUNDS:
+            for _ in range(10):
+                tick(None, bb)
+            ticks += 10
+            if tracer:
+                tracer.take()
+        best = max(best, per_tick * ticks / (time.perf_counter() - t0))
+    return best
 
 
 def bench_py_trees(name: str, seconds: float) -> float | None:
@@ -151,19 +157,22 @@ def bench_py_trees(name: str, seconds: float) -> float | None:
             del n.tick
     per_tick /= samples
     root = make()
-    ticks = 0
-    t0 = time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        root.tick_once()
-        ticks += 1
-    return per_tick * ticks / (time.perf_counter() - t0)
+    best = 0.0
+    for _ in range(ROUNDS):
+        ticks = 0
+        t0 = time.perf_counter()
+        while time.perf_counter() - t0 < seconds / ROUNDS:
+            root.tick_once()
+            ticks += 1
+        best = max(best, per_tick * ticks / (time.perf_counter() - t0))
+    return best
 
 
 def bench_js(seconds: float) -> dict | None:
     if not shutil.which("node") or not (HERE.parent / "tests/oracle/node_modules/behavior3js").is_dir():
         return None
-    out = subprocess.run(["node", str(HERE / "b3js_bench.js"), str(seconds)], capture_output=True,
-                         text=True, check=True)
+    out = subprocess.run(["node", str(HERE / "b3js_bench.js"), str(seconds), str(ROUNDS)],
+                         capture_output=True, text=True, check=True)
     return {k: v["nodes_per_s"] for k, v in json.loads(out.stdout).items()}
 
 
