@@ -203,7 +203,14 @@ def tick(file: str, ticks: int, trace_path: str | None, clock_step: int | None, 
         for i in range(1, ticks + 1):
             if clock_step is not None:
                 now[0] += clock_step
-            s = tree.tick(None, bb)
+            try:
+                s = tree.tick(None, bb)
+            except B3Error:
+                raise
+            except Exception as e:  # node code is the user's: report it, no traceback
+                raise b3py.TreeError(f"tick {i}: a node raised {type(e).__name__}: {e} (the "
+                                     "command ticks with no target: nodes that read "
+                                     "tick.target need --declared stand-ins)") from None
             click.echo(f"tick {i}: {status_name(s)}")
             if writer and tracer:
                 writer.write(i, s, tracer)
