@@ -176,7 +176,7 @@ def run(settings: Settings, progress: Callable[[int], None] | None = None) -> di
                     progress(1)
         else:
             import multiprocessing as mp
-            with mp.get_context("fork").Pool(settings.jobs) as pool:
+            with mp.get_context().Pool(settings.jobs) as pool:
                 for r in pool.imap(_job, jobs):
                     results.append(r)
                     if progress:

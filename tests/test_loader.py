@@ -85,10 +85,27 @@ class TestSamples:
         with pytest.raises(b3py.LoadError, match="matches no tree"):
             b3py.load(path, dummies(cats), tree="Nope")
 
-    def test_project_with_forward_subtree_reference(self):
-        tree = b3py.load(sample("editor-0.3.0_project_forward-subtree-ref.json"))
+    @pytest.mark.parametrize("compat", [None, "behavior3js"])
+    def test_project_with_forward_subtree_reference(self, compat):
+        tree = b3py.load(sample("editor-0.3.0_project_forward-subtree-ref.json"), compat=compat)
         assert tree.title == "Main"
         assert tick_once(tree) == FAILURE  # Sequence[Sub → Succeeder, Failer]
+
+    @pytest.mark.parametrize("compat", [None, "behavior3js"])
+    def test_each_subtree_reference_is_its_own_instance(self, compat):
+        proj = {"scope": "project", "selectedTree": "main", "trees": [
+            {"id": "sub", "title": "Sub", "root": "r", "nodes": {
+                "r": {"id": "r", "name": "MemSequence", "children": ["w", "s"]},
+                "w": {"id": "w", "name": "Runner"}, "s": {"id": "s", "name": "Succeeder"}}},
+            {"id": "main", "title": "Main", "root": "p", "nodes": {
+                "p": {"id": "p", "name": "Parallel", "children": ["a", "b"]},
+                "a": {"id": "a", "name": "sub"}, "b": {"id": "b", "name": "sub"}}}]}
+        tree = b3py.load(proj, compat=compat)
+        ids = [n.id for n in tree.nodes()]
+        assert "a/r" in ids and "b/r" in ids and len(ids) == len(set(ids)) == 9
+        bb = b3py.Blackboard()
+        assert tree.tick(None, bb) == RUNNING
+        assert bb.get("isOpen", tree.id, "a/w") and bb.get("isOpen", tree.id, "b/w")
 
     def test_node_list(self):
         decls = b3py.read_node_list(sample("editor-0.3.0_nodes_custom-node-list.json"))
