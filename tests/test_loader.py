@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+import os
 
 import pytest
 from helpers import SAMPLES, sample
@@ -346,7 +347,7 @@ def test_mutated_editor_files_raise_only_b3py_errors():
             for i, v in enumerate(obj):
                 yield from paths(v, (*pre, i))
 
-    @settings(max_examples=300, deadline=None, suppress_health_check=list(HealthCheck))
+    @settings(max_examples=int(os.environ.get("B3PY_FUZZ", 300)), deadline=None, suppress_health_check=list(HealthCheck))
     @given(st.integers(0, len(bases) - 1), st.lists(st.tuples(st.integers(0, 10**6), values,
                                                                st.sampled_from(["set", "del", "ref"])),
                                                      min_size=1, max_size=4),
@@ -368,6 +369,7 @@ def test_mutated_editor_files_raise_only_b3py_errors():
                 parent[p[-1]] = ids[pick % len(ids)] if ids else value
             else:
                 parent[p[-1]] = value
+        errors, warnings, _ = b3py.validate(data, declared=compat)  # never raises
         try:
             tree = b3py.load(data, declared=True, compat="behavior3js" if compat else None)
         except b3py.B3Error:
