@@ -135,7 +135,7 @@ class BehaviorTree:
         last = mem.open_nodes
         curr = tick._stack
         if self.compat is None:
-            if last:
+            if last and last != curr:  # same running path as last tick: nothing to close
                 flags = mem.flags
                 for n in reversed(last):  # deepest first
                     if flags[n._idx] and n not in curr:
