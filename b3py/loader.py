@@ -199,7 +199,7 @@ class _Checker:
                 err(f"{np}/id", f"id {ns['id']!r} differs from its key {key!r} in /nodes; "
                     "children and root refer to nodes by key")
             children = ns.get("children") or []
-            child = ns.get("child")
+            child = ns.get("child") or None  # behavior3js treats "" as no child
             if children and category not in (COMPOSITE, None):
                 err(f"{np}/children", f"{name!r} is {_a(category)}: only composites have children"
                     + ("; use child" if category == DECORATOR else ""))
@@ -231,7 +231,7 @@ class _Checker:
                     warn(f"{np}/parameters", "0.1.x parameters are ignored since behavior3js 0.2 "
                          f"(only properties are read): move {', '.join(map(repr, lost))} to "
                          "properties")
-        root = spec.get("root")
+        root = spec.get("root") or None
         if root is None:
             if nodes:
                 warn(f"{ptr}/root", "the tree has no root (nothing is connected to the editor's "
@@ -242,7 +242,7 @@ class _Checker:
         # reachability and cycles (iterative DFS keeps deep trees from exhausting the stack)
         seen: set[str] = set()
         order: list[str] = []
-        if root is not None and root in info.classes or root is not None and root in nodes:
+        if root is not None:
             on_path: set[str] = set()
             stack: list[tuple[str, int]] = [(root, 0)]
             on_path.add(root)
