@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 from .node import Decorator
 from .properties import Int, Number, Prop
-from .status import ERROR, FAILURE, RUNNING, SUCCESS, Status
+from .status import ERROR, FAILURE, SUCCESS, Status
 
 if TYPE_CHECKING:
     from .tick import Tick
@@ -186,4 +186,4 @@ class RepeatUntilSuccess(_RepeatUntil):
 
 
 __all__ = ["Inverter", "Limiter", "MaxTime", "Repeater", "RepeatUntilFailure",
-           "RepeatUntilSuccess", "RUNNING"]
+           "RepeatUntilSuccess"]

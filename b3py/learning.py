@@ -405,4 +405,4 @@ def seed_tree(tree: Any, seed: int | np.random.SeedSequence | None) -> None:
         n.seed(ss)
 
 
-__all__ = ["LearningAction", "LearningComposite", "learning_nodes", "seed_tree", "SUCCESS"]
+__all__ = ["LearningAction", "LearningComposite", "learning_nodes", "seed_tree"]

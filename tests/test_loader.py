@@ -347,7 +347,8 @@ def test_mutated_editor_files_raise_only_b3py_errors():
             for i, v in enumerate(obj):
                 yield from paths(v, (*pre, i))
 
-    @settings(max_examples=int(os.environ.get("B3PY_FUZZ", 300)), deadline=None, suppress_health_check=list(HealthCheck))
+    @settings(max_examples=int(os.environ.get("B3PY_FUZZ", 300)), deadline=None,
+              suppress_health_check=list(HealthCheck))
     @given(st.integers(0, len(bases) - 1), st.lists(st.tuples(st.integers(0, 10**6), values,
                                                                st.sampled_from(["set", "del", "ref"])),
                                                      min_size=1, max_size=4),
