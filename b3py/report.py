@@ -64,8 +64,12 @@ def build(run: dict) -> dict:
 def markdown(rep: dict) -> str:
     s = rep["settings"]
     beh = rep["behaviours"]
+    from .trees import tree_dir
+    tree = f"`{s['tree']}`"
+    if Path(s["tree"]).resolve().parent == tree_dir().resolve():
+        tree = f"`{Path(s['tree']).name}` (shipped with b3py)"
     lines = [f"# {s['scenario']}: accuracy of behaviour usage", "",
-             f"Tree `{s['tree']}`, {rep['trials_done']} trials × {s['iterations']} iterations, "
+             f"Tree {tree}, {rep['trials_done']} trials × {s['iterations']} iterations, "
              f"seed {s['seed']}" + (" (interrupted: finished trials only)" if rep["interrupted"]
                                     else "") + ".", "",
              "| | " + " | ".join(beh) + " |", "|---" * (len(beh) + 1) + "|"]

@@ -129,19 +129,36 @@ def show(file: str, tree_name: str | None, nodes: tuple[str, ...], fmt: str,
 
 # ---- nodes --------------------------------------------------------------------------------
 @cli.command("nodes")
+@click.argument("name", required=False)
 @nodes_option
 @click.option("--format", "fmt", type=click.Choice(["table", "editor"]), default="table",
               show_default=True, help="editor: the node list JSON the Behavior3 editor imports "
               "(Import > Nodes), with every property and its default.")
 @click.option("--all", "include_builtins", is_flag=True,
               help="With --format editor: also list the editor's own built-ins.")
-def nodes_cmd(nodes: tuple[str, ...], fmt: str, include_builtins: bool) -> None:
-    """List the node registry (built-ins, plugins and --nodes classes).
+def nodes_cmd(name: str | None, nodes: tuple[str, ...], fmt: str, include_builtins: bool) -> None:
+    """List the node registry (built-ins, plugins and --nodes classes), or describe NAME.
 
-    Example: b3py nodes --format editor > b3py-nodes.json
+    Examples: b3py nodes LearningAction · b3py nodes --format editor > b3py-nodes.json
     """
     from b3py.writer import EDITOR_BUILTINS, custom_node_entry
     reg = _registry(nodes)
+    if name is not None:
+        cls = reg.get(name)
+        if cls is None:
+            hint = reg.suggest(name)
+            raise click.UsageError(f"no node named {name!r}" + (
+                f"; did you mean {' or '.join(map(repr, hint))}?" if hint else ""))
+        click.echo(f"{name}  ({cls.category}, {'built-in' if cls.builtin else 'custom'})")
+        doc = " ".join((cls.__doc__ or "").split())
+        if doc:
+            click.echo(f"  {doc}")
+        if cls.title:
+            click.echo(f"  default title: {cls.title}")
+        for p in cls.props:
+            click.echo(f"  {p.key} = {json.dumps(p.default)}  ({p.describe()})" +
+                       (f": {p.doc}" if p.doc else ""))
+        return
     if fmt == "editor":
         out = [custom_node_entry(n, c) for n, c in reg.items()
                if include_builtins or n not in EDITOR_BUILTINS]

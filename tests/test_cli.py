@@ -199,3 +199,11 @@ def test_tick_saves_and_reloads_q_tables(runner, tmp_path):
     first = b3py.qtable.read(tmp_path / "brain.json")["nodes"]["la"]["decisions"]
     runner.invoke(cli, ["tick", str(path), "--ticks", "5"])
     assert b3py.qtable.read(tmp_path / "brain.json")["nodes"]["la"]["decisions"] == first + 5
+
+
+def test_nodes_describes_one_node(runner):
+    r = runner.invoke(cli, ["nodes", "LearningAction"])
+    assert r.exit_code == 0
+    assert "epsilon = 0.1  (a number, ≥ 0, ≤ 1)" in r.output
+    r = runner.invoke(cli, ["nodes", "Repeatr"])
+    assert r.exit_code == 2 and "did you mean 'Repeater'" in r.output
