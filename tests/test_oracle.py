@@ -28,6 +28,45 @@ def test_same_statuses_and_hook_calls_as_behavior3js(cases, compat, mode):
         clock = FakeClock(case["start"])
         tree = b3py.load(case["tree"], {"Script": Script}, compat=compat, clock=clock)
         got = trace_run(tree, case["ticks"], clock, case["step"])
+        # the untraced drivers (what users run) must give the same statuses
+        clock2 = FakeClock(case["start"])
+        plain = b3py.load(case["tree"], {"Script": Script}, compat=compat, clock=clock2)
+        bb = b3py.Blackboard()
+        statuses = []
+        for _ in range(case["ticks"]):
+            clock2.now += case["step"]
+            statuses.append(b3py.status.status_name(plain.tick(None, bb)))
+        # leaves that override every hook run through the hooked drivers; their calls must match
+        log: list = []
+
+        class Logged(Script):
+            def enter(self, tick):
+                log.append(["enter", self.id])
+
+            def open(self, tick):
+                log.append(["open", self.id])
+
+            def close(self, tick):
+                log.append(["close", self.id])
+
+            def exit(self, tick):
+                log.append(["exit", self.id])
+
+        clock3 = FakeClock(case["start"])
+        hooked = b3py.load(case["tree"], {"Script": Logged}, compat=compat, clock=clock3)
+        bb3 = b3py.Blackboard()
+        scripts = {k for k, n in case["tree"]["nodes"].items() if n["name"] == "Script"}
+        for k in range(case["ticks"]):
+            clock3.now += case["step"]
+            log.clear()
+            hooked.tick(None, bb3)
+            expect = [e for e in want[k]["events"] if e[1] in scripts and e[0] != "tick"]
+            if log != expect:
+                mismatches.append((i, k, list(log), expect, draw(hooked.root)))
+                break
+        if statuses != [t["status"] for t in want]:
+            mismatches.append((i, -1, statuses, [t["status"] for t in want], draw(plain.root)))
+            continue
         if got != want:
             for k, (g, w) in enumerate(zip(got, want)):
                 if g != w:
