@@ -8,6 +8,25 @@ from helpers import FakeClock, Script, draw, random_tree, run_oracle, trace_run
 
 import b3py
 
+LOG: list = []
+
+
+class Logged(Script):
+    """A scripted leaf that logs its own hook calls (so it runs the hooked driver)."""
+
+    def enter(self, tick):
+        LOG.append(["enter", self.id])
+
+    def open(self, tick):
+        LOG.append(["open", self.id])
+
+    def close(self, tick):
+        LOG.append(["close", self.id])
+
+    def exit(self, tick):
+        LOG.append(["exit", self.id])
+
+
 N_TREES = 600
 TICKS = 8
 
@@ -37,21 +56,7 @@ def test_same_statuses_and_hook_calls_as_behavior3js(cases, compat, mode):
             clock2.now += case["step"]
             statuses.append(b3py.status.status_name(plain.tick(None, bb)))
         # leaves that override every hook run through the hooked drivers; their calls must match
-        log: list = []
-
-        class Logged(Script):
-            def enter(self, tick):
-                log.append(["enter", self.id])
-
-            def open(self, tick):
-                log.append(["open", self.id])
-
-            def close(self, tick):
-                log.append(["close", self.id])
-
-            def exit(self, tick):
-                log.append(["exit", self.id])
-
+        log = LOG
         clock3 = FakeClock(case["start"])
         hooked = b3py.load(case["tree"], {"Script": Logged}, compat=compat, clock=clock3)
         bb3 = b3py.Blackboard()
