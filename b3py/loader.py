@@ -37,6 +37,7 @@ class Document:
     format: str
     file: str
     base: str = ""  # pointer prefix of the part that holds the project or tree
+    problems: list = field(default_factory=list)  # schema problems (lenient reads)
 
     @property
     def project(self) -> Any:
@@ -104,7 +105,9 @@ def detect(data: Any) -> str | None:
     return None
 
 
-def read_document(source: Any) -> Document:
+def read_document(source: Any, lenient: bool = False) -> Document:
+    """Parse and schema-check a file. Schema problems raise, unless ``lenient``: then they are
+    kept in ``doc.problems`` so the structure checks can report theirs in the same pass."""
     data, name = read_source(source)
     fmt = detect(data)
     if fmt is None:
@@ -113,9 +116,55 @@ def read_document(source: Any) -> Document:
                                  f"a node list ([...]), got {short_json(data)}")])
     doc = Document(data, fmt, name, "/data" if fmt == "editor .b3 file" else "")
     probs = list(schemas.check(data, schemas.FORMAT_SCHEMAS[fmt], name))
-    if probs:
+    if probs and not lenient:
         raise LoadError(probs)
+    doc.problems = probs
     return doc
+
+
+def _clean_tree(t: Any) -> dict:
+    """A tree object with only what the structure checks can read: entries that failed the
+    schema are dropped or neutralised (their problems are already reported)."""
+    if not isinstance(t, dict):
+        return {}
+    nodes = t.get("nodes") if isinstance(t.get("nodes"), dict) else {}
+    clean: dict[str, dict] = {}
+    for k, n in nodes.items():
+        if not isinstance(n, dict) or not isinstance(n.get("name"), str) or not n["name"]:
+            # keep a placeholder so references to it are not reported a second time
+            clean[k] = {"name": "", "_bad": True, "children": [],
+                        **({"id": n["id"]} if isinstance(n, dict) and isinstance(n.get("id"), str)
+                           else {})}
+            continue
+        c = dict(n)
+        for key in ("title", "description"):
+            if not isinstance(c.get(key), str):
+                c.pop(key, None)
+        if not isinstance(c.get("id"), str):
+            c.pop("id", None)
+        if not isinstance(c.get("properties"), dict):
+            c["properties"] = {}
+        if not isinstance(c.get("parameters"), dict):
+            c.pop("parameters", None)
+        if not isinstance(c.get("display"), dict):
+            c.pop("display", None)
+        ch = c.get("children")
+        c["children"] = [x for x in ch if isinstance(x, str)] if isinstance(ch, list) else []
+        if not isinstance(c.get("child"), str):
+            c.pop("child", None)
+        clean[k] = c
+    out = {k: v for k, v in t.items() if k not in ("nodes", "root", "custom_nodes")}
+    out["nodes"] = clean
+    out["root"] = t.get("root") if isinstance(t.get("root"), str) else None
+    cn = t.get("custom_nodes")
+    out["custom_nodes"] = [d for d in cn if isinstance(d, dict) and isinstance(d.get("name"), str)
+                           ] if isinstance(cn, list) else []
+    for key in ("id", "title", "description"):
+        if not isinstance(out.get(key), str):
+            out.pop(key, None)
+    if not isinstance(out.get("properties"), dict):
+        out["properties"] = {}
+    return out
 
 
 def _a(word: str) -> str:
@@ -141,16 +190,20 @@ class _Checker:
         self.col = _Collector(doc.file)
         self.registry = registry
         self.compat = compat
-        proj = doc.project
-        self.trees: list[dict] = proj.get("trees", []) if doc.format.endswith(("project", "file")) \
-            else [proj]
+        proj = doc.project if isinstance(doc.project, dict) else {}
+        if doc.format.endswith(("project", "file")):
+            raw = proj.get("trees") if isinstance(proj.get("trees"), list) else []
+            self.trees: list[dict] = [_clean_tree(t) for t in raw]
+        else:
+            self.trees = [_clean_tree(proj)]
         self.tree_ptrs = ([f"{doc.base}/trees/{i}" for i in range(len(self.trees))]
                           if doc.format.endswith(("project", "file")) else [""])
         self.tree_ids = {t.get("id"): i for i, t in enumerate(self.trees) if t.get("id")}
-        custom = (proj.get("custom_nodes") if isinstance(proj, dict) else None) or []
+        custom = proj.get("custom_nodes") if isinstance(proj.get("custom_nodes"), list) else []
         for t in self.trees:
             custom = custom + (t.get("custom_nodes") or [])
-        self.declared = {d["name"]: d for d in custom if isinstance(d, dict) and "name" in d}
+        self.declared = {d["name"]: d for d in custom
+                         if isinstance(d, dict) and isinstance(d.get("name"), str)}
         if declared:
             self.registry = registry.copy()
             self.registry.add_stand_ins(self.declared.values())
@@ -170,6 +223,9 @@ class _Checker:
         for key, ns in nodes.items():
             np = f"{ptr}/nodes/{pointer(key)[1:]}"
             name = ns["name"]
+            if ns.get("_bad"):  # its schema problem is reported; keep it for reachability
+                info.kids[key] = []
+                continue
             cls: Any = self.registry.get(name)
             if cls is None and name in self.tree_ids:
                 cls = ("tree", name)
@@ -178,7 +234,9 @@ class _Checker:
                 msg = f"unknown node name {name!r}"
                 if name in self.declared:
                     d = self.declared[name]
-                    msg += (f": it is declared in custom_nodes as {_a(d.get('category') or 'composite')}"
+                    dc = d.get("category")
+                    dc = dc if isinstance(dc, str) and dc in CATEGORIES else COMPOSITE
+                    msg += (f": it is declared in custom_nodes as {_a(dc)}"
                             " but no class is registered for it; pass names={" + repr(name) +
                             ": YourClass} (or --nodes module:attr), or use --declared stand-ins")
                 elif hint:
@@ -192,7 +250,7 @@ class _Checker:
             d = self.declared.get(name)
             if d is not None and cls is not None and not isinstance(cls, tuple) and not cls.builtin:
                 dc = d.get("category") or COMPOSITE
-                if dc in CATEGORIES and dc != category:
+                if isinstance(dc, str) and dc in CATEGORIES and dc != category:
                     err(f"{np}/name", f"{name!r} is declared in custom_nodes as {_a(dc)}, but the "
                         f"registered class {cls.__name__} is {_a(category)}")
             if "id" in ns and ns["id"] != key:
@@ -332,11 +390,11 @@ class _Builder:
 
 
 def _pick_tree(checker: _Checker, tree: str | None) -> int:
-    proj = checker.doc.project
+    proj = checker.doc.project if isinstance(checker.doc.project, dict) else {}
     trees = checker.trees
     if tree is None:
         sel = proj.get("selectedTree") if len(trees) > 1 or "trees" in proj else None
-        if sel in checker.tree_ids:
+        if isinstance(sel, str) and sel in checker.tree_ids:
             return checker.tree_ids[sel]
         return 0
     for i, t in enumerate(trees):
@@ -384,8 +442,10 @@ def load(source: Any, names: Any = None, *, tree: str | None = None,
         raise LoadError([Problem("<load>", "", f"compat must be None or 'behavior3js', got "
                                  f"{compat!r}")])
     try:
-        doc = read_document(source)
+        doc = read_document(source, lenient=True)
         if doc.format == "node list":
+            if doc.problems:
+                raise LoadError(doc.problems)
             raise LoadError([Problem(doc.file, "", "this is a node list (custom node "
                                      "declarations), not a tree: use b3py.read_node_list()")])
         bt = _load(doc, _registry(names), tree, compat, clock, declared)
@@ -419,6 +479,7 @@ def qtable_path(tree: BehaviorTree) -> Path | None:
 def _load(doc: Document, registry: Registry, tree: str | None, compat: str | None,
           clock: Any, declared: bool) -> BehaviorTree:
     checker = _Checker(doc, registry, compat == "behavior3js", declared)
+    checker.col.errors.extend(doc.problems)
     for i in range(len(checker.trees)):
         checker.check_tree(i)
     sel = _pick_tree(checker, tree)
@@ -471,13 +532,14 @@ def validate(source: Any, names: Any = None, *, compat: str | None = None,
     """Check a file without keeping the tree: (errors, warnings, format). Every tree of a
     project is checked and built."""
     try:
-        doc = read_document(source)
+        doc = read_document(source, lenient=True)
     except LoadError as e:
         return e.problems, e.warnings, None
     if doc.format == "node list":
-        return [], [], doc.format
+        return doc.problems, [], doc.format
     registry = _registry(names)
     checker = _Checker(doc, registry, compat == "behavior3js", declared)
+    checker.col.errors.extend(doc.problems)
     if not checker.trees:
         checker.col.error(doc.base + "/trees", "the project has no trees")
     for i in range(len(checker.trees)):

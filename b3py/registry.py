@@ -147,9 +147,12 @@ class Registry:
         for d in declarations:
             n = d.get("name")
             if isinstance(n, str) and n and n not in self:
-                self._custom[n] = stand_in(n, d.get("category") or COMPOSITE, d.get("title"),
-                                           d.get("description"), d.get("properties")
-                                           or d.get("parameters") or {})
+                cat = d.get("category")
+                cat = cat if isinstance(cat, str) and cat in CATEGORY_BASES else COMPOSITE
+                defaults = d.get("properties") or d.get("parameters")
+                self._custom[n] = stand_in(n, cat,
+                                           d.get("title"), d.get("description"),
+                                           defaults if isinstance(defaults, Mapping) else {})
                 added.append(n)
         return added
 

@@ -409,3 +409,14 @@ def test_one_tree_serves_many_agents_without_copies():
     assert len(tree) == 3
     mem = boards[0]._trees[tree.id]
     assert len(mem.flags) == 3 and len(mem.open_nodes) == 3
+
+
+def test_schema_and_structure_problems_in_one_pass():
+    data = tree_of({"a": {"id": "a", "name": "Sequence", "children": ["b", "c"], "title": 7},
+                    "b": {"id": "b", "name": 3},
+                    "c": {"id": "c", "name": "Sequnce"}})
+    got = {p.pointer: p.message for p in problems(data)}
+    assert got["/nodes/a/title"] == "expected string or null, got 7"
+    assert got["/nodes/b/name"] == "expected string, got 3"
+    assert "did you mean 'Sequence'" in got["/nodes/c/name"]
+    assert len(got) == 3  # the bad-named node b is not reported again as a dangling child
