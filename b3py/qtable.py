@@ -83,7 +83,9 @@ def read(path: str | os.PathLike) -> dict:
     except LoadError as e:
         raise QTableError("; ".join(str(p) for p in e.problems)) from None
     probs = list(schemas.check(data, "qtable.schema.json", name))
-    for nid, node in (data.get("nodes") or {}).items() if isinstance(data, dict) else []:
+    if probs:
+        raise QTableError("\n".join(str(p) for p in probs))
+    for nid, node in data["nodes"].items():  # the shape is known now
         if not isinstance(node, dict):
             continue
         width = len(node.get("actions") or [])

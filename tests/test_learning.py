@@ -401,3 +401,51 @@ def test_learning_nodes_load_from_an_editor_file_with_a_seed(tmp_path):
     qtable.save(ta, path)
     again = b3py.load(data, names, seed=1, qtables=path)
     assert again.root.q == ta.root.q
+
+
+def test_mutated_qtable_files_raise_only_qtable_errors(tmp_path_factory):
+    """Fuzz: whatever a Q-table file holds, loading it raises QTableError or works."""
+    import copy
+
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    tree, node = trained(ticks=200)
+    base = qtable.to_document(tree)
+    values = st.one_of(st.none(), st.booleans(), st.integers(-3, 3), st.floats(allow_nan=True),
+                       st.text(max_size=4), st.lists(st.integers(), max_size=3), st.just({}))
+
+    def paths(obj, pre=()):
+        yield pre
+        if isinstance(obj, dict):
+            for k, v in obj.items():
+                yield from paths(v, (*pre, k))
+        elif isinstance(obj, list):
+            for i, v in enumerate(obj):
+                yield from paths(v, (*pre, i))
+
+    folder = tmp_path_factory.mktemp("fuzz")
+
+    @settings(max_examples=int(os.environ.get("B3PY_FUZZ", 200)), deadline=None,
+              suppress_health_check=list(HealthCheck))
+    @given(st.integers(0, 10**6), values, st.booleans())
+    def check(pick, value, delete):
+        data = copy.deepcopy(base)
+        ps = [p for p in paths(data) if p]
+        p = ps[pick % len(ps)]
+        parent = data
+        for k in p[:-1]:
+            parent = parent[k]
+        if delete:
+            del parent[p[-1]]
+        else:
+            parent[p[-1]] = value
+        path = folder / "q.json"
+        path.write_text(json.dumps(data))  # NaN is written as the non-JSON token NaN
+        fresh, _ = chain_tree()
+        try:
+            qtable.load(fresh, path)
+        except b3py.QTableError:
+            pass
+
+    check()
