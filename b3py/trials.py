@@ -150,6 +150,12 @@ def _job(args: tuple) -> dict:
     return run_trial(*args)
 
 
+def _worker_init() -> None:
+    """Workers ignore Ctrl-C: the parent stops the pool and keeps what finished."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def run(settings: Settings, progress: Callable[[int], None] | None = None) -> dict:
     """Run every trial (and the baseline); returns the experiment's results.
 
@@ -166,7 +172,7 @@ def run(settings: Settings, progress: Callable[[int], None] | None = None) -> di
              settings.tree_name, arm == "learning") for arm in arms for i in range(settings.trials)]
     results: list[dict] = []
     interrupted = False
-    t0 = time.process_time()
+    t0 = _cpu()
     w0 = time.perf_counter()
     try:
         if settings.jobs == 1:
@@ -176,7 +182,7 @@ def run(settings: Settings, progress: Callable[[int], None] | None = None) -> di
                     progress(1)
         else:
             import multiprocessing as mp
-            with mp.get_context().Pool(settings.jobs) as pool:
+            with mp.get_context().Pool(settings.jobs, initializer=_worker_init) as pool:
                 for r in pool.imap(_job, jobs):
                     results.append(r)
                     if progress:
@@ -184,7 +190,14 @@ def run(settings: Settings, progress: Callable[[int], None] | None = None) -> di
     except KeyboardInterrupt:
         interrupted = True
     return {"settings": settings, "results": results, "interrupted": interrupted,
-            "cpu_seconds": time.process_time() - t0, "wall_seconds": time.perf_counter() - w0}
+            "cpu_seconds": _cpu() - t0, "wall_seconds": time.perf_counter() - w0}
+
+
+def _cpu() -> float:
+    """CPU seconds of this process and of its finished worker processes."""
+    import os
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
 
 
 def mean_table(results: list[dict], arm: str, behaviours: tuple[str, ...]) -> dict[str, float]:
