@@ -168,7 +168,8 @@ def test_qtable_commands(runner, tmp_path):
     assert r.exit_code == 2 and "invalid JSON" in r.output
 
 
-def test_ctrl_c_stops_cleanly_and_keeps_finished_trials(tmp_path):
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_ctrl_c_stops_cleanly_and_keeps_finished_trials(tmp_path, jobs):
     import os
     import signal
     import subprocess
@@ -176,11 +177,13 @@ def test_ctrl_c_stops_cleanly_and_keeps_finished_trials(tmp_path):
     import time
     out = tmp_path / "o"
     code = ("import sys; from b3py.cli.main import main; sys.argv = ['b3py', 'trials', "
-            f"'--scenario', 'fire-2', '--trials', '100000', '--out', {str(out)!r}]; main()")
+            f"'--scenario', 'fire-2', '--trials', '100000', '--jobs', '{jobs}', "
+            f"'--out', {str(out)!r}]; main()")
     p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True, env={**os.environ}, cwd=tmp_path)
+                         stderr=subprocess.PIPE, text=True, env={**os.environ}, cwd=tmp_path,
+                         start_new_session=True)
     time.sleep(2.5)
-    p.send_signal(signal.SIGINT)
+    os.killpg(p.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
     stdout, stderr = p.communicate(timeout=60)
     assert p.returncode == 130, stderr
     assert "Traceback" not in stderr and "interrupted" in stderr
