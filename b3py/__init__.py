@@ -6,37 +6,27 @@ defects, unless ``compat="behavior3js"``).
 
 from __future__ import annotations
 
-from . import learning, qtable, scenarios  # noqa: E402
+from . import learning, qtable, scenarios
 from .actions import Error, Failer, Runner, Succeeder, Wait
 from .blackboard import Blackboard
 from .composites import MemPriority, MemSequence, Parallel, Priority, Sequence
 from .decorators import Inverter, Limiter, MaxTime, Repeater, RepeatUntilFailure, RepeatUntilSuccess
 from .errors import (
-                         B3Error,
-                         ConfigError,
-                         LoadError,
-                         Problem,
-                         QTableError,
-                         RegistryError,
-                         ScenarioError,
-                         TreeError,
+    B3Error,
+    ConfigError,
+    LoadError,
+    Problem,
+    QTableError,
+    RegistryError,
+    ScenarioError,
+    TreeError,
 )
-from .learning import LearningAction, LearningComposite  # noqa: E402
+from .learning import LearningAction, LearningComposite
 from .loader import load, read_node_list, validate
 from .node import Action, BaseNode, Composite, Condition, Decorator, SubTree
 from .properties import Boolean, Choice, Int, Json, Names, Number, Prop, String
 from .registry import Registry, default_registry
-from .status import (
-                         ACTION,
-                         COMPOSITE,
-                         CONDITION,
-                         DECORATOR,
-                         ERROR,
-                         FAILURE,
-                         RUNNING,
-                         SUCCESS,
-                         Status,
-)
+from .status import ACTION, COMPOSITE, CONDITION, DECORATOR, ERROR, FAILURE, RUNNING, SUCCESS, Status
 from .tick import Tick
 from .trace import Tracer
 from .tree import BehaviorTree
