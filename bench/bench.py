@@ -214,6 +214,24 @@ def _node_version() -> str:
     return subprocess.run(["node", "--version"], capture_output=True, text=True).stdout.strip()
 
 
+def small_tree_agents() -> float:
+    """Agent ticks per second: one 7-node tree (a guarded Priority) over 1,000 blackboards."""
+    def make():
+        return b3py.Priority([b3py.Sequence([b3py.Failer(), b3py.Succeeder()]),
+                              b3py.Sequence([b3py.Succeeder(), b3py.Runner()]), b3py.Succeeder()])
+    tree = b3py.BehaviorTree(make())
+    boards = [b3py.Blackboard() for _ in range(1000)]
+    tick = tree.tick
+    best = 0.0
+    for _ in range(ROUNDS):
+        t0 = time.perf_counter()
+        for _ in range(20):
+            for bb in boards:
+                tick(None, bb)
+        best = max(best, 20_000 / (time.perf_counter() - t0))
+    return best
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seconds", type=float, default=3.0)
@@ -248,6 +266,7 @@ def main() -> None:
     per_agent, per_tick = agent_cost()
     print(f"1,000 agents on one 1,101-node tree: {per_agent / 1024:.1f} KiB per agent "
           f"(its blackboard), {per_tick * 1e6:.0f} µs per agent tick")
+    print(f"1,000 agents on one 7-node tree: {small_tree_agents():,.0f} agent ticks/s")
 
 
 if __name__ == "__main__":
