@@ -61,7 +61,7 @@ def build(run: dict) -> dict:
     })
 
 
-def markdown(rep: dict) -> str:
+def markdown(rep: dict, plot_file: str | None = None) -> str:
     s = rep["settings"]
     beh = rep["behaviours"]
     from .trees import tree_dir
@@ -92,6 +92,8 @@ def markdown(rep: dict) -> str:
             pts = [mm[i] if i < len(mm) else None for i in (19, 49, 99, len(mm) - 1)]
             lines.append(f"- {arm} · {title}: " + ", ".join("–" if p is None else f"{p:.3f}"
                                                            for p in pts))
+    if plot_file:
+        lines += ["", f"![learning curves against the random baseline]({plot_file})"]
     return "\n".join(lines) + "\n"
 
 
@@ -144,9 +146,10 @@ def write(run: dict, out: str | Path) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     rep = build(run)
     write_json(out / "report.json", rep)
-    write_text(out / "report.md", markdown(rep))
+    plots = plot(rep, out)
+    write_text(out / "report.md", markdown(rep, "curves.png" if plots else None))
     write_text(out / "curves.csv", curves_csv(rep))
-    rep["_plots"] = [str(p) for p in plot(rep, out)]
+    rep["_plots"] = [str(p) for p in plots]
     qdir = out / "qtables"
     for r in run["results"]:
         if "qtable" in r:
