@@ -435,7 +435,7 @@ def load(source: Any, names: Any = None, *, tree: str | None = None,
     file's own custom_nodes declarations as stand-ins for unregistered classes. ``seed``: seeds
     every learning node (numpy SeedSequence keyed by node id). ``qtables``: a Q-table file to load
     into the learning nodes (a missing file is fine: learning starts from scratch); by default
-    the tree's ``qtable`` property names it.
+    the tree's ``qtable`` property names it; ``qtables=False`` loads none.
     Raises LoadError with every problem found; warnings are in ``tree.warnings``.
     """
     if compat not in (None, "behavior3js"):
@@ -457,7 +457,7 @@ def load(source: Any, names: Any = None, *, tree: str | None = None,
     seed_tree(bt, seed)
     if qtables is None:
         qtables = qtable_path(bt)
-    if qtables is not None and Path(qtables).exists():
+    if qtables is not None and qtables is not False and Path(qtables).exists():
         from . import qtable
         qtable.load(bt, qtables)
     return bt

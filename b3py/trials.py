@@ -82,7 +82,7 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
     scn = scenarios.make(scenario)
     ss = np.random.SeedSequence(seed, spawn_key=(ARMS[arm], index))
     world_ss, tree_ss = ss.spawn(2)
-    tree = load(data, _registry(scn), tree=tree_name, seed=tree_ss)
+    tree = load(data, _registry(scn), tree=tree_name, seed=tree_ss, qtables=False)  # fresh
     world = scn.reset(np.random.default_rng(world_ss))
     nodes = learning_nodes(tree)
     titles = [n.title for n in nodes]
