@@ -21,6 +21,15 @@ def _js_falsy(v: Any) -> bool:
     return v is None or v is False or v == "" or (isinstance(v, (int, float)) and v == 0)
 
 
+def _obligatory(p: Prop, raw: Any, compat: bool, node: str, expected: str) -> Any:
+    """Fix E: behavior3js throws a bare string for a falsy parameter; b3py reports it with the
+    same words. compat mode only checks the type (the reference accepts any truthy value)."""
+    if _js_falsy(raw):
+        raise ValueError(f"{p.key} parameter in {node} decorator is an obligatory parameter"
+                         f" ({expected}, got {raw!r})")
+    return p.type.convert(raw) if compat else p.convert(raw)
+
+
 class Inverter(Decorator):
     """SUCCESS↔FAILURE; RUNNING and ERROR pass through."""
 
@@ -51,12 +60,8 @@ class Limiter(Decorator):
     maxLoop: int
 
     def _convert(self, p: Prop, raw: Any, compat: bool) -> Any:
-        if _js_falsy(raw):
-            raise ValueError("maxLoop parameter in Limiter decorator is an obligatory parameter"
-                             f" (a number ≥ 1, got {raw!r})")
-        if compat:
-            return Int().convert(raw)  # negative loads (and always fails) in the reference
-        return p.convert(raw)
+        # compat: a negative maxLoop loads (and always fails) in the reference
+        return _obligatory(p, raw, compat, "Limiter", "a number ≥ 1")
 
     def open(self, tick: Tick) -> None:
         mem = tick.memory(self)
@@ -86,12 +91,7 @@ class MaxTime(Decorator):
     maxTime: float
 
     def _convert(self, p: Prop, raw: Any, compat: bool) -> Any:
-        if _js_falsy(raw):
-            raise ValueError("maxTime parameter in MaxTime decorator is an obligatory parameter"
-                             f" (milliseconds > 0, got {raw!r})")
-        if compat:
-            return Number().convert(raw)
-        return p.convert(raw)
+        return _obligatory(p, raw, compat, "MaxTime", "milliseconds > 0")
 
     def open(self, tick: Tick) -> None:
         tick.memory(self)["startTime"] = tick.tree.clock()
