@@ -92,6 +92,8 @@ _COMMON_PROPS = (
          "when the state captures the option's progress)"),
     Prop("frozen", Boolean(), False, "evaluation mode: greedy choices, no updates"),
     Prop("q0", Number(), 0.0, "initial Q-value"),
+    Prop("qtable", String(), "", "this node's own Q-table file (relative to the tree file); "
+         "empty: the tree's file (its qtable property)"),
 )
 
 
@@ -114,6 +116,7 @@ class _Learner:
     intraOption: bool
     frozen: bool
     q0: float
+    qtable: str
 
     def _init_learning(self) -> None:
         self.q: dict[tuple, list[float]] = {}

@@ -435,7 +435,8 @@ def load(source: Any, names: Any = None, *, tree: str | None = None,
     file's own custom_nodes declarations as stand-ins for unregistered classes. ``seed``: seeds
     every learning node (numpy SeedSequence keyed by node id). ``qtables``: a Q-table file to load
     into the learning nodes (a missing file is fine: learning starts from scratch); by default
-    the tree's ``qtable`` property names it; ``qtables=False`` loads none.
+    the tree's ``qtable`` property names it, and a learning node's own ``qtable`` property names
+    a file for that node; ``qtables=False`` loads none.
     Raises LoadError with every problem found; warnings are in ``tree.warnings``.
     """
     if compat not in (None, "behavior3js"):
@@ -455,25 +456,10 @@ def load(source: Any, names: Any = None, *, tree: str | None = None,
         raise LoadError([Problem(str(source)[:80], "", "the file nests too deeply to read")]) from None
     from .learning import seed_tree
     seed_tree(bt, seed)
-    if qtables is None:
-        qtables = qtable_path(bt)
-    if qtables is not None and qtables is not False and Path(qtables).exists():
+    if qtables is not False:
         from . import qtable
-        qtable.load(bt, qtables)
+        qtable.load_all(bt, qtables)
     return bt
-
-
-def qtable_path(tree: BehaviorTree) -> Path | None:
-    """The tree's own Q-table file: its ``qtable`` property (the editor's Root block), relative
-    to the tree file."""
-    name = tree.properties.get("qtable")
-    if not isinstance(name, str) or not name:
-        return None
-    p = Path(name)
-    src = tree.source.file if tree.source is not None else "<data>"
-    if not p.is_absolute() and not src.startswith("<"):
-        p = Path(src).resolve().parent / p
-    return p
 
 
 def _load(doc: Document, registry: Registry, tree: str | None, compat: str | None,

@@ -40,9 +40,10 @@ def fingerprint(tree: Any) -> str:
     return "sha256:" + hashlib.sha256(blob.encode()).hexdigest()
 
 
-def to_document(tree: Any) -> dict:
+def to_document(tree: Any, nodes_only: list | None = None) -> dict:
+    """The Q-table document of the tree's learning nodes (or of ``nodes_only``)."""
     nodes = {}
-    for n in learning_nodes(tree):
+    for n in (learning_nodes(tree) if nodes_only is None else nodes_only):
         for s, row in n.q.items():
             for v in row:
                 if not math.isfinite(v):
@@ -64,9 +65,9 @@ def to_document(tree: Any) -> dict:
             "nodes": nodes}
 
 
-def save(tree: Any, path: str | os.PathLike) -> None:
-    """Write every learning node's table atomically."""
-    write_json(path, to_document(tree))
+def save(tree: Any, path: str | os.PathLike, nodes: list | None = None) -> None:
+    """Write every learning node's table (or those of ``nodes``) atomically."""
+    write_json(path, to_document(tree, nodes))
 
 
 def _tuple(v: Any) -> Any:
@@ -99,9 +100,10 @@ def read(path: str | os.PathLike) -> dict:
     return data
 
 
-def load(tree: Any, path: str | os.PathLike, *, check_fingerprint: bool = True) -> None:
-    """Load a file into the tree's learning nodes. All-or-nothing: on any mismatch nothing
-    changes and a QTableError names each node and problem."""
+def load(tree: Any, path: str | os.PathLike, *, check_fingerprint: bool = True,
+         nodes: list | None = None) -> None:
+    """Load a file into the tree's learning nodes (or only into ``nodes``). All-or-nothing: on
+    any mismatch nothing changes and a QTableError names each node and problem."""
     data = read(path)
     name = str(path)
     probs: list[str] = []
@@ -110,7 +112,7 @@ def load(tree: Any, path: str | os.PathLike, *, check_fingerprint: bool = True) 
         probs.append(f"{name}:/tree/fingerprint: the table belongs to another tree structure "
                      f"(file {data['tree']['fingerprint'][:19]}…, tree {fp[:19]}…); reset it with "
                      "`b3py qtable reset` or load with check_fingerprint=False")
-    live = {n.id: n for n in learning_nodes(tree)}
+    live = {n.id: n for n in (learning_nodes(tree) if nodes is None else nodes)}
     staged = []
     for nid, entry in data["nodes"].items():
         where = f"{name}:{pointer('nodes', nid)}"
@@ -144,13 +146,56 @@ def reset(path: str | os.PathLike, node: str | None = None) -> list[str]:
     return ids
 
 
-def attach(tree: Any, path: str | os.PathLike, *, save_at_exit: bool = True) -> None:
-    """Load ``path`` if it exists, and save the tables back when the process exits."""
-    p = Path(path)
-    if p.exists():
-        load(tree, p)
+def resolve(tree: Any, name: Any) -> Path | None:
+    """A Q-table path named in a tree, relative to the tree's file (else to the cwd)."""
+    if not isinstance(name, (str, os.PathLike)) or not str(name):
+        return None
+    p = Path(name)
+    src = tree.source.file if getattr(tree, "source", None) is not None else "<data>"
+    if not p.is_absolute() and not src.startswith("<"):
+        p = Path(src).resolve().parent / p
+    return p
+
+
+def files(tree: Any, default: str | os.PathLike | None = None) -> dict[Path, list]:
+    """Which learning nodes live in which file: a node's own ``qtable`` property, else
+    ``default``, else the tree's ``qtable`` property. Nodes with no file are left out."""
+    tree_file = Path(default) if default else resolve(tree, tree.properties.get("qtable"))
+    out: dict[Path, list] = {}
+    for n in learning_nodes(tree):
+        p = resolve(tree, n.qtable) or tree_file
+        if p is not None:
+            out.setdefault(p, []).append(n)
+    return out
+
+
+def load_all(tree: Any, default: str | os.PathLike | None = None) -> list[Path]:
+    """Load every existing file of ``files(tree, default)``; returns the files read. The tree's
+    own file must match its fingerprint; a node's own file only its actions."""
+    shared = Path(default) if default else resolve(tree, tree.properties.get("qtable"))
+    read_ = []
+    for p, nodes in files(tree, default).items():
+        if p.exists():
+            load(tree, p, nodes=nodes, check_fingerprint=p == shared)
+            read_.append(p)
+    return read_
+
+
+def save_all(tree: Any, default: str | os.PathLike | None = None) -> list[Path]:
+    """Save each file of ``files(tree, default)`` atomically; returns the files written."""
+    out = []
+    for p, nodes in files(tree, default).items():
+        save(tree, p, nodes)
+        out.append(p)
+    return out
+
+
+def attach(tree: Any, path: str | os.PathLike | None = None, *, save_at_exit: bool = True) -> None:
+    """Load the tree's Q-table files that exist (``path``, or the tree's and nodes' qtable
+    properties) and save them back when the process exits."""
+    load_all(tree, path)
     if save_at_exit:
-        atexit.register(save, tree, p)
+        atexit.register(save_all, tree, path)
 
 
 def greedy(entry: dict) -> list[tuple[list, str, list[float]]]:

@@ -186,7 +186,7 @@ def nodes_cmd(name: str | None, nodes: tuple[str, ...], fmt: str, include_builti
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the learning nodes.")
 @click.option("--qtables", type=click.Path(dir_okay=False), default=None,
               help="Q-table file: loaded if it exists, saved after the last tick (default: the "
-              "tree's qtable property, if set).")
+              "tree's qtable property; nodes with their own qtable property use theirs).")
 @tree_option
 @nodes_option
 @declared_option
@@ -207,9 +207,6 @@ def tick(file: str, ticks: int, trace_path: str | None, clock_step: int | None, 
             return now[0]
     tree = b3py.load(file, _registry(nodes), tree=tree_name, compat=compat, clock=clock,
                      declared=declared, seed=seed, qtables=qtables)
-    from b3py.learning import learning_nodes
-    from b3py.loader import qtable_path
-    q_out = qtables or qtable_path(tree)
     tracer = Tracer() if trace_path else None
     if tracer:
         tree.trace(tracer)
@@ -234,9 +231,8 @@ def tick(file: str, ticks: int, trace_path: str | None, clock_step: int | None, 
     finally:
         if fh:
             fh.close()
-    if q_out is not None and learning_nodes(tree):
-        b3py.qtable.save(tree, q_out)
-        click.echo(f"saved Q-tables to {q_out}")
+    for p in b3py.qtable.save_all(tree, qtables):
+        click.echo(f"saved Q-tables to {p}")
 
 
 # ---- trials -------------------------------------------------------------------------------

@@ -210,3 +210,18 @@ def test_nodes_describes_one_node(runner):
     assert "epsilon = 0.1  (a number, ≥ 0, ≤ 1)" in r.output
     r = runner.invoke(cli, ["nodes", "Repeatr"])
     assert r.exit_code == 2 and "did you mean 'Repeater'" in r.output
+
+
+def test_a_node_can_keep_its_own_q_table_file(runner, tmp_path):
+    own = b3py.LearningAction(id="own", actions=["L", "R"], epsilon=0.5, qtable="own.json")
+    shared = b3py.LearningAction(id="shared", actions=["U", "D"], epsilon=0.5)
+    tree = b3py.BehaviorTree(b3py.Sequence([own, shared]), properties={"qtable": "tree.json"})
+    path = tmp_path / "t.json"
+    b3py.save(tree, path)
+    r = runner.invoke(cli, ["tick", str(path), "--ticks", "4"])
+    assert r.exit_code == 0, r.output
+    assert list(b3py.qtable.read(tmp_path / "own.json")["nodes"]) == ["own"]
+    assert list(b3py.qtable.read(tmp_path / "tree.json")["nodes"]) == ["shared"]
+    again = b3py.load(path)
+    assert {n.id: n.decisions for n in b3py.learning.learning_nodes(again)} == \
+        {"own": 4, "shared": 4}
