@@ -91,7 +91,7 @@ def test_scenario_2_reproduces_the_paper_over_20_experiments():
             mm = tr.moving_mean(c)
             firsts[title].append(next(i for i, v in enumerate(mm) if v >= 0.95))
     # The spec asks for the expert order in every trial; measured: 8 of 600 trials keep
-    # "change room" with a victim present (its bootstrapped value turns positive before "save
+    # "change room" in a state with a victim (its bootstrapped value turns positive before "save
     # victim" is ever tried there, and ε = 0.005 seldom tries it later). See docs/experiments.md.
     assert wrong <= 12, wrong
     save, ext, change = np.mean(tables, axis=0)
