@@ -78,7 +78,8 @@ def cli() -> None:
               show_default=True)
 def validate(files: tuple[str, ...], nodes: tuple[str, ...], declared: bool, compat: str | None,
              strict: bool, fmt: str) -> None:
-    """Check editor files against the schemas and the node registry.
+    """Check editor files against the schemas and the node registry (b3py's own Q-table, report
+    and experiment files against theirs).
 
     Prints every problem as FILE:/json/pointer: message. Exit 0 when clean, 1 with warnings
     under --strict, 2 on errors.
@@ -88,7 +89,11 @@ def validate(files: tuple[str, ...], nodes: tuple[str, ...], declared: bool, com
     reg = _registry(nodes)
     all_errors, all_warnings, rows = [], [], []
     for f in files:
-        errors, warnings, kind = b3py.validate(f, reg, compat=compat, declared=declared)
+        own = _b3py_file(f)
+        if own is not None:
+            errors, warnings, kind = own
+        else:
+            errors, warnings, kind = b3py.validate(f, reg, compat=compat, declared=declared)
         all_errors += errors
         all_warnings += warnings
         rows.append({"file": f, "format": kind, "errors": [e.to_json() for e in errors],
@@ -105,6 +110,30 @@ def validate(files: tuple[str, ...], nodes: tuple[str, ...], declared: bool, com
         sys.exit(2)
     if all_warnings and strict:
         sys.exit(1)
+
+
+def _b3py_file(path: str) -> tuple[list, list, str] | None:
+    """b3py's own formats (Q-tables, reports, experiment YAML), checked against their schemas;
+    None for anything else (an editor file)."""
+    from b3py import schemas
+    from b3py.errors import LoadError, Problem
+    if path.endswith((".yaml", ".yml")):
+        import yaml
+        try:
+            data = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+        except (OSError, yaml.YAMLError) as e:
+            return [Problem(path, "", f"cannot read: {e}")], [], "experiment"
+        return list(schemas.check(data, "experiment.schema.json", path)), [], "experiment"
+    try:
+        data, _ = b3py.loader.read_source(path)
+    except LoadError:
+        return None
+    kinds = {"b3py-qtable": ("qtable.schema.json", "b3py Q-table"),
+             "b3py-report": ("report.schema.json", "b3py report")}
+    if isinstance(data, dict) and data.get("format") in kinds:
+        schema, kind = kinds[data["format"]]
+        return list(schemas.check(data, schema, path)), [], kind
+    return None
 
 
 # ---- show ---------------------------------------------------------------------------------

@@ -225,3 +225,16 @@ def test_a_node_can_keep_its_own_q_table_file(runner, tmp_path):
     again = b3py.load(path)
     assert {n.id: n.decisions for n in b3py.learning.learning_nodes(again)} == \
         {"own": 4, "shared": 4}
+
+
+def test_validate_knows_b3py_own_formats(runner, tmp_path):
+    out = tmp_path / "o"
+    runner.invoke(cli, ["trials", "--scenario", "fire-1", "--trials", "1", "--iterations", "50",
+                        "--out", str(out)])
+    r = runner.invoke(cli, ["validate", str(out / "report.json"),
+                            str(out / "qtables" / "trial-000.json")])
+    assert r.exit_code == 0 and "ok (b3py report)" in r.output and "ok (b3py Q-table)" in r.output
+    exp = tmp_path / "e.yaml"
+    exp.write_text("scenario: fire-1\ntrials: zero\n")
+    r = runner.invoke(cli, ["validate", str(exp)])
+    assert r.exit_code == 2 and f"{exp}:/trials: expected integer" in r.output
