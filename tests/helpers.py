@@ -132,3 +132,34 @@ def draw(node: b3py.BaseNode, indent: str = "") -> str:
     props = {k: v for k, v in node.properties.items()}
     line = f"{indent}{type(node).name} {node.id} {props if props else ''}\n"
     return line + "".join(draw(k, indent + "  ") for k in kids)
+
+
+def json_paths(obj, pre=()):
+    """Every path (tuple of keys/indices) inside a JSON value, the root's () first."""
+    yield pre
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from json_paths(v, (*pre, k))
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            yield from json_paths(v, (*pre, i))
+
+
+def mutate(data, pick: int, value, op: str) -> bool:
+    """Mutate ``data`` in place at the pick-th path: "set" it to ``value``, "del" it, or "ref"
+    (set it to some string key found in the document). False when there is nothing to mutate."""
+    ps = [p for p in json_paths(data) if p]
+    if not ps:
+        return False
+    p = ps[pick % len(ps)]
+    parent = data
+    for k in p[:-1]:
+        parent = parent[k]
+    if op == "del":
+        del parent[p[-1]]
+    elif op == "ref":
+        keys = [q[-1] for q in json_paths(data) if q and isinstance(q[-1], str)]
+        parent[p[-1]] = keys[pick % len(keys)] if keys else value
+    else:
+        parent[p[-1]] = value
+    return True

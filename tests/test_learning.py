@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 import pytest
-from helpers import Script
+from helpers import Script, mutate
 
 import b3py
 from b3py import RUNNING, SUCCESS, qtable
@@ -415,15 +415,6 @@ def test_mutated_qtable_files_raise_only_qtable_errors(tmp_path_factory):
     values = st.one_of(st.none(), st.booleans(), st.integers(-3, 3), st.floats(allow_nan=True),
                        st.text(max_size=4), st.lists(st.integers(), max_size=3), st.just({}))
 
-    def paths(obj, pre=()):
-        yield pre
-        if isinstance(obj, dict):
-            for k, v in obj.items():
-                yield from paths(v, (*pre, k))
-        elif isinstance(obj, list):
-            for i, v in enumerate(obj):
-                yield from paths(v, (*pre, i))
-
     folder = tmp_path_factory.mktemp("fuzz")
 
     @settings(max_examples=int(os.environ.get("B3PY_FUZZ", 200)), deadline=None,
@@ -431,15 +422,7 @@ def test_mutated_qtable_files_raise_only_qtable_errors(tmp_path_factory):
     @given(st.integers(0, 10**6), values, st.booleans())
     def check(pick, value, delete):
         data = copy.deepcopy(base)
-        ps = [p for p in paths(data) if p]
-        p = ps[pick % len(ps)]
-        parent = data
-        for k in p[:-1]:
-            parent = parent[k]
-        if delete:
-            del parent[p[-1]]
-        else:
-            parent[p[-1]] = value
+        mutate(data, pick, value, "del" if delete else "set")
         path = folder / "q.json"
         path.write_text(json.dumps(data))  # NaN is written as the non-JSON token NaN
         fresh, _ = chain_tree()

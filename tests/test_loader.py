@@ -7,7 +7,7 @@ import json
 import os
 
 import pytest
-from helpers import SAMPLES, sample
+from helpers import SAMPLES, mutate, sample
 
 import b3py
 from b3py import ERROR, FAILURE, RUNNING, SUCCESS
@@ -338,15 +338,6 @@ def test_mutated_editor_files_raise_only_b3py_errors():
                        st.text(max_size=5), st.lists(st.text(max_size=3), max_size=3),
                        st.dictionaries(st.text(max_size=3), st.integers(), max_size=2))
 
-    def paths(obj, pre=()):
-        yield pre
-        if isinstance(obj, dict):
-            for k, v in obj.items():
-                yield from paths(v, (*pre, k))
-        elif isinstance(obj, list):
-            for i, v in enumerate(obj):
-                yield from paths(v, (*pre, i))
-
     @settings(max_examples=int(os.environ.get("B3PY_FUZZ", 300)), deadline=None,
               suppress_health_check=list(HealthCheck))
     @given(st.integers(0, len(bases) - 1), st.lists(st.tuples(st.integers(0, 10**6), values,
@@ -355,21 +346,9 @@ def test_mutated_editor_files_raise_only_b3py_errors():
            st.booleans())
     def check(which, muts, compat):
         data = copy.deepcopy(bases[which])
-        for pick, value, op in muts:
-            ps = [p for p in paths(data) if p]
-            if not ps:
+        for pick, value, op in muts:  # "ref" points a reference at some other node id
+            if not mutate(data, pick, value, op):
                 break
-            p = ps[pick % len(ps)]
-            parent = data
-            for k in p[:-1]:
-                parent = parent[k]
-            if op == "del":
-                del parent[p[-1]]
-            elif op == "ref":  # point a reference at some other node id
-                ids = [k for p2 in paths(data) if len(p2) >= 1 for k in [p2[-1]] if isinstance(k, str)]
-                parent[p[-1]] = ids[pick % len(ids)] if ids else value
-            else:
-                parent[p[-1]] = value
         errors, warnings, _ = b3py.validate(data, declared=compat)  # never raises
         try:
             tree = b3py.load(data, declared=True, compat="behavior3js" if compat else None)
