@@ -131,23 +131,29 @@ def test_interrupted_option_updates_with_partial_return_and_decides_afresh():
     assert lc.decisions == 2  # a fresh decision on re-entry
 
 
+class XWorld:
+    """Action X earns +1, anything else -1 (on the inner channel); the outer channel pays 0.5."""
+
+    def __init__(self):
+        self.inner = 0.0
+
+    def act(self, a):
+        self.inner = 1.0 if a == "X" else -1.0
+        return SUCCESS
+
+    def take_inner(self):
+        r, self.inner = self.inner, 0.0
+        return r
+
+    def take_outer(self):
+        return 0.5
+
+
 def test_episodic_action_uses_return_without_bootstrap():
-    class World:
-        def __init__(self):
-            self.r = 0.0
-
-        def act(self, a):
-            self.r = 1.0 if a == "X" else -1.0
-            return SUCCESS
-
-        def take(self):
-            r, self.r = self.r, 0.0
-            return r
-
-    la = LearningAction(actions=["X", "Y"], perform="target.act", reward="target.take",
+    la = LearningAction(actions=["X", "Y"], perform="target.act", reward="target.take_inner",
                         alpha=1.0, epsilon=0.0)
     tree = b3py.BehaviorTree(la)
-    w, bb = World(), b3py.Blackboard()
+    w, bb = XWorld(), b3py.Blackboard()
     la.q[()] = [0.0, 0.5]  # greedy picks Y first
     tree.tick(w, bb)
     assert la.q[()] == [0.0, -1.0]  # R only: no γ·max Q term
@@ -156,28 +162,13 @@ def test_episodic_action_uses_return_without_bootstrap():
 
 
 def test_nested_nodes_learn_independently_from_their_own_channels():
-    class World:
-        def __init__(self):
-            self.inner = 0.0
-
-        def act(self, a):
-            self.inner = 1.0 if a == "X" else -1.0
-            return SUCCESS
-
-        def take_inner(self):
-            r, self.inner = self.inner, 0.0
-            return r
-
-        def take_outer(self):
-            return 0.5
-
     inner = LearningAction(id="inner", actions=["X", "Y"], perform="target.act",
                            reward="target.take_inner", alpha=0.1, epsilon=0.3)
     outer = LearningComposite([inner, b3py.Succeeder(id="s")], id="outer",
                               reward="target.take_outer", alpha=0.1, gamma=GAMMA, epsilon=0.3)
     tree = b3py.BehaviorTree(outer)
     b3py.learning.seed_tree(tree, 3)
-    w, bb = World(), b3py.Blackboard()
+    w, bb = XWorld(), b3py.Blackboard()
     for _ in range(5000):
         tree.tick(w, bb)
     assert inner.q[()] == pytest.approx([1.0, -1.0], abs=0.01)
