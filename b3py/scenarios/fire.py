@@ -106,7 +106,7 @@ class FireWorld:
             self.r_comp -= 10
             return FAILURE
         self.saving += 1
-        if self.variant == 2 and self.saving < max(1, self.intensity):
+        if self.saving < max(1, self.intensity):  # scenario 1 fires have intensity 1: instant
             self.r_comp -= 1
             return RUNNING
         self.victim = False
@@ -114,27 +114,26 @@ class FireWorld:
         self.r_comp += 10
         return SUCCESS
 
-    def extinguisher_ready(self) -> bool:
-        self._mark(EXTINGUISH)
+    def _can_extinguish(self) -> bool:
+        """A fire, no victim, room not lost; a failed attempt costs the composite 10."""
         ok = self.has_fire and not self.victim
         if not ok:
             self.r_comp -= 10
         return ok
 
+    def extinguisher_ready(self) -> bool:
+        self._mark(EXTINGUISH)
+        return self._can_extinguish()
+
     def use_extinguisher(self, x: str) -> Any:
         self._mark(EXTINGUISH)
-        if not self.has_fire or self.victim:
-            self.r_comp -= 10
+        if not self._can_extinguish():
             return FAILURE
         if x != self.right[self.type]:
             self.lost = True
             self.r_ext -= 10
             return FAILURE  # the composite's channel gets 0: the mistake is the inner node's
-        if self.variant == 1:
-            self.fire = False
-            self.r_ext += 10
-            self.r_comp += 10
-            return SUCCESS
+        # one tick per intensity level (scenario 1 fires have intensity 1): 10/intensity each
         self.r_ext += 10 / self.heat
         self.heat -= 1
         if self.heat > 0:
