@@ -31,15 +31,7 @@ class Tick:
 
     def memory(self, node: Any) -> dict[str, Any]:
         """The calling node's own memory for this agent and tree (behavior3js's node scope)."""
-        nodes = self._mem.nodes
-        m = nodes.get(node.id)
-        if m is None:
-            m = nodes[node.id] = {}
-        return m
-
-    def now(self) -> int:
-        """The tree clock in milliseconds (injectable through ``load(clock=...)``)."""
-        return self.tree.clock()
+        return self._mem.node(node.id)
 
     @property
     def open_nodes(self) -> list:
