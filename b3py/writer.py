@@ -100,13 +100,14 @@ def _tree_obj(tid: str, title: str, desc: str, props: dict, root: BaseNode | Non
             "properties": dict(props), "nodes": nodes, "display": disp}
 
 
-def custom_node_entry(name: str, cls: type, declared: dict | None = None) -> dict:
-    if declared:
-        d = dict(declared)
-        d.setdefault("version", VERSION)
-        d.setdefault("scope", "node")
-        return {"version": d["version"], "scope": "node", **{k: v for k, v in d.items()
-                                                          if k not in ("version", "scope")}}
+def declared_entry(d: dict) -> dict:
+    """A custom_nodes entry read from a file, written back with the 0.3.0 keys first."""
+    rest = {k: v for k, v in d.items() if k not in ("version", "scope")}
+    return {"version": d.get("version", VERSION), "scope": "node", **rest}
+
+
+def custom_node_entry(name: str, cls: type) -> dict:
+    """The editor's custom_nodes entry for a registered class, properties with defaults."""
     return {"version": VERSION, "scope": "node", "name": name, "category": cls.category,
             "title": cls.title or name, "description": (cls.__doc__ or "").strip().split("\n")[0]
             or None, "properties": {p.key: p.default for p in cls.props}}
@@ -147,11 +148,10 @@ def dump_tree(tree: Any) -> dict:
                      main_spec, used)
     if tree.display:
         main["display"] = tree.display
-    custom = [custom_node_entry(n, c, declared.get(n)) for n, c in used.items()
-              if n not in EDITOR_BUILTINS]
-    for n, d in declared.items():  # keep declarations of orphan-only nodes
-        if n not in used and n not in EDITOR_BUILTINS:
-            custom.append(custom_node_entry(n, object, d))
+    custom = [declared_entry(declared[n]) if n in declared else custom_node_entry(n, c)
+              for n, c in used.items() if n not in EDITOR_BUILTINS]
+    custom += [declared_entry(d) for n, d in declared.items()  # orphan-only declarations too
+               if n not in used and n not in EDITOR_BUILTINS]
     if not sub:
         main["custom_nodes"] = custom
         return main
