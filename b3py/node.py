@@ -19,8 +19,17 @@ from .status import ACTION, COMPOSITE, CONDITION, DECORATOR, ERROR, RUNNING, TRE
 if TYPE_CHECKING:
     from .tick import Tick
 
-_RESERVED = {"id", "name", "title", "description", "properties", "children", "child", "category",
-             "display", "props", "tick", "open", "close", "enter", "exit", "memory"}
+# attribute names a declared property may not take (they are the node's own)
+RESERVED_PROPS = {"id", "name", "title", "description", "properties", "children", "child",
+                  "category", "display", "props", "memory"}
+
+
+def reserved_prop(cls: type, key: str) -> bool:
+    """May ``key`` not be a property of ``cls``? Its value becomes an attribute, so it must not
+    hide the node's own attributes, methods or properties (``check``, ``tick``, ``choices``...)."""
+    if key in RESERVED_PROPS or key.startswith("_") or hasattr(BaseNode, key):
+        return True
+    return callable(getattr(cls, key, None)) or isinstance(getattr(cls, key, None), property)
 _TEMPLATE = re.compile(r"<(\w+)>")
 
 
@@ -51,7 +60,7 @@ class BaseNode:
         for p in cls.props:
             if not isinstance(p, Prop):
                 raise RegistryError(f"{cls.__name__}.props must hold Prop objects, got {p!r}")
-            if p.key in _RESERVED or p.key.startswith("_") or p.key in seen:
+            if reserved_prop(cls, p.key) or p.key in seen:
                 raise RegistryError(f"{cls.__name__}: property name {p.key!r} is reserved or repeated")
             seen.add(p.key)
 

@@ -11,7 +11,7 @@ from collections.abc import Iterable, Iterator, Mapping
 from typing import Any
 
 from .errors import RegistryError
-from .node import CATEGORY_BASES, BaseNode
+from .node import CATEGORY_BASES, BaseNode, reserved_prop
 from .properties import Json, Prop
 from .status import ACTION, COMPOSITE, CONDITION, DECORATOR, SUCCESS
 
@@ -176,16 +176,11 @@ def stand_in(name: str, category: str, title: Any = None, description: Any = Non
         "title": title if isinstance(title, str) else None,
         "description": description if isinstance(description, str) else "",
         "props": tuple(Prop(k, Json(), v, "declared in the file") for k, v in (defaults or {}).items()
-                       if isinstance(k, str) and k and not k.startswith("_")
-                       and k not in _RESERVED_KEYS),
+                       if isinstance(k, str) and k and not reserved_prop(base, k)),
         "__doc__": f"Stand-in for the declared {category} {name!r}.",
     }
     return type(f"StandIn_{name}", (base,), attrs)
 
-
-_RESERVED_KEYS = {"id", "name", "title", "description", "properties", "children", "child",
-                  "category", "display", "props", "tick", "open", "close", "enter", "exit",
-                  "memory", "minSuccess", "minFailure"}
 
 
 class _SucceedAction(CATEGORY_BASES[ACTION]):  # type: ignore[misc,valid-type]

@@ -399,3 +399,15 @@ def test_schema_and_structure_problems_in_one_pass():
     assert got["/nodes/b/name"] == "expected string, got 3"
     assert "did you mean 'Sequence'" in got["/nodes/c/name"]
     assert len(got) == 3  # the bad-named node b is not reported again as a dangling child
+
+
+def test_declared_properties_cannot_hide_node_methods():
+    data = tree_of({"a": {"id": "a", "name": "Gate", "properties": {"check": 1, "open": 2}}})
+    data["custom_nodes"] = [{"name": "Gate", "category": "action",
+                             "properties": {"check": 0, "open": 0, "width": 3}}]
+    tree = b3py.load(data, declared=True)
+    assert tick_once(tree) == SUCCESS
+    assert tree.root.width == 3 and tree.root.properties["check"] == 1
+    with pytest.raises(b3py.RegistryError, match="reserved"):
+        class Bad(b3py.Action):
+            props = (b3py.Prop("check"),)
