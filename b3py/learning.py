@@ -67,7 +67,9 @@ def _scalar(v: Any) -> Any:
     if v is None or isinstance(v, (bool, int, str)):
         return v
     if isinstance(v, float):
-        return v if math.isfinite(v) else str(v)
+        if not math.isfinite(v):
+            raise TreeError(f"state values must be finite, got {v!r}")
+        return v
     if isinstance(v, (list, tuple)):
         return tuple(_scalar(x) for x in v)
     raise TreeError(f"state values must be JSON scalars (bool, number, string, null), got {v!r}")
