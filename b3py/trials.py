@@ -86,25 +86,16 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
     world = scn.reset(np.random.default_rng(world_ss))
     nodes = learning_nodes(tree)
     titles = [n.title for n in nodes]
-    curves = {t: [math.nan] * iterations for t in titles}
+    # per node and tick: scored decisions and how many were right (a tick may hold several)
+    made = {t: [0] * iterations for t in titles}
+    right = {t: [0] * iterations for t in titles}
     tick_no = [0]
-    hits: dict[str, list[int]] = {t: [0, 0] for t in titles}
 
     def listener(node: Any, info: dict) -> None:
         ok = scn.score(world, node, info)
-        if ok is None:
-            return
-        c = curves[node.title]
-        i = tick_no[0]
-        # several decisions in one tick: their mean
-        prev = c[i]
-        if math.isnan(prev):
-            c[i] = float(ok)
-            hits[node.title][1] = 1
-        else:
-            n = hits[node.title][1] + 1
-            c[i] = prev + (float(ok) - prev) / n
-            hits[node.title][1] = n
+        if ok is not None:
+            made[node.title][tick_no[0]] += 1
+            right[node.title][tick_no[0]] += bool(ok)
 
     for n in nodes:
         n.listeners.append(listener)
@@ -115,8 +106,6 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
     bb = Blackboard()
     for i in range(iterations):
         tick_no[0] = i
-        for h in hits.values():
-            h[1] = 0
         world.begin_tick()
         tree.tick(world, bb)
         e = world.expected
@@ -124,6 +113,7 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
         if world.first == e:
             correct[e] += 1
     tree.close(world, bb)
+    curves = {t: [r / m if m else math.nan for r, m in zip(right[t], made[t])] for t in titles}
     acc = {b: (correct[b] / expected_count[b] if expected_count[b] else None)
            for b in scn.behaviours}
     out = {"trial": index, "arm": arm, "accuracy": acc, "counts": expected_count,
