@@ -14,14 +14,14 @@ import numpy as np
 import b3py
 
 ROOT = Path(__file__).resolve().parent.parent
-SHARED = Path(os.environ.get("B3PY_SHARED", ROOT.parent / "shared"))
-SAMPLES = SHARED / "behavior3-samples"
+DATA = Path(__file__).resolve().parent / "data"
+SAMPLES = DATA / "behavior3-samples"  # copies of the shared samples, with their provenance
 ORACLE = Path(__file__).resolve().parent / "oracle"
 
 
 def sample(name: str) -> Path:
     p = SAMPLES / name
-    assert p.exists(), f"missing sample {p} (set B3PY_SHARED to the shared/ folder)"
+    assert p.exists(), f"missing sample {p}"
     return p
 
 
