@@ -46,7 +46,7 @@ from .errors import (
     TreeError,
 )
 from .learning import LearningAction, LearningComposite
-from .loader import load, read_node_list, validate
+from .loader import LoadWarning, load, read_node_list, validate
 from .node import Action, BaseNode, Composite, Condition, Decorator, SubTree
 from .properties import Boolean, Choice, Int, Json, Names, Number, Prop, String
 from .registry import Registry, default_registry
@@ -61,7 +61,7 @@ __version__ = "0.1.0"
 __all__ = [
     "Action", "BaseNode", "BehaviorTree", "Blackboard", "Boolean", "B3Error", "Choice",
     "Composite", "Condition", "ConfigError", "Decorator", "Error", "Failer", "Int", "Inverter",
-    "Json", "Limiter", "LoadError", "MaxTime", "MemPriority", "MemSequence", "Names", "Number",
+    "Json", "Limiter", "LoadError", "LoadWarning", "MaxTime", "MemPriority", "MemSequence", "Names", "Number",
     "Parallel", "Priority", "Problem", "Prop", "QTableError", "Registry", "RegistryError",
     "RepeatUntilFailure", "RepeatUntilSuccess", "Repeater", "Runner", "ScenarioError",
     "Sequence", "Status", "String", "SubTree", "Succeeder", "Tick", "Tracer", "TreeError",

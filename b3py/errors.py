@@ -6,9 +6,19 @@ Nothing but these escapes ``b3py.load``; the command line prints ``show()`` and 
 
 from __future__ import annotations
 
+import contextvars
 import json
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+
+#: Who reads the messages: "python" (arguments such as ``names=``) or "cli" (options such as
+#: ``--nodes``). The command line sets it; hints are worded for whoever will act on them.
+AUDIENCE: contextvars.ContextVar[str] = contextvars.ContextVar("b3py_audience", default="python")
+
+
+def hint(python: str, cli: str) -> str:
+    """The hint for the current audience."""
+    return cli if AUDIENCE.get() == "cli" else python
 
 
 def pointer(*parts: object) -> str:
@@ -28,6 +38,8 @@ class Problem:
     pointer: str
     message: str
     severity: str = "error"  # "error" or "warning"
+    group: str = ""  # a kind of problem that may repeat (e.g. "unknown node name") ...
+    subject: str = ""  # ... and what it is about (e.g. "Log"), for grouped reports
 
     def __str__(self) -> str:
         where = f"{self.file}:{self.pointer or '/'}"
@@ -37,6 +49,49 @@ class Problem:
     def to_json(self) -> dict:
         return {"file": self.file, "pointer": self.pointer, "severity": self.severity,
                 "message": self.message}
+
+
+def summarize(problems: list[Problem], limit: int = 3) -> list[str]:
+    """Problems as lines, with repeats grouped: when a kind of problem occurs in more than
+    ``limit`` places, each subject is shown once (its first place) and one line counts them all
+    ("67 unknown node names in 322 places: Log ×40, ...")."""
+    groups: dict[str, list[Problem]] = {}
+    for p in problems:
+        if p.group:
+            groups.setdefault(p.group, []).append(p)
+    big = {g for g, ps in groups.items()
+           if len(ps) > limit and len({q.subject for q in ps}) < len(ps)}
+    lines: list[str] = []
+    shown: set[tuple[str, str]] = set()
+    for p in problems:
+        if p.group in big:
+            key = (p.group, p.subject)
+            if key in shown:
+                continue
+            shown.add(key)
+            n = sum(1 for q in groups[p.group] if q.subject == p.subject)
+            lines.append(str(p) + (f" (and {n - 1} more place{'s' if n > 2 else ''})"
+                                   if n > 1 else ""))
+        else:
+            lines.append(str(p))
+    for g in groups:
+        if g in big:
+            ps = groups[g]
+            counts: dict[str, int] = {}
+            for q in ps:
+                counts[q.subject] = counts.get(q.subject, 0) + 1
+            top = sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))
+            listed = ", ".join(f"{k} ×{v}" for k, v in top[:8]) + (", …" if len(top) > 8 else "")
+            lines.append(f"{len(counts)} {g}s in {len(ps)} places: {listed}")
+    return lines
+
+
+def count_line(errors: int, warnings: int, files: int | None = None) -> str:
+    """The closing line of a report: '2 errors, 1 warning in 3 files'."""
+    def n(k: int, w: str) -> str:
+        return f"{k} {w}{'s' if k != 1 else ''}"
+    return f"{n(errors, 'error')}, {n(warnings, 'warning')}" + (
+        f" in {n(files, 'file')}" if files is not None else "")
 
 
 class B3Error(Exception):
@@ -61,10 +116,13 @@ class LoadError(B3Error):
     def _text(self) -> str:
         n = len(self.problems)
         head = f"{n} problem{'s' if n != 1 else ''}"
-        return head + ":\n" + "\n".join(f"  {p}" for p in self.problems)
+        return head + ":\n" + "\n".join(f"  {line}" for line in summarize(self.problems))
 
     def show(self) -> str:
-        return "\n".join(str(p) for p in [*self.problems, *self.warnings])
+        lines = summarize([*self.problems, *self.warnings])
+        if len(self.problems) + len(self.warnings) > 1:
+            lines.append(count_line(len(self.problems), len(self.warnings)))
+        return "\n".join(lines)
 
     def to_json(self) -> list[dict]:
         return [p.to_json() for p in [*self.problems, *self.warnings]]
@@ -75,7 +133,10 @@ class TreeError(B3Error):
 
 
 class RegistryError(B3Error):
-    """A node class cannot be registered (bad name, clashing name, bad property declaration)."""
+    """A node class cannot be registered (bad name, clashing name, bad property declaration), or
+    a node module does not load."""
+
+    exit_code = 2
 
 
 class QTableError(B3Error):
@@ -104,15 +165,21 @@ class _Collector:
     errors: list[Problem] = field(default_factory=list)
     warnings: list[Problem] = field(default_factory=list)
 
-    def error(self, ptr: str, message: str) -> None:
-        self.errors.append(Problem(self.file, ptr, message, "error"))
+    def error(self, ptr: str, message: str, group: str = "", subject: str = "") -> None:
+        self.errors.append(Problem(self.file, ptr, message, "error", group, subject))
 
-    def warn(self, ptr: str, message: str) -> None:
-        self.warnings.append(Problem(self.file, ptr, message, "warning"))
+    def warn(self, ptr: str, message: str, group: str = "", subject: str = "") -> None:
+        self.warnings.append(Problem(self.file, ptr, message, "warning", group, subject))
 
     def raise_if_errors(self) -> None:
         if self.errors:
+            self.dedupe()
             raise LoadError(self.errors, self.warnings)
+
+    def dedupe(self) -> None:
+        """A subtree used twice is checked twice: report each problem once."""
+        self.errors = list(dict.fromkeys(self.errors))
+        self.warnings = list(dict.fromkeys(self.warnings))
 
 
 def short_json(value: object, limit: int = 40) -> str:

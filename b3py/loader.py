@@ -17,7 +17,7 @@ from typing import Any
 
 from . import schemas
 from .analysis import loop_problems
-from .errors import B3Error, LoadError, Problem, _Collector, pointer, short_json
+from .errors import B3Error, LoadError, Problem, _Collector, hint, pointer, short_json
 from .node import BaseNode, SubTree
 from .registry import Registry
 from .status import CATEGORIES, COMPOSITE, DECORATOR
@@ -105,10 +105,13 @@ def detect(data: Any) -> str | None:
     return None
 
 
-def read_document(source: Any, lenient: bool = False) -> Document:
+def read_document(source: Any, lenient: bool = False, file: str | None = None) -> Document:
     """Parse and schema-check a file. Schema problems raise, unless ``lenient``: then they are
-    kept in ``doc.problems`` so the structure checks can report theirs in the same pass."""
+    kept in ``doc.problems`` so the structure checks can report theirs in the same pass.
+    ``file`` names parsed data in messages."""
     data, name = read_source(source)
+    if file is not None and name.startswith("<"):
+        name = file
     fmt = detect(data)
     if fmt is None:
         raise LoadError([Problem(name, "", "not a Behavior3 file: expected an editor tree "
@@ -185,8 +188,10 @@ class TreeInfo:
 
 
 class _Checker:
-    def __init__(self, doc: Document, registry: Registry, compat: bool, declared: bool):
+    def __init__(self, doc: Document, registry: Registry, compat: bool, declared: bool,
+                 draw: bool = False):
         self.doc = doc
+        self.draw = draw  # unknown names become stand-ins shaped as the file says (show)
         self.col = _Collector(doc.file)
         self.registry = registry
         self.compat = compat
@@ -200,14 +205,45 @@ class _Checker:
                           if doc.format.endswith(("project", "file")) else [""])
         self.tree_ids = {t.get("id"): i for i, t in enumerate(self.trees) if t.get("id")}
         custom = proj.get("custom_nodes") if isinstance(proj.get("custom_nodes"), list) else []
-        for t in self.trees:
-            custom = custom + (t.get("custom_nodes") or [])
-        self.declared = {d["name"]: d for d in custom
-                         if isinstance(d, dict) and isinstance(d.get("name"), str)}
-        if declared:
+        entries = [(f"{doc.base}/custom_nodes/{j}", d) for j, d in enumerate(custom)]
+        for t, tp in zip(self.trees, self.tree_ptrs):
+            raw_cn = t.get("custom_nodes") or []
+            entries += [(f"{tp}/custom_nodes/{j}", d) for j, d in enumerate(raw_cn)]
+        self.declared = {}
+        self.declared_ptr: dict[str, str] = {}
+        for dp, d in entries:
+            if isinstance(d, dict) and isinstance(d.get("name"), str):
+                self.declared[d["name"]] = d
+                self.declared_ptr.setdefault(d["name"], dp)
+        self._shadowed_declarations()
+        if declared or draw:
             self.registry = registry.copy()
             self.registry.add_stand_ins(self.declared.values())
         self.infos: dict[int, TreeInfo] = {}
+
+    def _shadowed_declarations(self) -> None:
+        """A custom_nodes declaration whose name is a b3py built-in: the built-in runs. Silent
+        when the declaration is the built-in's own (same category, only its properties), as
+        ``b3py nodes --format editor`` writes for the editor."""
+        for name, d in self.declared.items():
+            if not self.registry.is_builtin(name):
+                continue
+            cls = self.registry.get(name)
+            dc = d.get("category") if isinstance(d.get("category"), str) else COMPOSITE
+            dprops = d.get("properties") if isinstance(d.get("properties"), dict) else {}
+            known = {p.key for p in cls.props}  # type: ignore[union-attr]
+            extra = [k for k in dprops if k not in known]
+            if dc == cls.category and not extra:  # type: ignore[union-attr]
+                continue
+            what = f"{_a(dc)}" + (f" with properties {', '.join(map(repr, extra))}" if extra else "")
+            has = ", ".join(p.key for p in cls.props) or "none"  # type: ignore[union-attr]
+            self.col.warn(f"{self.declared_ptr[name]}/name",
+                          f"custom_nodes declares {name!r} as {what}, but {name!r} is b3py's "
+                          f"built-in {cls.category} and the built-in runs (its properties: "  # type: ignore[union-attr]
+                          f"{has}); rename the custom node, or register your class for it "
+                          + hint("(names={" + repr(name) + ": YourClass})",
+                                 "(--nodes module:attr)"),
+                          "shadowed declaration", name)
 
     def check_tree(self, i: int) -> TreeInfo:
         if i in self.infos:
@@ -229,21 +265,33 @@ class _Checker:
             cls: Any = self.registry.get(name)
             if cls is None and name in self.tree_ids:
                 cls = ("tree", name)
+            if cls is None and self.draw and name:
+                from .registry import stand_in
+                shape = (COMPOSITE if ns.get("children") else
+                         DECORATOR if ns.get("child") else "action")
+                cls = stand_in(name, shape)
+                self.registry._custom[name] = cls
+                warn(f"{np}/name", f"unknown node name {name!r} (neither registered nor declared "
+                     f"in custom_nodes): drawn as {_a(shape)}, as the file connects it",
+                     "unknown node name", name)
             if cls is None:
-                hint = self.registry.suggest(name, [*self.declared, *self.tree_ids])
+                hint_names = self.registry.suggest(name, [*self.declared, *self.tree_ids])
                 msg = f"unknown node name {name!r}"
                 if name in self.declared:
                     d = self.declared[name]
                     dc = d.get("category")
                     dc = dc if isinstance(dc, str) and dc in CATEGORIES else COMPOSITE
-                    msg += (f": it is declared in custom_nodes as {_a(dc)}"
-                            " but no class is registered for it; pass names={" + repr(name) +
-                            ": YourClass} (or --nodes module:attr), or use --declared stand-ins")
-                elif hint:
-                    msg += "; did you mean " + " or ".join(repr(h) for h in hint) + "?"
+                    msg += (f": it is declared in custom_nodes as {_a(dc)} but no class is "
+                            "registered for it; " + hint(
+                                "pass names={" + repr(name) + ": YourClass}, or declared=True "
+                                "for stand-ins", "register it with --nodes module:attr (or "
+                                "--nodes ./file.py:attr), or use --declared stand-ins"))
+                elif hint_names:
+                    msg += "; did you mean " + " or ".join(repr(h) for h in hint_names) + "?"
                 else:
-                    msg += "; register a class for it (names=... or --nodes module:attr)"
-                err(f"{np}/name", msg)
+                    msg += "; register a class for it " + hint(
+                        "(names={" + repr(name) + ": YourClass})", "(--nodes module:attr)")
+                err(f"{np}/name", msg, "unknown node name", name)
             if cls is not None:
                 info.classes[key] = cls
             category = None if cls is None else ("tree" if isinstance(cls, tuple) else cls.category)
@@ -282,13 +330,13 @@ class _Checker:
                 kid_keys.append(c)
             info.kids[key] = kid_keys
             params = ns.get("parameters")
-            if params and cls is not None and not isinstance(cls, tuple):
-                keys = {p.key for p in cls.props}
-                lost = [k for k in params if k in keys and k not in (ns.get("properties") or {})]
+            if params and self.compat:
+                lost = [k for k in params if k not in (ns.get("properties") or {})]
                 if lost:
-                    warn(f"{np}/parameters", "0.1.x parameters are ignored since behavior3js 0.2 "
-                         f"(only properties are read): move {', '.join(map(repr, lost))} to "
-                         "properties")
+                    warn(f"{np}/parameters", "compat='behavior3js' ignores 0.1.x parameters as "
+                         f"behavior3js 0.2.2 does: {', '.join(map(repr, lost))} not read "
+                         "(the default mode reads them; `b3py upgrade` moves them to properties)",
+                         "ignored 0.1.x parameter", name)
         root = spec.get("root") or None
         if root is None:
             if nodes:
@@ -327,8 +375,10 @@ class _Checker:
         info.reachable = order
         orphans = [k for k in nodes if k not in seen]
         for k in orphans:
-            warn(f"{ptr}/nodes/{pointer(k)[1:]}", f"{nodes[k]['name']!r} node is not reachable "
-                 "from the root (an orphan): it is kept but never ticked")
+            t = nodes[k].get("title")
+            label = f"{nodes[k]['name']!r} node" + (f" {t!r}" if t and t != nodes[k]["name"] else "")
+            warn(f"{ptr}/nodes/{pointer(k)[1:]}", f"{label} is not reachable from the root (an "
+                 "orphan): it is kept but never ticked", "orphan node", nodes[k]["name"])
         info.ok = len(self.col.errors) == n_before
         return info
 
@@ -340,16 +390,18 @@ class _Builder:
 
     def build(self, i: int, prefix: str, active: tuple[int, ...], via: str) -> BaseNode | None:
         info = self.c.check_tree(i)
-        if not info.ok or not info.reachable:
+        if not info.reachable:
             return None
+        # a tree with problems is built all the same (nodes with unknown names left out), so
+        # that property problems of the other nodes are reported in the same pass
         nodes = info.spec["nodes"]
         made: dict[str, BaseNode] = {}
         for key in info.reachable:
             ns = nodes[key]
             np = f"{info.ptr}/nodes/{pointer(key)[1:]}"
             cls = info.classes.get(key)
-            if cls is None:
-                return None
+            if cls is None:  # unknown name or a bad entry: already reported
+                continue
             nid = prefix + (ns.get("id") or key)
             common = dict(id=nid, title=ns.get("title") or None,
                           description=ns.get("description") or None,
@@ -364,8 +416,19 @@ class _Builder:
                 node.properties = dict(ns.get("properties") or {})
                 node.child = self.build(j, nid + "/", (*active, j), np)
             else:
+                props = {} if self.c.compat else dict(ns.get("parameters") or {})  # 0.1.x
+                props.update(ns.get("properties") or {})
+                declared = {p.key for p in cls.props}
+                for k in props:
+                    if k not in declared:
+                        where = "properties" if k in (ns.get("properties") or {}) else "parameters"
+                        has = ", ".join(sorted(declared)) or "none"
+                        self.c.col.warn(f"{np}/{where}/{pointer(k)[1:]}",
+                                        f"{ns['name']} has no property {k!r}: nothing reads it "
+                                        f"(its properties: {has})", "undeclared property",
+                                        f"{ns['name']}.{k}")
                 try:
-                    node = cls(properties=dict(ns.get("properties") or {}), **common)
+                    node = cls(properties=props, **common)
                 except B3Error:
                     raise
                 except Exception as e:  # user constructors may fail in any way
@@ -424,9 +487,16 @@ def _registry(names: Any) -> Registry:
     raise LoadError([Problem("<names>", "", "names must be a dict name→class or a b3py.Registry")])
 
 
+class LoadWarning(UserWarning):
+    """A file loaded, but something in it may not mean what its author meant (an undeclared
+    property, a declaration a built-in shadows, an orphan node...). ``tree.warnings`` has them
+    all as Problems with pointers."""
+
+
 def load(source: Any, names: Any = None, *, tree: str | None = None,
          compat: str | None = None, clock: Callable[[], float] | None = None,
-         declared: bool = False, seed: Any = None, qtables: Any = None) -> BehaviorTree:
+         declared: bool = False, seed: Any = None, qtables: Any = None,
+         file: str | None = None, warn: bool = True, draw: bool = False) -> BehaviorTree:
     """Load a Behavior3 file into a BehaviorTree.
 
     ``source``: a path, a JSON string or parsed data. ``names``: a dict name → class (as
@@ -437,23 +507,32 @@ def load(source: Any, names: Any = None, *, tree: str | None = None,
     into the learning nodes (a missing file is fine: learning starts from scratch); by default
     the tree's ``qtable`` property names it, and a learning node's own ``qtable`` property names
     a file for that node; ``qtables=False`` loads none.
+    ``file``: the name messages give parsed data (default ``<data>``). ``warn``: also issue
+    each warning as a Python ``LoadWarning``. ``draw``: accept unknown names as stand-ins shaped
+    as the file connects them (for drawing a tree, never for running it).
     Raises LoadError with every problem found; warnings are in ``tree.warnings``.
     """
     if compat not in (None, "behavior3js"):
         raise LoadError([Problem("<load>", "", f"compat must be None or 'behavior3js', got "
                                  f"{compat!r}")])
     try:
-        doc = read_document(source, lenient=True)
+        doc = read_document(source, lenient=True, file=file)
         if doc.format == "node list":
             if doc.problems:
                 raise LoadError(doc.problems)
             raise LoadError([Problem(doc.file, "", "this is a node list (custom node "
-                                     "declarations), not a tree: use b3py.read_node_list()")])
-        bt = _load(doc, _registry(names), tree, compat, clock, declared)
+                                     "declarations), not a tree: " + hint(
+                                         "read it with b3py.read_node_list()",
+                                         "give it to `b3py validate`, or use the tree file"))])
+        bt = _load(doc, _registry(names), tree, compat, clock, declared, draw)
     except B3Error:
         raise
     except RecursionError:
         raise LoadError([Problem(str(source)[:80], "", "the file nests too deeply to read")]) from None
+    if warn and bt.warnings:
+        import warnings
+        for p in bt.warnings:
+            warnings.warn(str(p), LoadWarning, stacklevel=2)
     from .learning import seed_tree
     seed_tree(bt, seed)
     if qtables is not False:
@@ -463,8 +542,8 @@ def load(source: Any, names: Any = None, *, tree: str | None = None,
 
 
 def _load(doc: Document, registry: Registry, tree: str | None, compat: str | None,
-          clock: Any, declared: bool) -> BehaviorTree:
-    checker = _Checker(doc, registry, compat == "behavior3js", declared)
+          clock: Any, declared: bool, draw: bool = False) -> BehaviorTree:
+    checker = _Checker(doc, registry, compat == "behavior3js", declared, draw)
     checker.col.errors.extend(doc.problems)
     for i in range(len(checker.trees)):
         checker.check_tree(i)
@@ -488,6 +567,7 @@ def _load(doc: Document, registry: Registry, tree: str | None, compat: str | Non
         raise LoadError([Problem(doc.file, ptr, str(e))]) from None
     bt.display = spec.get("display")
     bt.source = doc
+    checker.col.dedupe()
     bt.warnings = checker.col.warnings  # type: ignore[attr-defined]
     bt.selected_index = sel  # type: ignore[attr-defined]
     bt.declared = checker.declared  # type: ignore[attr-defined]
@@ -514,11 +594,12 @@ def _structure_checks(checker: _Checker, root: BaseNode, ptr: str) -> None:
 
 
 def validate(source: Any, names: Any = None, *, compat: str | None = None,
-             declared: bool = False) -> tuple[list[Problem], list[Problem], str | None]:
+             declared: bool = False, file: str | None = None
+             ) -> tuple[list[Problem], list[Problem], str | None]:
     """Check a file without keeping the tree: (errors, warnings, format). Every tree of a
     project is checked and built."""
     try:
-        doc = read_document(source, lenient=True)
+        doc = read_document(source, lenient=True, file=file)
     except LoadError as e:
         return e.problems, e.warnings, None
     if doc.format == "node list":

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import difflib
 import importlib
+import importlib.util
 from collections.abc import Iterable, Iterator, Mapping
 from typing import Any
 
@@ -113,14 +114,13 @@ class Registry:
                                 "them, or a b3py.Registry")
 
     def add_module_attr(self, spec: str) -> None:
-        """Register what ``module:attr`` names (e.g. ``mygame.ai:NODES``)."""
-        mod, _, attr = spec.partition(":")
+        """Register what ``module:attr`` names (e.g. ``mygame.ai:NODES``): an importable module,
+        a module in the current folder, or a file path (``./mynodes.py:NODES``)."""
+        mod, _, attr = spec.rpartition(":")
         if not mod or not attr:
-            raise RegistryError(f"{spec!r}: expected module:attribute, e.g. mygame.nodes:NODES")
-        try:
-            m = importlib.import_module(mod)
-        except Exception as e:  # an import of user code can fail in any way
-            raise RegistryError(f"cannot import {mod!r}: {type(e).__name__}: {e}") from None
+            raise RegistryError(f"{spec!r}: expected module:attribute, e.g. mygame.nodes:NODES "
+                                "or ./mynodes.py:NODES")
+        m = import_user_module(mod)
         try:
             obj = getattr(m, attr)
         except AttributeError:
@@ -155,6 +155,42 @@ class Registry:
                                            defaults if isinstance(defaults, Mapping) else {})
                 added.append(n)
         return added
+
+
+def import_user_module(mod: str) -> Any:
+    """Import a user's module named on the command line: a file path (``./x.py``, ``a/b.py``)
+    or a dotted module name, looked up in the current folder as well as on sys.path."""
+    import os
+    import sys
+    from pathlib import Path
+
+    if mod.endswith(".py") or os.sep in mod or "/" in mod:
+        path = Path(mod)
+        if not path.is_file():
+            raise RegistryError(f"cannot import {mod!r}: no such file")
+        name = "_b3py_user_" + path.stem
+        spec = importlib.util.spec_from_file_location(name, path)
+        if spec is None or spec.loader is None:
+            raise RegistryError(f"cannot import {mod!r}: not a Python file")
+        m = importlib.util.module_from_spec(spec)
+        sys.modules[name] = m
+        try:
+            spec.loader.exec_module(m)
+        except Exception as e:  # user code can fail in any way
+            sys.modules.pop(name, None)
+            raise RegistryError(f"cannot import {mod!r}: {type(e).__name__}: {e}") from None
+        return m
+    cwd = os.getcwd()
+    added = cwd not in sys.path and "" not in sys.path
+    if added:
+        sys.path.insert(0, cwd)
+    try:
+        return importlib.import_module(mod)
+    except Exception as e:  # an import of user code can fail in any way
+        raise RegistryError(f"cannot import {mod!r}: {type(e).__name__}: {e}") from None
+    finally:
+        if added:
+            sys.path.remove(cwd)
 
 
 def stand_in(name: str, category: str, title: Any = None, description: Any = None,

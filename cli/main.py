@@ -37,6 +37,38 @@ compat_option = click.option("--compat", type=click.Choice(["behavior3js"]), def
                              help="Reproduce behavior3js 0.2.2's quirks exactly.")
 
 
+def _warnings(tree: Any) -> None:
+    """Print a loaded tree's warnings (grouped) to stderr: every command shows them."""
+    from b3py.errors import summarize
+    ws = getattr(tree, "warnings", None) or []
+    for line in summarize(ws):
+        click.echo(line, err=True)
+
+
+def _writable_file(path: str, what: str) -> Path:
+    """Check, before any work starts, that ``path`` can be written (its folder exists or can be
+    made, and is writable); ConfigError (exit 2) naming the path otherwise."""
+    p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"{what} {path}: is a directory, expected a file path")
+    _writable_dir(p.parent if str(p.parent) else Path("."), what, path)
+    return p
+
+
+def _writable_dir(d: Path, what: str, shown: str | None = None) -> None:
+    """Make the folder if needed and write (then remove) a probe file in it."""
+    import tempfile
+    shown = shown or str(d)
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=d, prefix=".b3py-probe-"):
+            pass
+    except FileExistsError:
+        raise ConfigError(f"{what} {shown}: {d} is a file, not a folder") from None
+    except OSError as e:
+        raise ConfigError(f"{what} {shown}: cannot write there ({e.strerror or e})") from None
+
+
 class B3ClickError(click.ClickException):
     """A b3py error shown the click way: its own message and exit code, no traceback."""
 
@@ -50,10 +82,27 @@ class B3ClickError(click.ClickException):
 
 class Group(click.Group):
     def invoke(self, ctx: click.Context) -> Any:
+        from b3py.errors import AUDIENCE
+        token = AUDIENCE.set("cli")  # hints name options, not Python arguments
         try:
             return super().invoke(ctx)
         except B3Error as e:
             raise B3ClickError(e) from None
+        except BrokenPipeError:
+            _quiet_stdout()
+            raise click.exceptions.Exit(0) from None
+        finally:
+            AUDIENCE.reset(token)
+
+
+def _quiet_stdout() -> None:
+    """The reader of stdout went away (``| head``): send the rest nowhere, exit quietly."""
+    import os
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 @click.group(cls=Group,
@@ -99,13 +148,16 @@ def validate(files: tuple[str, ...], nodes: tuple[str, ...], declared: bool, com
         rows.append({"file": f, "format": kind, "errors": [e.to_json() for e in errors],
                      "warnings": [w.to_json() for w in warnings]})
         if fmt == "text":
-            for p in [*errors, *warnings]:
-                click.echo(str(p))
+            from b3py.errors import summarize
+            for line in summarize([*errors, *warnings]):
+                click.echo(line)
             if not errors:
-                click.echo(f"{f}: ok ({kind}{f', {len(warnings)} warning(s)' if warnings else ''})",
-                           err=bool(warnings))
+                click.echo(f"{f}: ok ({kind}{f', {len(warnings)} warning(s)' if warnings else ''})")
     if fmt == "json":
         click.echo(json.dumps(rows, indent=2, ensure_ascii=False))
+    elif len(files) > 1 or all_errors or all_warnings:
+        from b3py.errors import count_line
+        click.echo(count_line(len(all_errors), len(all_warnings), len(files)))
     if all_errors:
         sys.exit(2)
     if all_warnings and strict:
@@ -152,8 +204,39 @@ def show(file: str, tree_name: str | None, nodes: tuple[str, ...], fmt: str,
     Example: b3py show trees/fire-scenario-2.json
     """
     from b3py.display import dot, render
-    tree = b3py.load(file, _registry(nodes), tree=tree_name, declared=True)
+    _not_b3py_file(file, "show")
+    tree = b3py.load(file, _registry(nodes), tree=tree_name, declared=True, draw=True,
+                     qtables=False, warn=False)
+    _warnings(tree)
     click.echo(dot(tree) if fmt == "dot" else render(tree, ascii_only), nl=False)
+
+
+_OWN_KINDS = {"b3py-qtable": ("a b3py Q-table file", "b3py qtable show FILE"),
+              "b3py-report": ("a b3py trials report", "read report.md beside it, or b3py validate "
+                              "FILE"),
+              "experiment": ("a b3py experiment file", "b3py trials FILE (b3py validate FILE "
+                             "checks it)")}
+
+
+def _not_b3py_file(path: str, command: str) -> None:
+    """Editor-file commands given one of b3py's own files: say what it is and what reads it."""
+    kind = _own_kind(path)
+    if kind is not None:
+        what, use = _OWN_KINDS[kind]
+        raise ConfigError(f"{path}: this is {what}, not a Behavior3 tree; `b3py {command}` "
+                          f"reads editor trees. Use: {use}")
+
+
+def _own_kind(path: str) -> str | None:
+    if path.endswith((".yaml", ".yml")):
+        return "experiment"
+    try:
+        data, _ = b3py.loader.read_source(path)
+    except B3Error:
+        return None
+    if isinstance(data, dict) and data.get("format") in ("b3py-qtable", "b3py-report"):
+        return data["format"]
+    return None
 
 
 # ---- nodes --------------------------------------------------------------------------------
@@ -204,15 +287,33 @@ def nodes_cmd(name: str | None, nodes: tuple[str, ...], fmt: str, include_builti
 
 
 # ---- tick ---------------------------------------------------------------------------------
+def _json_object(path: str, what: str) -> dict:
+    from b3py.errors import LoadError
+    try:
+        data, _ = b3py.loader.read_source(Path(path))
+    except LoadError as e:
+        raise ConfigError("\n".join(str(p) for p in e.problems)) from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}:/: {what} must be a JSON object, got {type(data).__name__}")
+    return data
+
+
 @cli.command()
-@click.argument("file", type=click.Path(dir_okay=False))
+@click.argument("file", required=False, type=click.Path(dir_okay=False))
 @click.option("--ticks", "-n", type=click.IntRange(min=1), default=1, show_default=True)
+@click.option("--scenario", help="Tick against a scenario's world (fire-1, fire-2, module:Class): "
+              "one episode step per tick. FILE defaults to the scenario's shipped tree.")
+@click.option("--target", "target_file", type=click.Path(dir_okay=False), metavar="FILE.json",
+              help="A JSON object given to the nodes as tick.target.")
+@click.option("--blackboard", "bb_file", type=click.Path(dir_okay=False), metavar="FILE.json",
+              help="A JSON object of initial global blackboard keys.")
 @click.option("--trace", "trace_path", type=click.Path(dir_okay=False),
               help="Write a JSON-lines trace: per tick the status and every node's "
               "enter/open/tick/close/exit (and learning decisions).")
 @click.option("--clock-step", type=click.IntRange(min=0), default=None, metavar="MS",
               help="Use a simulated clock advancing MS milliseconds per tick (default: real time).")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the learning nodes.")
+@click.option("--seed", type=int, default=0, show_default=True,
+              help="Seed of the learning nodes (and of the scenario's world).")
 @click.option("--qtables", type=click.Path(dir_okay=False), default=None,
               help="Q-table file: loaded if it exists, saved after the last tick (default: the "
               "tree's qtable property; nodes with their own qtable property use theirs).")
@@ -220,40 +321,81 @@ def nodes_cmd(name: str | None, nodes: tuple[str, ...], fmt: str, include_builti
 @nodes_option
 @declared_option
 @compat_option
-def tick(file: str, ticks: int, trace_path: str | None, clock_step: int | None, seed: int,
+def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | None,
+         bb_file: str | None, trace_path: str | None, clock_step: int | None, seed: int,
          qtables: str | None, tree_name: str | None, nodes: tuple[str, ...], declared: bool,
          compat: str | None) -> None:
-    """Tick a tree whose leaves are built-ins, registered classes or --declared stand-ins.
+    """Tick a tree: against a scenario's world, a JSON target, or nothing (leaves are built-ins,
+    registered classes or --declared stand-ins).
 
-    Example: b3py tick tree.json --ticks 5 --declared --clock-step 100 --trace out.jsonl
+    Examples:
+
+      b3py tick --scenario fire-2 --ticks 20
+
+      b3py tick tree.json --ticks 5 --target world.json --blackboard keys.json
+
+      b3py tick tree.json --ticks 5 --declared --clock-step 100 --trace out.jsonl
     """
     from b3py.status import status_name
     from b3py.trace import Tracer, TraceWriter
+    if scenario and target_file:
+        raise click.UsageError("give --scenario or --target, not both")
+    if trace_path:
+        _writable_file(trace_path, "--trace")
+    if qtables:
+        _writable_file(qtables, "--qtables")
+    reg = _registry(nodes)
+    world = None
+    if scenario:
+        from b3py import scenarios
+        scn = scenarios.make(scenario)
+        reg.add_from(scn.nodes())
+        if file is None:
+            p = scn.tree_path()
+            if p is None:
+                raise ConfigError(f"scenario {scenario!r} ships no tree: give FILE")
+            file = str(p)
+        world = scn.reset(seed)
+    if file is None:
+        raise click.UsageError("give FILE (or --scenario NAME to tick its shipped tree)")
+    _not_b3py_file(file, "tick")
+    target: Any = _json_object(target_file, "--target") if target_file else world
+    init = _json_object(bb_file, "--blackboard") if bb_file else {}
     clock = None
     now = [0]
     if clock_step is not None:
         def clock() -> int:
             return now[0]
-    tree = b3py.load(file, _registry(nodes), tree=tree_name, compat=compat, clock=clock,
-                     declared=declared, seed=seed, qtables=qtables)
+    tree = b3py.load(file, reg, tree=tree_name, compat=compat, clock=clock,
+                     declared=declared, seed=seed, qtables=qtables, warn=False)
+    _warnings(tree)
     tracer = Tracer() if trace_path else None
     if tracer:
         tree.trace(tracer)
     bb = b3py.Blackboard()
-    fh = open(trace_path, "w", encoding="utf-8") if trace_path else None  # noqa: SIM115
+    for k, v in init.items():
+        bb.set(k, v)
+    try:
+        fh = open(trace_path, "w", encoding="utf-8") if trace_path else None  # noqa: SIM115
+    except OSError as e:
+        raise ConfigError(f"--trace {trace_path}: cannot write: {e.strerror or e}") from None
     try:
         writer = TraceWriter(fh) if fh else None
         for i in range(1, ticks + 1):
             if clock_step is not None:
                 now[0] += clock_step
+            if world is not None:
+                world.begin_tick()
             try:
-                s = tree.tick(None, bb)
-            except B3Error:
-                raise
+                s = tree.tick(target, bb)
+            except B3Error as e:
+                raise b3py.TreeError(f"tick {i}: {e}") from None
             except Exception as e:  # node code is the user's: report it, no traceback
-                raise b3py.TreeError(f"tick {i}: a node raised {type(e).__name__}: {e} (the "
-                                     "command ticks with no target: nodes that read "
-                                     "tick.target need --declared stand-ins)") from None
+                why = "" if target is not None else (
+                    " (the command ticks with no target: give --scenario or --target FILE.json, "
+                    "or --declared stand-ins for nodes that read tick.target)")
+                raise b3py.TreeError(f"tick {i}: a node raised {type(e).__name__}: {e}{why}"
+                                     ) from None
             click.echo(f"tick {i}: {status_name(s)}")
             if writer and tracer:
                 writer.write(i, s, tracer)
@@ -445,9 +587,16 @@ def qtable_reset(file: str, node_id: str | None) -> None:
 
 
 def main() -> None:
-    """Entry point: B3Errors print their message and exit with their code, never a traceback."""
+    """Entry point: B3Errors print their message and exit with their code, never a traceback;
+    a closed pipe (``b3py ... | head``) ends quietly; text the terminal cannot encode is escaped."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.reconfigure(errors="backslashreplace")  # type: ignore[union-attr]
+        except (AttributeError, ValueError):
+            pass
     try:
-        cli.main(standalone_mode=False)
+        rc = cli.main(standalone_mode=False)
+        sys.stdout.flush()
     except click.exceptions.Exit as e:
         sys.exit(e.exit_code)
     except click.ClickException as e:
@@ -459,6 +608,10 @@ def main() -> None:
     except B3Error as e:
         click.echo(e.show(), err=True)
         sys.exit(e.exit_code)
+    except BrokenPipeError:
+        _quiet_stdout()
+        sys.exit(0)
+    sys.exit(rc if isinstance(rc, int) else 0)
 
 
 if __name__ == "__main__":

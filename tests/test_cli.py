@@ -29,7 +29,7 @@ def test_version_and_help(runner):
 
 
 def test_validate_clean_warnings_errors(runner):
-    r = runner.invoke(cli, ["validate", str(sample("editor-0.3.0_tree_all-builtin-nodes.json"))])
+    r = runner.invoke(cli, ["validate", str(sample("editor-0.3.0_tree_empty.json"))])
     assert r.exit_code == 0 and "ok (editor-0.3 tree)" in r.output
     warn = str(sample("editor-0.3.0_tree_mouse-connected.json"))
     assert runner.invoke(cli, ["validate", warn]).exit_code == 0
@@ -89,7 +89,7 @@ def test_tick_with_trace(runner, tmp_path):
     trace = tmp_path / "t.jsonl"
     r = runner.invoke(cli, ["tick", str(sample("editor-0.3.0_tree_all-builtin-nodes.json")),
                             "--ticks", "3", "--trace", str(trace), "--clock-step", "100"])
-    assert r.exit_code == 0 and r.output.splitlines()[0] == "tick 1: SUCCESS"
+    assert r.exit_code == 0 and r.stdout.splitlines()[0] == "tick 1: SUCCESS"
     lines = [json.loads(x) for x in trace.read_text().splitlines()]
     assert len(lines) == 3 and lines[0]["events"][0][0] == "enter"
     from b3py import schemas
