@@ -1,25 +1,82 @@
 """Atomic file writes: temp file in the same folder, flush, fsync, os.replace.
 
-A crash at any point leaves either the old file or the new one, never a torn mix.
+A crash at any point leaves either the old file or the new one, never a torn mix. The temp file
+is hidden and recognisable (``.NAME.b3py-tmp-PID-XXXX``); one left behind by a killed process is
+removed by the next save of the same file. A new file gets the user's umask (0644 under 022);
+saving over a file keeps its mode (and its group where allowed). Writing through a symlink
+replaces the file it points to, not the link.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
 from pathlib import Path
 from typing import Any
 
+_TMP = re.compile(r"^\.(?P<name>.+)\.b3py-tmp-(?P<pid>\d+)-[A-Za-z0-9_]+$")
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError):
+        return True
+    return True
+
+
+def clean_stale(path: Path) -> list[Path]:
+    """Remove temp files of ``path`` left by b3py processes that no longer run."""
+    gone = []
+    try:
+        entries = list(os.scandir(path.parent))
+    except OSError:
+        return gone
+    for e in entries:
+        m = _TMP.match(e.name)
+        if m and m["name"] == path.name and int(m["pid"]) != os.getpid() and not _alive(int(m["pid"])):
+            try:
+                os.unlink(e.path)
+                gone.append(Path(e.path))
+            except OSError:
+                pass
+    return gone
+
 
 def write_text(path: str | os.PathLike, text: str) -> None:
     path = Path(path)
+    if path.is_symlink():
+        path = Path(os.path.realpath(path))
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    clean_stale(path)
+    try:
+        old = os.stat(path)
+    except FileNotFoundError:
+        old = None
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.b3py-tmp-{os.getpid()}-", suffix="",
+                               dir=path.parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
             fh.write(text)
             fh.flush()
+            if old is not None:
+                os.chmod(tmp, old.st_mode & 0o7777)
+                try:
+                    os.chown(tmp, -1, old.st_gid)
+                except OSError:
+                    pass
+            else:
+                os.chmod(tmp, 0o666 & ~_umask())
             os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:

@@ -39,6 +39,7 @@ def build(run: dict) -> dict:
     tables = {a: mean_table(res, a, scn.behaviours) for a in arms}
     curves = {a: mean_curves(res, a) for a in arms}
     learning = [r for r in res if r["arm"] == "learning"]
+    differs = run.get("paper_differences", [])
     return _clean({
         "format": "b3py-report", "version": 1,
         "settings": {"tree": s.tree, "tree_name": s.tree_name, "scenario": s.scenario,
@@ -48,17 +49,34 @@ def build(run: dict) -> dict:
                      "numpy": np.__version__},
         "interrupted": run["interrupted"],
         "trials_done": len(learning),
-        "cpu_seconds": run["cpu_seconds"],
+        # the only values that differ between two runs with the same seed
+        "measured": {"cpu_seconds": run["cpu_seconds"], "wall_seconds": run["wall_seconds"]},
         "behaviours": list(scn.behaviours),
-        "paper": scn.paper_table,
+        "paper": None if differs else scn.paper_table,
+        "paper_differences": differs,
         "mean": tables,
         "per_trial": [{"trial": r["trial"], "arm": r["arm"], "accuracy": r["accuracy"],
                        "expected_ticks": r["counts"], "policy_ok": r["policy_ok"]} for r in res],
         "policies": [{"trial": r["trial"], "nodes": r["policies"]} for r in learning],
         "policies_ok": sum(all(r["policy_ok"].values()) for r in learning),
-        "curves": {a: {t: {"mean": v, "moving_mean": moving_mean(v, WINDOW)}
+        "curves": {a: {t: {"mean": v, "moving_mean": moving_mean(v, WINDOW),
+                           "band": _band(res, a, t)}
                        for t, v in c.items()} for a, c in curves.items()},
     })
+
+
+def _band(results: list[dict], arm: str, title: str) -> dict[str, list[float]]:
+    """The spread across trials: 25th and 75th percentiles of the per-trial moving means."""
+    rows = [moving_mean(r["curves"][title], WINDOW) for r in results
+            if r["arm"] == arm and title in r["curves"]]
+    if not rows:
+        return {"p25": [], "p75": []}
+    m = np.array(rows, dtype=float)
+    with np.errstate(all="ignore"), __import__("warnings").catch_warnings():
+        __import__("warnings").simplefilter("ignore", RuntimeWarning)
+        lo = np.nanpercentile(m, 25, axis=0)
+        hi = np.nanpercentile(m, 75, axis=0)
+    return {"p25": [float(x) for x in lo], "p75": [float(x) for x in hi]}
 
 
 def markdown(rep: dict, plot_file: str | None = None) -> str:
@@ -81,8 +99,12 @@ def markdown(rep: dict, plot_file: str | None = None) -> str:
     lines.append(row("b3py", rep["mean"]["learning"]))
     if rep.get("paper"):
         lines.append(row("paper", rep["paper"]))
+    differs = rep.get("paper_differences") or []
     if "random" in rep["mean"]:
         lines.append(row("random baseline", rep["mean"]["random"]))
+    if differs and differs != ["the scenario has no published results"]:
+        lines += ["", "The paper's row is not shown: this is not the paper's experiment ("
+                  + "; ".join(differs) + ")."]
     lines += ["", f"Greedy policies equal to the expert's in {rep['policies_ok']} of "
               f"{rep['trials_done']} trials.", "", "Learning-node accuracy (moving mean of "
               f"{WINDOW} iterations) at iterations 20, 50, 100 and the last:", ""]
@@ -110,48 +132,70 @@ def curves_csv(rep: dict) -> str:
 
 
 def plot(rep: dict, out: Path) -> list[Path]:
-    """PNG and SVG of the learning curves against the baseline; [] without matplotlib."""
+    """PNG and SVG of the learning curves (moving mean, with the 25–75 % band across trials)
+    against the baseline; [] without matplotlib. Same report, same bytes."""
     try:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
         return []
-    fig, ax = plt.subplots(figsize=(7, 4), dpi=120)
-    for arm, curves in rep["curves"].items():
-        for title, c in curves.items():
-            y = [np.nan if v is None else v for v in c["moving_mean"]]
-            ax.plot(y, label=f"{title} ({arm})", linestyle="-" if arm == "learning" else "--")
-    ax.set_xlabel("iteration")
-    ax.set_ylabel(f"decision accuracy ({WINDOW}-iteration moving mean)")
-    ax.set_ylim(0, 1.05)
-    ax.set_title(f"{rep['settings']['scenario']}: {rep['trials_done']} trials")
-    ax.legend(loc="lower right", fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    paths = []
-    for ext in ("png", "svg"):
-        p = out / f"curves.{ext}"
-        tmp = out / f".curves.tmp.{ext}"
-        fig.savefig(tmp)
-        tmp.replace(p)
-        paths.append(p)
-    plt.close(fig)
+    s = rep["settings"]
+    with matplotlib.rc_context({"svg.hashsalt": "b3py", "svg.fonttype": "path"}):
+        fig, ax = plt.subplots(figsize=(8, 4.2), dpi=120)
+        colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+        k = 0
+        for arm, curves in rep["curves"].items():
+            for title, c in curves.items():
+                col = colours[k % len(colours)]
+                k += 1
+                y = np.array([np.nan if v is None else v for v in c["moving_mean"]], dtype=float)
+                ax.plot(y, label=f"{title} ({arm})", color=col,
+                        linestyle="-" if arm == "learning" else "--")
+                band = c.get("band") or {}
+                if band.get("p25"):
+                    lo = np.array([np.nan if v is None else v for v in band["p25"]], dtype=float)
+                    hi = np.array([np.nan if v is None else v for v in band["p75"]], dtype=float)
+                    ax.fill_between(np.arange(len(lo)), lo, hi, color=col, alpha=0.15,
+                                    linewidth=0)
+        ax.set_xlabel("iteration")
+        ax.set_ylabel(f"decision accuracy ({WINDOW}-iteration moving mean)")
+        ax.set_ylim(0, 1.05)
+        ax.set_title(f"{s['scenario']}: {rep['trials_done']} trials × {s['iterations']} "
+                     f"iterations, seed {s['seed']} (band: 25–75 % of trials)", fontsize=10)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        paths = []
+        meta = {"png": {"Software": None}, "svg": {"Date": None, "Creator": None}}
+        for ext in ("png", "svg"):
+            p = out / f"curves.{ext}"
+            tmp = out / f".curves.{ext}.b3py-tmp-{__import__('os').getpid()}-plot"
+            fig.savefig(tmp, format=ext, metadata=meta[ext])
+            tmp.replace(p)
+            paths.append(p)
+        plt.close(fig)
     return paths
 
 
-def write(run: dict, out: str | Path) -> dict:
-    """Write every report file into ``out``; return the report document."""
+def write(run: dict, out: str | Path, plots: bool = True) -> tuple[dict, list[Path]]:
+    """Write every report file into ``out``; return the report document and the files written."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rep = build(run)
+    written = []
     write_json(out / "report.json", rep)
-    plots = plot(rep, out)
-    write_text(out / "report.md", markdown(rep, "curves.png" if plots else None))
+    written.append(out / "report.json")
+    drawn = plot(rep, out) if plots else []
+    written += drawn
+    write_text(out / "report.md", markdown(rep, "curves.png" if drawn else None))
     write_text(out / "curves.csv", curves_csv(rep))
-    rep["_plots"] = [str(p) for p in plots]
+    written += [out / "report.md", out / "curves.csv"]
+    rep["_plots"] = [str(p) for p in drawn]
     qdir = out / "qtables"
     for r in run["results"]:
         if "qtable" in r:
-            write_json(qdir / f"trial-{r['trial']:03d}.json", r["qtable"])
-    return rep
+            q = qdir / f"trial-{r['trial']:03d}.json"
+            write_json(q, r["qtable"])
+            written.append(q)
+    return rep, written

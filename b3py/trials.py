@@ -18,7 +18,7 @@ import numpy as np
 
 from . import scenarios
 from .blackboard import Blackboard
-from .errors import ConfigError
+from .errors import ConfigError, Problem
 from .learning import learning_nodes
 from .loader import read_document
 from .registry import Registry
@@ -37,6 +37,9 @@ class Settings:
     baseline: str | None = None  # "random" or None
     overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
     tree_name: str | None = None
+    experiment: str | None = None  # the experiment file the settings came from (for messages)
+    nodes: tuple[str, ...] = ()  # module:attr specs of extra node classes (--nodes)
+    declared: bool = False  # stand-ins for declared custom nodes without classes
 
     def check(self) -> None:
         for key in ("trials", "iterations"):
@@ -48,15 +51,65 @@ class Settings:
             raise ConfigError(f"baseline must be 'random' or absent, got {self.baseline!r}")
 
 
-def apply_overrides(data: Any, overrides: dict[str, dict[str, Any]], file: str) -> Any:
-    """Set learning-node properties by node id or title; unknown names are errors."""
+def _trees(data: Any) -> list[dict]:
+    proj = data.get("data", data) if isinstance(data, dict) else {}
+    trees = proj.get("trees") if isinstance(proj, dict) and "trees" in proj else [proj]
+    return [t for t in trees if isinstance(t, dict)]
+
+
+def override_problems(data: Any, overrides: Any, registry: Registry, file: str) -> list[Problem]:
+    """Every problem of an experiment's ``overrides`` against the tree: node titles or ids that
+    name no node, and properties the node's class does not have ("did you mean")."""
+    import difflib
+
+    from .errors import pointer
+    probs: list[Problem] = []
+    if not isinstance(overrides, dict):
+        return probs
+    nodes = [(nid, n) for t in _trees(data) for nid, n in (t.get("nodes") or {}).items()
+             if isinstance(n, dict)]
+    for key, props in overrides.items():
+        hits = [n for nid, n in nodes if key in (nid, n.get("title"))]
+        where = pointer("overrides", key)
+        if not hits:
+            titles = sorted({str(n.get("title")) for _, n in nodes
+                             if str(n.get("name", "")).startswith("Learning") and n.get("title")})
+            close = difflib.get_close_matches(str(key), [str(n.get("title")) for _, n in nodes
+                                                          if n.get("title")], n=2, cutoff=0.6)
+            msg = f"no node has the title or id {key!r}"
+            msg += f"; did you mean {' or '.join(map(repr, close))}?" if close else ""
+            msg += f" (learning nodes: {', '.join(map(repr, titles))})" if titles else ""
+            probs.append(Problem(file, where, msg))
+            continue
+        if not isinstance(props, dict):
+            continue
+        for n in hits:
+            cls = registry.get(n.get("name")) if isinstance(n.get("name"), str) else None
+            if cls is None:
+                continue
+            known = [p.key for p in cls.props]
+            for k in props:
+                if k not in known:
+                    close = difflib.get_close_matches(str(k), known, n=2, cutoff=0.6)
+                    probs.append(Problem(file, pointer("overrides", key, k),
+                                         f"{cls.name} {key!r} has no property {k!r}" +
+                                         (f"; did you mean {' or '.join(map(repr, close))}?"
+                                          if close else f" (its properties: {', '.join(known)})")))
+    return list(dict.fromkeys(probs))
+
+
+def apply_overrides(data: Any, overrides: dict[str, dict[str, Any]], file: str,
+                    registry: Registry | None = None) -> Any:
+    """Set node properties by node id or title; unknown nodes or properties are errors."""
     if not overrides:
         return data
+    if registry is not None:
+        probs = override_problems(data, overrides, registry, file)
+        if probs:
+            raise ConfigError("\n".join(str(p) for p in probs))
     data = copy.deepcopy(data)
-    proj = data.get("data", data)
-    trees = proj["trees"] if "trees" in proj else [proj]
     hit = set()
-    for t in trees:
+    for t in _trees(data):
         for nid, n in (t.get("nodes") or {}).items():
             for key in (nid, n.get("title")):
                 if key in overrides:
@@ -64,25 +117,66 @@ def apply_overrides(data: Any, overrides: dict[str, dict[str, Any]], file: str) 
                     hit.add(key)
     missing = [k for k in overrides if k not in hit]
     if missing:
-        titles = sorted({n.get("title") for t in trees for n in (t.get("nodes") or {}).values()
+        titles = sorted({n.get("title") for t in _trees(data)
+                         for n in (t.get("nodes") or {}).values()
                          if n.get("name", "").startswith("Learning")})
         raise ConfigError(f"{file}: overrides name no node: {', '.join(map(repr, missing))}; "
                           f"learning nodes: {', '.join(map(repr, titles))}")
     return data
 
 
-def _registry(scn: scenarios.Scenario) -> Registry:
-    return Registry(scn.nodes())
+def tree_digest(data: Any) -> str:
+    """A hash of what a tree file means: every node's name, properties and connections."""
+    import hashlib
+    import json
+    parts = []
+    for t in _trees(data):
+        nodes = t.get("nodes") or {}
+        parts.append([t.get("root"), sorted(
+            [k, n.get("name"), n.get("properties") or {}, n.get("children") or [], n.get("child")]
+            for k, n in nodes.items() if isinstance(n, dict))])
+    blob = json.dumps(parts, sort_keys=True, separators=(",", ":"), ensure_ascii=False)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def paper_differences(settings: Settings, data: Any, scn: scenarios.Scenario) -> list[str]:
+    """Why this experiment is not the paper's (empty: it is, and the paper's row applies)."""
+    if not scn.paper_table:
+        return ["the scenario has no published results"]
+    why = []
+    shipped = scn.tree_path()
+    if shipped is None:
+        why.append("the scenario ships no tree")
+    else:
+        ref = read_document(str(shipped)).data
+        if tree_digest(data) != tree_digest(ref):
+            why.append(f"the tree is not the scenario's shipped {shipped.name}" +
+                       (" (overrides change it)" if settings.overrides else ""))
+    if settings.trials != 30:
+        why.append(f"{settings.trials} trials, not the paper's 30")
+    if settings.iterations != 400:
+        why.append(f"{settings.iterations} iterations, not the paper's 400")
+    return why
+
+
+def _registry(scn: scenarios.Scenario, nodes: tuple[str, ...] = (), declared: bool = False
+              ) -> Registry:
+    reg = Registry(scn.nodes())
+    for spec in nodes:
+        reg.add_module_attr(spec)
+    return reg
 
 
 def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, arm: str,
-              tree_name: str | None = None, keep_tree: bool = False) -> dict:
+              tree_name: str | None = None, keep_tree: bool = False, file: str = "<tree>",
+              nodes: tuple[str, ...] = (), declared: bool = False) -> dict:
     """One trial; returns plain data (picklable for worker processes)."""
     from .loader import load
     scn = scenarios.make(scenario)
     ss = np.random.SeedSequence(seed, spawn_key=(ARMS[arm], index))
     world_ss, tree_ss = ss.spawn(2)
-    tree = load(data, _registry(scn), tree=tree_name, seed=tree_ss, qtables=False)  # fresh
+    tree = load(data, _registry(scn, nodes), tree=tree_name, seed=tree_ss, qtables=False,
+                file=file, declared=declared, warn=False)  # fresh
     world = scn.reset(np.random.default_rng(world_ss))
     nodes = learning_nodes(tree)
     titles = [n.title for n in nodes]
@@ -151,15 +245,11 @@ def run(settings: Settings, progress: Callable[[int], None] | None = None) -> di
 
     KeyboardInterrupt stops the run; the finished trials are kept and ``interrupted`` is set.
     """
-    settings.check()
-    scenarios.make(settings.scenario)  # fail early on an unknown name
-    doc = read_document(settings.tree)
-    data = apply_overrides(doc.data, settings.overrides, doc.file)
-    from .loader import load
-    load(data, _registry(scenarios.make(settings.scenario)), tree=settings.tree_name)  # errors now
+    data, warnings = prepare(settings)
     arms = ["learning"] + (["random"] if settings.baseline else [])
     jobs = [(data, settings.scenario, i, settings.seed, settings.iterations, arm,
-             settings.tree_name, arm == "learning") for arm in arms for i in range(settings.trials)]
+             settings.tree_name, arm == "learning", settings.tree, settings.nodes,
+             settings.declared) for arm in arms for i in range(settings.trials)]
     results: list[dict] = []
     interrupted = False
     t0 = _cpu()
@@ -179,8 +269,24 @@ def run(settings: Settings, progress: Callable[[int], None] | None = None) -> di
                         progress(1)
     except KeyboardInterrupt:
         interrupted = True
+    scn = scenarios.make(settings.scenario)
     return {"settings": settings, "results": results, "interrupted": interrupted,
-            "cpu_seconds": _cpu() - t0, "wall_seconds": time.perf_counter() - w0}
+            "cpu_seconds": _cpu() - t0, "wall_seconds": time.perf_counter() - w0,
+            "paper_differences": paper_differences(settings, data, scn), "warnings": warnings}
+
+
+def prepare(settings: Settings) -> tuple[Any, list]:
+    """Check everything before the first trial: settings, scenario, tree, overrides. Returns
+    the tree data with overrides applied, and the tree's load warnings."""
+    settings.check()
+    scn = scenarios.make(settings.scenario)  # fail early on an unknown name
+    doc = read_document(settings.tree)
+    reg = _registry(scn, settings.nodes)
+    data = apply_overrides(doc.data, settings.overrides, settings.experiment or doc.file, reg)
+    from .loader import load
+    tree = load(data, reg, tree=settings.tree_name, file=doc.file, declared=settings.declared,
+                warn=False, qtables=False)  # errors now, not in trial 1
+    return data, list(tree.warnings)
 
 
 def _cpu() -> float:

@@ -175,7 +175,10 @@ def _b3py_file(path: str) -> tuple[list, list, str] | None:
             data = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
         except (OSError, yaml.YAMLError) as e:
             return [Problem(path, "", f"cannot read: {e}")], [], "experiment"
-        return list(schemas.check(data, "experiment.schema.json", path)), [], "experiment"
+        probs = list(schemas.check(data, "experiment.schema.json", path))
+        if not probs and isinstance(data, dict):
+            probs = _experiment_problems(data, Path(path))
+        return probs, [], "experiment"
     try:
         data, _ = b3py.loader.read_source(path)
     except LoadError:
@@ -186,6 +189,23 @@ def _b3py_file(path: str) -> tuple[list, list, str] | None:
         schema, kind = kinds[data["format"]]
         return list(schemas.check(data, schema, path)), [], kind
     return None
+
+
+def _experiment_problems(cfg: dict, path: Path) -> list:
+    """An experiment file against what it names: the scenario, the tree, the overrides."""
+    from b3py import scenarios
+    from b3py import trials as tr
+    from b3py.errors import LoadError, Problem
+    try:
+        scn = scenarios.make(cfg["scenario"])
+    except B3Error as e:
+        return [Problem(str(path), "/scenario", str(e))]
+    tree = _resolve_tree(cfg.get("tree"), path.resolve().parent, cfg["scenario"])
+    try:
+        doc = b3py.loader.read_document(tree, lenient=True)
+    except LoadError as e:
+        return [Problem(str(path), "/tree", f"{tree}: {e.problems[0].message}")]
+    return tr.override_problems(doc.data, cfg.get("overrides") or {}, tr._registry(scn), str(path))
 
 
 # ---- show ---------------------------------------------------------------------------------
@@ -443,19 +463,62 @@ def _resolve_tree(tree: str | None, base: Path, scenario: str) -> str:
     return str(p)
 
 
+class _Progress:
+    """Progress of a run on stderr: click's bar on a terminal, else a plain line now and then
+    (every 10 % or 15 s), so batch logs show the run is alive."""
+
+    def __init__(self, total: int, quiet: bool):
+        import time
+        self.total, self.done, self.quiet = total, 0, quiet
+        self.tty = sys.stderr.isatty()
+        self.bar: Any = None
+        self.last = time.monotonic()
+        self.step = max(1, total // 10)
+
+    def __enter__(self) -> _Progress:
+        if not self.quiet and self.tty:
+            self.bar = click.progressbar(length=self.total, label="trials", file=sys.stderr)
+            self.bar.__enter__()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.bar is not None:
+            self.bar.__exit__(*exc)
+
+    def __call__(self, n: int) -> None:
+        import time
+        self.done += n
+        if self.quiet:
+            return
+        if self.bar is not None:
+            self.bar.update(n)
+            return
+        now = time.monotonic()
+        if self.done % self.step == 0 or self.done == self.total or now - self.last > 15:
+            self.last = now
+            click.echo(f"trials: {self.done}/{self.total} done", err=True)
+
+
 @cli.command()
 @click.argument("source", required=False, metavar="[TREE|EXPERIMENT.yaml]")
 @click.option("--scenario", help="fire-1, fire-2, or module:Class of your own.")
 @click.option("--trials", type=click.IntRange(min=1), help="[default: 30]")
 @click.option("--iterations", type=click.IntRange(min=1), help="Ticks per trial [default: 400].")
 @click.option("--seed", type=click.IntRange(min=0), help="[default: 0] " + SEEDS)
-@click.option("--out", type=click.Path(file_okay=False), help="Report folder [default: out/SCENARIO].")
+@click.option("--out", type=click.Path(file_okay=False), help="Report folder [default: out/SCENARIO]; "
+              "it holds exactly this run afterwards (b3py replaces only its own files).")
+@click.option("--force", is_flag=True, help="Write into a non-empty folder b3py did not write.")
 @click.option("--baseline", type=click.Choice(["random"]), help="Also run the random baseline.")
 @click.option("--jobs", "-j", type=click.IntRange(min=1), help="Worker processes [default: 1].")
+@click.option("--no-plot", is_flag=True, help="Skip curves.png/svg (batch jobs, sweeps).")
+@click.option("--quiet", "-q", is_flag=True, help="No progress on stderr.")
 @tree_option
+@nodes_option
+@declared_option
 def trials(source: str | None, scenario: str | None, trials: int | None, iterations: int | None,
-           seed: int | None, out: str | None, baseline: str | None, jobs: int | None,
-           tree_name: str | None) -> None:
+           seed: int | None, out: str | None, force: bool, baseline: str | None,
+           jobs: int | None, no_plot: bool, quiet: bool, tree_name: str | None,
+           nodes: tuple[str, ...], declared: bool) -> None:
     """Run trials of a scenario on a tree and write an accuracy report.
 
     Writes report.json, report.md, curves.csv, curves.png/svg (with the plot extra) and the
@@ -467,17 +530,22 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
 
       b3py trials trees/fire-scenario-2.json --scenario fire-2 --trials 30 --seed 0 --out out
 
-      b3py trials experiment.yaml
+      b3py trials trees/experiment-fire-2.yaml
     """
     from b3py import report, scenarios
     from b3py import trials as tr
+    from b3py.outdir import OutputDir
     cfg: dict[str, Any] = {}
     base = Path.cwd()
     tree = source
+    experiment = None
     if source and source.endswith((".yaml", ".yml")):
         cfg = _experiment(Path(source))
         base = Path(source).resolve().parent
         tree = cfg.get("tree")
+        experiment = source
+    elif source:
+        _not_b3py_file(source, "trials")
     scenario = scenario or cfg.get("scenario")
     if not scenario:
         raise click.UsageError("give --scenario (fire-1, fire-2, or module:Class)")
@@ -487,20 +555,24 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
         trials=trials or cfg.get("trials", 30), iterations=iterations or cfg.get("iterations", 400),
         seed=seed if seed is not None else cfg.get("seed", 0), jobs=jobs or cfg.get("jobs", 1),
         baseline=baseline or cfg.get("baseline"), overrides=cfg.get("overrides") or {},
-        tree_name=tree_name or cfg.get("tree_name"))
+        tree_name=tree_name or cfg.get("tree_name"), experiment=experiment, nodes=nodes,
+        declared=declared)
     out_dir = Path(out or (base / cfg["out"] if "out" in cfg else Path("out") / scenario))
-    total = settings.trials * (2 if settings.baseline else 1)
-    if sys.stderr.isatty():
-        with click.progressbar(length=total, label="trials", file=sys.stderr) as bar:
-            result = tr.run(settings, bar.update)
-    else:
-        result = tr.run(settings)
-    rep = report.write(result, out_dir)
+    _, warnings = tr.prepare(settings)  # every check before the first trial
+    from b3py.errors import summarize
+    for line in summarize(warnings):
+        click.echo(line, err=True)
+    with OutputDir(out_dir, force) as od:
+        total = settings.trials * (2 if settings.baseline else 1)
+        with _Progress(total, quiet) as progress:
+            result = tr.run(settings, progress)
+        rep, written = report.write(result, out_dir, plots=not no_plot)
+        od.finish(written)
     click.echo(report.markdown(rep), nl=False)
-    click.echo(f"\nwrote {out_dir}/report.json, report.md, curves.csv"
-               + (", curves.png, curves.svg" if rep["_plots"] else
-                  " (no plot: pip install 'b3py[plot]')") + ", qtables/"
-               + f"  ·  {result['cpu_seconds']:.2f} s CPU")
+    plots = ", curves.png, curves.svg" if rep["_plots"] else (
+        "" if no_plot else " (no plot: pip install 'b3py[plot]')")
+    click.echo(f"\nwrote {out_dir}/report.json, report.md, curves.csv{plots}, qtables/"
+               f"  ·  {result['cpu_seconds']:.2f} s CPU")
     if result["interrupted"]:
         click.echo("interrupted: the report holds the finished trials only", err=True)
         sys.exit(130)
