@@ -61,18 +61,88 @@ def read_source(node: BaseNode, src: tuple[str, str], tick: Tick) -> Any:
     return tick.blackboard.get(name, tick.tree.id)
 
 
+class _Bool:
+    """``true``/``false`` in a state: a key apart from the numbers 1 and 0 (Python's True == 1
+    would otherwise merge them)."""
+
+    __slots__ = ("value",)
+
+    def __init__(self, value: bool) -> None:
+        self.value = value
+
+    def __repr__(self) -> str:
+        return "true" if self.value else "false"
+
+    def __hash__(self) -> int:
+        return 0x5BD1E995 + self.value
+
+    def __eq__(self, other: object) -> bool:
+        return self is other
+
+    def __reduce__(self) -> Any:  # worker processes get the same singletons
+        return (_bool, (self.value,))
+
+
+TRUE, FALSE = _Bool(True), _Bool(False)
+
+
+def _bool(v: bool) -> _Bool:
+    return TRUE if v else FALSE
+
+
+class _Float(float):
+    """An integral float in a state (``1.0``): a key apart from the integer ``1``."""
+
+    __slots__ = ()
+
+    def __eq__(self, other: object) -> bool:
+        return type(other) is _Float and float.__eq__(self, other)
+
+    def __ne__(self, other: object) -> bool:
+        return not self.__eq__(other)
+
+    def __hash__(self) -> int:
+        return hash(("float", float(self)))
+
+
 def _scalar(v: Any) -> Any:
-    if isinstance(v, np.generic):
-        v = v.item()
-    if v is None or isinstance(v, (bool, int, str)):
+    if v is True:
+        return TRUE
+    if v is False:
+        return FALSE
+    t = type(v)
+    if t is int or t is str or v is None:
         return v
+    if isinstance(v, np.generic):
+        return _scalar(v.item())
+    if isinstance(v, bool):
+        return TRUE if v else FALSE
     if isinstance(v, float):
         if not math.isfinite(v):
             raise TreeError(f"state values must be finite, got {v!r}")
-        return v
+        return _Float(v) if v.is_integer() else float(v)
+    if isinstance(v, int):
+        return int(v)
     if isinstance(v, (list, tuple)):
         return tuple(_scalar(x) for x in v)
     raise TreeError(f"state values must be JSON scalars (bool, number, string, null), got {v!r}")
+
+
+def state_key(values: Any) -> tuple:
+    """The Q-table key of a state given as plain values (a list or tuple): JSON types stay
+    apart, so ``true``, ``1`` and ``1.0`` are three states, as they are three JSON values."""
+    return tuple(_scalar(v) for v in values)
+
+
+def plain(v: Any) -> Any:
+    """A state key (or one of its values) back as plain JSON-ready values."""
+    if isinstance(v, _Bool):
+        return v.value
+    if type(v) is _Float:
+        return float(v)
+    if isinstance(v, tuple):
+        return [plain(x) for x in v]
+    return v
 
 
 _COMMON_PROPS = (
@@ -192,7 +262,7 @@ class _Learner:
             a = ties[0] if len(ties) == 1 else ties[int(rng.integers(len(ties)))]
         self.decisions += 1
         if self.listeners or tick.tracer is not None:
-            info = {"state": list(s), "choice": self.choices[a], "q": list(q),
+            info = {"state": plain(s), "choice": self.choices[a], "q": list(q),
                     "explored": explored}
             if tick.tracer is not None:
                 tick.tracer.decision(self.id, info)
@@ -218,6 +288,9 @@ class _Learner:
         q[a] += self._alpha(s, a) * (target - q[a])
 
     def _begin(self, tick: Tick, mem: dict) -> int:
+        # rule 4: a reward written while the node held no running choice belongs to no choice
+        # of this node; read the channel once and drop it (a blackboard key is reset to 0)
+        self.reward_of(tick)
         s = self.observe(tick)
         a = self.decide(tick, s)
         mem["choice"] = a
@@ -410,4 +483,5 @@ def seed_tree(tree: Any, seed: int | np.random.SeedSequence | None) -> None:
         n.seed(ss)
 
 
-__all__ = ["LearningAction", "LearningComposite", "learning_nodes", "seed_tree"]
+__all__ = ["LearningAction", "LearningComposite", "learning_nodes", "plain", "seed_tree",
+           "state_key"]

@@ -19,7 +19,7 @@ from typing import Any
 from . import schemas
 from .atomic import write_json
 from .errors import Problem, QTableError, pointer
-from .learning import LearningAction, _Learner, learning_nodes
+from .learning import LearningAction, _Learner, learning_nodes, plain, state_key
 from .node import SubTree
 
 FORMAT = "b3py-qtable"
@@ -47,7 +47,7 @@ def to_document(tree: Any, nodes_only: list | None = None) -> dict:
         for s, row in n.q.items():
             for v in row:
                 if not math.isfinite(v):
-                    raise QTableError(f"{n!r}: Q-value {v} in state {list(s)} is not finite; "
+                    raise QTableError(f"{n!r}: Q-value {v} in state {plain(s)} is not finite; "
                                       "refusing to save it (the file on disk is unchanged)")
         nodes[n.id] = {
             "name": type(n).name,  # type: ignore[attr-defined]
@@ -57,7 +57,7 @@ def to_document(tree: Any, nodes_only: list | None = None) -> dict:
             "labels": [c.title for c in n.children] if n.children else list(n.choices),
             "hyperparameters": n.hyperparameters(),
             "decisions": n.decisions,
-            "states": [{"state": list(s), "q": list(row), "n": list(n.n.get(s, [0] * len(row)))}
+            "states": [{"state": plain(s), "q": list(row), "n": list(n.n.get(s, [0] * len(row)))}
                        for s, row in n.q.items()],
         }
     return {"format": FORMAT, "version": VERSION,
@@ -68,10 +68,6 @@ def to_document(tree: Any, nodes_only: list | None = None) -> dict:
 def save(tree: Any, path: str | os.PathLike, nodes: list | None = None) -> None:
     """Write every learning node's table (or those of ``nodes``) atomically."""
     write_json(path, to_document(tree, nodes))
-
-
-def _tuple(v: Any) -> Any:
-    return tuple(_tuple(x) for x in v) if isinstance(v, list) else v
 
 
 def read(path: str | os.PathLike) -> dict:
@@ -128,8 +124,8 @@ def load(tree: Any, path: str | os.PathLike, *, check_fingerprint: bool = True,
     if probs:
         raise QTableError("\n".join(probs))
     for node, entry in staged:
-        node.q = {_tuple(st["state"]): [float(v) for v in st["q"]] for st in entry["states"]}
-        node.n = {_tuple(st["state"]): [int(v) for v in st["n"]] for st in entry["states"]}
+        node.q = {state_key(st["state"]): [float(v) for v in st["q"]] for st in entry["states"]}
+        node.n = {state_key(st["state"]): [int(v) for v in st["n"]] for st in entry["states"]}
         node.decisions = int(entry.get("decisions", 0))
 
 

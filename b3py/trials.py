@@ -19,7 +19,7 @@ import numpy as np
 from . import scenarios
 from .blackboard import Blackboard
 from .errors import ConfigError, Problem
-from .learning import learning_nodes
+from .learning import learning_nodes, plain
 from .loader import read_document
 from .registry import Registry
 
@@ -225,7 +225,7 @@ def _policies(tree: Any) -> dict[str, list[dict]]:
         rows = []
         for s, q in sorted(n.q.items(), key=lambda kv: repr(kv[0])):
             best = max(q)
-            rows.append({"state": list(s), "greedy": n.choices[q.index(best)], "q": list(q)})
+            rows.append({"state": plain(s), "greedy": n.choices[q.index(best)], "q": list(q)})
         out[n.title] = rows
     return out
 

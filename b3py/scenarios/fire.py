@@ -252,7 +252,8 @@ class FireScenario(Scenario):
 
 def _greedy(node: Any, s: tuple) -> str | None:
     """The greedy choice in ``s``, or None when several choices tie (nothing learned)."""
-    q = node.values(s)
+    from ..learning import state_key
+    q = node.values(state_key(s))
     best = max(q)
     ties = [i for i, v in enumerate(q) if v == best]
     return node.choices[ties[0]] if len(ties) == 1 else None
