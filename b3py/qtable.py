@@ -18,7 +18,7 @@ from typing import Any
 
 from . import schemas
 from .atomic import write_json
-from .errors import Problem, QTableError, pointer
+from .errors import Problem, QTableError, hint, pointer
 from .learning import LearningAction, _Learner, learning_nodes, plain, state_key
 from .node import SubTree
 
@@ -55,6 +55,7 @@ def to_document(tree: Any, nodes_only: list | None = None) -> dict:
             "kind": "actions" if isinstance(n, LearningAction) else "children",
             "actions": list(n.choices),
             "labels": [c.title for c in n.children] if n.children else list(n.choices),
+            "state_names": list(n.state),
             "hyperparameters": n.hyperparameters(),
             "decisions": n.decisions,
             "states": [{"state": plain(s), "q": list(row), "n": list(n.n.get(s, [0] * len(row)))}
@@ -106,8 +107,9 @@ def load(tree: Any, path: str | os.PathLike, *, check_fingerprint: bool = True,
     fp = fingerprint(tree)
     if check_fingerprint and data["tree"]["fingerprint"] != fp:
         probs.append(f"{name}:/tree/fingerprint: the table belongs to another tree structure "
-                     f"(file {data['tree']['fingerprint'][:19]}…, tree {fp[:19]}…); reset it with "
-                     "`b3py qtable reset` or load with check_fingerprint=False")
+                     f"(file {data['tree']['fingerprint'][:19]}…, tree {fp[:19]}…); "
+                     + hint("reset it with b3py.qtable.reset(), or load with "
+                            "check_fingerprint=False", "reset it with `b3py qtable reset`"))
     live = {n.id: n for n in (learning_nodes(tree) if nodes is None else nodes)}
     staged = []
     for nid, entry in data["nodes"].items():
@@ -129,17 +131,46 @@ def load(tree: Any, path: str | os.PathLike, *, check_fingerprint: bool = True,
         node.decisions = int(entry.get("decisions", 0))
 
 
+def find_node(data: dict, path: Any, node: str) -> str:
+    """The node id that ``node`` names in a Q-table document: an id, a unique id prefix, or a
+    title. QTableError listing the nodes otherwise."""
+    nodes = data["nodes"]
+    if node in nodes:
+        return node
+    hits = [nid for nid in nodes if nid.startswith(node)]
+    if not hits:
+        hits = [nid for nid, e in nodes.items() if e.get("title") == node]
+    if len(hits) == 1:
+        return hits[0]
+    listed = ", ".join(f"{nid} ({e.get('title')!r})" for nid, e in nodes.items())
+    why = "is ambiguous" if hits else "matches no node id, id prefix or title"
+    raise QTableError(f"{path}: --node {node!r} {why}; the file has {listed}")
+
+
 def reset(path: str | os.PathLike, node: str | None = None) -> list[str]:
-    """Empty the tables in a file (all nodes, or one by id); atomic. Returns the ids reset."""
+    """Empty the tables in a file (all nodes, or one by id, id prefix or title); atomic, mode
+    kept. Returns the ids reset."""
     data = read(path)
-    ids = list(data["nodes"]) if node is None else [node]
-    if node is not None and node not in data["nodes"]:
-        raise QTableError(f"{path}: no node {node!r}; the file has {', '.join(data['nodes'])}")
+    ids = list(data["nodes"]) if node is None else [find_node(data, path, node)]
     for nid in ids:
         data["nodes"][nid]["states"] = []
         data["nodes"][nid]["decisions"] = 0
     write_json(path, data)
     return ids
+
+
+def state_label(entry: dict, state: list) -> str:
+    """A state named by its variables: ``has_victim=true, has_fire=false``."""
+    names = [n.split(".", 1)[-1] for n in entry.get("state_names") or []]
+    vals = [json.dumps(v, ensure_ascii=False) for v in state]
+    if len(names) == len(vals) and names:
+        return ", ".join(f"{k}={v}" for k, v in zip(names, vals))
+    return "(any)" if not vals else ", ".join(vals)
+
+
+def node_label(nid: str, entry: dict) -> str:
+    return f"{entry.get('title') or nid}  ({entry.get('name')}, id {nid[:8]}…)" if len(nid) > 12 \
+        else f"{entry.get('title') or nid}  ({entry.get('name')}, id {nid})"
 
 
 def resolve(tree: Any, name: Any) -> Path | None:

@@ -259,6 +259,31 @@ def _own_kind(path: str) -> str | None:
     return None
 
 
+# ---- upgrade ------------------------------------------------------------------------------
+@cli.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "out", type=click.Path(dir_okay=False),
+              help="Write here (default: print the JSON).")
+def upgrade(file: str, out: str | None) -> None:
+    """Rewrite an editor 0.1.x tree as an editor 0.3.0 tree export: node parameters move into
+    properties (behavior3js 0.2+ and the 0.3.0 editor read only properties).
+
+    Example: b3py upgrade old-tree.json -o tree.json
+    """
+    from b3py.atomic import write_json
+    from b3py.upgrade import upgrade as up
+    if out:
+        _writable_file(out, "--output")
+    data, notes = up(file)
+    if out:
+        write_json(out, data)
+        for n in notes:
+            click.echo(n, err=True)
+        click.echo(f"wrote {out} (editor {data['version']} tree)", err=True)
+    else:
+        click.echo(json.dumps(data, indent=2, ensure_ascii=False))
+
+
 # ---- nodes --------------------------------------------------------------------------------
 @cli.command("nodes")
 @click.argument("name", required=False)
@@ -584,26 +609,54 @@ def qtable() -> None:
     """Inspect, compare and reset Q-table files."""
 
 
+def _read_qtable(file: str) -> dict:
+    """A Q-table file, or a clear word on what else the file is."""
+    from b3py import qtable as qt
+    kind = _own_kind(file)
+    if kind is not None and kind != "b3py-qtable":
+        what, use = _OWN_KINDS[kind]
+        raise ConfigError(f"{file}: this is {what}, not a Q-table. Use: {use}")
+    if kind is None:
+        try:
+            data, _ = b3py.loader.read_source(file)
+        except B3Error:
+            data = None
+        if data is not None and b3py.loader.detect(data) is not None:
+            raise ConfigError(f"{file}: this is a Behavior3 tree ({b3py.loader.detect(data)}), not "
+                              "a Q-table; `b3py show FILE` draws it, and Q-tables are written by "
+                              "`b3py tick --qtables` and `b3py trials` (qtables/)")
+    return qt.read(file)
+
+
 @qtable.command("show")
 @click.argument("file", type=click.Path(dir_okay=False))
 def qtable_show(file: str) -> None:
     """Print each node's table: state × action, the greedy choice marked *.
 
+    Nodes are labelled by title, actions by child title, states by their variables.
+
     Example: b3py qtable show out/fire-2/qtables/trial-000.json
     """
     from b3py import qtable as qt
-    data = qt.read(file)
+    from b3py.display import terminal_safe
+    data = _read_qtable(file)
     for nid, entry in data["nodes"].items():
         acts = entry["actions"]
-        labels = [a if len(a) <= 13 else a[:12] + "…" for a in entry.get("labels") or acts]
-        click.echo(f"{entry.get('title') or nid}  ({entry['name']}, id {nid})")
-        width = max([len(json.dumps(s["state"])) for s in entry["states"]] + [5])
-        click.echo("  " + "state".ljust(width) + "".join(f"{a:>14}" for a in labels))
-        for state, best, q in qt.greedy(entry):
-            cells = "".join(f"{v:>13.3f}{'*' if acts[i] == best else ' '}" for i, v in enumerate(q))
-            click.echo("  " + json.dumps(state).ljust(width) + cells)
+        labels = [terminal_safe(a if len(a) <= 16 else a[:15] + "…")
+                  for a in entry.get("labels") or acts]
+        click.echo(terminal_safe(qt.node_label(nid, entry)))
+        rows = [(terminal_safe(qt.state_label(entry, st)), best, q) for st, best, q in qt.greedy(entry)]
+        width = max([len(r[0]) for r in rows] + [5])
+        click.echo("  " + "state".ljust(width) + "".join(f"{a:>17}" for a in labels))
+        for label, best, q in rows:
+            cells = "".join(f"{_q(v):>16}{'*' if acts[i] == best else ' '}" for i, v in enumerate(q))
+            click.echo("  " + label.ljust(width) + cells)
         if not entry["states"]:
             click.echo("  (empty)")
+
+
+def _q(v: float) -> str:
+    return f"{v:.3f}" if abs(v) < 1e12 else f"{v:.3e}"
 
 
 @qtable.command("diff")
@@ -616,29 +669,41 @@ def qtable_diff(a: str, b: str, tolerance: float) -> None:
     Example: b3py qtable diff run1.json run2.json
     """
     from b3py import qtable as qt
-    da, db = qt.read(a), qt.read(b)
+    from b3py.display import terminal_safe
+    da, db = _read_qtable(a), _read_qtable(b)
     differ = False
+
+    def out(text: str) -> None:
+        click.echo(terminal_safe(text))
+
     for nid in sorted(set(da["nodes"]) | set(db["nodes"])):
         ea, eb = da["nodes"].get(nid), db["nodes"].get(nid)
+        label = qt.node_label(nid, ea or eb)
         if ea is None or eb is None:
-            click.echo(f"{nid}: only in {a if eb is None else b}")
+            out(f"{label}: only in {a if eb is None else b}")
             differ = True
             continue
         if ea["actions"] != eb["actions"]:
-            click.echo(f"{nid}: actions differ: {ea['actions']} vs {eb['actions']}")
+            out(f"{label}: actions differ: {ea['actions']} vs {eb['actions']}")
             differ = True
             continue
-        sa = {json.dumps(s["state"]): s["q"] for s in ea["states"]}
-        sb = {json.dumps(s["state"]): s["q"] for s in eb["states"]}
+        names = dict(zip(ea["actions"], ea.get("labels") or ea["actions"]))
+        sa = {json.dumps(s["state"]): s for s in ea["states"]}
+        sb = {json.dumps(s["state"]): s for s in eb["states"]}
         for st in sorted(set(sa) | set(sb)):
-            qa, qb = sa.get(st), sb.get(st)
-            if qa is None or qb is None:
-                click.echo(f"{nid} {st}: only in {a if qb is None else b}")
+            xa, xb = sa.get(st), sb.get(st)
+            slabel = qt.state_label(ea, (xa or xb)["state"])
+            if xa is None or xb is None:
+                out(f"{label} [{slabel}]: only in {a if xb is None else b}")
                 differ = True
-            elif any(abs(x - y) > tolerance for x, y in zip(qa, qb)):
+                continue
+            qa, qb = xa["q"], xb["q"]
+            if any(abs(x - y) > tolerance for x, y in zip(qa, qb)):
                 ga, gb = ea["actions"][qa.index(max(qa))], eb["actions"][qb.index(max(qb))]
-                click.echo(f"{nid} {st}: {qa} vs {qb}" + (f"  greedy {ga} → {gb}" if ga != gb
-                                                           else ""))
+                vals = ", ".join(f"{names[act]} {_q(x)} → {_q(y)}" for act, x, y
+                                 in zip(ea["actions"], qa, qb) if abs(x - y) > tolerance)
+                out(f"{label} [{slabel}]: {vals}" +
+                    (f"  greedy {names[ga]} → {names[gb]}" if ga != gb else ""))
                 differ = True
     if not differ:
         click.echo("same")
@@ -647,15 +712,19 @@ def qtable_diff(a: str, b: str, tolerance: float) -> None:
 
 @qtable.command("reset")
 @click.argument("file", type=click.Path(dir_okay=False))
-@click.option("--node", "node_id", metavar="ID", help="Reset only this node's table.")
+@click.option("--node", "node_id", metavar="ID|PREFIX|TITLE",
+              help="Reset only this node's table (its id, an id prefix or its title).")
 def qtable_reset(file: str, node_id: str | None) -> None:
-    """Empty the tables of a Q-table file (atomic; the tree fingerprint is kept).
+    """Empty the tables of a Q-table file (atomic; the tree fingerprint and the file's mode are
+    kept).
 
-    Example: b3py qtable reset qtables.json --node 6e3f...
+    Example: b3py qtable reset qtables.json --node "Use extinguisher"
     """
     from b3py import qtable as qt
+    data = _read_qtable(file)
     ids = qt.reset(file, node_id)
-    click.echo(f"reset {len(ids)} node(s): {', '.join(ids)}")
+    click.echo(f"reset {len(ids)} node(s): " + ", ".join(
+        f"{data['nodes'][i].get('title') or i} ({i})" for i in ids))
 
 
 def main() -> None:
