@@ -68,11 +68,33 @@ def read_source(source: Any) -> tuple[Any, str]:
                              f"{type(source).__name__}")])
 
 
+class _OutOfRange(float):
+    """A JSON number too large for a float (``1e999``), kept to report where it is."""
+
+    text = ""
+
+
 def parse_json(text: str, name: str) -> Any:
     def no_constants(c: str) -> Any:
         raise ValueError(f"{c} is not JSON")
+    big: list[_OutOfRange] = []
+
+    def number(s: str) -> float:
+        v = float(s)
+        if v != v or v in (float("inf"), float("-inf")):
+            m = _OutOfRange(v)
+            m.text = s
+            big.append(m)
+            return m
+        return v
     try:
-        return json.loads(text, parse_constant=no_constants)
+        data = json.loads(text, parse_constant=no_constants, parse_float=number)
+        if big:
+            from .writer import non_finite
+            raise LoadError([Problem(name, p, f"number {getattr(v, 'text', v)} is out "
+                                     "of range: JSON numbers here must fit a 64-bit float "
+                                     "(at most about 1.8e308)") for p, v in non_finite(data)])
+        return data
     except json.JSONDecodeError as e:
         raise LoadError([Problem(name, "", f"invalid JSON at line {e.lineno}, column {e.colno}: "
                                  f"{e.msg}")]) from None

@@ -9,6 +9,7 @@ that order).
 
 from __future__ import annotations
 
+import math
 import os
 from typing import Any
 
@@ -51,6 +52,19 @@ def _layout(root: BaseNode | None) -> dict[int, dict]:
     return pos
 
 
+def _position(d: Any) -> bool:
+    """A display with finite numeric x and y (anything else is laid out afresh)."""
+    if not isinstance(d, dict):
+        return False
+    for k in ("x", "y"):
+        v = d.get(k)
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            return False
+        if isinstance(v, float) and not math.isfinite(v):
+            return False
+    return True
+
+
 def _strip(node_id: str, prefix: str) -> str:
     return node_id[len(prefix):] if prefix and node_id.startswith(prefix) else node_id
 
@@ -68,7 +82,7 @@ def _node_entries(root: BaseNode | None, prefix: str, used: dict[str, type]) -> 
         name = n.tree_id if is_ref else type(n).name  # type: ignore[attr-defined]
         if not is_ref:
             used.setdefault(name, type(n))
-        d = n.display if isinstance(n.display, dict) and "x" in n.display else auto.get(id(n))
+        d = n.display if _position(n.display) else auto.get(id(n))
         e: dict[str, Any] = {"id": nid, "name": name, "title": n.title,
                              "description": n.description or "",
                              "properties": {} if is_ref else dict(n.properties),
@@ -148,6 +162,19 @@ def dump_tree(tree: Any) -> dict:
                      main_spec, used)
     if tree.display:
         main["display"] = tree.display
+    # trees that only orphan blocks use are not built, but the blocks still name them: write
+    # them as the file has them, so that what is written loads again
+    pending = [main, *sub]
+    while pending:
+        t = pending.pop()
+        for n in t["nodes"].values():
+            name = n.get("name") if isinstance(n, dict) else None
+            if isinstance(name, str) and name in specs and name not in done:
+                done.add(name)
+                raw = {k: v for k, v in specs[name].items() if k != "custom_nodes"}
+                raw = {"version": VERSION, "scope": "tree", **raw}
+                sub.insert(0, raw)
+                pending.append(raw)
     custom = [declared_entry(declared[n]) if n in declared else custom_node_entry(n, c)
               for n, c in used.items() if n not in EDITOR_BUILTINS]
     custom += [declared_entry(d) for n, d in declared.items()  # orphan-only declarations too
@@ -159,6 +186,31 @@ def dump_tree(tree: Any) -> dict:
             "custom_nodes": custom}
 
 
+def non_finite(data: Any, at: str = "") -> list[tuple[str, float]]:
+    """Where a JSON-bound value holds NaN or infinity (JSON has neither): (pointer, value)."""
+    from .errors import pointer
+    out = []
+    stack = [(at, data)]
+    while stack:
+        ptr, v = stack.pop()
+        if isinstance(v, float) and not math.isfinite(v):
+            out.append((ptr or "/", v))
+        elif isinstance(v, dict):
+            stack.extend((ptr + pointer(k), x) for k, x in v.items())
+        elif isinstance(v, (list, tuple)):
+            stack.extend((ptr + pointer(i), x) for i, x in enumerate(v))
+    return sorted(out)
+
+
 def save(tree: Any, path: str | os.PathLike) -> None:
-    """Write ``tree.dump()`` to ``path`` atomically (2-space JSON, as the editor exports)."""
-    write_json(path, dump_tree(tree))
+    """Write ``tree.dump()`` to ``path`` atomically (2-space JSON, as the editor exports).
+    A value JSON cannot hold (NaN, infinity) is a TreeError naming where it is; the file on disk
+    is then untouched."""
+    from .errors import TreeError
+    data = dump_tree(tree)
+    bad = non_finite(data)
+    if bad:
+        raise TreeError(f"{path}: cannot write " + "; ".join(
+            f"{p}: {v} (JSON has no NaN or infinity)" for p, v in bad[:5]) +
+            (f" and {len(bad) - 5} more" if len(bad) > 5 else ""))
+    write_json(path, data)

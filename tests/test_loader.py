@@ -325,18 +325,24 @@ class TestWriting:
         assert d["selectedTree"] == d["trees"][-1]["id"]
 
 
-def test_mutated_editor_files_raise_only_b3py_errors():
-    """Fuzz: mutations of real editor files never leak a foreign exception from load."""
+def test_mutated_editor_files_raise_only_b3py_errors(tmp_path):
+    """Fuzz: mutations of real editor files never leak a foreign exception from validate, load,
+    drawing, dump, save (and reloading what was saved), ticking or Q-table round trips."""
     from hypothesis import HealthCheck, given, settings
     from hypothesis import strategies as st
+
+    from b3py.display import dot, render
+    out = tmp_path / "saved.json"
+    qt_out = tmp_path / "qtables.json"
 
     bases = [json.loads(sample(n).read_text()) for n in (
         "editor-0.3.0_tree_all-builtin-nodes.json", "editor-0.3.0_project_3-trees-subtree.json",
         "editor-0.1.x_tree_behavior3py-test_serialization.json",
         "editor-0.3.0_tree_orphans-childless-decorator.json")]
-    values = st.one_of(st.none(), st.booleans(), st.integers(-3, 3), st.floats(allow_nan=False),
+    values = st.one_of(st.none(), st.booleans(), st.integers(-3, 3), st.floats(),
+                       st.sampled_from([10 ** 400, -(10 ** 400), 1e308, "\x1b[2J", "y"]),
                        st.text(max_size=5), st.lists(st.text(max_size=3), max_size=3),
-                       st.dictionaries(st.text(max_size=3), st.integers(), max_size=2))
+                       st.dictionaries(st.sampled_from(["x", "y", "z"]), st.integers(), max_size=2))
 
     @settings(max_examples=int(os.environ.get("B3PY_FUZZ", 300)), deadline=None,
               suppress_health_check=list(HealthCheck))
@@ -350,13 +356,33 @@ def test_mutated_editor_files_raise_only_b3py_errors():
             if not mutate(data, pick, value, op):
                 break
         errors, warnings, _ = b3py.validate(data, declared=compat)  # never raises
+        try:  # show's path: unknown names drawn as stand-ins
+            drawn = b3py.load(data, declared=True, draw=True, warn=False, qtables=False)
+            render(drawn)
+            render(drawn, ascii_only=True)
+            dot(drawn)
+        except b3py.B3Error:
+            pass
         try:
-            tree = b3py.load(data, declared=True, compat="behavior3js" if compat else None)
+            tree = b3py.load(data, declared=True, compat="behavior3js" if compat else None,
+                             warn=False, qtables=False)
         except b3py.B3Error:
             return
+        render(tree)
+        tree.dump()
+        try:
+            b3py.save(tree, out)
+        except b3py.B3Error:
+            pass
+        else:
+            again = b3py.load(out, declared=True, warn=False, qtables=False,  # what we wrote loads
+                              compat="behavior3js" if compat else None)
+            assert render(again)
         bb = b3py.Blackboard()
         for _ in range(3):
             tree.tick(None, bb)
+        b3py.qtable.save(tree, qt_out)
+        b3py.qtable.load(tree, qt_out)
 
     check()
 
