@@ -131,6 +131,12 @@ def curves_csv(rep: dict) -> str:
     return buf.getvalue()
 
 
+def plot_title(rep: dict) -> str:
+    s = rep["settings"]
+    return (f"{s['scenario']}: {rep['trials_done']} trials × {s['iterations']} iterations, "
+            f"seed {s['seed']} (band: 25–75 % of trials)")
+
+
 def plot(rep: dict, out: Path) -> list[Path]:
     """PNG and SVG of the learning curves (moving mean, with the 25–75 % band across trials)
     against the baseline; [] without matplotlib. Same report, same bytes."""
@@ -161,8 +167,7 @@ def plot(rep: dict, out: Path) -> list[Path]:
         ax.set_xlabel("iteration")
         ax.set_ylabel(f"decision accuracy ({WINDOW}-iteration moving mean)")
         ax.set_ylim(0, 1.05)
-        ax.set_title(f"{s['scenario']}: {rep['trials_done']} trials × {s['iterations']} "
-                     f"iterations, seed {s['seed']} (band: 25–75 % of trials)", fontsize=10)
+        ax.set_title(plot_title(rep), fontsize=10)
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
         ax.grid(alpha=0.3)
         fig.tight_layout()
