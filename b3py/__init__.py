@@ -6,31 +6,12 @@ defects, unless ``compat="behavior3js"``).
 
 from __future__ import annotations
 
-
-def _source_cli() -> None:
-    """In a source checkout or an editable install the command line lives in ``cli/`` beside the
-    package (a wheel installs it inside, as ``b3py/cli``): expose it as ``b3py.cli`` all the same,
-    without making a top-level ``cli`` module importable."""
-    import importlib.util
-    import os
-    import sys
-
-    here = os.path.dirname(os.path.abspath(__file__))
-    src = os.path.join(os.path.dirname(here), "cli")
-    if os.path.isdir(os.path.join(here, "cli")) or not os.path.isfile(os.path.join(src, "main.py")):
-        return
-    spec = importlib.util.spec_from_file_location(
-        __name__ + ".cli", os.path.join(src, "__init__.py"), submodule_search_locations=[src])
-    if spec is None or spec.loader is None:
-        return
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
-
-
-_source_cli()
-
-from . import learning, qtable, scenarios
+from . import (
+    _source_cli,  # noqa: F401  (exposes cli/ as b3py.cli in a source checkout)
+    learning,
+    qtable,
+    scenarios,
+)
 from .actions import Error, Failer, Runner, Succeeder, Wait
 from .blackboard import Blackboard
 from .composites import MemPriority, MemSequence, Parallel, Priority, Sequence

@@ -146,7 +146,7 @@ def plot(rep: dict, out: Path) -> list[Path]:
         import matplotlib.pyplot as plt
     except ImportError:
         return []
-    s = rep["settings"]
+    rep["settings"]
     with matplotlib.rc_context({"svg.hashsalt": "b3py", "svg.fonttype": "path"}):
         fig, ax = plt.subplots(figsize=(8, 4.2), dpi=120)
         colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]

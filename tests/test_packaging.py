@@ -18,6 +18,7 @@ def test_editable_install_runs_the_source_tree():
     # trees must all come from this checkout
     assert Path(b3py.__file__).resolve().parent == ROOT / "b3py"
     import b3py.cli.main as climain
+
     from b3py.schemas import schema_dir
     from b3py.trees import tree_dir
     assert Path(climain.__file__).resolve() == ROOT / "cli" / "main.py"
