@@ -110,6 +110,7 @@ class MaxTime(Decorator):
 class _Repeat(Decorator):
     props = (Prop("maxLoop", Int(), -1, "repetitions (-1: forever)", min=-1),)
     maxLoop: int
+    _cost = 1  # nodes in the child's subtree: what one iteration may execute (set by the tree)
 
     def _convert(self, p: Prop, raw: Any, compat: bool) -> Any:
         if compat:
@@ -137,10 +138,18 @@ class Repeater(_Repeat):
         i = mem.get("i", 0)
         n = self.maxLoop
         s = SUCCESS
+        cost = self._cost
         while n < 0 or i < n:
             s = ex(tick)
             if s == SUCCESS or s == FAILURE:
                 i += 1
+                b = tick.budget - cost  # the tick's node-execution budget (tree.tick_budget)
+                tick.budget = b
+                if b <= 0:
+                    if tick.exhausted is None:
+                        tick.exhausted = self
+                    s = ERROR
+                    break
             else:
                 break
         mem["i"] = i
@@ -159,10 +168,18 @@ class _RepeatUntil(_Repeat):
         n = self.maxLoop
         again = self.again
         s = ERROR
+        cost = self._cost
         while n < 0 or i < n:
             s = ex(tick)
             if s == again:
                 i += 1
+                b = tick.budget - cost  # the tick's node-execution budget (tree.tick_budget)
+                tick.budget = b
+                if b <= 0:
+                    if tick.exhausted is None:
+                        tick.exhausted = self
+                    s = ERROR
+                    break
             else:
                 break
         mem["i"] = i

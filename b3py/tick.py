@@ -16,7 +16,8 @@ class Tick:
     ``_flags`` and ``_mem`` are the agent's open flags and node memory for this tree.
     """
 
-    __slots__ = ("tree", "blackboard", "target", "_stack", "_push", "_flags", "_mem", "tracer")
+    __slots__ = ("tree", "blackboard", "target", "_stack", "_push", "_flags", "_mem", "tracer",
+                 "budget", "exhausted")
 
     def __init__(self, tree: BehaviorTree, blackboard: Blackboard, target: Any,
                  mem: TreeMemory, tracer: Any = None):
@@ -28,6 +29,11 @@ class Tick:
         self._flags = mem.flags
         self._mem = mem
         self.tracer = tracer
+        # node executions the looping decorators may still spend in this tick (each iteration
+        # is charged its child's subtree size); at 0 they end with ERROR and set ``exhausted``
+        self.budget = tree.tick_budget if tracer is None else min(tree.tick_budget,
+                                                                   tracer.max_budget)
+        self.exhausted: Any = None
 
     def memory(self, node: Any) -> dict[str, Any]:
         """The calling node's own memory for this agent and tree (behavior3js's node scope)."""

@@ -14,6 +14,10 @@ from .status import ERROR, Status
 from .tick import Tick
 
 COMPAT_MODES = (None, "behavior3js")
+#: Node executions the looping decorators may spend in one tick before it ends with ERROR
+#: (``tickBudget`` tree property, ``tick_budget=`` / ``--tick-budget``): far above any sane tree,
+#: low enough that a ``Repeater maxLoop 1e308`` cannot hang the process.
+DEFAULT_TICK_BUDGET = 5_000_000
 
 
 def monotonic_ms() -> int:
@@ -45,6 +49,11 @@ class BehaviorTree:
         self.tracer: Any = None
         self.display: dict | None = None
         self.source: Any = None  # set by the loader: what the tree was read from
+        budget = self.properties.get("tickBudget")
+        self.tick_budget: int = (int(budget) if isinstance(budget, (int, float)) and
+                                 not isinstance(budget, bool) and 0 < budget < 2 ** 62
+                                 else DEFAULT_TICK_BUDGET)
+        self.exhausted: str | None = None  # why the last tick ended with ERROR (budget)
         self._nodes: list[BaseNode] = []
         self._index: dict[str, int] = {}
         self._build()
@@ -78,6 +87,14 @@ class BehaviorTree:
             raise TreeError("invalid node properties:\n  " + "\n  ".join(problems))
         self._nodes = nodes
         self._index = index
+        # subtree sizes (children follow their parent in ``nodes``): a loop iteration's cost
+        size = [1] * len(nodes)
+        for n in reversed(nodes):
+            kids = n.children if n.children else ([n.child] if n.child is not None else [])
+            for k in kids:
+                size[n._idx] += size[k._idx]
+            if n.child is not None and hasattr(type(n), "_cost"):
+                n._cost = size[n.child._idx]  # type: ignore[attr-defined]
         self._wire()
 
     def _wire(self) -> None:
@@ -91,6 +108,24 @@ class BehaviorTree:
                 n._execs = ()  # type: ignore[attr-defined]
             if hasattr(n, "_child_exec"):
                 n._child_exec = n.child._execute if n.child is not None else None  # type: ignore[attr-defined]
+
+    def _budget_exhausted(self, tick: Tick) -> Status:
+        n = tick.exhausted
+        where = getattr(n, "_source_ptr", "")
+        budget = self.tick_budget
+        traced = tick.tracer is not None and tick.tracer.max_budget < budget
+        if traced:
+            budget = tick.tracer.max_budget
+        loops = getattr(n, "maxLoop", None)
+        loops = f"{loops:.3g}" if isinstance(loops, int) and loops > 10 ** 6 else str(loops)
+        self.exhausted = (f"the tick used up its budget of {budget:,} node executions"
+                          + (" (traced ticks get at most Tracer.max_budget)" if traced else "")
+                          + f" in {type(n).name} {n.display_title()!r}"
+                          + (f" ({where})" if where else "")
+                          + f" with maxLoop {loops}: the tick ends with ERROR (raise the tree's "
+                          "tickBudget property, or --tick-budget, if the loop is meant to run "
+                          "that long)")
+        return ERROR
 
     def trace(self, tracer: Any) -> None:
         """Attach a Tracer (or None to detach). Re-wires the drivers; untraced costs nothing."""
@@ -132,6 +167,10 @@ class BehaviorTree:
         if root is None:
             return ERROR
         state = root._execute(tick)
+        if tick.exhausted is not None:
+            state = self._budget_exhausted(tick)
+        elif self.exhausted is not None:
+            self.exhausted = None
         last = mem.open_nodes
         curr = tick._stack
         if self.compat is None:

@@ -33,6 +33,10 @@ declared_option = click.option("--declared", is_flag=True,
                                "composites run as Sequence, decorators pass through).")
 tree_option = click.option("--tree", "tree_name", metavar="ID|TITLE",
                            help="For a project file: the tree to use (default: its selectedTree).")
+tick_budget_option = click.option(
+    "--tick-budget", type=click.IntRange(min=1), default=None, metavar="N",
+    help="Node executions the looping decorators may spend in one tick before it ends with ERROR "
+    "[default: the tree's tickBudget property, else 5,000,000].")
 compat_option = click.option("--compat", type=click.Choice(["behavior3js"]), default=None,
                              help="Reproduce behavior3js 0.2.2's quirks exactly.")
 
@@ -362,14 +366,15 @@ def _json_object(path: str, what: str) -> dict:
 @click.option("--qtables", type=click.Path(dir_okay=False), default=None,
               help="Q-table file: loaded if it exists, saved after the last tick (default: the "
               "tree's qtable property; nodes with their own qtable property use theirs).")
+@tick_budget_option
 @tree_option
 @nodes_option
 @declared_option
 @compat_option
 def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | None,
          bb_file: str | None, trace_path: str | None, clock_step: int | None, seed: int,
-         qtables: str | None, tree_name: str | None, nodes: tuple[str, ...], declared: bool,
-         compat: str | None) -> None:
+         qtables: str | None, tick_budget: int | None, tree_name: str | None,
+         nodes: tuple[str, ...], declared: bool, compat: str | None) -> None:
     """Tick a tree: against a scenario's world, a JSON target, or nothing (leaves are built-ins,
     registered classes or --declared stand-ins).
 
@@ -414,6 +419,8 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
     tree = b3py.load(file, reg, tree=tree_name, compat=compat, clock=clock,
                      declared=declared, seed=seed, qtables=qtables, warn=False)
     _warnings(tree)
+    if tick_budget is not None:
+        tree.tick_budget = tick_budget
     tracer = Tracer() if trace_path else None
     if tracer:
         tree.trace(tracer)
@@ -442,6 +449,8 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
                 raise b3py.TreeError(f"tick {i}: a node raised {type(e).__name__}: {e}{why}"
                                      ) from None
             click.echo(f"tick {i}: {status_name(s)}")
+            if tree.exhausted:
+                click.echo(f"tick {i}: {tree.exhausted}", err=True)
             if writer and tracer:
                 writer.write(i, s, tracer)
     finally:
