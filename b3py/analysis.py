@@ -17,8 +17,10 @@ S, F, R, E = SUCCESS, FAILURE, RUNNING, ERROR
 ANY = frozenset({S, F, R, E})
 
 
-def statuses(node: BaseNode, compat: bool, memo: dict[int, frozenset] | None = None) -> frozenset:
-    """An over-approximation of the statuses ``node`` can return."""
+def statuses(node: BaseNode, compat: bool, memo: dict[int, frozenset] | None = None,
+             subtrees: dict[str, frozenset] | None = None) -> frozenset:
+    """An over-approximation of the statuses ``node`` can return. ``subtrees``: the statuses of
+    trees that unexpanded subtree blocks (no child) stand for, by tree id."""
     from . import actions, composites, decorators
 
     memo = {} if memo is None else memo
@@ -26,8 +28,10 @@ def statuses(node: BaseNode, compat: bool, memo: dict[int, frozenset] | None = N
     if key in memo:
         return memo[key]
     t = type(node)
-    kids = [statuses(c, compat, memo) for c in node.children]
-    child = statuses(node.child, compat, memo) if node.child is not None else None
+    kids = [statuses(c, compat, memo, subtrees) for c in node.children]
+    child = statuses(node.child, compat, memo, subtrees) if node.child is not None else None
+    if child is None and t is SubTree and subtrees and node.tree_id in subtrees:  # type: ignore[attr-defined]
+        child = subtrees[node.tree_id]  # type: ignore[attr-defined]
     out: frozenset
     if t is actions.Succeeder:
         out = frozenset({S})
@@ -109,11 +113,13 @@ def _repeat(t: type, max_loop: int, child: frozenset) -> frozenset:
     return child
 
 
-def loop_problems(root: BaseNode, compat: bool) -> Iterator[tuple[BaseNode, str, str]]:
+def loop_problems(root: BaseNode, compat: bool, subtrees: dict[str, frozenset] | None = None,
+                  memo: dict[int, frozenset] | None = None
+                  ) -> Iterator[tuple[BaseNode, str, str]]:
     """(node, property, message) for every forever-loop that can never end."""
     from .decorators import Repeater, RepeatUntilFailure, RepeatUntilSuccess
 
-    memo: dict[int, frozenset] = {}
+    memo = {} if memo is None else memo
     stack = [root]
     while stack:
         n = stack.pop()
@@ -122,8 +128,8 @@ def loop_problems(root: BaseNode, compat: bool) -> Iterator[tuple[BaseNode, str,
             stack.append(n.child)
         if type(n) in (Repeater, RepeatUntilFailure, RepeatUntilSuccess) and n.child is not None \
                 and n.maxLoop < 0:  # type: ignore[attr-defined]
-            if not statuses(n, compat, memo):
-                can = ", ".join(s.name for s in sorted(statuses(n.child, compat, memo)))
+            if not statuses(n, compat, memo, subtrees):
+                can = ", ".join(s.name for s in sorted(statuses(n.child, compat, memo, subtrees)))
                 stop = {Repeater: "RUNNING or ERROR", RepeatUntilFailure: "anything but SUCCESS",
                         RepeatUntilSuccess: "anything but FAILURE"}[type(n)]
                 yield (n, "maxLoop", f"{type(n).name} with maxLoop {n.maxLoop} (forever) would "  # type: ignore[attr-defined]

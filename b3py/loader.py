@@ -405,10 +405,105 @@ class _Checker:
         return info
 
 
+# ---- expanded size ----------------------------------------------------------------------
+#: Most nodes a tree may have once its subtrees are expanded (``max_nodes=``, ``--max-nodes``):
+#: a 16 KB project whose trees each use the next one twice would otherwise expand to 2^30 nodes.
+DEFAULT_MAX_NODES = 1_000_000
+
+
+def _expansion(checker: _Checker) -> dict[int, tuple[int, int]]:
+    """(nodes, levels) of every tree with its subtrees expanded, computed on the reference graph
+    without building anything (iteratively: a 1,000-deep chain of subtrees is fine). A reference
+    cycle counts as nothing here; the builder reports it."""
+    local: dict[int, tuple[int, list[tuple[int, int]], int]] = {}
+    for i in range(len(checker.trees)):
+        info = checker.check_tree(i)
+        depth: dict[str, int] = {}
+        refs: list[tuple[int, int]] = []
+        deepest = 0
+        for key in info.reachable:  # parents come before their children
+            d = depth.setdefault(key, 1)
+            deepest = max(deepest, d)
+            for k in info.kids.get(key, []):
+                depth.setdefault(k, d + 1)
+            cls = info.classes.get(key)
+            if isinstance(cls, tuple) and cls[1] in checker.tree_ids:
+                refs.append((checker.tree_ids[cls[1]], d))
+        local[i] = (len(info.reachable), refs, deepest)
+    out: dict[int, tuple[int, int]] = {}
+    state: dict[int, int] = {}  # 1 on the path, 2 done
+    checker.tree_order = []  # dependencies first
+    checker.cycles = []  # (tree index, depth of the block, used tree index) closing a cycle
+    for start in local:
+        if start in state:
+            continue
+        state[start] = 1
+        stack = [(start, iter(local[start][1]))]
+        while stack:
+            i, it = stack[-1]
+            nxt = next(it, None)
+            if nxt is not None:
+                j = nxt[0]
+                if state.get(j) is None:
+                    state[j] = 1
+                    stack.append((j, iter(local[j][1])))
+                elif state[j] == 1:
+                    checker.cycles.append((i, j))
+                continue
+            stack.pop()
+            n, refs, deepest = local[i]
+            for j, d in refs:
+                if j in out:
+                    n += out[j][0]
+                    deepest = max(deepest, d + out[j][1])
+            out[i] = (n, deepest)
+            state[i] = 2
+            checker.tree_order.append(i)
+    return out
+
+
+def _too_big(checker: _Checker, i: int, sizes: dict[int, tuple[int, int]], max_nodes: int
+             ) -> bool:
+    """Report (at the reference that crosses it) a tree over the node or depth limit."""
+    n, levels = sizes.get(i, (0, 0))
+    limit = max_depth()
+    if n <= max_nodes and levels <= limit:
+        return False
+    info = checker.check_tree(i)
+    total = 0
+    for key in info.reachable:
+        total += 1
+        cls = info.classes.get(key)
+        if isinstance(cls, tuple) and cls[1] in checker.tree_ids:
+            j = checker.tree_ids[cls[1]]
+            sub_n, sub_levels = sizes.get(j, (0, 0))
+            total += sub_n
+            ptr = f"{info.ptr}/nodes/{pointer(key)[1:]}/name"
+            title = checker.trees[j].get("title") or cls[1]
+            if total > max_nodes:
+                checker.col.error(ptr, f"expanding subtree {title!r} here gives {n:,} nodes in "
+                                  f"all (subtrees expanded), over the limit of {max_nodes:,}; "
+                                  + hint("raise it with max_nodes=", "raise it with --max-nodes"))
+                return True
+            if sub_levels >= limit:
+                checker.col.error(ptr, f"subtree {title!r} nests {sub_levels:,} levels deep "
+                                  f"(subtrees expanded); b3py ticks at most {limit} levels")
+                return True
+    if levels > limit:
+        checker.col.error(f"{info.ptr}/root", f"the tree is {levels:,} levels deep (subtrees "
+                          f"expanded); b3py ticks at most {limit} levels")
+        return True
+    checker.col.error(f"{info.ptr}/root", f"the tree has {n:,} nodes, over the limit of "
+                      f"{max_nodes:,}; " + hint("raise it with max_nodes=",
+                                                "raise it with --max-nodes"))
+    return True
+
+
 # ---- building ---------------------------------------------------------------------------
 class _Builder:
-    def __init__(self, checker: _Checker):
+    def __init__(self, checker: _Checker, expand: bool = True):
         self.c = checker
+        self.expand = expand  # False: subtree blocks get no child (validate checks each tree once)
 
     def build(self, i: int, prefix: str, active: tuple[int, ...], via: str) -> BaseNode | None:
         info = self.c.check_tree(i)
@@ -430,13 +525,13 @@ class _Builder:
                           display=ns.get("display"))
             if isinstance(cls, tuple):
                 j = self.c.tree_ids[cls[1]]
-                if j in active:
+                if j in active and self.expand:
                     chain = " → ".join(repr(self.c.trees[a].get("title")) for a in (*active, j))
                     self.c.col.error(f"{np}/name", f"subtree reference cycle: {chain}")
                     return None
                 node: BaseNode = SubTree(tree_id=cls[1], **common)
                 node.properties = dict(ns.get("properties") or {})
-                node.child = self.build(j, nid + "/", (*active, j), np)
+                node.child = self.build(j, nid + "/", (*active, j), np) if self.expand else None
             else:
                 props = {} if self.c.compat else dict(ns.get("parameters") or {})  # 0.1.x
                 props.update(ns.get("properties") or {})
@@ -518,7 +613,8 @@ class LoadWarning(UserWarning):
 def load(source: Any, names: Any = None, *, tree: str | None = None,
          compat: str | None = None, clock: Callable[[], float] | None = None,
          declared: bool = False, seed: Any = None, qtables: Any = None,
-         file: str | None = None, warn: bool = True, draw: bool = False) -> BehaviorTree:
+         file: str | None = None, warn: bool = True, draw: bool = False,
+         max_nodes: int = DEFAULT_MAX_NODES) -> BehaviorTree:
     """Load a Behavior3 file into a BehaviorTree.
 
     ``source``: a path, a JSON string or parsed data. ``names``: a dict name → class (as
@@ -531,7 +627,8 @@ def load(source: Any, names: Any = None, *, tree: str | None = None,
     a file for that node; ``qtables=False`` loads none.
     ``file``: the name messages give parsed data (default ``<data>``). ``warn``: also issue
     each warning as a Python ``LoadWarning``. ``draw``: accept unknown names as stand-ins shaped
-    as the file connects them (for drawing a tree, never for running it).
+    as the file connects them (for drawing a tree, never for running it). ``max_nodes``: the
+    most nodes the tree may have with its subtrees expanded (checked before building).
     Raises LoadError with every problem found; warnings are in ``tree.warnings``.
     """
     if compat not in (None, "behavior3js"):
@@ -546,7 +643,7 @@ def load(source: Any, names: Any = None, *, tree: str | None = None,
                                      "declarations), not a tree: " + hint(
                                          "read it with b3py.read_node_list()",
                                          "give it to `b3py validate`, or use the tree file"))])
-        bt = _load(doc, _registry(names), tree, compat, clock, declared, draw)
+        bt = _load(doc, _registry(names), tree, compat, clock, declared, draw, max_nodes)
     except B3Error:
         raise
     except RecursionError:
@@ -564,7 +661,8 @@ def load(source: Any, names: Any = None, *, tree: str | None = None,
 
 
 def _load(doc: Document, registry: Registry, tree: str | None, compat: str | None,
-          clock: Any, declared: bool, draw: bool = False) -> BehaviorTree:
+          clock: Any, declared: bool, draw: bool = False,
+          max_nodes: int = DEFAULT_MAX_NODES) -> BehaviorTree:
     checker = _Checker(doc, registry, compat == "behavior3js", declared, draw)
     checker.col.errors.extend(doc.problems)
     for i in range(len(checker.trees)):
@@ -572,6 +670,8 @@ def _load(doc: Document, registry: Registry, tree: str | None, compat: str | Non
     sel = _pick_tree(checker, tree)
     if not checker.trees:
         checker.col.error(doc.base + "/trees", "the project has no trees")
+        checker.col.raise_if_errors()
+    if _too_big(checker, sel, _expansion(checker), max_nodes):
         checker.col.raise_if_errors()
     root = _Builder(checker).build(sel, "", (sel,), "")
     checker.col.raise_if_errors()
@@ -596,7 +696,8 @@ def _load(doc: Document, registry: Registry, tree: str | None, compat: str | Non
     return bt
 
 
-def _structure_checks(checker: _Checker, root: BaseNode, ptr: str) -> None:
+def _structure_checks(checker: _Checker, root: BaseNode, ptr: str,
+                      subtrees: dict[str, frozenset] | None = None) -> None:
     limit = max_depth()
     depth = 0
     stack = [(root, 1)]
@@ -610,13 +711,14 @@ def _structure_checks(checker: _Checker, root: BaseNode, ptr: str) -> None:
                           f"b3py ticks at most {limit} levels (sys.getrecursionlimit() "
                           f"{sys.getrecursionlimit()})")
         return
-    for node, key, msg in loop_problems(root, checker.compat):
+    for node, key, msg in loop_problems(root, checker.compat, subtrees):
         p = getattr(node, "_source_ptr", ptr)
         checker.col.error(f"{p}/properties/{key}", msg)
 
 
 def validate(source: Any, names: Any = None, *, compat: str | None = None,
-             declared: bool = False, file: str | None = None
+             declared: bool = False, file: str | None = None,
+             max_nodes: int = DEFAULT_MAX_NODES
              ) -> tuple[list[Problem], list[Problem], str | None]:
     """Check a file without keeping the tree: (errors, warnings, format). Every tree of a
     project is checked and built."""
@@ -633,11 +735,31 @@ def validate(source: Any, names: Any = None, *, compat: str | None = None,
         checker.col.error(doc.base + "/trees", "the project has no trees")
     for i in range(len(checker.trees)):
         checker.check_tree(i)
-    for i in range(len(checker.trees)):
+    sizes = _expansion(checker)
+    for i, j in checker.cycles:
+        info = checker.check_tree(i)
+        tid = checker.trees[j].get("id")
+        for key in info.reachable:
+            cls = info.classes.get(key)
+            if isinstance(cls, tuple) and cls[1] == tid:
+                chain = " → ".join(repr(checker.trees[a].get("title")) for a in (i, j))
+                checker.col.error(f"{info.ptr}/nodes/{pointer(key)[1:]}/name",
+                                  f"subtree reference cycle: {chain} → …")
+                break
+    # each tree is built once, its subtree blocks unexpanded (the used trees are checked on
+    # their own, dependencies first; their statuses feed the loop analysis): linear in the file
+    done: dict[str, frozenset] = {}
+    from .analysis import statuses
+    for i in checker.tree_order:
         before = len(checker.col.errors)
-        root = _Builder(checker).build(i, "", (i,), "")
+        if _too_big(checker, i, sizes, max_nodes):
+            continue
+        root = _Builder(checker, expand=False).build(i, "", (i,), "")
         if root is not None and len(checker.col.errors) == before:
-            _structure_checks(checker, root, checker.tree_ptrs[i])
+            _structure_checks(checker, root, checker.tree_ptrs[i], done)
+        tid = checker.trees[i].get("id")
+        if root is not None and tid:
+            done[tid] = statuses(root, compat == "behavior3js", None, done)
     errors = list(dict.fromkeys(checker.col.errors))
     warnings = list(dict.fromkeys(checker.col.warnings))
     return errors, warnings, doc.format

@@ -40,6 +40,8 @@ class Settings:
     experiment: str | None = None  # the experiment file the settings came from (for messages)
     nodes: tuple[str, ...] = ()  # module:attr specs of extra node classes (--nodes)
     declared: bool = False  # stand-ins for declared custom nodes without classes
+    tick_budget: int | None = None  # node executions per tick (default: the tree's)
+    max_nodes: int | None = None  # most nodes with subtrees expanded (default: the loader's)
 
     def check(self) -> None:
         for key in ("trials", "iterations"):
@@ -169,14 +171,19 @@ def _registry(scn: scenarios.Scenario, nodes: tuple[str, ...] = (), declared: bo
 
 def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, arm: str,
               tree_name: str | None = None, keep_tree: bool = False, file: str = "<tree>",
-              nodes: tuple[str, ...] = (), declared: bool = False) -> dict:
+              nodes: tuple[str, ...] = (), declared: bool = False,
+              tick_budget: int | None = None, max_nodes: int | None = None) -> dict:
     """One trial; returns plain data (picklable for worker processes)."""
     from .loader import load
     scn = scenarios.make(scenario)
     ss = np.random.SeedSequence(seed, spawn_key=(ARMS[arm], index))
     world_ss, tree_ss = ss.spawn(2)
+    limit = {} if max_nodes is None else {"max_nodes": max_nodes}
     tree = load(data, _registry(scn, nodes), tree=tree_name, seed=tree_ss, qtables=False,
-                file=file, declared=declared, warn=False)  # fresh
+                file=file, declared=declared, warn=False, **limit)  # fresh
+    if tick_budget is not None:
+        tree.tick_budget = tick_budget
+    exhausted, why = 0, None
     world = scn.reset(np.random.default_rng(world_ss))
     nodes = learning_nodes(tree)
     titles = [n.title for n in nodes]
@@ -202,6 +209,9 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
         tick_no[0] = i
         world.begin_tick()
         tree.tick(world, bb)
+        if tree.exhausted is not None:
+            exhausted += 1
+            why = why or tree.exhausted
         e = world.expected
         expected_count[e] += 1
         if world.first == e:
@@ -212,7 +222,8 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
            for b in scn.behaviours}
     out = {"trial": index, "arm": arm, "accuracy": acc, "counts": expected_count,
            "curves": curves, "policy_ok": scn.policy_ok(tree, world),
-           "policies": _policies(tree)}
+           "policies": _policies(tree), "exhausted_ticks": exhausted,
+           "exhausted": why}
     if keep_tree:
         from .qtable import to_document
         out["qtable"] = to_document(tree)
@@ -249,7 +260,8 @@ def run(settings: Settings, progress: Callable[[int], None] | None = None) -> di
     arms = ["learning"] + (["random"] if settings.baseline else [])
     jobs = [(data, settings.scenario, i, settings.seed, settings.iterations, arm,
              settings.tree_name, arm == "learning", settings.tree, settings.nodes,
-             settings.declared) for arm in arms for i in range(settings.trials)]
+             settings.declared, settings.tick_budget, settings.max_nodes) for arm in arms
+            for i in range(settings.trials)]
     results: list[dict] = []
     interrupted = False
     t0 = _cpu()
@@ -284,8 +296,9 @@ def prepare(settings: Settings) -> tuple[Any, list]:
     reg = _registry(scn, settings.nodes)
     data = apply_overrides(doc.data, settings.overrides, settings.experiment or doc.file, reg)
     from .loader import load
+    limit = {} if settings.max_nodes is None else {"max_nodes": settings.max_nodes}
     tree = load(data, reg, tree=settings.tree_name, file=doc.file, declared=settings.declared,
-                warn=False, qtables=False)  # errors now, not in trial 1
+                warn=False, qtables=False, **limit)  # errors now, not in trial 1
     return data, list(tree.warnings)
 
 

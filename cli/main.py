@@ -33,12 +33,19 @@ declared_option = click.option("--declared", is_flag=True,
                                "composites run as Sequence, decorators pass through).")
 tree_option = click.option("--tree", "tree_name", metavar="ID|TITLE",
                            help="For a project file: the tree to use (default: its selectedTree).")
+max_nodes_option = click.option(
+    "--max-nodes", type=click.IntRange(min=1), default=None, metavar="N",
+    help="Most nodes a tree may have with its subtrees expanded [default: 1,000,000].")
 tick_budget_option = click.option(
     "--tick-budget", type=click.IntRange(min=1), default=None, metavar="N",
     help="Node executions the looping decorators may spend in one tick before it ends with ERROR "
     "[default: the tree's tickBudget property, else 5,000,000].")
 compat_option = click.option("--compat", type=click.Choice(["behavior3js"]), default=None,
                              help="Reproduce behavior3js 0.2.2's quirks exactly.")
+
+
+def _limit(max_nodes: int | None) -> dict:
+    return {} if max_nodes is None else {"max_nodes": max_nodes}
 
 
 def _warnings(tree: Any) -> None:
@@ -129,8 +136,9 @@ def cli() -> None:
 @click.option("--strict", is_flag=True, help="Exit 1 when there are warnings (and no errors).")
 @click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text",
               show_default=True)
+@max_nodes_option
 def validate(files: tuple[str, ...], nodes: tuple[str, ...], declared: bool, compat: str | None,
-             strict: bool, fmt: str) -> None:
+             strict: bool, fmt: str, max_nodes: int | None) -> None:
     """Check editor files against the schemas and the node registry (b3py's own Q-table, report
     and experiment files against theirs).
 
@@ -146,7 +154,8 @@ def validate(files: tuple[str, ...], nodes: tuple[str, ...], declared: bool, com
         if own is not None:
             errors, warnings, kind = own
         else:
-            errors, warnings, kind = b3py.validate(f, reg, compat=compat, declared=declared)
+            errors, warnings, kind = b3py.validate(f, reg, compat=compat, declared=declared,
+                                                   **_limit(max_nodes))
         all_errors += errors
         all_warnings += warnings
         rows.append({"file": f, "format": kind, "errors": [e.to_json() for e in errors],
@@ -220,8 +229,9 @@ def _experiment_problems(cfg: dict, path: Path) -> list:
 @click.option("--format", "fmt", type=click.Choice(["text", "dot"]), default="text",
               show_default=True)
 @click.option("--ascii", "ascii_only", is_flag=True, help="Draw with ASCII characters only.")
+@max_nodes_option
 def show(file: str, tree_name: str | None, nodes: tuple[str, ...], fmt: str,
-         ascii_only: bool) -> None:
+         ascii_only: bool, max_nodes: int | None) -> None:
     """Draw a tree: titles with <key> templates filled in, names, key properties; subtrees are
     expanded and learning nodes marked ◆. Declared custom nodes need no classes here.
 
@@ -230,7 +240,7 @@ def show(file: str, tree_name: str | None, nodes: tuple[str, ...], fmt: str,
     from b3py.display import dot, render
     _not_b3py_file(file, "show")
     tree = b3py.load(file, _registry(nodes), tree=tree_name, declared=True, draw=True,
-                     qtables=False, warn=False)
+                     qtables=False, warn=False, **_limit(max_nodes))
     _warnings(tree)
     click.echo(dot(tree) if fmt == "dot" else render(tree, ascii_only), nl=False)
 
@@ -367,14 +377,16 @@ def _json_object(path: str, what: str) -> dict:
               help="Q-table file: loaded if it exists, saved after the last tick (default: the "
               "tree's qtable property; nodes with their own qtable property use theirs).")
 @tick_budget_option
+@max_nodes_option
 @tree_option
 @nodes_option
 @declared_option
 @compat_option
 def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | None,
          bb_file: str | None, trace_path: str | None, clock_step: int | None, seed: int,
-         qtables: str | None, tick_budget: int | None, tree_name: str | None,
-         nodes: tuple[str, ...], declared: bool, compat: str | None) -> None:
+         qtables: str | None, tick_budget: int | None, max_nodes: int | None,
+         tree_name: str | None, nodes: tuple[str, ...], declared: bool,
+         compat: str | None) -> None:
     """Tick a tree: against a scenario's world, a JSON target, or nothing (leaves are built-ins,
     registered classes or --declared stand-ins).
 
@@ -417,7 +429,8 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
         def clock() -> int:
             return now[0]
     tree = b3py.load(file, reg, tree=tree_name, compat=compat, clock=clock,
-                     declared=declared, seed=seed, qtables=qtables, warn=False)
+                     declared=declared, seed=seed, qtables=qtables, warn=False,
+                     **_limit(max_nodes))
     _warnings(tree)
     if tick_budget is not None:
         tree.tick_budget = tick_budget
@@ -546,13 +559,16 @@ class _Progress:
 @click.option("--jobs", "-j", type=click.IntRange(min=1), help="Worker processes [default: 1].")
 @click.option("--no-plot", is_flag=True, help="Skip curves.png/svg (batch jobs, sweeps).")
 @click.option("--quiet", "-q", is_flag=True, help="No progress on stderr.")
+@tick_budget_option
+@max_nodes_option
 @tree_option
 @nodes_option
 @declared_option
 def trials(source: str | None, scenario: str | None, trials: int | None, iterations: int | None,
            seed: int | None, out: str | None, force: bool, baseline: str | None,
-           jobs: int | None, no_plot: bool, quiet: bool, tree_name: str | None,
-           nodes: tuple[str, ...], declared: bool) -> None:
+           jobs: int | None, no_plot: bool, quiet: bool, tick_budget: int | None,
+           max_nodes: int | None, tree_name: str | None, nodes: tuple[str, ...],
+           declared: bool) -> None:
     """Run trials of a scenario on a tree and write an accuracy report.
 
     Writes report.json, report.md, curves.csv, curves.png/svg (with the plot extra) and the
@@ -590,7 +606,7 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
         seed=seed if seed is not None else cfg.get("seed", 0), jobs=jobs or cfg.get("jobs", 1),
         baseline=baseline or cfg.get("baseline"), overrides=cfg.get("overrides") or {},
         tree_name=tree_name or cfg.get("tree_name"), experiment=experiment, nodes=nodes,
-        declared=declared)
+        declared=declared, tick_budget=tick_budget, max_nodes=max_nodes)
     out_dir = Path(out or (base / cfg["out"] if "out" in cfg else Path("out") / scenario))
     _, warnings = tr.prepare(settings)  # every check before the first trial
     from b3py.errors import summarize
@@ -603,6 +619,10 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
         rep, written = report.write(result, out_dir, plots=not no_plot)
         od.finish(written)
     click.echo(report.markdown(rep), nl=False)
+    spent = [r for r in result["results"] if r.get("exhausted_ticks")]
+    if spent:
+        click.echo(f"warning: {sum(r['exhausted_ticks'] for r in spent)} tick(s) in "
+                   f"{len(spent)} trial(s) ended with ERROR: {spent[0]['exhausted']}", err=True)
     plots = ", curves.png, curves.svg" if rep["_plots"] else (
         "" if no_plot else " (no plot: pip install 'b3py[plot]')")
     click.echo(f"\nwrote {out_dir}/report.json, report.md, curves.csv{plots}, qtables/"

@@ -1,0 +1,3 @@
+scenario: fire-2
+trials: 2
+trials: 3

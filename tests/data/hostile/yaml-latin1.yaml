@@ -1,0 +1,2 @@
+scenario: fire-2
+# café
