@@ -43,6 +43,11 @@ def parse_source(spec: str, allow_empty: bool = False) -> tuple[str, str] | None
     kind, dot, name = spec.partition(".")
     if not dot or kind not in SOURCE_KINDS or not name:
         raise ValueError(f"expected target.<name>, blackboard.<name> or tree.<name>, got {spec!r}")
+    if kind == "target" and (name.startswith("_") or not name.isidentifier()):
+        # a file may name the world's attributes and methods, never its internals
+        # (target.__init__, target.__class__ ...)
+        raise ValueError(f"target.{name}: a target name must be a plain attribute or method name "
+                         "(letters, digits, _; not starting with _)")
     return kind, name
 
 
@@ -471,6 +476,14 @@ class LearningComposite(_Learner, Composite):
         return status
 
 
+def labels(nodes: list[Any]) -> list[str]:
+    """Report labels of learning nodes: the title, with the id's start added when two nodes
+    share a title (a report keyed by title alone would drop one of them)."""
+    titles = [n.title or n.id for n in nodes]
+    dup = {t for t in titles if titles.count(t) > 1}
+    return [f"{t} [{n.id[:8]}]" if t in dup else t for t, n in zip(titles, nodes)]
+
+
 def learning_nodes(tree: Any) -> list[_Learner]:
     """The learning nodes of a tree, in tree order."""
     return [n for n in tree.nodes() if isinstance(n, _Learner)]
@@ -483,5 +496,5 @@ def seed_tree(tree: Any, seed: int | np.random.SeedSequence | None) -> None:
         n.seed(ss)
 
 
-__all__ = ["LearningAction", "LearningComposite", "learning_nodes", "plain", "seed_tree",
+__all__ = ["LearningAction", "LearningComposite", "labels", "learning_nodes", "plain", "seed_tree",
            "state_key"]

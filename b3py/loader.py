@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import json
 import os
+import re
+import stat
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -38,14 +40,20 @@ class Document:
     file: str
     base: str = ""  # pointer prefix of the part that holds the project or tree
     problems: list = field(default_factory=list)  # schema problems (lenient reads)
+    warnings: list = field(default_factory=list)  # parse warnings (duplicate keys)
 
     @property
     def project(self) -> Any:
         return self.data if self.format != "editor .b3 file" else self.data.get("data")
 
 
-def read_source(source: Any) -> tuple[Any, str]:
-    """Parse ``source`` (a path, a JSON string or parsed data); return (data, display name)."""
+#: Largest JSON file b3py reads (a 1 M-node tree is about 250 MB).
+MAX_FILE_BYTES = 1 << 30
+
+
+def read_source(source: Any, warnings: list | None = None) -> tuple[Any, str]:
+    """Parse ``source`` (a path, a JSON string or parsed data); return (data, display name).
+    Parse warnings (duplicate keys) go to ``warnings``."""
     if isinstance(source, (dict, list)):
         return source, "<data>"
     if isinstance(source, os.PathLike) or (isinstance(source, str) and
@@ -53,6 +61,13 @@ def read_source(source: Any) -> tuple[Any, str]:
         path = Path(source)
         name = str(source)
         try:
+            st = os.stat(path)
+            if not stat.S_ISREG(st.st_mode) and not stat.S_ISDIR(st.st_mode):
+                raise LoadError([Problem(name, "", "not a regular file (a device, pipe or "
+                                         "socket): refused, it could block or never end")])
+            if st.st_size > MAX_FILE_BYTES:
+                raise LoadError([Problem(name, "", f"{st.st_size:,} bytes: over the limit of "
+                                         f"{MAX_FILE_BYTES:,} for a JSON file")])
             text = path.read_text(encoding="utf-8-sig")
         except FileNotFoundError:
             raise LoadError([Problem(name, "", "no such file")]) from None
@@ -60,10 +75,10 @@ def read_source(source: Any) -> tuple[Any, str]:
             raise LoadError([Problem(name, "", "is a directory, expected a JSON file")]) from None
         except (OSError, UnicodeDecodeError) as e:
             raise LoadError([Problem(name, "", f"cannot read: {e}")]) from None
-        return parse_json(text, name), name
+        return parse_json(text, name, warnings), name
     if isinstance(source, (str, bytes)):
         text = source.decode("utf-8", "replace") if isinstance(source, bytes) else source
-        return parse_json(text, "<string>"), "<string>"
+        return parse_json(text, "<string>", warnings), "<string>"
     raise LoadError([Problem("<data>", "", f"expected a path, a JSON string or parsed JSON, got "
                              f"{type(source).__name__}")])
 
@@ -74,10 +89,47 @@ class _OutOfRange(float):
     text = ""
 
 
-def parse_json(text: str, name: str) -> Any:
+_SURROGATE = re.compile(r"\\u[dD][89a-fA-F][0-9a-fA-F]{2}")
+
+
+def _walk(data: Any) -> Iterator[tuple[str, bool, Any]]:
+    """(pointer, is_key, value) for every value and key of a JSON document, iteratively."""
+    stack: list[tuple[str, Any]] = [("", data)]
+    while stack:
+        ptr, v = stack.pop()
+        if isinstance(v, dict):
+            for k, x in v.items():
+                yield ptr + pointer(k), True, k
+                stack.append((ptr + pointer(k), x))
+        elif isinstance(v, list):
+            for i, x in enumerate(v):
+                stack.append((ptr + pointer(i), x))
+        yield ptr or "/", False, v
+
+
+def _lone_surrogate(s: Any) -> bool:
+    if not isinstance(s, str):
+        return False
+    try:
+        s.encode("utf-8")
+    except UnicodeEncodeError:
+        return True
+    return False
+
+
+def _printable_ptr(ptr: str) -> str:
+    return ptr.encode("utf-8", "backslashreplace").decode("utf-8")
+
+
+def parse_json(text: str, name: str, warnings: list | None = None) -> Any:
+    """Parse JSON strictly: no NaN/Infinity, no numbers beyond a float's range, no lone
+    surrogates (``"\\ud800"``: no output could carry them), each with its pointer. Duplicate keys
+    (the last one wins, as everywhere) are warnings with their pointer when ``warnings`` is
+    given."""
     def no_constants(c: str) -> Any:
         raise ValueError(f"{c} is not JSON")
     big: list[_OutOfRange] = []
+    dups: list[tuple[dict, list[str]]] = []
 
     def number(s: str) -> float:
         v = float(s)
@@ -87,19 +139,50 @@ def parse_json(text: str, name: str) -> Any:
             big.append(m)
             return m
         return v
+
+    def pairs(kv: list[tuple[str, Any]]) -> dict:
+        d = dict(kv)
+        if len(d) != len(kv):
+            seen: set[str] = set()
+            again = []
+            for k, _ in kv:
+                if k in seen:
+                    again.append(k)
+                seen.add(k)
+            dups.append((d, again))
+        return d
     try:
-        data = json.loads(text, parse_constant=no_constants, parse_float=number)
-        if big:
-            from .writer import non_finite
-            raise LoadError([Problem(name, p, f"number {getattr(v, 'text', v)} is out "
-                                     "of range: JSON numbers here must fit a 64-bit float "
-                                     "(at most about 1.8e308)") for p, v in non_finite(data)])
-        return data
+        data = json.loads(text, parse_constant=no_constants, parse_float=number,
+                          object_pairs_hook=pairs)
     except json.JSONDecodeError as e:
         raise LoadError([Problem(name, "", f"invalid JSON at line {e.lineno}, column {e.colno}: "
                                  f"{e.msg}")]) from None
     except (ValueError, RecursionError) as e:
         raise LoadError([Problem(name, "", f"invalid JSON: {e}")]) from None
+    probs: list[Problem] = []
+    if big:
+        from .writer import non_finite
+        probs += [Problem(name, p, f"number {getattr(v, 'text', v)} is out of range: JSON numbers "
+                          "here must fit a 64-bit float (at most about 1.8e308)")
+                  for p, v in non_finite(data)]
+    if _SURROGATE.search(text):
+        for ptr, is_key, v in _walk(data):
+            if _lone_surrogate(v):
+                what = "a key" if is_key else "the string"
+                probs.append(Problem(name, _printable_ptr(ptr), f"{what} holds a lone UTF-16 "
+                                     "surrogate (\\ud800-\\udfff): not text any output can carry"))
+    if probs:
+        raise LoadError(sorted(set(probs), key=lambda p: p.pointer))
+    if dups and warnings is not None:
+        where = {id(d): ks for d, ks in dups}
+        found = [(ptr, where[id(v)]) for ptr, is_key, v in _walk(data)
+                 if not is_key and isinstance(v, dict) and id(v) in where]
+        for ptr, ks in sorted(found):
+            for k in ks:
+                warnings.append(Problem(name, (ptr if ptr != "/" else "") + pointer(k),
+                                        f"duplicate key {k!r}: only its last value is used",
+                                        "warning", "duplicate key", k))
+    return data
 
 
 def detect(data: Any) -> str | None:
@@ -131,7 +214,8 @@ def read_document(source: Any, lenient: bool = False, file: str | None = None) -
     """Parse and schema-check a file. Schema problems raise, unless ``lenient``: then they are
     kept in ``doc.problems`` so the structure checks can report theirs in the same pass.
     ``file`` names parsed data in messages."""
-    data, name = read_source(source)
+    parse_warnings: list[Problem] = []
+    data, name = read_source(source, parse_warnings)
     if file is not None and name.startswith("<"):
         name = file
     fmt = detect(data)
@@ -144,6 +228,7 @@ def read_document(source: Any, lenient: bool = False, file: str | None = None) -
     if probs and not lenient:
         raise LoadError(probs)
     doc.problems = probs
+    doc.warnings = parse_warnings
     return doc
 
 
@@ -215,6 +300,7 @@ class _Checker:
         self.doc = doc
         self.draw = draw  # unknown names become stand-ins shaped as the file says (show)
         self.col = _Collector(doc.file)
+        self.col.warnings.extend(doc.warnings)
         self.registry = registry
         self.compat = compat
         proj = doc.project if isinstance(doc.project, dict) else {}

@@ -80,6 +80,9 @@ def read(path: str | os.PathLike) -> dict:
         data, _ = read_source(Path(path))
     except LoadError as e:
         raise QTableError("; ".join(str(p) for p in e.problems)) from None
+    probs = _bounds(data, name)  # before the schema: it would recurse into deep states
+    if probs:
+        raise QTableError("\n".join(str(p) for p in probs))
     probs = list(schemas.check(data, "qtable.schema.json", name))
     if probs:
         raise QTableError("\n".join(str(p) for p in probs))
@@ -95,6 +98,46 @@ def read(path: str | os.PathLike) -> dict:
     if probs:
         raise QTableError("\n".join(str(p) for p in probs))
     return data
+
+
+MAX_STATE_DEPTH = 16  # lists inside a state value (states are tuples of scalars)
+FLOAT_MAX = 1.7976931348623157e308
+
+
+def _bounds(data: Any, name: str) -> list[Problem]:
+    """State nesting and Q-value range, checked iteratively before anything recursive runs."""
+    probs: list[Problem] = []
+    nodes = data.get("nodes") if isinstance(data, dict) else None
+    if not isinstance(nodes, dict):
+        return probs
+    for nid, node in nodes.items():
+        states = node.get("states") if isinstance(node, dict) else None
+        if not isinstance(states, list):
+            continue
+        for i, st in enumerate(states):
+            if not isinstance(st, dict):
+                continue
+            stack = [(st.get("state"), 0)]
+            while stack:
+                v, d = stack.pop()
+                if isinstance(v, list):
+                    if d > MAX_STATE_DEPTH:
+                        probs.append(Problem(name, pointer("nodes", nid, "states", i, "state"),
+                                             f"the state nests lists more than {MAX_STATE_DEPTH} "
+                                             "deep"))
+                        break
+                    stack.extend((x, d + 1) for x in v)
+            for key in ("q", "n"):
+                vals = st.get(key)
+                if not isinstance(vals, list):
+                    continue
+                for j, v in enumerate(vals):
+                    if isinstance(v, (int, float)) and not isinstance(v, bool) and \
+                            (abs(v) > FLOAT_MAX or (isinstance(v, float) and not math.isfinite(v))):
+                        probs.append(Problem(name, pointer("nodes", nid, "states", i, key, j),
+                                             f"{str(v)[:20]}… is out of range: Q-values and counts "
+                                             "must be finite 64-bit numbers"))
+    return probs
 
 
 def load(tree: Any, path: str | os.PathLike, *, check_fingerprint: bool = True,
@@ -173,15 +216,28 @@ def node_label(nid: str, entry: dict) -> str:
         else f"{entry.get('title') or nid}  ({entry.get('name')}, id {nid})"
 
 
-def resolve(tree: Any, name: Any) -> Path | None:
-    """A Q-table path named in a tree, relative to the tree's file (else to the cwd)."""
+def resolve(tree: Any, name: Any, where: str = "/properties/qtable") -> Path | None:
+    """A Q-table path named inside a tree file, confined to the tree file's folder (the current
+    folder for a tree given as data): relative, no ``..`` out of it, no symlink leading out.
+    QTableError (with the pointer ``where``) otherwise. The command line's ``--qtables`` is not
+    confined: that is the user speaking, not the file."""
     if not isinstance(name, (str, os.PathLike)) or not str(name):
         return None
-    p = Path(name)
     src = tree.source.file if getattr(tree, "source", None) is not None else "<data>"
-    if not p.is_absolute() and not src.startswith("<"):
-        p = Path(src).resolve().parent / p
-    return p
+    base = Path.cwd() if src.startswith("<") else Path(src).resolve().parent
+    shown = f"{src}:{where}"
+    text = str(name)
+    p = Path(text)
+    if p.is_absolute() or text.startswith(("~", "\\")) or (len(text) > 1 and text[1] == ":"):
+        raise QTableError(f"{shown}: {text!r} is an absolute path; a tree file may name only "
+                          "files in its own folder (or give --qtables on the command line)")
+    full = base / p
+    real = Path(os.path.realpath(full))
+    if not real.is_relative_to(Path(os.path.realpath(base))):
+        why = "a symlink leads" if ".." not in p.parts else "it leads"
+        raise QTableError(f"{shown}: {text!r} is outside the tree file's folder ({why} out of "
+                          f"{base}); a tree file may name only files inside its own folder")
+    return full
 
 
 def files(tree: Any, default: str | os.PathLike | None = None) -> dict[Path, list]:
@@ -190,7 +246,8 @@ def files(tree: Any, default: str | os.PathLike | None = None) -> dict[Path, lis
     tree_file = Path(default) if default else resolve(tree, tree.properties.get("qtable"))
     out: dict[Path, list] = {}
     for n in learning_nodes(tree):
-        p = resolve(tree, n.qtable) or tree_file
+        p = resolve(tree, n.qtable, getattr(n, "_source_ptr", "") + "/properties/qtable") \
+            or tree_file
         if p is not None:
             out.setdefault(p, []).append(n)
     return out

@@ -83,9 +83,9 @@ def markdown(rep: dict, plot_file: str | None = None) -> str:
     s = rep["settings"]
     beh = rep["behaviours"]
     from .trees import tree_dir
-    tree = f"`{s['tree']}`"
+    tree = code(s["tree"])
     if Path(s["tree"]).resolve().parent == tree_dir().resolve():
-        tree = f"`{Path(s['tree']).name}` (shipped with b3py)"
+        tree = f"{code(Path(s['tree']).name)} (shipped with b3py)"
     lines = [f"# {s['scenario']}: accuracy of behaviour usage", "",
              f"Tree {tree}, {rep['trials_done']} trials × {s['iterations']} iterations, "
              f"seed {s['seed']}" + (" (interrupted: finished trials only)" if rep["interrupted"]
@@ -112,11 +112,33 @@ def markdown(rep: dict, plot_file: str | None = None) -> str:
         for title, c in curves.items():
             mm = c["moving_mean"]
             pts = [mm[i] if i < len(mm) else None for i in (19, 49, 99, len(mm) - 1)]
-            lines.append(f"- {arm} · {title}: " + ", ".join("–" if p is None else f"{p:.3f}"
+            lines.append(f"- {arm} · {md(title)}: " + ", ".join("–" if p is None else f"{p:.3f}"
                                                            for p in pts))
     if plot_file:
         lines += ["", f"![learning curves against the random baseline]({plot_file})"]
     return "\n".join(lines) + "\n"
+
+
+def csv_cell(v: Any) -> Any:
+    """A text cell a spreadsheet will not run: a leading = + - @ (or tab, CR) gets a quote."""
+    if isinstance(v, str) and v[:1] in ("=", "+", "-", "@", "\t", "\r"):
+        return "'" + v
+    return v
+
+
+def md(text: Any) -> str:
+    """Text safe inside Markdown: its special characters escaped, control characters shown."""
+    from .display import terminal_safe
+    s = terminal_safe(str(text))
+    for ch in "\\`*_[]<>|~":
+        s = s.replace(ch, "\\" + ch)
+    return s
+
+
+def code(text: Any) -> str:
+    """Text as a Markdown code span (backticks inside it become quotes)."""
+    from .display import terminal_safe
+    return "`" + terminal_safe(str(text)).replace("`", "'") + "`"
 
 
 def curves_csv(rep: dict) -> str:
@@ -126,7 +148,7 @@ def curves_csv(rep: dict) -> str:
     for arm, curves in rep["curves"].items():
         for title, c in curves.items():
             for i, (v, m) in enumerate(zip(c["mean"], c["moving_mean"])):
-                w.writerow([arm, title, i, "" if v is None else f"{v:.6g}",
+                w.writerow([arm, csv_cell(title), i, "" if v is None else f"{v:.6g}",
                             "" if m is None else f"{m:.6g}"])
     return buf.getvalue()
 

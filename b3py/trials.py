@@ -18,8 +18,8 @@ import numpy as np
 
 from . import scenarios
 from .blackboard import Blackboard
-from .errors import ConfigError, Problem
-from .learning import learning_nodes, plain
+from .errors import B3Error, ConfigError, Problem, TreeError
+from .learning import labels, learning_nodes, plain
 from .loader import read_document
 from .registry import Registry
 
@@ -186,7 +186,8 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
     exhausted, why = 0, None
     world = scn.reset(np.random.default_rng(world_ss))
     nodes = learning_nodes(tree)
-    titles = [n.title for n in nodes]
+    titles = labels(nodes)  # keyed by node, labelled by title (unique)
+    label_of = {id(n): t for n, t in zip(nodes, titles)}
     # per node and tick: scored decisions and how many were right (a tick may hold several)
     made = {t: [0] * iterations for t in titles}
     right = {t: [0] * iterations for t in titles}
@@ -195,8 +196,9 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
     def listener(node: Any, info: dict) -> None:
         ok = scn.score(world, node, info)
         if ok is not None:
-            made[node.title][tick_no[0]] += 1
-            right[node.title][tick_no[0]] += bool(ok)
+            t = label_of[id(node)]
+            made[t][tick_no[0]] += 1
+            right[t][tick_no[0]] += bool(ok)
 
     for n in nodes:
         n.listeners.append(listener)
@@ -207,8 +209,14 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
     bb = Blackboard()
     for i in range(iterations):
         tick_no[0] = i
-        world.begin_tick()
-        tree.tick(world, bb)
+        try:
+            world.begin_tick()
+            tree.tick(world, bb)
+        except B3Error as e:
+            raise TreeError(f"trial {index} ({arm}), iteration {i + 1}: {e}") from None
+        except Exception as e:  # node or world code is the user's: report it, no traceback
+            raise TreeError(f"trial {index} ({arm}), iteration {i + 1}: the tree or the "
+                            f"{scenario} world raised {type(e).__name__}: {e}") from None
         if tree.exhausted is not None:
             exhausted += 1
             why = why or tree.exhausted
@@ -232,12 +240,13 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
 
 def _policies(tree: Any) -> dict[str, list[dict]]:
     out = {}
-    for n in learning_nodes(tree):
+    nodes = learning_nodes(tree)
+    for n, label in zip(nodes, labels(nodes)):
         rows = []
         for s, q in sorted(n.q.items(), key=lambda kv: repr(kv[0])):
             best = max(q)
             rows.append({"state": plain(s), "greedy": n.choices[q.index(best)], "q": list(q)})
-        out[n.title] = rows
+        out[label] = rows
     return out
 
 

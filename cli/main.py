@@ -183,15 +183,15 @@ def _b3py_file(path: str) -> tuple[list, list, str] | None:
     from b3py import schemas
     from b3py.errors import LoadError, Problem
     if path.endswith((".yaml", ".yml")):
-        import yaml
+        from b3py import experiment
         try:
-            data = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-        except (OSError, yaml.YAMLError) as e:
-            return [Problem(path, "", f"cannot read: {e}")], [], "experiment"
+            data, warnings = experiment.read(path)
+        except ConfigError as e:
+            return [Problem(path, "", str(e).removeprefix(f"{path}: "))], [], "experiment"
         probs = list(schemas.check(data, "experiment.schema.json", path))
         if not probs and isinstance(data, dict):
             probs = _experiment_problems(data, Path(path))
-        return probs, [], "experiment"
+        return probs, warnings, "experiment"
     try:
         data, _ = b3py.loader.read_source(path)
     except LoadError:
@@ -210,7 +210,7 @@ def _experiment_problems(cfg: dict, path: Path) -> list:
     from b3py import trials as tr
     from b3py.errors import LoadError, Problem
     try:
-        scn = scenarios.make(cfg["scenario"])
+        scn = scenarios.make(cfg["scenario"], allow_import=False)
     except B3Error as e:
         return [Problem(str(path), "/scenario", str(e))]
     tree = _resolve_tree(cfg.get("tree"), path.resolve().parent, cfg["scenario"])
@@ -475,17 +475,10 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
 
 # ---- trials -------------------------------------------------------------------------------
 def _experiment(path: Path) -> dict:
-    import yaml
-
-    from b3py import schemas
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such file") from None
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise ConfigError(f"{path}: invalid YAML{where}: {getattr(e, 'problem', e)}") from None
+    from b3py import experiment, schemas
+    data, warnings = experiment.read(path)
+    for w in warnings:
+        click.echo(str(w), err=True)
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a mapping of settings (scenario: fire-2, ...)")
     probs = list(schemas.check(data, "experiment.schema.json", str(path)))
@@ -596,10 +589,14 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
         experiment = source
     elif source:
         _not_b3py_file(source, "trials")
+    from_file = not scenario and bool(cfg.get("scenario"))
     scenario = scenario or cfg.get("scenario")
     if not scenario:
         raise click.UsageError("give --scenario (fire-1, fire-2, or module:Class)")
-    scenarios.make(scenario)
+    try:
+        scenarios.make(scenario, allow_import=not from_file)
+    except B3Error as e:
+        raise ConfigError(f"{source}:/scenario: {e}" if from_file else str(e)) from None
     settings = tr.Settings(
         tree=_resolve_tree(tree, base, scenario), scenario=scenario,
         trials=trials or cfg.get("trials", 30), iterations=iterations or cfg.get("iterations", 400),

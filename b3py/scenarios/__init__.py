@@ -26,26 +26,63 @@ def names() -> list[str]:
     return sorted(_REGISTRY)
 
 
-def make(name: str) -> Scenario:
-    """The scenario called ``name``, or ``module:Class`` for a user's own Scenario subclass."""
+ENTRY_POINT_GROUP = "b3py.scenarios"
+
+
+def make(name: str, allow_import: bool = True) -> Scenario:
+    """The scenario called ``name``: a registered one (built-in, or published by an installed
+    package under the ``b3py.scenarios`` entry-point group), or ``module:Class`` for a user's own
+    Scenario subclass. ``allow_import=False`` (names read from data files) refuses
+    ``module:Class``: a file may not make b3py import and call arbitrary code."""
     _builtin()
     if name in _REGISTRY:
         return _REGISTRY[name]()
+    plugin = _entry_point(name)
+    if plugin is not None:
+        return _instance(plugin, name)
     if ":" in name:
+        if not allow_import:
+            raise ScenarioError(f"scenario {name!r}: a data file may name only registered "
+                                f"scenarios ({', '.join(sorted(_REGISTRY))}, or one an installed "
+                                f"package publishes under the {ENTRY_POINT_GROUP!r} entry points); "
+                                "give module:Class on the command line (--scenario) instead")
         mod, _, attr = name.partition(":")
+        from ..registry import import_user_module
         try:
-            cls = getattr(importlib.import_module(mod), attr)
+            m = import_user_module(mod)
+            cls = getattr(m, attr)
         except Exception as e:
             raise ScenarioError(f"cannot load scenario {name!r}: {type(e).__name__}: {e}") from None
-        obj = cls()
-        if not isinstance(obj, Scenario):
-            raise ScenarioError(f"{name!r} is not a b3py.scenarios.Scenario subclass")
-        return obj
+        return _instance(cls, name)
     hint = difflib.get_close_matches(name, list(_REGISTRY), n=3, cutoff=0.5)
     msg = f"unknown scenario {name!r}"
     msg += f"; did you mean {' or '.join(map(repr, hint))}?" if hint else ""
     msg += f" (known: {', '.join(sorted(_REGISTRY))}; or give module:Class)"
     raise ScenarioError(msg)
+
+
+def _instance(cls: Any, name: str) -> Scenario:
+    """Only a Scenario subclass is ever called."""
+    if not (isinstance(cls, type) and issubclass(cls, Scenario)):
+        raise ScenarioError(f"{name!r} is not a b3py.scenarios.Scenario subclass "
+                            f"(got {type(cls).__name__})")
+    try:
+        return cls()
+    except Exception as e:  # the user's constructor
+        raise ScenarioError(f"scenario {name!r} failed to start: {type(e).__name__}: {e}") \
+            from None
+
+
+def _entry_point(name: str) -> Any:
+    from importlib.metadata import entry_points
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        if ep.name == name:
+            try:
+                return ep.load()
+            except Exception as e:
+                raise ScenarioError(f"scenario entry point {name!r} ({ep.value}) failed to load: "
+                                    f"{type(e).__name__}: {e}") from None
+    return None
 
 
 def _builtin() -> None:

@@ -47,7 +47,8 @@ class Scenario:
         return None
 
     def policy_ok(self, tree: Any, world: Any) -> dict[str, bool]:
-        """Per learning node (by title): does its greedy policy equal the expert's?"""
+        """Per learning node (by ``b3py.learning.labels``: the title, made unique): does its
+        greedy policy equal the expert's?"""
         return {}
 
     def tree_path(self) -> Path | None:

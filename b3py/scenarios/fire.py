@@ -236,15 +236,16 @@ class FireScenario(Scenario):
         return None
 
     def policy_ok(self, tree: Any, world: FireWorld) -> dict[str, bool]:
-        from ..learning import learning_nodes
+        from ..learning import labels, learning_nodes
         out = {}
-        for n in learning_nodes(tree):
+        nodes = learning_nodes(tree)
+        for n, label in zip(nodes, labels(nodes)):
             if type(n).name == "LearningAction":
-                out[n.title] = all(_greedy(n, (t,)) == world.right[t] for t in (1, 2, 3))
+                out[label] = all(_greedy(n, (t,)) == world.right[t] for t in (1, 2, 3))
             else:
                 expert = {(True, True): SAVE, (True, False): SAVE, (False, True): EXTINGUISH,
                           (False, False): CHANGE}
-                out[n.title] = all(
+                out[label] = all(
                     g is not None and self.behaviour_of(n.children[n.choices.index(g)]) == b
                     for s, b in expert.items() for g in [_greedy(n, s)])
         return out
