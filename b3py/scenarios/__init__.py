@@ -7,7 +7,6 @@ Unknown names get "did you mean" suggestions.
 from __future__ import annotations
 
 import difflib
-import importlib
 from typing import Any
 
 from ..errors import ScenarioError
