@@ -503,6 +503,27 @@ def _resolve_tree(tree: str | None, base: Path, scenario: str) -> str:
     return str(p)
 
 
+class _DeferInterrupt:
+    """Ctrl-C while the report is written waits until every file of it is in place."""
+
+    def __enter__(self) -> _DeferInterrupt:
+        import signal
+        self.hit = False
+        try:
+            self.old = signal.signal(signal.SIGINT, self._note)
+        except ValueError:  # not the main thread
+            self.old = None
+        return self
+
+    def _note(self, *_: object) -> None:
+        self.hit = True
+
+    def __exit__(self, *exc: object) -> None:
+        import signal
+        if self.old is not None:
+            signal.signal(signal.SIGINT, self.old)
+
+
 class _Progress:
     """Progress of a run on stderr: click's bar on a terminal, else a plain line now and then
     (every 10 % or 15 s), so batch logs show the run is alive."""
@@ -613,8 +634,11 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
         total = settings.trials * (2 if settings.baseline else 1)
         with _Progress(total, quiet) as progress:
             result = tr.run(settings, progress)
-        rep, written = report.write(result, out_dir, plots=not no_plot)
-        od.finish(written)
+        with _DeferInterrupt() as late:  # the report is written as a unit
+            rep, written = report.write(result, out_dir, plots=not no_plot)
+            od.finish(written)
+    if late.hit:
+        result["interrupted"] = True
     click.echo(report.markdown(rep), nl=False)
     spent = [r for r in result["results"] if r.get("exhausted_ticks")]
     if spent:

@@ -1,0 +1,22 @@
+"""The ``b3py`` console script: a Ctrl-C while the command line is still importing ends quietly
+(exit 130), as it does once it runs."""
+
+from __future__ import annotations
+
+import signal
+import sys
+
+
+def main() -> None:
+    hit: list[int] = []
+    # while importing, Ctrl-C is only noted: a KeyboardInterrupt raised in the middle of an
+    # import (or of importlib's own bookkeeping) would print a traceback
+    signal.signal(signal.SIGINT, lambda *_: hit.append(1))
+    try:
+        from .cli.main import main as run
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    if hit:
+        sys.stderr.write("aborted\n")
+        sys.exit(130)
+    run()
