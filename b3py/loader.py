@@ -121,6 +121,17 @@ def _printable_ptr(ptr: str) -> str:
     return ptr.encode("utf-8", "backslashreplace").decode("utf-8")
 
 
+def surrogate_problems(data: Any, name: str) -> list[Problem]:
+    """Strings (and keys) holding a lone UTF-16 surrogate: no output can carry them."""
+    probs = []
+    for ptr, is_key, v in _walk(data):
+        if _lone_surrogate(v):
+            what = "a key" if is_key else "the string"
+            probs.append(Problem(name, _printable_ptr(ptr), f"{what} holds a lone UTF-16 "
+                                 "surrogate (\\ud800-\\udfff): not text any output can carry"))
+    return probs
+
+
 def parse_json(text: str, name: str, warnings: list | None = None) -> Any:
     """Parse JSON strictly: no NaN/Infinity, no numbers beyond a float's range, no lone
     surrogates (``"\\ud800"``: no output could carry them), each with its pointer. Duplicate keys
@@ -166,11 +177,7 @@ def parse_json(text: str, name: str, warnings: list | None = None) -> Any:
                           "here must fit a 64-bit float (at most about 1.8e308)")
                   for p, v in non_finite(data)]
     if _SURROGATE.search(text):
-        for ptr, is_key, v in _walk(data):
-            if _lone_surrogate(v):
-                what = "a key" if is_key else "the string"
-                probs.append(Problem(name, _printable_ptr(ptr), f"{what} holds a lone UTF-16 "
-                                     "surrogate (\\ud800-\\udfff): not text any output can carry"))
+        probs += surrogate_problems(data, name)
     if probs:
         raise LoadError(sorted(set(probs), key=lambda p: p.pointer))
     if dups and warnings is not None:
@@ -218,6 +225,10 @@ def read_document(source: Any, lenient: bool = False, file: str | None = None) -
     data, name = read_source(source, parse_warnings)
     if file is not None and name.startswith("<"):
         name = file
+    if isinstance(source, (dict, list)):  # parsed by someone else: check what parse_json checks
+        bad = surrogate_problems(data, name)
+        if bad:
+            raise LoadError(bad)
     fmt = detect(data)
     if fmt is None:
         raise LoadError([Problem(name, "", "not a Behavior3 file: expected an editor tree "

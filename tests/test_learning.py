@@ -16,7 +16,7 @@ from helpers import Script, mutate
 
 import b3py
 from b3py import RUNNING, SUCCESS, qtable
-from b3py.learning import LearningAction, LearningComposite
+from b3py.learning import LearningAction, LearningComposite, learning_nodes
 
 GAMMA = 0.9
 RUN_TICKS = 3
@@ -403,10 +403,18 @@ def test_mutated_qtable_files_raise_only_qtable_errors(tmp_path_factory):
 
     tree, node = trained(ticks=200)
     base = qtable.to_document(tree)
+    deep: list = [1]
+    for _ in range(40):
+        deep = [deep]
     values = st.one_of(st.none(), st.booleans(), st.integers(-3, 3), st.floats(allow_nan=True),
-                       st.text(max_size=4), st.lists(st.integers(), max_size=3), st.just({}))
+                       st.text(max_size=4), st.lists(st.integers(), max_size=3), st.just({}),
+                       st.sampled_from([10 ** 400, 1e308, "\ud800", "\x1b[2J", deep, [True],
+                                        [1.0], "=1+1"]))
 
     folder = tmp_path_factory.mktemp("fuzz")
+    from b3py.cli.main import cli
+    from click.testing import CliRunner
+    runner = CliRunner()
 
     @settings(max_examples=int(os.environ.get("B3PY_FUZZ", 200)), deadline=None,
               suppress_health_check=list(HealthCheck))
@@ -417,9 +425,19 @@ def test_mutated_qtable_files_raise_only_qtable_errors(tmp_path_factory):
         path = folder / "q.json"
         path.write_text(json.dumps(data))  # NaN is written as the non-JSON token NaN
         fresh, _ = chain_tree()
+        for cmd in (["qtable", "show", str(path)], ["qtable", "diff", str(path), str(path)]):
+            r = runner.invoke(cli, cmd)  # the commands: a message and 0/1/2, never an exception
+            assert r.exit_code in (0, 1, 2) and not isinstance(r.exception, Exception) or \
+                isinstance(r.exception, SystemExit), (cmd, r.output, r.exception)
         try:
             qtable.load(fresh, path)
         except b3py.QTableError:
-            pass
+            return
+        again = folder / "again.json"  # what loaded saves, and loads back the same
+        qtable.save(fresh, again)
+        other, _ = chain_tree()
+        qtable.load(other, again)
+        assert [(k, v) for n in learning_nodes(other) for k, v in n.q.items()] == \
+            [(k, v) for n in learning_nodes(fresh) for k, v in n.q.items()]
 
     check()

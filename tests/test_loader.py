@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import json
 import os
+from pathlib import Path
 
 import pytest
 from helpers import SAMPLES, mutate, sample
@@ -339,6 +340,17 @@ def test_mutated_editor_files_raise_only_b3py_errors(tmp_path):
         "editor-0.3.0_tree_all-builtin-nodes.json", "editor-0.3.0_project_3-trees-subtree.json",
         "editor-0.1.x_tree_behavior3py-test_serialization.json",
         "editor-0.3.0_tree_orphans-childless-decorator.json")]
+    # the hostile shapes of issue 13 as seeds too (parsed by Python's json: surrogates and all)
+    hostile = Path(__file__).resolve().parent / "data" / "hostile"
+    bases += [json.loads((hostile / n).read_text()) for n in (
+        "dunder-source.json", "terminal-escape.json", "huge-integer.json", "duplicate-keys.json",
+        "lone-surrogate.json", "qtable-escape.json", "repeater-forever-1e308.json")]
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("make_hostile", hostile.parents[2] / "tools" /
+                                                  "make_hostile.py")
+    make_hostile = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(make_hostile)
+    bases += [make_hostile.exponential(6), make_hostile.chain(12)]
     values = st.one_of(st.none(), st.booleans(), st.integers(-3, 3), st.floats(),
                        st.sampled_from([10 ** 400, -(10 ** 400), 1e308, "\x1b[2J", "y"]),
                        st.text(max_size=5), st.lists(st.text(max_size=3), max_size=3),
@@ -378,6 +390,7 @@ def test_mutated_editor_files_raise_only_b3py_errors(tmp_path):
             again = b3py.load(out, declared=True, warn=False, qtables=False,  # what we wrote loads
                               compat="behavior3js" if compat else None)
             assert render(again)
+        tree.tick_budget = 10_000  # the 1e308 Repeater: a short budget keeps the fuzz fast
         bb = b3py.Blackboard()
         for _ in range(3):
             tree.tick(None, bb)
