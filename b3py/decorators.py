@@ -107,6 +107,13 @@ class MaxTime(Decorator):
         return s
 
 
+def _exhausted(tick: Tick, node: Decorator) -> Status:
+    """The tick's node-execution budget is used up: this loop (and every enclosing one) ends."""
+    if tick.exhausted is None:
+        tick.exhausted = node
+    return ERROR
+
+
 class _Repeat(Decorator):
     props = (Prop("maxLoop", Int(), -1, "repetitions (-1: forever)", min=-1),)
     maxLoop: int
@@ -146,9 +153,7 @@ class Repeater(_Repeat):
                 b = tick.budget - cost  # the tick's node-execution budget (tree.tick_budget)
                 tick.budget = b
                 if b <= 0:
-                    if tick.exhausted is None:
-                        tick.exhausted = self
-                    s = ERROR
+                    s = _exhausted(tick, self)
                     break
             else:
                 break
@@ -176,9 +181,7 @@ class _RepeatUntil(_Repeat):
                 b = tick.budget - cost  # the tick's node-execution budget (tree.tick_budget)
                 tick.budget = b
                 if b <= 0:
-                    if tick.exhausted is None:
-                        tick.exhausted = self
-                    s = ERROR
+                    s = _exhausted(tick, self)
                     break
             else:
                 break

@@ -34,6 +34,20 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def writable_dir(d: Path, what: str, shown: str | None = None) -> None:
+    """Make the folder if needed and write (then remove) a probe file in it; ConfigError (exit
+    2) naming the path when that fails, before any work starts."""
+    shown = shown or str(d)
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=d, prefix=".b3py-probe-"):
+            pass
+    except FileExistsError:
+        raise ConfigError(f"{what} {shown}: {d} is a file, not a folder") from None
+    except OSError as e:
+        raise ConfigError(f"{what} {shown}: cannot write there ({e.strerror or e})") from None
+
+
 class OutputDir:
     """``with OutputDir(path, force) as out:`` checks and locks; ``out.finish(files)`` records."""
 
@@ -43,15 +57,7 @@ class OutputDir:
         self._locked = False
 
     def __enter__(self) -> OutputDir:
-        p = self.path
-        try:
-            p.mkdir(parents=True, exist_ok=True)
-            with tempfile.TemporaryFile(dir=p, prefix=".b3py-probe-"):
-                pass
-        except FileExistsError:
-            raise ConfigError(f"--out {p}: is a file, not a folder") from None
-        except OSError as e:
-            raise ConfigError(f"--out {p}: cannot write there ({e.strerror or e})") from None
+        writable_dir(self.path, "--out")
         self._lock()
         try:
             self.previous = self._previous()

@@ -67,17 +67,8 @@ def _writable_file(path: str, what: str) -> Path:
 
 
 def _writable_dir(d: Path, what: str, shown: str | None = None) -> None:
-    """Make the folder if needed and write (then remove) a probe file in it."""
-    import tempfile
-    shown = shown or str(d)
-    try:
-        d.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=d, prefix=".b3py-probe-"):
-            pass
-    except FileExistsError:
-        raise ConfigError(f"{what} {shown}: {d} is a file, not a folder") from None
-    except OSError as e:
-        raise ConfigError(f"{what} {shown}: cannot write there ({e.strerror or e})") from None
+    from b3py.outdir import writable_dir
+    writable_dir(d, what, shown)
 
 
 class B3ClickError(click.ClickException):
