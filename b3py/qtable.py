@@ -83,7 +83,8 @@ def read(path: str | os.PathLike) -> dict:
     probs = _bounds(data, name)  # before the schema: it would recurse into deep states
     if probs:
         raise QTableError("\n".join(str(p) for p in probs))
-    probs = list(schemas.check(data, "qtable.schema.json", name))
+    probs = list(schemas.check(_without_states(data), "qtable.schema.json", name))
+    probs += _state_entries(data, name)  # the same rules as the schema's, linear and fast
     if probs:
         raise QTableError("\n".join(str(p) for p in probs))
     for nid, node in data["nodes"].items():  # the shape is known now
@@ -98,6 +99,65 @@ def read(path: str | os.PathLike) -> dict:
     if probs:
         raise QTableError("\n".join(str(p) for p in probs))
     return data
+
+
+def _without_states(data: Any) -> Any:
+    """The document with each node's states cut to the first: the schema checks the rest of it
+    (jsonschema costs ~80 µs a state: a million states would take minutes)."""
+    if not isinstance(data, dict) or not isinstance(data.get("nodes"), dict):
+        return data
+    nodes = {}
+    for nid, n in data["nodes"].items():
+        if isinstance(n, dict) and isinstance(n.get("states"), list):
+            n = {**n, "states": n["states"][:1]}
+        nodes[nid] = n
+    return {**data, "nodes": nodes}
+
+
+def _scalar_or_list(v: Any) -> bool:
+    stack = [v]
+    while stack:
+        x = stack.pop()
+        if isinstance(x, list):
+            stack.extend(x)
+        elif not (x is None or isinstance(x, (str, bool, int, float))):
+            return False
+    return True
+
+
+def _state_entries(data: Any, name: str) -> list[Problem]:
+    """Every state entry after the first (the schema checked that one): {state, q, n}."""
+    probs: list[Problem] = []
+    nodes = data.get("nodes") if isinstance(data, dict) else None
+    if not isinstance(nodes, dict):
+        return probs
+    for nid, node in nodes.items():
+        states = node.get("states") if isinstance(node, dict) else None
+        if not isinstance(states, list):
+            continue
+        for i in range(1, len(states)):
+            st = states[i]
+            where = pointer("nodes", nid, "states", i)
+            if not isinstance(st, dict):
+                probs.append(Problem(name, where, f"expected object, got {type(st).__name__}"))
+                continue
+            missing = [k for k in ("state", "q", "n") if k not in st]
+            if missing:
+                probs.append(Problem(name, where, "missing required key " +
+                                     ", ".join(map(repr, missing))))
+                continue
+            s, q, n = st["state"], st["q"], st["n"]
+            if not isinstance(s, list) or not _scalar_or_list(s):
+                probs.append(Problem(name, where + "/state", "expected a list of JSON scalars"))
+            if not isinstance(q, list) or not all(
+                    isinstance(v, (int, float)) and not isinstance(v, bool) for v in q):
+                probs.append(Problem(name, where + "/q", "expected a list of numbers"))
+            if not isinstance(n, list) or not all(
+                    isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in n):
+                probs.append(Problem(name, where + "/n", "expected a list of integers ≥ 0"))
+            if len(probs) > 100:
+                return probs
+    return probs
 
 
 MAX_STATE_DEPTH = 16  # lists inside a state value (states are tuples of scalars)

@@ -685,7 +685,8 @@ def qtable_show(file: str) -> None:
         acts = entry["actions"]
         labels = [terminal_safe(a if len(a) <= 16 else a[:15] + "…")
                   for a in entry.get("labels") or acts]
-        click.echo(terminal_safe(qt.node_label(nid, entry)))
+        n = len(entry["states"])
+        click.echo(terminal_safe(qt.node_label(nid, entry)) + f"  {n:,} state{'s' if n != 1 else ''}")
         rows = [(terminal_safe(qt.state_label(entry, st)), best, q) for st, best, q in qt.greedy(entry)]
         width = max([len(r[0]) for r in rows] + [5])
         click.echo("  " + "state".ljust(width) + "".join(f"{a:>17}" for a in labels))
