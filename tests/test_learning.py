@@ -358,6 +358,11 @@ while True:
         p.wait()
         qtable.load(fresh, path)  # parses, fits the schema and the tree
         assert len(fnode.q) == 20000
+    # temp files the killed saves left are hidden, recognisable, and gone after the next save
+    left = [f.name for f in tmp_path.iterdir() if f.name != "q.json"]
+    assert all(n.startswith(".q.json.b3py-tmp-") for n in left), left
+    qtable.save(fresh, path)
+    assert [f.name for f in tmp_path.iterdir()] == ["q.json"]
 
 
 def test_decisions_are_reported_to_the_trace():
