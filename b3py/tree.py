@@ -54,6 +54,8 @@ class BehaviorTree:
                                  not isinstance(budget, bool) and 0 < budget < 2 ** 62
                                  else DEFAULT_TICK_BUDGET)
         self.exhausted: str | None = None  # why the last tick ended with ERROR (budget)
+        #: built-in Sequence/Priority run compiled (b3py.compiled); False: the generic drivers
+        self.compiled = True
         self._nodes: list[BaseNode] = []
         self._index: dict[str, int] = {}
         self._build()
@@ -101,6 +103,11 @@ class BehaviorTree:
         compat = self.compat == "behavior3js"
         for n in self._nodes:
             wire(n, compat, self.tracer)
+        if self.tracer is None and self.compiled:
+            from .compiled import compilable, compile_node
+            for n in reversed(self._nodes):  # children before their parents
+                if compilable(n):
+                    compile_node(n, compat)
         for n in self._nodes:
             if n.children:
                 n._execs = tuple(c._execute for c in n.children)  # type: ignore[attr-defined]

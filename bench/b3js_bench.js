@@ -13,11 +13,16 @@ const Alternate = b3.Class(b3.Action, {
   tick: function () { this.k++; return this.k % 2 ? b3.RUNNING : b3.SUCCESS; },
 });
 
-function seqOfSeqs(outer, inner, lastFails, top) {
+const Succeed = b3.Class(b3.Action, {name: 'Succeed', tick: function () { return b3.SUCCESS; }});
+const Fail = b3.Class(b3.Action, {name: 'Fail', tick: function () { return b3.FAILURE; }});
+
+function seqOfSeqs(outer, inner, lastFails, top, own) {
+  const Ok = own ? Succeed : b3.Succeeder;
+  const Bad = own ? Fail : b3.Failer;
   const kids = [];
   for (let i = 0; i < outer; i++) {
     const leaves = [];
-    for (let j = 0; j < inner; j++) leaves.push(lastFails && j === inner - 1 ? new b3.Failer() : new b3.Succeeder());
+    for (let j = 0; j < inner; j++) leaves.push(lastFails && j === inner - 1 ? new Bad() : new Ok());
     kids.push(new b3.Sequence({children: leaves}));
   }
   return top === 'priority' ? new b3.Priority({children: kids}) : new b3.Sequence({children: kids});
@@ -32,6 +37,8 @@ function memChain(depth) {
 const shapes = {
   'sequence-1101': () => seqOfSeqs(100, 10, false, 'sequence'),
   'priority-1101': () => seqOfSeqs(100, 10, true, 'priority'),
+  'sequence-1101-own-leaves': () => seqOfSeqs(100, 10, false, 'sequence', true),
+  'priority-1101-own-leaves': () => seqOfSeqs(100, 10, true, 'priority', true),
   'memsequence-chain-10': () => memChain(10),
   'tree-10001': () => seqOfSeqs(1000, 9, false, 'sequence'),
 };

@@ -43,8 +43,22 @@ class Alternate(b3py.Action):
         return b3py.RUNNING if self.k % 2 else b3py.SUCCESS
 
 
-def seq_of_seqs(outer: int, inner: int, last_fails: bool, top: str) -> b3py.BaseNode:
-    kids = [b3py.Sequence([b3py.Failer() if last_fails and j == inner - 1 else b3py.Succeeder()
+class Succeed(b3py.Action):
+    """A leaf of the user's own (not a built-in: b3py compiles built-in leaves to their status)."""
+
+    def tick(self, tick):
+        return b3py.SUCCESS
+
+
+class Fail(b3py.Action):
+    def tick(self, tick):
+        return b3py.FAILURE
+
+
+def seq_of_seqs(outer: int, inner: int, last_fails: bool, top: str,
+                own: bool = False) -> b3py.BaseNode:
+    ok, bad = (Succeed, Fail) if own else (b3py.Succeeder, b3py.Failer)
+    kids = [b3py.Sequence([bad() if last_fails and j == inner - 1 else ok()
                            for j in range(inner)]) for _ in range(outer)]
     return b3py.Priority(kids) if top == "priority" else b3py.Sequence(kids)
 
@@ -59,6 +73,8 @@ def mem_chain(depth: int) -> b3py.BaseNode:
 SHAPES = {
     "sequence-1101": lambda: seq_of_seqs(100, 10, False, "sequence"),
     "priority-1101": lambda: seq_of_seqs(100, 10, True, "priority"),
+    "sequence-1101-own-leaves": lambda: seq_of_seqs(100, 10, False, "sequence", True),
+    "priority-1101-own-leaves": lambda: seq_of_seqs(100, 10, True, "priority", True),
     "memsequence-chain-10": lambda: mem_chain(10),
     "tree-10001": lambda: seq_of_seqs(1000, 9, False, "sequence"),
 }
@@ -135,6 +151,8 @@ def bench_py_trees(name: str, seconds: float) -> float | None:
 
     make = {"sequence-1101": lambda: seqs(100, 10, False, "sequence"),
             "priority-1101": lambda: seqs(100, 10, True, "priority"),
+            "sequence-1101-own-leaves": lambda: seqs(100, 10, False, "sequence"),
+            "priority-1101-own-leaves": lambda: seqs(100, 10, True, "priority"),
             "memsequence-chain-10": lambda: chain(10),
             "tree-10001": lambda: seqs(1000, 9, False, "sequence")}[name]
     root = make()

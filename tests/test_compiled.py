@@ -1,0 +1,101 @@
+"""The compiled tick path (b3py/compiled.py) against the generic drivers it replaces: on random
+trees over every core node (Parallel too), with leaves that define hooks and leaves that do not,
+both modes, the per-agent state after every tick must be identical: statuses, the open flags of
+every node, the open-node stack, node memory, and the order of every user hook call."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+from helpers import Script, draw, random_tree
+
+import b3py
+
+CALLS: list = []
+
+
+class Hooked(Script):
+    """A scripted leaf that logs every hook call (so it is never inlined)."""
+
+    def enter(self, tick):
+        CALLS.append(("enter", self.id))
+
+    def open(self, tick):
+        CALLS.append(("open", self.id))
+
+    def close(self, tick):
+        CALLS.append(("close", self.id))
+
+    def exit(self, tick):
+        CALLS.append(("exit", self.id))
+
+    def tick(self, tick):
+        CALLS.append(("tick", self.id))
+        return super().tick(tick)
+
+
+class Quiet(Script):
+    """A scripted leaf with no hooks: the compiled path runs its driver inline."""
+
+    def tick(self, tick):
+        CALLS.append(("tick", self.id))
+        return super().tick(tick)
+
+
+def variant(tree: dict, rng: np.random.Generator) -> dict:
+    """Scripted leaves become Hooked or Quiet at random; some Sequences become Parallels."""
+    t = copy.deepcopy(tree)
+    for n in t["nodes"].values():
+        if n["name"] == "Script":
+            n["name"] = "Hooked" if rng.random() < 0.4 else "Quiet"
+        elif n["name"] == "Sequence" and rng.random() < 0.15:
+            n["name"] = "Parallel"
+            n["properties"] = {"minSuccess": int(rng.integers(-1, 3)), "minFailure": 1}
+    return t
+
+
+def state(tree: b3py.BehaviorTree, bb: b3py.Blackboard) -> tuple:
+    mem = tree.memory(bb)
+    return (bytes(mem.flags), [n.id for n in mem.open_nodes],
+            {k: dict(v) for k, v in mem.nodes.items()})
+
+
+@pytest.mark.parametrize("compat", [None, "behavior3js"])
+def test_compiled_path_keeps_every_bit_of_state(compat):
+    rng = np.random.default_rng(1234)
+    reg = {"Hooked": Hooked, "Quiet": Quiet}
+    checked = 0
+    for case in range(400):
+        spec = variant(random_tree(rng, max_depth=int(rng.integers(2, 6))), rng)
+        runs = []
+        for compiled in (False, True):
+            tree = b3py.load(spec, reg, compat=compat, warn=False,
+                             clock=lambda: 0)  # Wait/MaxTime: a fixed clock
+            tree.compiled = compiled
+            tree._wire()
+            bb = b3py.Blackboard()
+            CALLS.clear()
+            trail = []
+            for _ in range(6):
+                s = tree.tick(None, bb)
+                trail.append((b3py.status.status_name(s), state(tree, bb), list(CALLS)))
+                CALLS.clear()
+            tree.close(None, bb)
+            trail.append(("closed", state(tree, bb), list(CALLS)))
+            runs.append(trail)
+        assert runs[0] == runs[1], f"case {case}, compat={compat}:\n{draw(tree.root)}"
+        checked += 1
+    assert checked == 400
+
+
+def test_the_paths_are_really_different():
+    tree = b3py.BehaviorTree(b3py.Sequence([b3py.Succeeder(), b3py.Priority([b3py.Failer()])]))
+    assert "compiled" in tree.root._execute.__code__.co_filename
+    tree.compiled = False
+    tree._wire()
+    assert "compiled" not in tree.root._execute.__code__.co_filename
+    traced = b3py.BehaviorTree(b3py.Sequence([b3py.Succeeder()]))
+    traced.trace(b3py.Tracer())  # a traced tree runs the generic, traced drivers
+    assert "compiled" not in traced.root._execute.__code__.co_filename
