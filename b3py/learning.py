@@ -51,6 +51,31 @@ def parse_source(spec: str, allow_empty: bool = False) -> tuple[str, str] | None
     return kind, name
 
 
+def reader(node: BaseNode, src: tuple[str, str]) -> Callable[[Tick], Any]:
+    """A function reading ``src`` for ``node``, built once at load: the hot path makes no
+    decisions about the kind of source (``read_source`` is the same, uncached)."""
+    kind, name = src
+    if kind == "target":
+        mappings: dict[type, bool] = {}  # target type → is it a Mapping (asked once per type)
+
+        def read_target(tick: Tick) -> Any:
+            t = tick.target
+            tt = type(t)
+            m = mappings.get(tt)
+            if m is None:
+                m = mappings[tt] = isinstance(t, Mapping)
+            try:
+                v = t[name] if m else getattr(t, name)
+            except (KeyError, AttributeError):
+                raise TreeError(f"{node!r}: the target ({type(t).__name__}) has no {name!r} "
+                                f"(read as target.{name})") from None
+            return v() if callable(v) else v
+        return read_target
+    if kind == "blackboard":
+        return lambda tick: tick.blackboard.get(name)
+    return lambda tick: tick.blackboard.get(name, tick.tree.id)
+
+
 def read_source(node: BaseNode, src: tuple[str, str], tick: Tick) -> Any:
     kind, name = src
     if kind == "target":
@@ -66,48 +91,36 @@ def read_source(node: BaseNode, src: tuple[str, str], tick: Tick) -> Any:
     return tick.blackboard.get(name, tick.tree.id)
 
 
-class _Bool:
-    """``true``/``false`` in a state: a key apart from the numbers 1 and 0 (Python's True == 1
-    would otherwise merge them)."""
+class _Mark:
+    """Tags JSON types in state keys; no JSON value can produce one."""
 
-    __slots__ = ("value",)
+    __slots__ = ("name",)
 
-    def __init__(self, value: bool) -> None:
-        self.value = value
+    def __init__(self, name: str) -> None:
+        self.name = name
 
     def __repr__(self) -> str:
-        return "true" if self.value else "false"
-
-    def __hash__(self) -> int:
-        return 0x5BD1E995 + self.value
-
-    def __eq__(self, other: object) -> bool:
-        return self is other
+        return self.name
 
     def __reduce__(self) -> Any:  # worker processes get the same singletons
-        return (_bool, (self.value,))
+        return (_mark, (self.name,))
 
 
-TRUE, FALSE = _Bool(True), _Bool(False)
+_BOOL, _FLOAT = _Mark("bool"), _Mark("float")
 
 
-def _bool(v: bool) -> _Bool:
-    return TRUE if v else FALSE
+def _mark(name: str) -> _Mark:
+    return _BOOL if name == "bool" else _FLOAT
 
 
-class _Float(float):
+# ``true`` and ``false`` in a state: keys apart from the numbers 1 and 0 (Python's True == 1
+# would merge them); a tuple with a marker hashes and compares in C
+TRUE, FALSE = (_BOOL, 1), (_BOOL, 0)
+
+
+def _float_key(v: float) -> tuple:
     """An integral float in a state (``1.0``): a key apart from the integer ``1``."""
-
-    __slots__ = ()
-
-    def __eq__(self, other: object) -> bool:
-        return type(other) is _Float and float.__eq__(self, other)
-
-    def __ne__(self, other: object) -> bool:
-        return not self.__eq__(other)
-
-    def __hash__(self) -> int:
-        return hash(("float", float(self)))
+    return (_FLOAT, v)
 
 
 def _scalar(v: Any) -> Any:
@@ -125,7 +138,7 @@ def _scalar(v: Any) -> Any:
     if isinstance(v, float):
         if not math.isfinite(v):
             raise TreeError(f"state values must be finite, got {v!r}")
-        return _Float(v) if v.is_integer() else float(v)
+        return _float_key(float(v)) if v.is_integer() else float(v)
     if isinstance(v, int):
         return int(v)
     if isinstance(v, (list, tuple)):
@@ -141,11 +154,9 @@ def state_key(values: Any) -> tuple:
 
 def plain(v: Any) -> Any:
     """A state key (or one of its values) back as plain JSON-ready values."""
-    if isinstance(v, _Bool):
-        return v.value
-    if type(v) is _Float:
-        return float(v)
-    if isinstance(v, tuple):
+    if type(v) is tuple:
+        if len(v) == 2 and type(v[0]) is _Mark:
+            return bool(v[1]) if v[0] is _BOOL else float(v[1])
         return [plain(x) for x in v]
     return v
 
@@ -207,10 +218,12 @@ class _Learner:
         errs = []
         try:
             self._state_src = [parse_source(s) for s in self.state]
+            self._state_read = tuple(reader(self, s) for s in self._state_src)  # type: ignore[arg-type]
         except ValueError as e:
             errs.append(("state", str(e)))
         try:
             self._reward_src = parse_source(self.reward)
+            self._reward_read = reader(self, self._reward_src)  # type: ignore[arg-type]
         except ValueError as e:
             errs.append(("reward", str(e)))
         return errs
@@ -218,12 +231,17 @@ class _Learner:
     # ---- hooks a subclass may override ---------------------------------------------------
     def observe(self, tick: Tick) -> tuple:
         """The node's discrete state: a tuple of JSON scalars."""
-        return tuple(_scalar(read_source(self, s, tick)) for s in self._state_src)  # type: ignore[arg-type]
+        out = []
+        for read in self._state_read:
+            v = read(tick)
+            t = type(v)
+            out.append(v if t is int or t is str else _scalar(v))
+        return tuple(out)
 
     def reward_of(self, tick: Tick) -> float:
         """The reward on the node's channel for this tick (read after the choice ran)."""
         src = self._reward_src
-        v = read_source(self, src, tick)  # type: ignore[arg-type]
+        v = self._reward_read(tick)
         if src[0] != "target" and v:
             if src[0] == "blackboard":
                 tick.blackboard.set(src[1], 0)
@@ -404,13 +422,14 @@ class LearningAction(_Learner, Action):
             errs.append(("perform", str(e)))
         try:
             self._ready_src = parse_source(self.ready, allow_empty=True)
+            self._ready_read = None if self._ready_src is None else reader(self, self._ready_src)
         except ValueError as e:
             errs.append(("ready", str(e)))
         return errs
 
     def is_ready(self, tick: Tick) -> bool:
-        src = self._ready_src
-        return True if src is None else bool(read_source(self, src, tick))
+        read = self._ready_read
+        return True if read is None else bool(read(tick))
 
     def do(self, tick: Tick, action: str) -> Any:
         """Carry out ``action``; return its status."""

@@ -217,7 +217,8 @@ def detect(data: Any) -> str | None:
     return None
 
 
-def read_document(source: Any, lenient: bool = False, file: str | None = None) -> Document:
+def read_document(source: Any, lenient: bool = False, file: str | None = None,
+                  _checked: bool = False) -> Document:
     """Parse and schema-check a file. Schema problems raise, unless ``lenient``: then they are
     kept in ``doc.problems`` so the structure checks can report theirs in the same pass.
     ``file`` names parsed data in messages."""
@@ -225,7 +226,7 @@ def read_document(source: Any, lenient: bool = False, file: str | None = None) -
     data, name = read_source(source, parse_warnings)
     if file is not None and name.startswith("<"):
         name = file
-    if isinstance(source, (dict, list)):  # parsed by someone else: check what parse_json checks
+    if isinstance(source, (dict, list)) and not _checked:  # check what parse_json checks
         bad = surrogate_problems(data, name)
         if bad:
             raise LoadError(bad)
@@ -235,7 +236,7 @@ def read_document(source: Any, lenient: bool = False, file: str | None = None) -
                                  "({root, nodes}), a project ({trees}), a .b3 file ({data}) or "
                                  f"a node list ([...]), got {short_json(data)}")])
     doc = Document(data, fmt, name, "/data" if fmt == "editor .b3 file" else "")
-    probs = list(schemas.check(data, schemas.FORMAT_SCHEMAS[fmt], name))
+    probs = [] if _checked else list(schemas.check(data, schemas.FORMAT_SCHEMAS[fmt], name))
     if probs and not lenient:
         raise LoadError(probs)
     doc.problems = probs
@@ -711,7 +712,7 @@ def load(source: Any, names: Any = None, *, tree: str | None = None,
          compat: str | None = None, clock: Callable[[], float] | None = None,
          declared: bool = False, seed: Any = None, qtables: Any = None,
          file: str | None = None, warn: bool = True, draw: bool = False,
-         max_nodes: int = DEFAULT_MAX_NODES) -> BehaviorTree:
+         max_nodes: int = DEFAULT_MAX_NODES, _checked: bool = False) -> BehaviorTree:
     """Load a Behavior3 file into a BehaviorTree.
 
     ``source``: a path, a JSON string or parsed data. ``names``: a dict name → class (as
@@ -732,7 +733,8 @@ def load(source: Any, names: Any = None, *, tree: str | None = None,
         raise LoadError([Problem("<load>", "", f"compat must be None or 'behavior3js', got "
                                  f"{compat!r}")])
     try:
-        doc = read_document(source, lenient=True, file=file)
+        # _checked: the same data already passed every check (b3py trials loads it per trial)
+        doc = read_document(source, lenient=True, file=file, _checked=_checked)
         if doc.format == "node list":
             if doc.problems:
                 raise LoadError(doc.problems)

@@ -8,6 +8,7 @@ generator, and ticks the tree ``iterations`` times. Trial i's randomness comes f
 from __future__ import annotations
 
 import copy
+import json
 import math
 import time
 from collections.abc import Callable
@@ -180,7 +181,7 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
     world_ss, tree_ss = ss.spawn(2)
     limit = {} if max_nodes is None else {"max_nodes": max_nodes}
     tree = load(data, _registry(scn, nodes), tree=tree_name, seed=tree_ss, qtables=False,
-                file=file, declared=declared, warn=False, **limit)  # fresh
+                file=file, declared=declared, warn=False, _checked=True, **limit)  # fresh
     if tick_budget is not None:
         tree.tick_budget = tick_budget
     exhausted, why = 0, None
@@ -243,7 +244,7 @@ def _policies(tree: Any) -> dict[str, list[dict]]:
     nodes = learning_nodes(tree)
     for n, label in zip(nodes, labels(nodes)):
         rows = []
-        for s, q in sorted(n.q.items(), key=lambda kv: repr(kv[0])):
+        for s, q in sorted(n.q.items(), key=lambda kv: json.dumps(plain(kv[0]))):
             best = max(q)
             rows.append({"state": plain(s), "greedy": n.choices[q.index(best)], "q": list(q)})
         out[label] = rows
