@@ -31,6 +31,7 @@ _DONE = {Succeeder: "SUCCESS", Failer: "FAILURE", Error: "ERROR"}
 #: the status that moves a composite on to its next child
 _GO_ON = {Sequence: "SUCCESS", Priority: "FAILURE", MemSequence: "SUCCESS",
           MemPriority: "FAILURE"}
+_INT = {"SUCCESS": int(SUCCESS), "FAILURE": int(FAILURE)}  # statuses compare as ints (C speed)
 _MEM = (MemSequence, MemPriority)  # resume from the child that was RUNNING (their open hook)
 
 _CODE: dict[tuple, Callable] = {}
@@ -63,7 +64,8 @@ def _factory(shape: tuple) -> Callable:
     go_on = _GO_ON[cls]
     mem = cls in _MEM
     ind = "        "
-    body = ["def factory(node, idx, kids, execs, ticks, idxs, nid):", "    def execute(tick):",
+    params = "".join(f", c{k}, i{k}, t{k}, e{k}" for k in range(len(kinds)))
+    body = [f"def factory(node, idx, nid{params}):", "    def execute(tick):",
             ind + "push = tick._push", ind + "push(node)", ind + "flags = tick._flags"]
     if mem:  # _Mem.open, inline: a fresh activation starts at the first child
         body += [ind + "nodes = tick._mem.nodes", ind + "if not flags[idx]:",
@@ -80,7 +82,7 @@ def _factory(shape: tuple) -> Callable:
         if mem:  # resume: children before the running one are skipped
             body.append(pad + f"if i <= {k}:")
             pad += "    "
-        leave = [pad + "    if s == RUNNING:", pad + f"        m['runningChild'] = {k}"] if mem \
+        leave = [pad + "    if s == 3:", pad + f"        m['runningChild'] = {k}"] if mem \
             else []
         if kind in ("SUCCESS", "FAILURE", "ERROR"):
             if kind == go_on:
@@ -91,7 +93,7 @@ def _factory(shape: tuple) -> Callable:
                 break  # the children after it are never reached
             continue
         if kind == "R":
-            body += [pad + f"push(kids[{k}])", pad + f"flags[idxs[{k}]] = 1", pad + "s = RUNNING"]
+            body += [pad + f"push(c{k})", pad + f"flags[i{k}] = 1", pad + "s = RUNNING"]
             if mem:
                 body.append(pad + f"m['runningChild'] = {k}")
             body.append(pad + "break")
@@ -99,21 +101,21 @@ def _factory(shape: tuple) -> Callable:
                 break
             continue
         if kind == "t":  # the generic driver of a hook-free node, inline
-            body += [pad + f"push(kids[{k}])", pad + f"flags[idxs[{k}]] = 1",
-                     pad + f"s = ticks[{k}](tick)", pad + "if s != RUNNING:"]
+            body += [pad + f"push(c{k})", pad + f"flags[i{k}] = 1",
+                     pad + f"s = t{k}(tick)", pad + "if s != 3:"]
             if compat:
                 body += [pad + "    stack = tick._stack", pad + "    if stack:",
                          pad + "        stack.pop()"]
             else:
-                body += [pad + "    top = tick._stack.pop()", pad + f"    if top is not kids[{k}]:",
-                         pad + f"        close_above(tick, kids[{k}], top)"]
-            body += [pad + f"    flags[idxs[{k}]] = 0"]
+                body += [pad + "    top = tick._stack.pop()", pad + f"    if top is not c{k}:",
+                         pad + f"        close_above(tick, c{k}, top)"]
+            body += [pad + f"    flags[i{k}] = 0"]
         else:
-            body.append(pad + f"s = execs[{k}](tick)")
-        body += [pad + f"if s != {go_on}:", *leave, pad + "    break"]
+            body.append(pad + f"s = e{k}(tick)")
+        body += [pad + f"if s != {_INT[go_on]}:", *leave, pad + "    break"]
     else:
         body += [ind + f"    s = {go_on}", ind + "    break"]
-    body.append(ind + "if s != RUNNING:")
+    body.append(ind + "if s != 3:")
     if compat:  # quirk C: pop whatever is on top
         body += [ind + "    stack = tick._stack", ind + "    if stack:", ind + "        stack.pop()"]
     else:  # fix C: close open descendants first (rare: the popped entry is not the node)
@@ -139,5 +141,7 @@ def compile_node(node: BaseNode, compat: bool) -> None:
     execs = tuple(c._execute for c in kids)
     ticks = tuple(c.tick for c in kids)
     idxs = tuple(c._idx for c in kids)
-    node._execute = _factory(_shape(node, compat))(node, node._idx, kids, execs, ticks, idxs,
-                                                   node.id)
+    args: list = [node, node._idx, node.id]
+    for c, e, t, i in zip(kids, execs, ticks, idxs):
+        args += [c, i, t, e]
+    node._execute = _factory(_shape(node, compat))(*args)
