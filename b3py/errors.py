@@ -25,7 +25,9 @@ def pointer(*parts: object) -> str:
     """A JSON pointer (RFC 6901) from path parts: ``pointer('nodes', 'a/b')`` -> ``/nodes/a~1b``."""
     out = []
     for p in parts:
-        s = str(p).replace("~", "~0").replace("/", "~1")
+        s = p if type(p) is str else str(p)
+        if "~" in s or "/" in s:
+            s = s.replace("~", "~0").replace("/", "~1")
         out.append("/" + s)
     return "".join(out)
 

@@ -732,6 +732,21 @@ def load(source: Any, names: Any = None, *, tree: str | None = None,
     if compat not in (None, "behavior3js"):
         raise LoadError([Problem("<load>", "", f"compat must be None or 'behavior3js', got "
                                  f"{compat!r}")])
+    import gc
+    paused = gc.isenabled()
+    if paused:  # building makes many objects and no cycles to collect: the cyclic GC would
+        gc.disable()  # run over them again and again (superlinear past ~10 k nodes)
+    try:
+        return _load_all(source, names, tree, compat, clock, declared, seed, qtables, file, warn,
+                         draw, max_nodes, _checked)
+    finally:
+        if paused:
+            gc.enable()
+
+
+def _load_all(source: Any, names: Any, tree: str | None, compat: str | None, clock: Any,
+              declared: bool, seed: Any, qtables: Any, file: str | None, warn: bool, draw: bool,
+              max_nodes: int, _checked: bool) -> BehaviorTree:
     try:
         # _checked: the same data already passed every check (b3py trials loads it per trial)
         doc = read_document(source, lenient=True, file=file, _checked=_checked)

@@ -201,8 +201,16 @@ def _new_id() -> str:
     return str(uuid.uuid4())
 
 
+_HOOKS: dict[tuple[type, str], bool] = {}
+
+
 def _overrides(node: BaseNode, hook: str) -> bool:
-    return getattr(type(node), hook) is not getattr(BaseNode, hook)
+    """Does the node's class override ``hook``? (Asked once per class and hook.)"""
+    key = (type(node), hook)
+    v = _HOOKS.get(key)
+    if v is None:
+        v = _HOOKS[key] = getattr(type(node), hook) is not getattr(BaseNode, hook)
+    return v
 
 
 # ---- the driver ------------------------------------------------------------------------
