@@ -13,7 +13,7 @@ import numpy as np
 
 from . import __version__, scenarios
 from .atomic import write_json, write_text
-from .trials import mean_curves, mean_table, moving_mean
+from .trials import mean_curves, mean_table, moving_mean, moving_means
 
 WINDOW = 20
 
@@ -67,15 +67,19 @@ def build(run: dict) -> dict:
 
 def _band(results: list[dict], arm: str, title: str) -> dict[str, list[float]]:
     """The spread across trials: 25th and 75th percentiles of the per-trial moving means."""
-    rows = [moving_mean(r["curves"][title], WINDOW) for r in results
-            if r["arm"] == arm and title in r["curves"]]
-    if not rows:
+    rows = [r["curves"][title] for r in results if r["arm"] == arm and title in r["curves"]]
+    if not rows or not len(rows[0]):
         return {"p25": [], "p75": []}
-    m = np.array(rows, dtype=float)
-    with np.errstate(all="ignore"), __import__("warnings").catch_warnings():
-        __import__("warnings").simplefilter("ignore", RuntimeWarning)
-        lo = np.nanpercentile(m, 25, axis=0)
-        hi = np.nanpercentile(m, 75, axis=0)
+    m = moving_means(rows, WINDOW)
+    lo = np.full(m.shape[1], np.nan)
+    hi = np.full(m.shape[1], np.nan)
+    full = ~np.isnan(m).any(axis=0)  # most iterations: every trial has a value (vectorised)
+    if full.any():
+        lo[full], hi[full] = np.percentile(m[:, full], [25, 75], axis=0)
+    for j in np.flatnonzero(~full):  # the rest as nanpercentile would, column by column
+        col = m[:, j][~np.isnan(m[:, j])]
+        if col.size:
+            lo[j], hi[j] = np.percentile(col, [25, 75])
     return {"p25": [float(x) for x in lo], "p75": [float(x) for x in hi]}
 
 

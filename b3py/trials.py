@@ -342,9 +342,26 @@ def mean_curves(results: list[dict], arm: str) -> dict[str, list[float]]:
     return out
 
 
+def moving_means(rows: Any, window: int = 20) -> np.ndarray:
+    """Per row, the mean of the non-NaN values among the last ``window`` (NaN where none), in
+    one vectorised pass (running sums of values and of counts)."""
+    m = np.asarray(rows, dtype=float)
+    if m.ndim == 1:
+        m = m[None, :]
+    ok = ~np.isnan(m)
+    vals = np.where(ok, m, 0.0)
+    zeros = np.zeros((m.shape[0], 1))
+    cs = np.concatenate([zeros, np.cumsum(vals, axis=1)], axis=1)
+    cn = np.concatenate([zeros, np.cumsum(ok, axis=1)], axis=1)
+    hi = np.arange(1, m.shape[1] + 1)
+    lo = np.maximum(0, hi - window)
+    total = cs[:, hi] - cs[:, lo]
+    count = cn[:, hi] - cn[:, lo]
+    with np.errstate(all="ignore"):
+        return np.where(count > 0, total / np.maximum(count, 1), np.nan)
+
+
 def moving_mean(values: list[float], window: int = 20) -> list[float]:
-    out = []
-    for i in range(len(values)):
-        w = [v for v in values[max(0, i - window + 1): i + 1] if not math.isnan(v)]
-        out.append(float(np.mean(w)) if w else math.nan)
-    return out
+    if not len(values):
+        return []
+    return [float(x) for x in moving_means(values, window)[0]]

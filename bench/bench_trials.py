@@ -1,7 +1,10 @@
 """Speed of the paper's main job: one 30-trial × 400-iteration experiment of scenario 2.
 
 Run: .venv/bin/python bench/bench_trials.py [--repeat 5] [--profile]
-Prints the CPU time of each run (floor: under 1 s) and, with --profile, where it goes.
+Prints the CPU time of the experiment in-process, then whole processes side by side (best of
+--repeat, CPU of the process and its children): `b3py trials --no-plot`, `b3py trials` with its
+plot, and bench/resim_fire.py, the same experiment in plain Python + numpy (no tree, no files),
+with the ratios to it. With --profile, where the in-process time goes.
 """
 
 from __future__ import annotations
@@ -9,8 +12,13 @@ from __future__ import annotations
 import argparse
 import cProfile
 import io
+import os
 import pstats
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 from b3py import trials as tr
 from b3py.trees import tree_path
@@ -24,6 +32,18 @@ def one(seed: int) -> float:
     return time.process_time() - t0
 
 
+def process_cpu(cmd: list[str], repeat: int) -> float:
+    """Best CPU seconds (user + system) of a whole process over ``repeat`` runs."""
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = os.times()
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        t1 = os.times()
+        best = min(best, (t1.children_user - t0.children_user) +
+                   (t1.children_system - t0.children_system))
+    return best
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5)
@@ -33,6 +53,20 @@ def main() -> None:
     times = [one(seed) for seed in range(args.repeat)]
     print(f"scenario 2, 30 trials × 400 iterations: CPU {min(times):.3f} s best, "
           f"{sum(times) / len(times):.3f} s mean of {len(times)} runs (floor: < 1 s)")
+    here = Path(__file__).resolve().parent
+    b3 = str(Path(sys.executable).parent / "b3py")
+    with tempfile.TemporaryDirectory() as d:
+        rows = [("bench/resim_fire.py (plain Python + numpy)",
+                 process_cpu([sys.executable, str(here / "resim_fire.py")], args.repeat)),
+                ("b3py trials --scenario fire-2 --no-plot",
+                 process_cpu([b3, "trials", "--scenario", "fire-2", "--no-plot", "-q", "--out",
+                              os.path.join(d, "a")], args.repeat)),
+                ("b3py trials --scenario fire-2 (with its plot)",
+                 process_cpu([b3, "trials", "--scenario", "fire-2", "-q", "--out",
+                              os.path.join(d, "b")], args.repeat))]
+    print(f"\n{'whole process, 30 × 400, scenario 2':<48}{'CPU s':>8}{'ratio':>8}")
+    for name, cpu in rows:
+        print(f"{name:<48}{cpu:>8.3f}{cpu / rows[0][1]:>7.2f}x")
     if args.profile:
         pr = cProfile.Profile()
         pr.enable()

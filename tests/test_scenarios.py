@@ -117,3 +117,25 @@ def test_jobs_do_not_change_results():
     a, b = tr.run(s1)["results"], tr.run(s3)["results"]
     assert [r["accuracy"] for r in a] == [r["accuracy"] for r in b]
     assert [r["policies"] for r in a] == [r["policies"] for r in b]
+
+
+def test_vectorised_moving_means_equal_the_plain_definition():
+    import math
+
+    import numpy as np
+
+    from b3py.trials import moving_mean
+
+    def plain(values, window=20):  # the mean of the non-NaN values among the last `window`
+        out = []
+        for i in range(len(values)):
+            w = [v for v in values[max(0, i - window + 1): i + 1] if not math.isnan(v)]
+            out.append(sum(w) / len(w) if w else math.nan)
+        return out
+
+    rng = np.random.default_rng(5)
+    for _ in range(60):
+        v = [float(x) if rng.random() > 0.35 else math.nan for x in rng.random(int(rng.integers(1, 300)))]
+        got, want = moving_mean(v), plain(v)
+        assert len(got) == len(want)
+        assert all((math.isnan(a) and math.isnan(b)) or abs(a - b) < 1e-12 for a, b in zip(got, want))
