@@ -5,7 +5,10 @@ Options: --seconds S (per tree and runtime, default 3), --skip-js, --skip-py-tre
 
 Each rate is the best of 5 rounds (the machine is shared). Rows: b3py default, b3py
 compat="behavior3js", b3py default with a Tracer attached, py_trees (same shapes,
-root.tick_once()) and behavior3js 0.2.2 on Node.js. Counts are node executions (each _execute /
+root.tick_once()) and behavior3js 0.2.2 on Node.js. The trees whose leaves are built-ins
+(Succeeder, Failer) show the compiled path at its best: a built-in leaf that finishes in the
+tick compiles to its status (b3py/compiled.py); the "-own-leaves" trees have the same shape with
+leaves of the user's own class, as real trees have. Counts are node executions (each _execute /
 tick of a node), taken from a long traced run for b3py, from nodeCount for behavior3js, and from
 the visited nodes for py_trees. Also: load + validate time of a 10,000-node file, and the memory
 one agent costs.
@@ -265,7 +268,8 @@ def main() -> None:
           f"node {_node_version()}"
           f" · {os.cpu_count()} cores · {args.seconds:g} s per row")
     js = None if args.skip_js else bench_js(args.seconds)
-    print(f"\n{'tree':<22}{'runtime':<26}{'node executions/s':>20}{'ratio to b3py':>16}")
+    print(f"\n{'tree':<26}{'runtime':<26}{'node executions/s':>18}{'vs b3py':>9}"
+          f"{'vs behavior3js':>16}")
     for name, make in SHAPES.items():
         base = bench_b3py(make, None, args.seconds)
         rows = [("b3py default", base),
@@ -275,10 +279,12 @@ def main() -> None:
             rows.append((f"py_trees {ptv.split()[0]}", bench_py_trees(name, args.seconds)))
         if js is not None:
             rows.append(("behavior3js 0.2.2 (node)", js[name]))
+        ref = js[name] if js is not None else None
         for label, rate in rows:
             if rate is None:
                 continue
-            print(f"{name:<22}{label:<26}{rate:>20,.0f}{rate / base:>15.2f}x")
+            vs_js = f"{rate / ref:>15.2f}x" if ref else f"{'':>16}"
+            print(f"{name:<26}{label:<26}{rate:>18,.0f}{rate / base:>8.2f}x{vs_js}")
     t_load, t_val, n = load_time()
     print(f"\nload a {n:,}-node editor file: {t_load * 1000:.0f} ms; validate it: {t_val * 1000:.0f} ms")
     per_agent, per_tick = agent_cost()
