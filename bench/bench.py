@@ -97,9 +97,13 @@ def executions_per_tick(make, compat) -> float:
     return n / ticks
 
 
-def bench_b3py(make, compat, seconds: float, traced: bool = False) -> float:
+def bench_b3py(make, compat, seconds: float, traced: bool = False,
+               limit_of: str | None = None) -> float:
     per_tick = executions_per_tick(make, compat)
     tree = b3py.BehaviorTree(make(), compat=compat)
+    if limit_of is not None:  # the CPython limit drives the same tree (bench/limit.py)
+        import limit
+        limit.limited(tree, limit_of)
     tracer = b3py.Tracer() if traced else None
     if tracer:
         tree.trace(tracer)
@@ -270,11 +274,16 @@ def main() -> None:
     js = None if args.skip_js else bench_js(args.seconds)
     print(f"\n{'tree':<26}{'runtime':<26}{'node executions/s':>18}{'vs b3py':>9}"
           f"{'vs behavior3js':>16}")
+    sys.path.insert(0, str(HERE))
+    import limit
     for name, make in SHAPES.items():
+        limit.verify(name, make)  # the limit keeps b3py's exact bookkeeping, tick by tick
         base = bench_b3py(make, None, args.seconds)
         rows = [("b3py default", base),
                 ("b3py compat=behavior3js", bench_b3py(make, "behavior3js", args.seconds)),
-                ("b3py default, traced", bench_b3py(make, None, args.seconds / 2, traced=True))]
+                ("b3py default, traced", bench_b3py(make, None, args.seconds / 2, traced=True)),
+                ("CPython limit (limit.py)", bench_b3py(make, None, args.seconds,
+                                                        limit_of=name))]
         if not args.skip_py_trees:
             rows.append((f"py_trees {ptv.split()[0]}", bench_py_trees(name, args.seconds)))
         if js is not None:
