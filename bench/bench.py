@@ -201,18 +201,36 @@ def bench_js(seconds: float) -> dict | None:
     return {k: v["nodes_per_s"] for k, v in json.loads(out.stdout).items()}
 
 
-def load_time() -> tuple[float, float, int]:
-    tree = b3py.BehaviorTree(SHAPES["tree-10001"]())
+def load_time(groups: int = 1000) -> tuple[float, float, int, float, float]:
+    """(load s, validate s, nodes, json.loads s, KiB per node of the loaded tree)."""
+    tree = b3py.BehaviorTree(seq_of_seqs(groups, 9, False, "sequence"))
     data = tree.dump()
     text = json.dumps(data)
+    b3py.load(json.dumps(b3py.BehaviorTree(b3py.Sequence([b3py.Succeeder()])).dump()),
+              warn=False)  # warm: the schema validators are built on first use
     t0 = time.perf_counter()
-    b3py.load(text)
+    json.loads(text)
+    t_json = time.perf_counter() - t0
+    gc.collect()
+    t0 = time.perf_counter()
+    loaded = b3py.load(text, warn=False)
     t_load = time.perf_counter() - t0
+    del loaded
+    kib = float("nan")
+    if groups <= 1000:  # tracemalloc slows a load tenfold: memory of the smaller files only
+        gc.collect()
+        tracemalloc.start()
+        loaded = b3py.load(text, warn=False)
+        size, _ = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        del loaded
+        kib = size / len(data["nodes"]) / 1024
     t0 = time.perf_counter()
     errors, _, _ = b3py.validate(text)
     t_val = time.perf_counter() - t0
     assert not errors
-    return t_load, t_val, len(data["nodes"])
+    n = len(data["nodes"])
+    return t_load, t_val, n, t_json, kib
 
 
 def agent_cost() -> tuple[float, float]:
@@ -273,7 +291,7 @@ def main() -> None:
           f" · {os.cpu_count()} cores · {args.seconds:g} s per row")
     js = None if args.skip_js else bench_js(args.seconds)
     print(f"\n{'tree':<26}{'runtime':<26}{'node executions/s':>18}{'vs b3py':>9}"
-          f"{'vs behavior3js':>16}")
+          f"{'vs behavior3js':>16}{'vs limit':>10}")
     sys.path.insert(0, str(HERE))
     import limit
     for name, make in SHAPES.items():
@@ -289,13 +307,19 @@ def main() -> None:
         if js is not None:
             rows.append(("behavior3js 0.2.2 (node)", js[name]))
         ref = js[name] if js is not None else None
+        lim = rows[3][1]
         for label, rate in rows:
             if rate is None:
                 continue
             vs_js = f"{rate / ref:>15.2f}x" if ref else f"{'':>16}"
-            print(f"{name:<26}{label:<26}{rate:>18,.0f}{rate / base:>8.2f}x{vs_js}")
-    t_load, t_val, n = load_time()
-    print(f"\nload a {n:,}-node editor file: {t_load * 1000:.0f} ms; validate it: {t_val * 1000:.0f} ms")
+            print(f"{name:<26}{label:<26}{rate:>18,.0f}{rate / base:>8.2f}x{vs_js}"
+                  f"{rate / lim:>9.2f}x")
+    print(f"\n{'editor file':<22}{'json.loads':>12}{'b3py.load':>12}{'ratio':>8}{'validate':>12}"
+          f"{'KiB/node':>10}")
+    for groups in (100, 1000, 10000):
+        t_load, t_val, n, t_json, kib = load_time(groups)
+        print(f"{f'{n:,} nodes':<22}{t_json * 1000:>10.0f}ms{t_load * 1000:>10.0f}ms"
+              f"{t_load / t_json:>7.1f}x{t_val * 1000:>10.0f}ms{kib:>10.2f}")
     per_agent, per_tick = agent_cost()
     print(f"1,000 agents on one 1,101-node tree: {per_agent / 1024:.1f} KiB per agent "
           f"(its blackboard), {per_tick * 1e6:.0f} µs per agent tick")
