@@ -125,18 +125,23 @@ def _scalar_or_list(v: Any) -> bool:
     return True
 
 
+def _entries(data: Any) -> Any:
+    """(node id, index, entry) of every state entry of a document of any shape."""
+    nodes = data.get("nodes") if isinstance(data, dict) else None
+    if not isinstance(nodes, dict):
+        return
+    for nid, node in nodes.items():
+        states = node.get("states") if isinstance(node, dict) else None
+        if isinstance(states, list):
+            for i, st in enumerate(states):
+                yield nid, i, st
+
+
 def _state_entries(data: Any, name: str) -> list[Problem]:
     """Every state entry after the first (the schema checked that one): {state, q, n}."""
     probs: list[Problem] = []
-    nodes = data.get("nodes") if isinstance(data, dict) else None
-    if not isinstance(nodes, dict):
-        return probs
-    for nid, node in nodes.items():
-        states = node.get("states") if isinstance(node, dict) else None
-        if not isinstance(states, list):
-            continue
-        for i in range(1, len(states)):
-            st = states[i]
+    for nid, i, st in _entries(data):
+        if i:
             where = pointer("nodes", nid, "states", i)
             if not isinstance(st, dict):
                 probs.append(Problem(name, where, f"expected object, got {type(st).__name__}"))
@@ -167,9 +172,30 @@ FLOAT_MAX = 1.7976931348623157e308
 def _bounds(data: Any, name: str) -> list[Problem]:
     """State nesting and Q-value range, checked iteratively before anything recursive runs."""
     probs: list[Problem] = []
-    nodes = data.get("nodes") if isinstance(data, dict) else None
-    if not isinstance(nodes, dict):
-        return probs
+    for nid, i, st in _entries(data):
+        if not isinstance(st, dict):
+            continue
+        stack = [(st.get("state"), 0)]
+        while stack:
+            v, d = stack.pop()
+            if isinstance(v, list):
+                if d > MAX_STATE_DEPTH:
+                    probs.append(Problem(name, pointer("nodes", nid, "states", i, "state"),
+                                         f"the state nests lists more than {MAX_STATE_DEPTH} "
+                                         "deep"))
+                    break
+                stack.extend((x, d + 1) for x in v)
+        for key in ("q", "n"):
+            vals = st.get(key)
+            if not isinstance(vals, list):
+                continue
+            for j, v in enumerate(vals):
+                if isinstance(v, (int, float)) and not isinstance(v, bool) and \
+                        (abs(v) > FLOAT_MAX or (isinstance(v, float) and not math.isfinite(v))):
+                    probs.append(Problem(name, pointer("nodes", nid, "states", i, key, j),
+                                         f"{str(v)[:20]}… is out of range: Q-values and counts "
+                                         "must be finite 64-bit numbers"))
+    return probs
     for nid, node in nodes.items():
         states = node.get("states") if isinstance(node, dict) else None
         if not isinstance(states, list):
