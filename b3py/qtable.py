@@ -196,34 +196,6 @@ def _bounds(data: Any, name: str) -> list[Problem]:
                                          f"{str(v)[:20]}… is out of range: Q-values and counts "
                                          "must be finite 64-bit numbers"))
     return probs
-    for nid, node in nodes.items():
-        states = node.get("states") if isinstance(node, dict) else None
-        if not isinstance(states, list):
-            continue
-        for i, st in enumerate(states):
-            if not isinstance(st, dict):
-                continue
-            stack = [(st.get("state"), 0)]
-            while stack:
-                v, d = stack.pop()
-                if isinstance(v, list):
-                    if d > MAX_STATE_DEPTH:
-                        probs.append(Problem(name, pointer("nodes", nid, "states", i, "state"),
-                                             f"the state nests lists more than {MAX_STATE_DEPTH} "
-                                             "deep"))
-                        break
-                    stack.extend((x, d + 1) for x in v)
-            for key in ("q", "n"):
-                vals = st.get(key)
-                if not isinstance(vals, list):
-                    continue
-                for j, v in enumerate(vals):
-                    if isinstance(v, (int, float)) and not isinstance(v, bool) and \
-                            (abs(v) > FLOAT_MAX or (isinstance(v, float) and not math.isfinite(v))):
-                        probs.append(Problem(name, pointer("nodes", nid, "states", i, key, j),
-                                             f"{str(v)[:20]}… is out of range: Q-values and counts "
-                                             "must be finite 64-bit numbers"))
-    return probs
 
 
 def load(tree: Any, path: str | os.PathLike, *, check_fingerprint: bool = True,
