@@ -34,7 +34,8 @@ _EXPORTS = {
     "Registry": "registry", "default_registry": "registry",
     "ACTION": "status", "COMPOSITE": "status", "CONDITION": "status", "DECORATOR": "status",
     "ERROR": "status", "FAILURE": "status", "RUNNING": "status", "SUCCESS": "status",
-    "Status": "status", "Tick": "tick", "Tracer": "trace", "BehaviorTree": "tree",
+    "Status": "status", "Tick": "tick", "Tracer": "trace", "record": "trace",
+    "BehaviorTree": "tree",
     "save": "writer",
 }
 
@@ -105,7 +106,7 @@ if TYPE_CHECKING:
         Status,
     )
     from .tick import Tick
-    from .trace import Tracer
+    from .trace import Tracer, record
     from .tree import BehaviorTree
     from .writer import save
 
@@ -118,7 +119,7 @@ __all__ = [
     "Parallel", "Priority", "Problem", "Prop", "QTableError", "Registry", "RegistryError",
     "RepeatUntilFailure", "RepeatUntilSuccess", "Repeater", "Runner", "ScenarioError",
     "Sequence", "Status", "String", "SubTree", "Succeeder", "Tick", "Tracer", "TreeError",
-    "Wait", "default_registry", "LearningAction", "LearningComposite", "learning", "qtable",
+    "Wait", "default_registry", "record", "LearningAction", "LearningComposite", "learning", "qtable",
     "scenarios", "load", "read_node_list", "save", "validate",
     "SUCCESS", "FAILURE", "RUNNING", "ERROR", "ACTION", "COMPOSITE", "CONDITION", "DECORATOR",
     "__version__",

@@ -206,6 +206,8 @@ class _Learner:
     q0: float
     qtable: str
 
+    _tracer: Any = None  # the tree's Tracer while one is attached (updates go to the trace)
+
     def _init_learning(self) -> None:
         self.q: dict[tuple, list[float]] = {}
         self.n: dict[tuple, list[int]] = {}
@@ -308,7 +310,11 @@ class _Learner:
             return
         q = self.values(s)
         target = ret if s_next is None else ret + (self.gamma ** k) * max(self.values(s_next))
+        old = q[a]
         q[a] += self._alpha(s, a) * (target - q[a])
+        if self._tracer is not None:
+            self._tracer.update(self.id, {"state": plain(s), "choice": self.choices[a],
+                                          "target": target, "old": old, "new": q[a]})
 
     def _begin(self, tick: Tick, mem: dict) -> int:
         # rule 4: a reward written while the node held no running choice belongs to no choice
@@ -338,7 +344,13 @@ class _Learner:
                     u = 0.0
                 else:
                     u = max(self.values(s_next)) if done else self.values(s_next)[a]
+                old = q[a]
                 q[a] += self._alpha(mem["sk"], a) * (r + self.gamma * u - q[a])
+                if self._tracer is not None:
+                    self._tracer.update(self.id, {"state": plain(mem["sk"]),
+                                                  "choice": self.choices[a],
+                                                  "target": r + self.gamma * u, "old": old,
+                                                  "new": q[a]})
             mem["sk"] = s_next
             if done:
                 mem["choice"] = None

@@ -1,7 +1,13 @@
-"""Tracing: per tick, the status and every node's enter/open/tick/close/exit, as JSON lines.
+"""Tracing: a trace that describes itself, as JSON lines (``schemas/trace.schema.json``).
 
-The same format is produced from behavior3js by the oracle tests, so traces compare directly.
-Tracing is off unless a tracer is attached; the untraced driver has no tracing code in it.
+The first line is a header: the format, b3py's version, the file the tree came from and the
+tree as loaded (every node's id, name, title with templates filled, category, children,
+properties, editor position; subtree blocks with the tree they expand; learning nodes marked),
+so a trace alone is enough to draw the tree. Then one line per tick: the root's status, every
+hook call in order (the ``events`` the oracle tests compare with behavior3js), each visited
+node's status, the nodes still open after the tick, the blackboard changes the tick made, and
+the learning nodes' decisions and updates. Tracing is off unless a tracer is attached; the
+untraced drivers have no tracing code in them.
 """
 
 from __future__ import annotations
@@ -26,6 +32,8 @@ class Tracer:
         self.decisions: list[dict] = []
         self.max_events = self.MAX_EVENTS if max_events is None else max_events
         self.max_budget = self.MAX_BUDGET
+        self.updates: list[dict] = []
+        self.last_updates: list[dict] = []
         self.dropped = 0
 
     def event(self, kind: str, node_id: str, status: Any = None) -> None:
@@ -43,24 +51,161 @@ class Tracer:
             return
         self.decisions.append({"node": node_id, **info})
 
+    def update(self, node_id: str, info: dict) -> None:
+        """A learning node changed a Q-value: state, choice, target, old and new value."""
+        if len(self.updates) >= self.max_events:
+            self.dropped += 1
+            return
+        self.updates.append({"node": node_id, **info})
+
     def take(self) -> tuple[list[list], list[dict]]:
         ev, dec = self.events, self.decisions
         self.events, self.decisions = [], []
+        self.last_updates, self.updates = self.updates, []
         self.last_dropped, self.dropped = self.dropped, 0
         return ev, dec
 
 
+FORMAT = "b3py-trace"
+VERSION = 2
+
+
+def jsonable(v: Any) -> Any:
+    """A value as JSON, or a marker for what JSON cannot hold."""
+    from .learning import plain
+    v = plain(v) if isinstance(v, tuple) else v
+    try:
+        json.dumps(v, allow_nan=False)
+        return v
+    except (TypeError, ValueError):
+        return {"$unjsonable": type(v).__name__, "repr": repr(v)[:80]}
+
+
+def describe(tree: Any, file: str | None = None) -> dict:
+    """The header line: the tree as loaded, enough to draw it."""
+    from . import __version__
+    from .learning import _Learner
+    from .node import SubTree
+    nodes = []
+    for n in tree.nodes():
+        kids = n.children or ([n.child] if n.child is not None else [])
+        e: dict[str, Any] = {"id": n.id, "name": type(n).name, "title": n.display_title(),
+                             "category": n.category, "children": [k.id for k in kids],
+                             "properties": jsonable(dict(n.properties))}
+        if isinstance(n.display, dict):
+            e["display"] = {k: n.display[k] for k in ("x", "y") if k in n.display}
+        if isinstance(n, SubTree):
+            e["subtree"] = n.tree_id
+        if isinstance(n, _Learner):
+            e["learning"] = True
+            e["choices"] = list(n.choices)
+        nodes.append(e)
+    return {"format": FORMAT, "version": VERSION, "b3py": __version__, "file": file,
+            "tree": {"id": tree.file_id or tree.id, "title": tree.title,
+                     "root": tree.root.id if tree.root is not None else None, "nodes": nodes}}
+
+
+def _snapshot(bb: Any) -> dict[tuple, Any]:
+    """Every key of a blackboard by (scope, tree, node, key), values as they are now."""
+    out: dict[tuple, Any] = {("global", None, None, k): v for k, v in bb._base.items()}
+    for tid, mem in bb._trees.items():
+        for k, v in mem.values.items():
+            out[("tree", tid, None, k)] = v
+        for nid, d in mem.nodes.items():
+            for k, v in d.items():
+                out[("node", tid, nid, k)] = v
+    return out
+
+
+def _same(a: Any, b: Any) -> bool:
+    try:
+        return a is b or (type(a) is type(b) and bool(a == b))
+    except Exception:
+        return False
+
+
 class TraceWriter:
-    """Writes one JSON object per tick: ``{"tick", "status", "events", "decisions"?}``."""
+    """Writes the header (with ``tree``), then one JSON object per tick."""
 
-    def __init__(self, fh: IO[str]):
+    def __init__(self, fh: IO[str], tree: Any = None, blackboard: Any = None,
+                 file: str | None = None):
         self.fh = fh
+        self.tree = tree
+        self.bb = blackboard
+        self._before = _snapshot(blackboard) if blackboard is not None else {}
+        if tree is not None:
+            fh.write(json.dumps(describe(tree, file), ensure_ascii=False) + "\n")
 
-    def write(self, tick_no: int, status: Any, tracer: Tracer) -> None:
+    def write(self, tick_no: int, status: Any, tracer: Tracer, closed: bool = False) -> None:
+        """One tick's line; ``closed``: the line of ``tree.close`` (the episode's end), with
+        the close hooks and the updates of interrupted choices."""
         events, decisions = tracer.take()
-        rec: dict[str, Any] = {"tick": tick_no, "status": status_name(status), "events": events}
+        rec: dict[str, Any] = {"tick": tick_no, "status": "CLOSED" if closed else
+                               status_name(status), "events": events}
+        if closed:
+            rec["closed"] = True
+        if self.tree is not None:
+            rec["statuses"] = {e[1]: e[2] for e in events if e[0] == "tick"}
+            if self.bb is not None:
+                mem = self.tree.memory(self.bb)
+                rec["open"] = [n.id for n in mem.open_nodes]
+        if self.bb is not None:
+            now = _snapshot(self.bb)
+            changes = []
+            for key, v in now.items():
+                if key not in self._before or not _same(self._before[key], v):
+                    scope, tid, nid, k = key
+                    c: dict[str, Any] = {"scope": scope, "key": k, "value": jsonable(v)}
+                    if nid is not None:
+                        c["node"] = nid
+                    changes.append(c)
+            if changes:
+                rec["blackboard"] = changes
+            self._before = {k: (dict(v) if isinstance(v, dict) else
+                                list(v) if isinstance(v, list) else v) for k, v in now.items()}
         if decisions:
             rec["decisions"] = decisions
+        if tracer.last_updates:
+            rec["updates"] = tracer.last_updates
         if getattr(tracer, "last_dropped", 0):
             rec["dropped"] = tracer.last_dropped  # events past Tracer.max_events, not written
-        self.fh.write(json.dumps(rec, ensure_ascii=False) + "\n")
+        if self.tree is not None and self.tree.exhausted:
+            rec["error"] = self.tree.exhausted
+        self.fh.write(json.dumps(rec, ensure_ascii=False, default=_default) + "\n")
+
+
+def _default(v: Any) -> Any:
+    return jsonable(v)
+
+
+class record:
+    """Record a tree's ticks to a trace file: ``with b3py.record(tree, "run.jsonl") as rec:``
+    then ``rec.tick(target)`` in the game loop (one blackboard per recorder, or pass yours).
+    ``b3py view``-ready traces from an app in two lines."""
+
+    def __init__(self, tree: Any, path: str, blackboard: Any = None, file: str | None = None):
+        from .blackboard import Blackboard
+        self.tree = tree
+        self.path = path
+        self.blackboard = blackboard if blackboard is not None else Blackboard()
+        src = getattr(tree, "source", None)
+        self.file = file if file is not None else (getattr(src, "file", None) if src else None)
+        self.n = 0
+
+    def __enter__(self) -> record:
+        self.tracer = Tracer()
+        self._previous = self.tree.tracer
+        self.tree.trace(self.tracer)
+        self.fh = open(self.path, "w", encoding="utf-8")  # noqa: SIM115
+        self.writer = TraceWriter(self.fh, self.tree, self.blackboard, self.file)
+        return self
+
+    def tick(self, target: Any = None) -> Any:
+        self.n += 1
+        s = self.tree.tick(target, self.blackboard)
+        self.writer.write(self.n, s, self.tracer)
+        return s
+
+    def __exit__(self, *exc: object) -> None:
+        self.fh.close()
+        self.tree.trace(self._previous)

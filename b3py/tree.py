@@ -137,6 +137,9 @@ class BehaviorTree:
     def trace(self, tracer: Any) -> None:
         """Attach a Tracer (or None to detach). Re-wires the drivers; untraced costs nothing."""
         self.tracer = tracer
+        for n in self._nodes:
+            if hasattr(type(n), "_tracer"):  # learning nodes report their updates
+                n._tracer = tracer  # type: ignore[attr-defined]
         self._wire()
 
     def nodes(self) -> Iterator[BaseNode]:

@@ -173,8 +173,10 @@ def _registry(scn: scenarios.Scenario, nodes: tuple[str, ...] = (), declared: bo
 def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, arm: str,
               tree_name: str | None = None, keep_tree: bool = False, file: str = "<tree>",
               nodes: tuple[str, ...] = (), declared: bool = False,
-              tick_budget: int | None = None, max_nodes: int | None = None) -> dict:
-    """One trial; returns plain data (picklable for worker processes)."""
+              tick_budget: int | None = None, max_nodes: int | None = None,
+              trace: str | None = None) -> dict:
+    """One trial; returns plain data (picklable for worker processes). ``trace``: also write
+    the trial's trace there (the same trial: tracing changes no decision)."""
     from .loader import load
     scn = scenarios.make(scenario)
     ss = np.random.SeedSequence(seed, spawn_key=(ARMS[arm], index))
@@ -192,7 +194,7 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
     # per node and tick: scored decisions and how many were right (a tick may hold several)
     made = {t: [0] * iterations for t in titles}
     right = {t: [0] * iterations for t in titles}
-    tick_no = [0]
+    tick_no: list = [0, 0, None]  # iteration, exhausted ticks, why
 
     def listener(node: Any, info: dict) -> None:
         ok = scn.score(world, node, info)
@@ -208,24 +210,25 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
     expected_count = {b: 0 for b in scn.behaviours}
     correct = {b: 0 for b in scn.behaviours}
     bb = Blackboard()
-    for i in range(iterations):
-        tick_no[0] = i
-        try:
-            world.begin_tick()
-            tree.tick(world, bb)
-        except B3Error as e:
-            raise TreeError(f"trial {index} ({arm}), iteration {i + 1}: {e}") from None
-        except Exception as e:  # node or world code is the user's: report it, no traceback
-            raise TreeError(f"trial {index} ({arm}), iteration {i + 1}: the tree or the "
-                            f"{scenario} world raised {type(e).__name__}: {e}") from None
-        if tree.exhausted is not None:
-            exhausted += 1
-            why = why or tree.exhausted
-        e = world.expected
-        expected_count[e] += 1
-        if world.first == e:
-            correct[e] += 1
+    writer = fh = tracer = None
+    if trace is not None:
+        from .trace import Tracer, TraceWriter
+        tracer = Tracer()
+        tree.trace(tracer)
+        fh = open(trace, "w", encoding="utf-8")  # noqa: SIM115
+        writer = TraceWriter(fh, tree, bb, file)
+    try:
+        _iterate(tree, world, bb, iterations, tick_no, index, arm, scenario, expected_count,
+                 correct, writer, tracer)
+    finally:
+        if fh is not None:
+            fh.close()
+    exhausted, why = tick_no[1], tick_no[2]
     tree.close(world, bb)
+    if writer is not None:
+        with open(trace, "a", encoding="utf-8") as fh:  # the episode's end: interrupted choices
+            writer.fh = fh
+            writer.write(iterations + 1, None, tracer, closed=True)
     curves = {t: [r / m if m else math.nan for r, m in zip(right[t], made[t])] for t in titles}
     acc = {b: (correct[b] / expected_count[b] if expected_count[b] else None)
            for b in scn.behaviours}
@@ -237,6 +240,52 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
         from .qtable import to_document
         out["qtable"] = to_document(tree)
     return out
+
+
+def _iterate(tree: Any, world: Any, bb: Blackboard, iterations: int, tick_no: list,
+             index: int, arm: str, scenario: str, expected_count: dict, correct: dict,
+             writer: Any, tracer: Any) -> None:
+    exhausted, why = 0, None
+    for i in range(iterations):
+        tick_no[0] = i
+        try:
+            world.begin_tick()
+            status = tree.tick(world, bb)
+        except B3Error as e:
+            raise TreeError(f"trial {index} ({arm}), iteration {i + 1}: {e}") from None
+        except Exception as e:  # node or world code is the user's: report it, no traceback
+            raise TreeError(f"trial {index} ({arm}), iteration {i + 1}: the tree or the "
+                            f"{scenario} world raised {type(e).__name__}: {e}") from None
+        if tree.exhausted is not None:
+            exhausted += 1
+            why = why or tree.exhausted
+        if writer is not None:
+            writer.write(i + 1, status, tracer)
+        e = world.expected
+        expected_count[e] += 1
+        if world.first == e:
+            correct[e] += 1
+    tick_no[1:] = [exhausted, why]
+
+
+def trace_trial(settings: Settings, index: int, out: Any) -> Any:
+    """Run learning trial ``index`` of the experiment again with its trace written to
+    ``out/trace-trial-NNN.jsonl`` (atomically); the trial is the report's, decision for
+    decision. Returns the path."""
+    import os
+    from pathlib import Path
+    data, _ = prepare(settings)
+    path = Path(out) / f"trace-trial-{index:03d}.jsonl"
+    tmp = path.with_name(f".{path.name}.b3py-tmp-{os.getpid()}-trace")
+    try:
+        run_trial(data, settings.scenario, index, settings.seed, settings.iterations, "learning",
+                  settings.tree_name, False, settings.tree, settings.nodes, settings.declared,
+                  settings.tick_budget, settings.max_nodes, trace=str(tmp))
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
 
 
 def _policies(tree: Any) -> dict[str, list[dict]]:

@@ -173,6 +173,8 @@ def _b3py_file(path: str) -> tuple[list, list, str] | None:
     None for anything else (an editor file)."""
     from b3py import schemas
     from b3py.errors import LoadError, Problem
+    if path.endswith(".jsonl"):
+        return _trace_problems(path), [], "b3py trace"
     if path.endswith((".yaml", ".yml")):
         from b3py import experiment
         try:
@@ -193,6 +195,32 @@ def _b3py_file(path: str) -> tuple[list, list, str] | None:
         schema, kind = kinds[data["format"]]
         return list(schemas.check(data, schema, path)), [], kind
     return None
+
+
+def _trace_problems(path: str) -> list:
+    """Every line of a trace against the trace schema; the first must be its header."""
+    from b3py import schemas
+    from b3py.errors import LoadError, Problem
+    probs: list = []
+    try:
+        fh = open(path, encoding="utf-8")  # noqa: SIM115
+    except OSError as e:
+        return [Problem(path, "", f"cannot read: {e.strerror or e}")]
+    with fh:
+        for i, line in enumerate(fh, 1):
+            try:
+                rec = b3py.loader.parse_json(line, f"{path} line {i}")
+            except LoadError as e:
+                probs += e.problems
+                continue
+            if i == 1 and not (isinstance(rec, dict) and rec.get("format") == "b3py-trace"):
+                probs.append(Problem(f"{path} line 1", "", "a trace starts with its header "
+                                     "({\"format\": \"b3py-trace\", ...}); this is an older trace "
+                                     "or not a trace"))
+            probs += schemas.check(rec, "trace.schema.json", f"{path} line {i}")
+            if len(probs) > 50:
+                break
+    return probs
 
 
 def _experiment_problems(cfg: dict, path: Path) -> list:
@@ -436,7 +464,7 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
     except OSError as e:
         raise ConfigError(f"--trace {trace_path}: cannot write: {e.strerror or e}") from None
     try:
-        writer = TraceWriter(fh) if fh else None
+        writer = TraceWriter(fh, tree, bb, file) if fh else None
         for i in range(1, ticks + 1):
             if clock_step is not None:
                 now[0] += clock_step
@@ -563,6 +591,10 @@ class _Progress:
 @click.option("--baseline", type=click.Choice(["random"]), help="Also run the random baseline.")
 @click.option("--jobs", "-j", type=click.IntRange(min=1), help="Worker processes [default: 1].")
 @click.option("--no-plot", is_flag=True, help="Skip curves.png/svg (batch jobs, sweeps).")
+@click.option("--trace-trial", type=click.IntRange(min=0), default=None, metavar="N",
+              help="Also write the trace of learning trial N (trace-trial-NNN.jsonl): the same "
+              "trial as in the report, every hook call, status, blackboard change, decision and "
+              "update.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress on stderr.")
 @tick_budget_option
 @max_nodes_option
@@ -571,7 +603,8 @@ class _Progress:
 @declared_option
 def trials(source: str | None, scenario: str | None, trials: int | None, iterations: int | None,
            seed: int | None, out: str | None, force: bool, baseline: str | None,
-           jobs: int | None, no_plot: bool, quiet: bool, tick_budget: int | None,
+           jobs: int | None, no_plot: bool, trace_trial: int | None, quiet: bool,
+           tick_budget: int | None,
            max_nodes: int | None, tree_name: str | None, nodes: tuple[str, ...],
            declared: bool) -> None:
     """Run trials of a scenario on a tree and write an accuracy report.
@@ -617,6 +650,9 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
         tree_name=tree_name or cfg.get("tree_name"), experiment=experiment, nodes=nodes,
         declared=declared, tick_budget=tick_budget, max_nodes=max_nodes)
     out_dir = Path(out or (base / cfg["out"] if "out" in cfg else Path("out") / scenario))
+    if trace_trial is not None and trace_trial >= settings.trials:
+        raise click.BadParameter(f"{trace_trial} is not a trial of this run (0 to "
+                                 f"{settings.trials - 1})", param_hint="--trace-trial")
     _, warnings = tr.prepare(settings)  # every check before the first trial
     from b3py.errors import summarize
     for line in summarize(warnings):
@@ -627,6 +663,8 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
             result = tr.run(settings, progress)
         with _DeferInterrupt() as late:  # the report is written as a unit
             rep, written = report.write(result, out_dir, plots=not no_plot)
+            if trace_trial is not None and not result["interrupted"]:
+                written.append(tr.trace_trial(settings, trace_trial, out_dir))
             od.finish(written)
     if late.hit:
         result["interrupted"] = True
@@ -637,6 +675,8 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
                    f"{len(spent)} trial(s) ended with ERROR: {spent[0]['exhausted']}", err=True)
     plots = ", curves.png, curves.svg" if rep["_plots"] else (
         "" if no_plot else " (no plot: pip install 'b3py[plot]')")
+    if trace_trial is not None and not result["interrupted"]:
+        plots += f", trace-trial-{trace_trial:03d}.jsonl"
     click.echo(f"\nwrote {out_dir}/report.json, report.md, curves.csv{plots}, qtables/"
                f"  ·  {result['cpu_seconds']:.2f} s CPU")
     if result["interrupted"]:

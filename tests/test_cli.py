@@ -91,7 +91,8 @@ def test_tick_with_trace(runner, tmp_path):
                             "--ticks", "3", "--trace", str(trace), "--clock-step", "100"])
     assert r.exit_code == 0 and r.stdout.splitlines()[0] == "tick 1: SUCCESS"
     lines = [json.loads(x) for x in trace.read_text().splitlines()]
-    assert len(lines) == 3 and lines[0]["events"][0][0] == "enter"
+    assert lines[0]["format"] == "b3py-trace"  # the header, then one line per tick
+    assert len(lines) == 4 and lines[1]["events"][0][0] == "enter"
     from b3py import schemas
     for rec in lines:
         assert not list(schemas.check(rec, "trace.schema.json", "t"))

@@ -81,8 +81,9 @@ def test_runaway_loop_ends_the_tick_with_error(tmp_path):
     trace = tmp_path / "t.jsonl"
     p = run("tick", h("repeater-forever-1e308.json"), "--trace", str(trace), timeout=30)
     assert p.returncode == 0 and trace.stat().st_size < 20_000_000
-    line = json.loads(trace.read_text().splitlines()[0])
-    assert line["status"] == "ERROR" and line["dropped"] > 0
+    head, line = (json.loads(x) for x in trace.read_text().splitlines()[:2])
+    assert head["format"] == "b3py-trace"
+    assert line["status"] == "ERROR" and line["dropped"] > 0 and "budget" in line["error"]
     p = run("tick", h("repeater-forever-1e308.json"), "--tick-budget", "1000")
     assert "budget of 1,000 node executions" in p.stderr and p.seconds < 5
 
