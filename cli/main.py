@@ -292,6 +292,26 @@ def _own_kind(path: str) -> str | None:
     return None
 
 
+# ---- view ---------------------------------------------------------------------------------
+@cli.command()
+@click.argument("trace", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "out", type=click.Path(dir_okay=False),
+              help="The page to write [default: TRACE with .html].")
+def view(trace: str, out: str | None) -> None:
+    """Write a self-contained HTML page that replays a trace: the tree, a tick slider with
+    play/step (← → space Home End), node colours per tick, open nodes, the blackboard, learning
+    decisions, breakpoints. No network: open it from file://.
+
+    Example: b3py tick --scenario fire-2 -n 200 --trace run.jsonl && b3py view run.jsonl
+    """
+    from b3py.atomic import write_text
+    from b3py.viewer import render
+    target = Path(out) if out else Path(trace).with_suffix(".html")
+    _writable_file(str(target), "--output")
+    write_text(target, render(trace))
+    click.echo(f"wrote {target}")
+
+
 # ---- upgrade ------------------------------------------------------------------------------
 @cli.command()
 @click.argument("file", type=click.Path(dir_okay=False))
