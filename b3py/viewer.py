@@ -39,5 +39,7 @@ def read_trace(path: str | Path) -> str:
 def render(path: str | Path) -> str:
     """The viewer page for the trace at ``path``."""
     text = read_trace(path)
-    data = json.dumps(text, ensure_ascii=False).replace("</", "<\\/")
+    # the JSON lines go in as they are: "</" can only occur inside a JSON string, where "<\/"
+    # is the same string, so no line can end the script element early
+    data = text.replace("</", "<\\/").replace("<!--", "<\\u0021--")
     return TEMPLATE.read_text(encoding="utf-8").replace("__TRACE__", data, 1)
