@@ -22,10 +22,10 @@ ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
 
 def main() -> None:
     sys.path.insert(0, str(HERE))
-    import bench
+    from playwright.sync_api import sync_playwright
 
     import b3py
-    from playwright.sync_api import sync_playwright
+    import bench
     with tempfile.TemporaryDirectory() as d:
         d = Path(d)
         b3py.save(b3py.BehaviorTree(bench.seq_of_seqs(100, 10, True, "priority")), d / "t1101.json")
