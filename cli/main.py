@@ -297,7 +297,11 @@ def _own_kind(path: str) -> str | None:
 @click.argument("trace", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", "out", type=click.Path(dir_okay=False),
               help="The page to write [default: TRACE with .html].")
-def view(trace: str, out: str | None) -> None:
+@click.option("--serve", is_flag=True, help="Serve the page on 127.0.0.1 instead and follow the "
+              "trace while it is still being written (a live view).")
+@click.option("--port", type=click.IntRange(0, 65535), default=8765, show_default=True,
+              help="With --serve (0: any free port).")
+def view(trace: str, out: str | None, serve: bool, port: int) -> None:
     """Write a self-contained HTML page that replays a trace: the tree, a tick slider with
     play/step (← → space Home End), node colours per tick, open nodes, the blackboard, learning
     decisions, breakpoints. No network: open it from file://.
@@ -306,6 +310,15 @@ def view(trace: str, out: str | None) -> None:
     """
     from b3py.atomic import write_text
     from b3py.viewer import render
+    if serve:
+        from b3py.viewer import serve as run_server
+        try:
+            run_server(trace, port, lambda p: click.echo(f"serving http://127.0.0.1:{p}/ "
+                                                          "(Ctrl-C stops)", err=True))
+        except OSError as e:
+            raise ConfigError(f"--port {port}: cannot listen on 127.0.0.1 ({e.strerror or e})") \
+                from None
+        return
     target = Path(out) if out else Path(trace).with_suffix(".html")
     _writable_file(str(target), "--output")
     write_text(target, render(trace))

@@ -27,13 +27,15 @@ def page_of():
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
 
-        def open_(html: Path):
-            page = browser.new_page(viewport={"width": 1400, "height": 820})
+        def open_(html: Path | str):
+            # bypass_csp: Playwright evaluates its own expressions in the page (the page itself
+            # makes no request either way: the requests are counted)
+            page = browser.new_page(viewport={"width": 1400, "height": 820}, bypass_csp=True)
             requests, errors = [], []
             page.on("request", lambda r: requests.append(r.url))
             page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
             page.on("pageerror", lambda e: errors.append(str(e)))
-            page.goto(html.as_uri())
+            page.goto(html if isinstance(html, str) else html.as_uri())
             page.wait_for_function("window.b3pyViewer !== undefined")
             return page, requests, errors
 
@@ -128,3 +130,40 @@ def test_view_refuses_what_is_not_a_trace(tmp_path):
     (tmp_path / "x.jsonl").write_text('{"tick": 1}\n')
     r = CliRunner().invoke(cli, ["view", str(tmp_path / "x.jsonl")])
     assert r.exit_code == 2 and "not a b3py trace" in r.output
+
+
+def test_serve_follows_a_trace_being_written(tmp_path, page_of):
+    import subprocess
+    import sys
+    import time
+    full, lines = trace_of_trial(tmp_path)
+    text = full.read_text().splitlines(keepends=True)
+    live = tmp_path / "live.jsonl"
+    live.write_text("".join(text[:21]))  # the header and 20 ticks so far
+    b3py_cli = str(Path(sys.executable).parent / "b3py")
+    proc = subprocess.Popen([b3py_cli, "view", "--serve", "--port", "0", str(live)],
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        first = proc.stderr.readline()
+        assert first.startswith("serving http://127.0.0.1:"), first
+        url = first.split()[1]
+        page, requests, errors = page_of(url)
+        page.wait_for_function("window.b3pyViewer && b3pyViewer.ticks === 20")
+        assert page.evaluate("b3pyViewer.tick") == 20  # a live view starts at the newest
+        with live.open("a") as fh:  # the writer goes on; half a line waits for its end
+            fh.write("".join(text[21:60]) + text[60][:10])
+            fh.flush()
+            page.wait_for_function("b3pyViewer.ticks === 59", timeout=10000)
+            time.sleep(1.2)  # two more polls: the half line is not taken
+            assert page.evaluate("b3pyViewer.ticks") == 59
+            fh.write(text[60][10:])
+        page.wait_for_function("b3pyViewer.ticks === 60", timeout=10000)
+        assert page.evaluate("b3pyViewer.tick") == 60  # it follows the newest tick
+        want = lines[60]["statuses"]
+        for nid, st in want.items():
+            assert page.locator(f'g.node[data-id="{nid}"]').get_attribute("data-status") == st
+        assert not errors, errors
+        assert all(u.startswith(url) for u in requests), requests  # 127.0.0.1 only
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
