@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -682,7 +683,8 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
         baseline=baseline or cfg.get("baseline"), overrides=cfg.get("overrides") or {},
         tree_name=tree_name or cfg.get("tree_name"), experiment=experiment, nodes=nodes,
         declared=declared, tick_budget=tick_budget, max_nodes=max_nodes)
-    out_dir = Path(out or (base / cfg["out"] if "out" in cfg else Path("out") / scenario))
+    out_dir = Path(os.path.normpath(out or (base / cfg["out"] if "out" in cfg else
+                                        Path("out") / scenario)))
     if trace_trial is not None and trace_trial >= settings.trials:
         raise click.BadParameter(f"{trace_trial} is not a trial of this run (0 to "
                                  f"{settings.trials - 1})", param_hint="--trace-trial")
