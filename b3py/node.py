@@ -275,6 +275,78 @@ def _factory(key: tuple) -> Callable:
     return f
 
 
+_TRACED: dict[tuple, Callable] = {}
+
+
+def _status_label(s: Any) -> str:
+    from .status import status_name
+    return status_name(s)
+
+
+def _traced_factory(key: tuple) -> Callable:
+    """The traced driver for one combination of (compat, hooks overridden): every hook call is
+    recorded as an event (the hooks a class does not override are no-ops: recorded, not called),
+    appended straight to the tracer's list, at most ``tracer.max_events`` a tick."""
+    f = _TRACED.get(key)
+    if f is not None:
+        return f
+    compat, has_enter, has_open, has_close, has_exit = key
+    ind = "        "
+
+    def rec(kind: str, extra: str = "", test: str = "len(events) < cap") -> list[str]:
+        # the event lists of a node are made once and appended again each time (no allocation)
+        item = f"E_{kind.upper()}" if not extra else "event"
+        return [ind + f"if {test}:", ind + f"    append({item})",
+                ind + "else:", ind + "    tracer.dropped += 1"]
+
+    def rec_ok(kind: str, extra: str = "") -> list[str]:  # within one execution: asked once
+        return rec(kind, extra, "ok")
+
+    lines = ["def factory(node, idx, tick_fn, enter, open_, close, exit_, nid, tracer):",
+             "    events = tracer.events", "    append = events.append",
+             "    cap = tracer.max_events",
+             "    E_ENTER, E_OPEN, E_CLOSE, E_EXIT = (['enter', nid], ['open', nid], ['close', nid],",
+             "                                        ['exit', nid])",
+             "    TICKS = {}",
+             "    def closer(tick):", "        tick._flags[idx] = 0", *rec("close")]
+    if has_close:
+        lines.append("        close(tick)")
+    lines += ["    def execute(tick):", ind + "tick._push(node)", ind + "ok = len(events) < cap",
+              *rec_ok("enter")]
+    if has_enter:
+        lines.append(ind + "enter(tick)")
+    lines += [ind + "flags = tick._flags", ind + "if not flags[idx]:", ind + "    flags[idx] = 1"]
+    lines += ["    " + x for x in rec_ok("open")]
+    if has_open:
+        lines.append(ind + "    open_(tick)")
+    lines += [ind + "s = tick_fn(tick)", ind + "try:", ind + "    name = NAMES[s]",
+              ind + "except (KeyError, TypeError):  # not a status: shown as it is",
+              ind + "    name = label(s)", ind + "event = TICKS.get(name)", ind + "if event is None:",
+              ind + "    event = TICKS[name] = ['tick', nid, name]",
+              *rec_ok("tick", ", name"), ind + "if s != RUNNING:"]
+    if compat:
+        lines += [ind + "    stack = tick._stack", ind + "    if stack:", ind + "        stack.pop()"]
+    else:
+        lines += [ind + "    top = tick._stack.pop()", ind + "    if top is not node:",
+                  ind + "        close_above(tick, node, top)"]
+    lines += [ind + "    flags[idx] = 0"]
+    lines += ["    " + x for x in rec_ok("close")]
+    if has_close:
+        lines.append(ind + "    close(tick)")
+    lines += rec_ok("exit")
+    if has_exit:
+        lines.append(ind + "exit_(tick)")
+    lines += [ind + "return s", "    return execute, closer"]
+    from .status import Status
+    names = {s: s.name for s in Status}
+    names.update({int(s): s.name for s in Status})
+    ns: dict[str, Any] = {"RUNNING": RUNNING, "close_above": close_above, "NAMES": names,
+                          "label": _status_label}
+    exec(compile("\n".join(lines), f"<b3py traced driver {key}>", "exec"), ns)  # noqa: S102
+    f = _TRACED[key] = ns["factory"]
+    return f
+
+
 def wire(node: BaseNode, compat: bool, tracer: Any) -> None:
     """Build ``node._execute`` and ``node._closer`` for the tree's mode and tracing state."""
     idx = node._idx
@@ -283,40 +355,9 @@ def wire(node: BaseNode, compat: bool, tracer: Any) -> None:
     nid = node.id
 
     if tracer is not None:
-        ev = tracer.event
-
-        def closer(tick: Tick) -> None:
-            tick._flags[idx] = 0
-            ev("close", nid)
-            close(tick)
-
-        def execute(tick: Tick) -> Any:
-            tick._push(node)
-            ev("enter", nid)
-            enter(tick)
-            flags = tick._flags
-            if not flags[idx]:
-                flags[idx] = 1
-                ev("open", nid)
-                open_(tick)
-            s = tick_fn(tick)
-            ev("tick", nid, s)
-            if s != RUNNING:
-                stack = tick._stack
-                if compat:
-                    if stack:
-                        stack.pop()
-                else:
-                    top = stack.pop()
-                    if top is not node:
-                        close_above(tick, node, top)
-                flags[idx] = 0
-                ev("close", nid)
-                close(tick)
-            ev("exit", nid)
-            exit_(tick)
-            return s
-
+        key = (compat,) + tuple(_overrides(node, h) for h in ("enter", "open", "close", "exit"))
+        execute, closer = _traced_factory(key)(node, idx, tick_fn, enter, open_, close, exit_,
+                                               nid, tracer)
     else:
         key = (compat,) + tuple(_overrides(node, h) for h in ("enter", "open", "close", "exit"))
         execute, closer = _factory(key)(node, idx, tick_fn, enter, open_, close, exit_)

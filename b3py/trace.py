@@ -59,8 +59,9 @@ class Tracer:
         self.updates.append({"node": node_id, **info})
 
     def take(self) -> tuple[list[list], list[dict]]:
-        ev, dec = self.events, self.decisions
-        self.events, self.decisions = [], []
+        ev, dec = self.events[:], self.decisions  # the drivers append to ``events`` itself
+        self.events.clear()
+        self.decisions = []
         self.last_updates, self.updates = self.updates, []
         self.last_dropped, self.dropped = self.dropped, 0
         return ev, dec
