@@ -135,7 +135,8 @@ class TraceWriter:
         self.bb = blackboard
         self._before = _snapshot(blackboard) if blackboard is not None else {}
         if tree is not None:
-            fh.write(json.dumps(describe(tree, file), ensure_ascii=False) + "\n")
+            head = json.dumps(describe(tree, file), ensure_ascii=False, separators=(",", ":"))
+            fh.write(head + "\n")
 
     def write(self, tick_no: int, status: Any, tracer: Tracer, closed: bool = False) -> None:
         """One tick's line; ``closed``: the line of ``tree.close`` (the episode's end), with
@@ -172,7 +173,8 @@ class TraceWriter:
             rec["dropped"] = tracer.last_dropped  # events past Tracer.max_events, not written
         if self.tree is not None and self.tree.exhausted:
             rec["error"] = self.tree.exhausted
-        self.fh.write(json.dumps(rec, ensure_ascii=False, default=_default) + "\n")
+        self.fh.write(json.dumps(rec, ensure_ascii=False, default=_default,
+                                 separators=(",", ":")) + "\n")
 
 
 def _default(v: Any) -> Any:
