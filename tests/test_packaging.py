@@ -39,6 +39,7 @@ def test_wheel_puts_cli_schemas_and_trees_inside_the_package(tmp_path):
     names = zipfile.ZipFile(whl).namelist()
     assert "b3py/cli/main.py" in names and "b3py/schemas/experiment.schema.json" in names
     assert "b3py/trees/fire-scenario-2.json" in names
+    assert "b3py/viewer.html" in names and "b3py/py.typed" in names
     tops = {n.split("/")[0] for n in names}
     assert tops == {"b3py", f"{whl.name.split('-py3')[0]}.dist-info"}, tops
     unpacked = tmp_path / "site"
