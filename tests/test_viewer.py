@@ -167,3 +167,22 @@ def test_serve_follows_a_trace_being_written(tmp_path, page_of):
     finally:
         proc.terminate()
         proc.wait(timeout=10)
+
+
+def test_hostile_titles_stay_text(tmp_path, page_of):
+    import b3py
+    evil = '</script><img src=x onerror="window.pwned=1"><!--'
+    tree = b3py.BehaviorTree(b3py.Sequence([b3py.Succeeder(title=evil)], title=evil),
+                             title=evil)
+    trace = tmp_path / "evil.jsonl"
+    with b3py.record(tree, str(trace)) as rec:
+        rec.tick()
+    html = tmp_path / "evil.html"
+    assert CliRunner().invoke(cli, ["view", str(trace), "-o", str(html)]).exit_code == 0
+    page, requests, errors = page_of(html)
+    assert not errors, errors
+    assert page.evaluate("window.pwned === undefined")  # nothing in the data ran
+    assert [u for u in requests if not u.startswith("file://")] == []
+    assert page.locator("#title").text_content() == evil
+    page.evaluate(f"b3pyViewer.select({json.dumps(tree.root.children[0].id)})")
+    assert evil in page.locator("#selected").text_content()
