@@ -146,11 +146,10 @@ class TraceWriter:
                                status_name(status), "events": events}
         if closed:
             rec["closed"] = True
-        if self.tree is not None:
-            rec["statuses"] = {e[1]: e[2] for e in events if e[0] == "tick"}
-            if self.bb is not None:
-                mem = self.tree.memory(self.bb)
-                rec["open"] = [n.id for n in mem.open_nodes]
+        # each visited node's status is its ``tick`` event (["tick", id, status]): not repeated
+        if self.tree is not None and self.bb is not None:
+            mem = self.tree.memory(self.bb)
+            rec["open"] = [n.id for n in mem.open_nodes]
         if self.bb is not None:
             now = _snapshot(self.bb)
             changes = []

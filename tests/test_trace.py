@@ -40,7 +40,8 @@ def test_header_describes_the_tree_as_loaded(tmp_path):
     assert len(ticks) == 3 and [t["tick"] for t in ticks] == [1, 2, 3]
     for t in ticks:
         assert not list(schemas.check(t, "trace.schema.json", "t"))
-        assert t["statuses"] == {e[1]: e[2] for e in t["events"] if e[0] == "tick"}
+        ticked = {e[1] for e in t["events"] if e[0] == "tick"}  # each visited node's status
+        assert ticked and ticked <= set(nodes) and t["events"][-1][0] in ("exit", "close")
     assert not list(schemas.check(head, "trace.schema.json", "t"))
 
 

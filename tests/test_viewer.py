@@ -53,6 +53,11 @@ def trace_of_trial(tmp_path: Path) -> tuple[Path, list[dict]]:
     return trace, [json.loads(x) for x in trace.read_text().splitlines()]
 
 
+def statuses(rec: dict) -> dict:
+    """Each visited node's status in a tick: its tick event."""
+    return {e[1]: e[2] for e in rec["events"] if e[0] == "tick"}
+
+
 def blackboard_at(lines: list[dict], t: int) -> dict:
     bb = {}
     for rec in lines[1:t + 1]:
@@ -74,7 +79,7 @@ def test_the_page_shows_what_the_trace_says(tmp_path, page_of):
     assert page.evaluate("b3pyViewer.tick") == 2
     for t in (2, 17, 60, 149):
         page.evaluate(f"b3pyViewer.show({t})")
-        want = lines[t]["statuses"]
+        want = statuses(lines[t])
         for nid in ids:  # every node's colour is the trace's status for that tick
             got = page.locator(f'g.node[data-id="{nid}"]').get_attribute("data-status")
             assert got == want.get(nid, "none"), (t, nid)
@@ -115,7 +120,7 @@ def test_breakpoints_stop_at_the_right_tick(tmp_path, page_of):
     page.select_option("#bpkind", "node")
     page.select_option("#bpstatus", "SUCCESS")
     page.click("#runbp")
-    want = next(t for t in range(2, len(lines)) if lines[t]["statuses"].get(node) == "SUCCESS")
+    want = next(t for t in range(2, len(lines)) if statuses(lines[t]).get(node) == "SUCCESS")
     assert page.evaluate("b3pyViewer.tick") == want
     # until the root status changes
     page.evaluate("b3pyViewer.show(1)")
@@ -159,7 +164,7 @@ def test_serve_follows_a_trace_being_written(tmp_path, page_of):
             fh.write(text[60][10:])
         page.wait_for_function("b3pyViewer.ticks === 60", timeout=10000)
         assert page.evaluate("b3pyViewer.tick") == 60  # it follows the newest tick
-        want = lines[60]["statuses"]
+        want = statuses(lines[60])
         for nid, st in want.items():
             assert page.locator(f'g.node[data-id="{nid}"]').get_attribute("data-status") == st
         assert not errors, errors
