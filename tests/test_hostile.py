@@ -316,7 +316,9 @@ def test_ctrl_c_during_start_up_is_quiet():
         time.sleep(delay)
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=20)
-        if "init_import_site" in err:  # the interpreter itself was still starting: not b3py's
-            continue
+        frames = [x for x in err.splitlines() if x.strip().startswith('File "')]
+        ours = [f for f in frames if "/b3py/" in f or "/cli/" in f]
+        if frames and not ours:  # the interpreter itself was still starting (site, .pth files):
+            continue  # a machine under load can be that slow; nothing of b3py had run yet
         assert "Traceback" not in err, (delay, err)
         assert proc.returncode in (130, 2, -signal.SIGINT), (delay, proc.returncode, err)
