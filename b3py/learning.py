@@ -53,7 +53,7 @@ def parse_source(spec: str, allow_empty: bool = False) -> tuple[str, str] | None
 
 def reader(node: BaseNode, src: tuple[str, str]) -> Callable[[Tick], Any]:
     """A function reading ``src`` for ``node``, built once at load: the hot path makes no
-    decisions about the kind of source (``read_source`` is the same, uncached)."""
+    decisions about the kind of source."""
     kind, name = src
     if kind == "target":
         mappings: dict[type, bool] = {}  # target type → is it a Mapping (asked once per type)
@@ -74,21 +74,6 @@ def reader(node: BaseNode, src: tuple[str, str]) -> Callable[[Tick], Any]:
     if kind == "blackboard":
         return lambda tick: tick.blackboard.get(name)
     return lambda tick: tick.blackboard.get(name, tick.tree.id)
-
-
-def read_source(node: BaseNode, src: tuple[str, str], tick: Tick) -> Any:
-    kind, name = src
-    if kind == "target":
-        t = tick.target
-        try:
-            v = t[name] if isinstance(t, Mapping) else getattr(t, name)
-        except (KeyError, AttributeError):
-            raise TreeError(f"{node!r}: the target ({type(t).__name__}) has no {name!r} "
-                            f"(read as target.{name})") from None
-        return v() if callable(v) else v
-    if kind == "blackboard":
-        return tick.blackboard.get(name)
-    return tick.blackboard.get(name, tick.tree.id)
 
 
 class _Mark:
@@ -118,11 +103,6 @@ def _mark(name: str) -> _Mark:
 TRUE, FALSE = (_BOOL, 1), (_BOOL, 0)
 
 
-def _float_key(v: float) -> tuple:
-    """An integral float in a state (``1.0``): a key apart from the integer ``1``."""
-    return (_FLOAT, v)
-
-
 def _scalar(v: Any) -> Any:
     if v is True:
         return TRUE
@@ -133,12 +113,11 @@ def _scalar(v: Any) -> Any:
         return v
     if isinstance(v, np.generic):
         return _scalar(v.item())
-    if isinstance(v, bool):
-        return TRUE if v else FALSE
     if isinstance(v, float):
         if not math.isfinite(v):
             raise TreeError(f"state values must be finite, got {v!r}")
-        return _float_key(float(v)) if v.is_integer() else float(v)
+        # an integral float (1.0) is a key apart from the integer 1, as in JSON
+        return (_FLOAT, float(v)) if v.is_integer() else float(v)
     if isinstance(v, int):
         return int(v)
     if isinstance(v, (list, tuple)):

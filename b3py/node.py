@@ -278,11 +278,6 @@ def _factory(key: tuple) -> Callable:
 _TRACED: dict[tuple, Callable] = {}
 
 
-def _status_label(s: Any) -> str:
-    from .status import status_name
-    return status_name(s)
-
-
 def _traced_factory(key: tuple) -> Callable:
     """The traced driver for one combination of (compat, hooks overridden): every hook call is
     recorded as an event (the hooks a class does not override are no-ops: recorded, not called),
@@ -337,11 +332,9 @@ def _traced_factory(key: tuple) -> Callable:
     if has_exit:
         lines.append(ind + "exit_(tick)")
     lines += [ind + "return s", "    return execute, closer"]
-    from .status import Status
-    names = {s: s.name for s in Status}
-    names.update({int(s): s.name for s in Status})
-    ns: dict[str, Any] = {"RUNNING": RUNNING, "close_above": close_above, "NAMES": names,
-                          "label": _status_label}
+    from .status import Status, status_name
+    ns: dict[str, Any] = {"RUNNING": RUNNING, "close_above": close_above,
+                          "NAMES": {s: s.name for s in Status}, "label": status_name}
     exec(compile("\n".join(lines), f"<b3py traced driver {key}>", "exec"), ns)  # noqa: S102
     f = _TRACED[key] = ns["factory"]
     return f

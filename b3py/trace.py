@@ -19,12 +19,13 @@ from .status import status_name
 
 
 class Tracer:
-    """Collects events; ``tree.trace(tracer)`` attaches it, ``tree.trace(None)`` detaches."""
+    """Collects events (the traced drivers append to ``events`` directly); ``tree.trace(tracer)``
+    attaches it, ``tree.trace(None)`` detaches."""
 
     #: events kept per tick; past it a tick's trace is cut (``dropped`` counts the rest), so a
     #: long loop inside one tick cannot fill memory or write a line of hundreds of megabytes
     MAX_EVENTS = 200_000
-    #: a traced tick's node-execution budget is at most this (tracing is ~10× slower)
+    #: a traced tick's node-execution budget is at most this (traced ticks are ~3× slower)
     MAX_BUDGET = 500_000
 
     def __init__(self, max_events: int | None = None) -> None:
@@ -35,15 +36,6 @@ class Tracer:
         self.updates: list[dict] = []
         self.last_updates: list[dict] = []
         self.dropped = 0
-
-    def event(self, kind: str, node_id: str, status: Any = None) -> None:
-        if len(self.events) >= self.max_events:
-            self.dropped += 1
-            return
-        if kind == "tick":
-            self.events.append([kind, node_id, status_name(status)])
-        else:
-            self.events.append([kind, node_id])
 
     def decision(self, node_id: str, info: dict) -> None:
         if len(self.decisions) >= self.max_events:
