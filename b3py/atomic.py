@@ -25,7 +25,8 @@ def _umask() -> int:
     return mask
 
 
-def _alive(pid: int) -> bool:
+def pid_alive(pid: int) -> bool:
+    """Does a process with this id run (ours or another user's)?"""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -44,7 +45,7 @@ def clean_stale(path: Path) -> list[Path]:
         return gone
     for e in entries:
         m = _TMP.match(e.name)
-        if m and m["name"] == path.name and int(m["pid"]) != os.getpid() and not _alive(int(m["pid"])):
+        if m and m["name"] == path.name and int(m["pid"]) != os.getpid() and not pid_alive(int(m["pid"])):
             try:
                 os.unlink(e.path)
                 gone.append(Path(e.path))

@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import contextvars
 import json
-from collections.abc import Iterable
+import math
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
+from typing import Any
 
 #: Who reads the messages: "python" (arguments such as ``names=``) or "cli" (options such as
 #: ``--nodes``). The command line sets it; hints are worded for whoever will act on them.
@@ -30,6 +32,28 @@ def pointer(*parts: object) -> str:
             s = s.replace("~", "~0").replace("/", "~1")
         out.append("/" + s)
     return "".join(out)
+
+
+def walk(data: Any) -> Iterator[tuple[str, bool, Any]]:
+    """(pointer, is_key, value) for every value and every key of a JSON-like document,
+    iteratively (tuples count as arrays): the one walk the checks that report pointers share."""
+    stack: list[tuple[str, Any]] = [("", data)]
+    while stack:
+        ptr, v = stack.pop()
+        if isinstance(v, dict):
+            for k, x in v.items():
+                yield ptr + pointer(k), True, k
+                stack.append((ptr + pointer(k), x))
+        elif isinstance(v, (list, tuple)):
+            for i, x in enumerate(v):
+                stack.append((ptr + pointer(i), x))
+        yield ptr or "/", False, v
+
+
+def non_finite(data: Any) -> list[tuple[str, float]]:
+    """Where a JSON-bound value holds NaN or infinity (JSON has neither): (pointer, value)."""
+    return sorted((ptr, v) for ptr, is_key, v in walk(data)
+                  if not is_key and isinstance(v, float) and not math.isfinite(v))
 
 
 @dataclass(frozen=True)

@@ -12,14 +12,24 @@ import os
 import re
 import stat
 import sys
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from . import schemas
 from .analysis import loop_problems
-from .errors import B3Error, LoadError, Problem, _Collector, hint, pointer, short_json
+from .errors import (
+    B3Error,
+    LoadError,
+    Problem,
+    _Collector,
+    hint,
+    non_finite,
+    pointer,
+    short_json,
+    walk,
+)
 from .node import BaseNode, SubTree
 from .registry import Registry
 from .status import CATEGORIES, COMPOSITE, DECORATOR
@@ -92,21 +102,6 @@ class _OutOfRange(float):
 _SURROGATE = re.compile(r"\\u[dD][89a-fA-F][0-9a-fA-F]{2}")
 
 
-def _walk(data: Any) -> Iterator[tuple[str, bool, Any]]:
-    """(pointer, is_key, value) for every value and key of a JSON document, iteratively."""
-    stack: list[tuple[str, Any]] = [("", data)]
-    while stack:
-        ptr, v = stack.pop()
-        if isinstance(v, dict):
-            for k, x in v.items():
-                yield ptr + pointer(k), True, k
-                stack.append((ptr + pointer(k), x))
-        elif isinstance(v, list):
-            for i, x in enumerate(v):
-                stack.append((ptr + pointer(i), x))
-        yield ptr or "/", False, v
-
-
 def _lone_surrogate(s: Any) -> bool:
     if not isinstance(s, str):
         return False
@@ -124,7 +119,7 @@ def _printable_ptr(ptr: str) -> str:
 def surrogate_problems(data: Any, name: str) -> list[Problem]:
     """Strings (and keys) holding a lone UTF-16 surrogate: no output can carry them."""
     probs = []
-    for ptr, is_key, v in _walk(data):
+    for ptr, is_key, v in walk(data):
         if _lone_surrogate(v):
             what = "a key" if is_key else "the string"
             probs.append(Problem(name, _printable_ptr(ptr), f"{what} holds a lone UTF-16 "
@@ -172,7 +167,6 @@ def parse_json(text: str, name: str, warnings: list | None = None) -> Any:
         raise LoadError([Problem(name, "", f"invalid JSON: {e}")]) from None
     probs: list[Problem] = []
     if big:
-        from .writer import non_finite
         probs += [Problem(name, p, f"number {getattr(v, 'text', v)} is out of range: JSON numbers "
                           "here must fit a 64-bit float (at most about 1.8e308)")
                   for p, v in non_finite(data)]
@@ -182,7 +176,7 @@ def parse_json(text: str, name: str, warnings: list | None = None) -> Any:
         raise LoadError(sorted(set(probs), key=lambda p: p.pointer))
     if dups and warnings is not None:
         where = {id(d): ks for d, ks in dups}
-        found = [(ptr, where[id(v)]) for ptr, is_key, v in _walk(data)
+        found = [(ptr, where[id(v)]) for ptr, is_key, v in walk(data)
                  if not is_key and isinstance(v, dict) and id(v) in where]
         for ptr, ks in sorted(found):
             for k in ks:

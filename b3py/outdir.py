@@ -15,23 +15,11 @@ import os
 import tempfile
 from pathlib import Path
 
-from .atomic import write_json
+from .atomic import pid_alive, write_json
 from .errors import ConfigError
 
 MANIFEST = ".b3py-run.json"
 LOCK = ".b3py-lock"
-
-
-def _alive(pid: int) -> bool:
-    if pid <= 0:
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def writable_dir(d: Path, what: str, shown: str | None = None) -> None:
@@ -79,7 +67,7 @@ class OutputDir:
                     pid = int(lock.read_text().strip() or 0)
                 except (OSError, ValueError):
                     pid = 0
-                if _alive(pid) and pid != os.getpid():
+                if pid > 0 and pid_alive(pid) and pid != os.getpid():
                     raise ConfigError(f"--out {self.path}: another b3py run (process {pid}) is "
                                       f"writing this folder; wait for it or use another --out "
                                       f"(remove {lock} if that process is not b3py)") from None

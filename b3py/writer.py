@@ -186,27 +186,11 @@ def dump_tree(tree: Any) -> dict:
             "custom_nodes": custom}
 
 
-def non_finite(data: Any, at: str = "") -> list[tuple[str, float]]:
-    """Where a JSON-bound value holds NaN or infinity (JSON has neither): (pointer, value)."""
-    from .errors import pointer
-    out = []
-    stack = [(at, data)]
-    while stack:
-        ptr, v = stack.pop()
-        if isinstance(v, float) and not math.isfinite(v):
-            out.append((ptr or "/", v))
-        elif isinstance(v, dict):
-            stack.extend((ptr + pointer(k), x) for k, x in v.items())
-        elif isinstance(v, (list, tuple)):
-            stack.extend((ptr + pointer(i), x) for i, x in enumerate(v))
-    return sorted(out)
-
-
 def save(tree: Any, path: str | os.PathLike) -> None:
     """Write ``tree.dump()`` to ``path`` atomically (2-space JSON, as the editor exports).
     A value JSON cannot hold (NaN, infinity) is a TreeError naming where it is; the file on disk
     is then untouched."""
-    from .errors import TreeError
+    from .errors import TreeError, non_finite
     data = dump_tree(tree)
     bad = non_finite(data)
     if bad:
