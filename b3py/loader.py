@@ -100,6 +100,8 @@ class _OutOfRange(float):
 
 
 _SURROGATE = re.compile(r"\\u[dD][89a-fA-F][0-9a-fA-F]{2}")
+# a float literal that may exceed a float's range: a 3-digit exponent or 300 digits in a row
+_HUGE = re.compile(r"[eE]\+?\d{3}|\d{300}")
 
 
 def _lone_surrogate(s: Any) -> bool:
@@ -157,9 +159,15 @@ def parse_json(text: str, name: str, warnings: list | None = None) -> Any:
                 seen.add(k)
             dups.append((d, again))
         return d
+    # the hooks are Python calls per number and per object: used only where they can matter
+    # (a number that may not fit a float; duplicate keys someone will be told about)
+    hooks: dict[str, Any] = {}
+    if _HUGE.search(text):
+        hooks["parse_float"] = number
+    if warnings is not None:
+        hooks["object_pairs_hook"] = pairs
     try:
-        data = json.loads(text, parse_constant=no_constants, parse_float=number,
-                          object_pairs_hook=pairs)
+        data = json.loads(text, parse_constant=no_constants, **hooks)
     except json.JSONDecodeError as e:
         raise LoadError([Problem(name, "", f"invalid JSON at line {e.lineno}, column {e.colno}: "
                                  f"{e.msg}")]) from None

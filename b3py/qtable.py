@@ -80,68 +80,88 @@ def read(path: str | os.PathLike) -> dict:
         data, _ = read_source(Path(path))
     except LoadError as e:
         raise QTableError("; ".join(str(p) for p in e.problems)) from None
-    probs = _bounds(data, name)  # before the schema: it would recurse into deep states
-    if probs:
-        raise QTableError("\n".join(str(p) for p in probs))
+    # the schema checks everything but the state entries; those (a million, in a big table) are
+    # checked by hand in one iterative pass: jsonschema costs ~80 µs a state and recurses
     probs = list(schemas.check(_without_states(data), "qtable.schema.json", name))
-    probs += _state_entries(data, name)  # the same rules as the schema's, linear and fast
-    if probs:
-        raise QTableError("\n".join(str(p) for p in probs))
-    for nid, node in data["nodes"].items():  # the shape is known now
-        if not isinstance(node, dict):
-            continue
-        width = len(node.get("actions") or [])
-        for i, st in enumerate(node.get("states") or []):
-            for key in ("q", "n"):
-                if isinstance(st, dict) and isinstance(st.get(key), list) and len(st[key]) != width:
-                    probs.append(Problem(name, pointer("nodes", nid, "states", i, key),
-                                         f"has {len(st[key])} values for {width} actions"))
+    probs += _state_problems(data, name)
     if probs:
         raise QTableError("\n".join(str(p) for p in probs))
     return data
 
 
 def _without_states(data: Any) -> Any:
-    """The document with each node's states cut to the first: the schema checks the rest of it
-    (jsonschema costs ~80 µs a state: a million states would take minutes)."""
+    """The document with every node's states left out (``_state_problems`` checks them)."""
     if not isinstance(data, dict) or not isinstance(data.get("nodes"), dict):
         return data
-    nodes = {}
-    for nid, n in data["nodes"].items():
-        if isinstance(n, dict) and isinstance(n.get("states"), list):
-            n = {**n, "states": n["states"][:1]}
-        nodes[nid] = n
+    nodes = {nid: {**n, "states": []} if isinstance(n, dict) and isinstance(n.get("states"), list)
+             else n for nid, n in data["nodes"].items()}
     return {**data, "nodes": nodes}
 
 
-def _scalar_or_list(v: Any) -> bool:
-    stack = [v]
+MAX_STATE_DEPTH = 16  # lists inside a state value (states are tuples of scalars)
+FLOAT_MAX = 1.7976931348623157e308
+
+
+def _number(v: Any) -> bool:
+    """A finite 64-bit JSON number (not a bool)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return False
+    return abs(v) <= FLOAT_MAX and (not isinstance(v, float) or math.isfinite(v))
+
+
+def _state_value(v: Any) -> str | None:
+    """What is wrong with a state value (JSON scalars, lists of them, bounded nesting)."""
+    stack = [(v, 0)]
     while stack:
-        x = stack.pop()
+        x, d = stack.pop()
         if isinstance(x, list):
-            stack.extend(x)
+            if d > MAX_STATE_DEPTH:
+                return f"the state nests lists more than {MAX_STATE_DEPTH} deep"
+            stack.extend((y, d + 1) for y in x)
         elif not (x is None or isinstance(x, (str, bool, int, float))):
+            return f"expected JSON scalars or lists of them, got {type(x).__name__}"
+    return None
+
+
+def _fine(state: list, q: Any, n: Any, width: int | None) -> bool:
+    """A plain entry: flat state of strings/ints/bools/None/finite floats, plain float or int
+    Q-values and int counts, one each per action."""
+    for x in state:
+        t = type(x)
+        if not (t is int or t is str or t is bool or x is None or
+                (t is float and -FLOAT_MAX <= x <= FLOAT_MAX)):
+            return False
+    if type(q) is not list or type(n) is not list or len(q) != len(n):
+        return False
+    if width is not None and len(q) != width:
+        return False
+    for v in q:
+        t = type(v)
+        if not ((t is float or t is int) and -FLOAT_MAX <= v <= FLOAT_MAX):
+            return False
+    for v in n:
+        if type(v) is not int or v < 0:
             return False
     return True
 
 
-def _entries(data: Any) -> Any:
-    """(node id, index, entry) of every state entry of a document of any shape."""
+def _state_problems(data: Any, name: str) -> list[Problem]:
+    """Every state entry of every node, in one pass: ``{state, q, n}`` with a state of JSON
+    scalars, one finite Q-value and one visit count (an integer ≥ 0) per action."""
+    probs: list[Problem] = []
     nodes = data.get("nodes") if isinstance(data, dict) else None
     if not isinstance(nodes, dict):
-        return
+        return probs
     for nid, node in nodes.items():
         states = node.get("states") if isinstance(node, dict) else None
-        if isinstance(states, list):
-            for i, st in enumerate(states):
-                yield nid, i, st
-
-
-def _state_entries(data: Any, name: str) -> list[Problem]:
-    """Every state entry after the first (the schema checked that one): {state, q, n}."""
-    probs: list[Problem] = []
-    for nid, i, st in _entries(data):
-        if i:
+        if not isinstance(states, list):
+            continue
+        actions = node.get("actions")
+        width = len(actions) if isinstance(actions, list) else None
+        for i, st in enumerate(states):
+            if (type(st) is dict and len(st) == 3 and type(st.get("state")) is list
+                    and _fine(st["state"], st.get("q"), st.get("n"), width)):
+                continue  # the common entry, checked without building anything
             where = pointer("nodes", nid, "states", i)
             if not isinstance(st, dict):
                 probs.append(Problem(name, where, f"expected object, got {type(st).__name__}"))
@@ -151,52 +171,30 @@ def _state_entries(data: Any, name: str) -> list[Problem]:
                 probs.append(Problem(name, where, "missing required key " +
                                      ", ".join(map(repr, missing))))
                 continue
-            s, q, n = st["state"], st["q"], st["n"]
-            if not isinstance(s, list) or not _scalar_or_list(s):
-                probs.append(Problem(name, where + "/state", "expected a list of JSON scalars"))
-            if not isinstance(q, list) or not all(
-                    isinstance(v, (int, float)) and not isinstance(v, bool) for v in q):
-                probs.append(Problem(name, where + "/q", "expected a list of numbers"))
-            if not isinstance(n, list) or not all(
-                    isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in n):
-                probs.append(Problem(name, where + "/n", "expected a list of integers ≥ 0"))
+            s = st["state"]
+            why = _state_value(s) if isinstance(s, list) else "expected a list of JSON scalars"
+            if why:
+                probs.append(Problem(name, where + "/state", why))
+            for key in ("q", "n"):
+                vals = st[key]
+                if not isinstance(vals, list):
+                    probs.append(Problem(name, f"{where}/{key}", "expected a list of numbers"))
+                    continue
+                for j, v in enumerate(vals):
+                    if not _number(v):
+                        probs.append(Problem(name, f"{where}/{key}/{j}", (
+                            f"{str(v)[:20]}… is out of range: Q-values and counts must be "
+                            "finite 64-bit numbers") if isinstance(v, (int, float)) and
+                            not isinstance(v, bool) else f"expected a number, got {v!r}"[:80]))
+                    elif key == "n" and (v < 0 or v != int(v)):
+                        probs.append(Problem(name, f"{where}/n/{j}",
+                                             f"a visit count is an integer ≥ 0, got {v}"))
+                if width is not None and len(vals) != width:
+                    probs.append(Problem(name, f"{where}/{key}",
+                                         f"has {len(vals)} values for {width} actions"))
             if len(probs) > 100:
                 return probs
     return probs
-
-
-MAX_STATE_DEPTH = 16  # lists inside a state value (states are tuples of scalars)
-FLOAT_MAX = 1.7976931348623157e308
-
-
-def _bounds(data: Any, name: str) -> list[Problem]:
-    """State nesting and Q-value range, checked iteratively before anything recursive runs."""
-    probs: list[Problem] = []
-    for nid, i, st in _entries(data):
-        if not isinstance(st, dict):
-            continue
-        stack = [(st.get("state"), 0)]
-        while stack:
-            v, d = stack.pop()
-            if isinstance(v, list):
-                if d > MAX_STATE_DEPTH:
-                    probs.append(Problem(name, pointer("nodes", nid, "states", i, "state"),
-                                         f"the state nests lists more than {MAX_STATE_DEPTH} "
-                                         "deep"))
-                    break
-                stack.extend((x, d + 1) for x in v)
-        for key in ("q", "n"):
-            vals = st.get(key)
-            if not isinstance(vals, list):
-                continue
-            for j, v in enumerate(vals):
-                if isinstance(v, (int, float)) and not isinstance(v, bool) and \
-                        (abs(v) > FLOAT_MAX or (isinstance(v, float) and not math.isfinite(v))):
-                    probs.append(Problem(name, pointer("nodes", nid, "states", i, key, j),
-                                         f"{str(v)[:20]}… is out of range: Q-values and counts "
-                                         "must be finite 64-bit numbers"))
-    return probs
-
 
 def load(tree: Any, path: str | os.PathLike, *, check_fingerprint: bool = True,
          nodes: list | None = None) -> None:
