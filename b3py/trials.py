@@ -103,28 +103,19 @@ def override_problems(data: Any, overrides: Any, registry: Registry, file: str) 
 
 def apply_overrides(data: Any, overrides: dict[str, dict[str, Any]], file: str,
                     registry: Registry | None = None) -> Any:
-    """Set node properties by node id or title; unknown nodes or properties are errors."""
+    """Set node properties by node id or title; unknown nodes, or properties the node's class
+    (in ``registry``; b3py's built-ins without one) does not have, are errors."""
     if not overrides:
         return data
-    if registry is not None:
-        probs = override_problems(data, overrides, registry, file)
-        if probs:
-            raise ConfigError("\n".join(str(p) for p in probs))
+    probs = override_problems(data, overrides, registry or Registry(), file)
+    if probs:
+        raise ConfigError("\n".join(str(p) for p in probs))
     data = copy.deepcopy(data)
-    hit = set()
     for t in _trees(data):
         for nid, n in (t.get("nodes") or {}).items():
             for key in (nid, n.get("title")):
                 if key in overrides:
                     n.setdefault("properties", {}).update(overrides[key])
-                    hit.add(key)
-    missing = [k for k in overrides if k not in hit]
-    if missing:
-        titles = sorted({n.get("title") for t in _trees(data)
-                         for n in (t.get("nodes") or {}).values()
-                         if n.get("name", "").startswith("Learning")})
-        raise ConfigError(f"{file}: overrides name no node: {', '.join(map(repr, missing))}; "
-                          f"learning nodes: {', '.join(map(repr, titles))}")
     return data
 
 
@@ -162,8 +153,7 @@ def paper_differences(settings: Settings, data: Any, scn: scenarios.Scenario) ->
     return why
 
 
-def _registry(scn: scenarios.Scenario, nodes: tuple[str, ...] = (), declared: bool = False
-              ) -> Registry:
+def _registry(scn: scenarios.Scenario, nodes: tuple[str, ...] = ()) -> Registry:
     reg = Registry(scn.nodes())
     for spec in nodes:
         reg.add_module_attr(spec)
@@ -268,19 +258,25 @@ def _iterate(tree: Any, world: Any, bb: Blackboard, iterations: int, tick_no: li
     tick_no[1:] = [exhausted, why]
 
 
-def trace_trial(settings: Settings, index: int, out: Any) -> Any:
+def _args(settings: Settings, data: Any, index: int, arm: str) -> tuple:
+    """run_trial's arguments for one trial of the experiment (the learning arm keeps its tree)."""
+    return (data, settings.scenario, index, settings.seed, settings.iterations, arm,
+            settings.tree_name, arm == "learning", settings.tree, settings.nodes,
+            settings.declared, settings.tick_budget, settings.max_nodes)
+
+
+def trace_trial(settings: Settings, index: int, out: Any, data: Any = None) -> Any:
     """Run learning trial ``index`` of the experiment again with its trace written to
     ``out/trace-trial-NNN.jsonl`` (atomically); the trial is the report's, decision for
-    decision. Returns the path."""
+    decision. ``data``: what ``prepare`` returned, when it already ran. Returns the path."""
     import os
     from pathlib import Path
-    data, _ = prepare(settings)
+    if data is None:
+        data, _ = prepare(settings)
     path = Path(out) / f"trace-trial-{index:03d}.jsonl"
     tmp = path.with_name(f".{path.name}.b3py-tmp-{os.getpid()}-trace")
     try:
-        run_trial(data, settings.scenario, index, settings.seed, settings.iterations, "learning",
-                  settings.tree_name, False, settings.tree, settings.nodes, settings.declared,
-                  settings.tick_budget, settings.max_nodes, trace=str(tmp))
+        run_trial(*_args(settings, data, index, "learning"), trace=str(tmp))
         os.replace(tmp, path)
     finally:
         if tmp.exists():
@@ -310,17 +306,16 @@ def _worker_init() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def run(settings: Settings, progress: Callable[[int], None] | None = None) -> dict:
-    """Run every trial (and the baseline); returns the experiment's results.
+def run(settings: Settings, progress: Callable[[int], None] | None = None,
+        prepared: tuple[Any, list] | None = None) -> dict:
+    """Run every trial (and the baseline); returns the experiment's results. ``prepared``:
+    what ``prepare(settings)`` returned, when the caller already checked the experiment.
 
     KeyboardInterrupt stops the run; the finished trials are kept and ``interrupted`` is set.
     """
-    data, warnings = prepare(settings)
+    data, warnings = prepared if prepared is not None else prepare(settings)
     arms = ["learning"] + (["random"] if settings.baseline else [])
-    jobs = [(data, settings.scenario, i, settings.seed, settings.iterations, arm,
-             settings.tree_name, arm == "learning", settings.tree, settings.nodes,
-             settings.declared, settings.tick_budget, settings.max_nodes) for arm in arms
-            for i in range(settings.trials)]
+    jobs = [_args(settings, data, i, arm) for arm in arms for i in range(settings.trials)]
     results: list[dict] = []
     interrupted = False
     t0 = _cpu()

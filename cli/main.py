@@ -688,18 +688,19 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
     if trace_trial is not None and trace_trial >= settings.trials:
         raise click.BadParameter(f"{trace_trial} is not a trial of this run (0 to "
                                  f"{settings.trials - 1})", param_hint="--trace-trial")
-    _, warnings = tr.prepare(settings)  # every check before the first trial
+    prepared = tr.prepare(settings)  # every check before the first trial, once
+    warnings = prepared[1]
     from b3py.errors import summarize
     for line in summarize(warnings):
         click.echo(line, err=True)
     with OutputDir(out_dir, force) as od:
         total = settings.trials * (2 if settings.baseline else 1)
         with _Progress(total, quiet) as progress:
-            result = tr.run(settings, progress)
+            result = tr.run(settings, progress, prepared)
         with _DeferInterrupt() as late:  # the report is written as a unit
             rep, written = report.write(result, out_dir, plots=not no_plot)
             if trace_trial is not None and not result["interrupted"]:
-                written.append(tr.trace_trial(settings, trace_trial, out_dir))
+                written.append(tr.trace_trial(settings, trace_trial, out_dir, prepared[0]))
             od.finish(written)
     if late.hit:
         result["interrupted"] = True
