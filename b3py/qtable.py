@@ -80,13 +80,18 @@ def read(path: str | os.PathLike) -> dict:
         data, _ = read_source(Path(path))
     except LoadError as e:
         raise QTableError("; ".join(str(p) for p in e.problems)) from None
-    # the schema checks everything but the state entries; those (a million, in a big table) are
-    # checked by hand in one iterative pass: jsonschema costs ~80 µs a state and recurses
-    probs = list(schemas.check(_without_states(data), "qtable.schema.json", name))
-    probs += _state_problems(data, name)
+    probs = check(data, name)
     if probs:
         raise QTableError("\n".join(str(p) for p in probs))
     return data
+
+
+def check(data: Any, name: str) -> list[Problem]:
+    """Every problem of a parsed Q-table document (``read`` and ``b3py validate`` use this).
+    The schema checks everything but the state entries; those (a million, in a big table) are
+    checked by hand in one iterative pass: jsonschema costs ~80 µs a state and recurses."""
+    return [*schemas.check(_without_states(data), "qtable.schema.json", name),
+            *_state_problems(data, name)]
 
 
 def _without_states(data: Any) -> Any:

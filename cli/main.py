@@ -63,13 +63,9 @@ def _writable_file(path: str, what: str) -> Path:
     p = Path(path)
     if p.is_dir():
         raise ConfigError(f"{what} {path}: is a directory, expected a file path")
-    _writable_dir(p.parent if str(p.parent) else Path("."), what, path)
-    return p
-
-
-def _writable_dir(d: Path, what: str, shown: str | None = None) -> None:
     from b3py.outdir import writable_dir
-    writable_dir(d, what, shown)
+    writable_dir(p.parent if str(p.parent) else Path("."), what, path)
+    return p
 
 
 class B3ClickError(click.ClickException):
@@ -170,13 +166,17 @@ def validate(files: tuple[str, ...], nodes: tuple[str, ...], declared: bool, com
 
 
 def _b3py_file(path: str) -> tuple[list, list, str] | None:
-    """b3py's own formats (Q-tables, reports, experiment YAML), checked against their schemas;
-    None for anything else (an editor file)."""
-    from b3py import schemas
-    from b3py.errors import LoadError, Problem
-    if path.endswith(".jsonl"):
+    """b3py's own formats (traces, Q-tables, reports, experiment YAML), each checked as the
+    command that reads it checks it; None for anything else (an editor file)."""
+    from b3py import qtable, schemas
+    from b3py.errors import Problem
+    own = _own_file(path)
+    if own is None:
+        return None
+    kind, data = own
+    if kind == "b3py-trace":
         return _trace_problems(path), [], "b3py trace"
-    if path.endswith((".yaml", ".yml")):
+    if kind == "experiment":
         from b3py import experiment
         try:
             data, warnings = experiment.read(path)
@@ -186,16 +186,9 @@ def _b3py_file(path: str) -> tuple[list, list, str] | None:
         if not probs and isinstance(data, dict):
             probs = _experiment_problems(data, Path(path))
         return probs, warnings, "experiment"
-    try:
-        data, _ = b3py.loader.read_source(path)
-    except LoadError:
-        return None
-    kinds = {"b3py-qtable": ("qtable.schema.json", "b3py Q-table"),
-             "b3py-report": ("report.schema.json", "b3py report")}
-    if isinstance(data, dict) and data.get("format") in kinds:
-        schema, kind = kinds[data["format"]]
-        return list(schemas.check(data, schema, path)), [], kind
-    return None
+    if kind == "b3py-qtable":
+        return qtable.check(data, path), [], "b3py Q-table"
+    return list(schemas.check(data, "report.schema.json", path)), [], "b3py report"
 
 
 def _trace_problems(path: str) -> list:
@@ -265,7 +258,8 @@ def show(file: str, tree_name: str | None, nodes: tuple[str, ...], fmt: str,
     click.echo(dot(tree) if fmt == "dot" else render(tree, ascii_only), nl=False)
 
 
-_OWN_KINDS = {"b3py-qtable": ("a b3py Q-table file", "b3py qtable show FILE"),
+_OWN_KINDS = {"b3py-trace": ("a b3py trace", "b3py view FILE (b3py validate FILE checks it)"),
+              "b3py-qtable": ("a b3py Q-table file", "b3py qtable show FILE"),
               "b3py-report": ("a b3py trials report", "read report.md beside it, or b3py validate "
                               "FILE"),
               "experiment": ("a b3py experiment file", "b3py trials FILE (b3py validate FILE "
@@ -281,16 +275,25 @@ def _not_b3py_file(path: str, command: str) -> None:
                           f"reads editor trees. Use: {use}")
 
 
-def _own_kind(path: str) -> str | None:
+def _own_file(path: str) -> tuple[str, Any] | None:
+    """(kind, parsed data) of one of b3py's own files, from its name or its ``format``: a trace
+    (``.jsonl``), an experiment (YAML: not parsed here), a Q-table or a report; else None."""
+    if path.endswith(".jsonl"):
+        return "b3py-trace", None
     if path.endswith((".yaml", ".yml")):
-        return "experiment"
+        return "experiment", None
     try:
         data, _ = b3py.loader.read_source(path)
     except B3Error:
         return None
     if isinstance(data, dict) and data.get("format") in ("b3py-qtable", "b3py-report"):
-        return data["format"]
+        return data["format"], data
     return None
+
+
+def _own_kind(path: str) -> str | None:
+    own = _own_file(path)
+    return None if own is None else own[0]
 
 
 # ---- view ---------------------------------------------------------------------------------

@@ -322,3 +322,10 @@ def test_ctrl_c_during_start_up_is_quiet():
             continue  # a machine under load can be that slow; nothing of b3py had run yet
         assert "Traceback" not in err, (delay, err)
         assert proc.returncode in (130, 2, -signal.SIGINT), (delay, proc.returncode, err)
+
+
+def test_validate_checks_qtables_as_loading_does():
+    # validate took another road (the full schema) and recursed into the deep state
+    p = run("validate", h("qtable-deep-state.json"))
+    assert p.returncode == 2 and "/nodes/la/states/0/state: the state nests lists more than" \
+        in p.stdout
