@@ -16,7 +16,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-_TMP = re.compile(r"^\.(?P<name>.+)\.b3py-tmp-(?P<pid>\d+)-[A-Za-z0-9_]+$")
+_PID = re.compile(r"(\d+)-[A-Za-z0-9_]+$")
 
 
 def _umask() -> int:
@@ -39,13 +39,14 @@ def pid_alive(pid: int) -> bool:
 def clean_stale(path: Path) -> list[Path]:
     """Remove temp files of ``path`` left by b3py processes that no longer run."""
     gone = []
+    prefix = f".{path.name}.b3py-tmp-"  # this file's temp files only (a folder may hold many)
     try:
-        entries = list(os.scandir(path.parent))
+        entries = [e for e in os.scandir(path.parent) if e.name.startswith(prefix)]
     except OSError:
         return gone
     for e in entries:
-        m = _TMP.match(e.name)
-        if m and m["name"] == path.name and int(m["pid"]) != os.getpid() and not pid_alive(int(m["pid"])):
+        m = _PID.fullmatch(e.name[len(prefix):])
+        if m and int(m[1]) != os.getpid() and not pid_alive(int(m[1])):
             try:
                 os.unlink(e.path)
                 gone.append(Path(e.path))
