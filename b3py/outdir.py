@@ -109,6 +109,13 @@ class OutputDir:
                               "to write into it (b3py then replaces only its own files)")
         return []
 
+    def record(self, files: list[Path]) -> None:
+        """Add files to the manifest now, removing nothing: a run that may be killed (a sweep)
+        marks the folder as its own before it writes, so running it again continues there."""
+        rel = {str(Path(w).resolve().relative_to(self.path.resolve())) for w in files}
+        write_json(self.path / MANIFEST, {"format": "b3py-run", "version": 1,
+                                          "files": sorted(set(self.previous) | rel)})
+
     def finish(self, written: list[Path]) -> None:
         """Remove the previous run's files this run did not write, then record this run's."""
         rel = sorted({str(Path(w).resolve().relative_to(self.path.resolve())) for w in written})

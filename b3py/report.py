@@ -197,15 +197,23 @@ def plot(rep: dict, out: Path) -> list[Path]:
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
         ax.grid(alpha=0.3)
         fig.tight_layout()
-        paths = []
-        meta = {"png": {"Software": None}, "svg": {"Date": None, "Creator": None}}
-        for ext in ("png", "svg"):
-            p = out / f"curves.{ext}"
-            tmp = out / f".curves.{ext}.b3py-tmp-{__import__('os').getpid()}-plot"
-            fig.savefig(tmp, format=ext, metadata=meta[ext])
-            tmp.replace(p)
-            paths.append(p)
+        paths = save_figure(fig, out, "curves")
         plt.close(fig)
+    return paths
+
+
+def save_figure(fig: Any, out: Path, stem: str) -> list[Path]:
+    """``stem.png`` and ``stem.svg``, each through a temp file in the folder, without the dates
+    and versions that would make the same figure differ byte for byte."""
+    import os
+    paths = []
+    meta = {"png": {"Software": None}, "svg": {"Date": None, "Creator": None}}
+    for ext in ("png", "svg"):
+        p = out / f"{stem}.{ext}"
+        tmp = out / f".{stem}.{ext}.b3py-tmp-{os.getpid()}-plot"
+        fig.savefig(tmp, format=ext, metadata=meta[ext])
+        tmp.replace(p)
+        paths.append(p)
     return paths
 
 

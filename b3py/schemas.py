@@ -22,6 +22,8 @@ FORMAT_SCHEMAS = {
     "experiment": "experiment.schema.json",
     "report": "report.schema.json",
     "trace": "trace.schema.json",
+    "sweep": "sweep.schema.json",
+    "sweep result": "sweep-result.schema.json",
 }
 
 

@@ -43,6 +43,7 @@ class Settings:
     declared: bool = False  # stand-ins for declared custom nodes without classes
     tick_budget: int | None = None  # node executions per tick (default: the tree's)
     max_nodes: int | None = None  # most nodes with subtrees expanded (default: the loader's)
+    cluster: str | None = None  # a Dask scheduler's address: run the trials there (b3py[sweep])
 
     def check(self) -> None:
         for key in ("trials", "iterations"):
@@ -300,41 +301,31 @@ def _job(args: tuple) -> dict:
     return run_trial(*args)
 
 
-def _worker_init() -> None:
-    """Workers ignore Ctrl-C: the parent stops the pool and keeps what finished."""
-    import signal
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def run(settings: Settings, progress: Callable[[int], None] | None = None,
         prepared: tuple[Any, list] | None = None) -> dict:
     """Run every trial (and the baseline); returns the experiment's results. ``prepared``:
     what ``prepare(settings)`` returned, when the caller already checked the experiment.
+    Trials run here, in ``settings.jobs`` processes or on ``settings.cluster`` (``pool.Pool``).
 
     KeyboardInterrupt stops the run; the finished trials are kept and ``interrupted`` is set.
     """
+    from .pool import Pool
     data, warnings = prepared if prepared is not None else prepare(settings)
     arms = ["learning"] + (["random"] if settings.baseline else [])
     jobs = [_args(settings, data, i, arm) for arm in arms for i in range(settings.trials)]
-    results: list[dict] = []
+    done: dict[int, dict] = {}
     interrupted = False
     t0 = _cpu()
     w0 = time.perf_counter()
     try:
-        if settings.jobs == 1:
-            for j in jobs:
-                results.append(_job(j))
+        with Pool.open(settings.jobs, settings.cluster) as pool:
+            for i, r in pool.run(_job, jobs):
+                done[i] = r
                 if progress:
                     progress(1)
-        else:
-            import multiprocessing as mp
-            with mp.get_context().Pool(settings.jobs, initializer=_worker_init) as pool:
-                for r in pool.imap(_job, jobs):
-                    results.append(r)
-                    if progress:
-                        progress(1)
     except KeyboardInterrupt:
         interrupted = True
+    results = [done[i] for i in sorted(done)]
     scn = scenarios.make(settings.scenario)
     return {"settings": settings, "results": results, "interrupted": interrupted,
             "cpu_seconds": _cpu() - t0, "wall_seconds": time.perf_counter() - w0,

@@ -182,12 +182,18 @@ def _b3py_file(path: str) -> tuple[list, list, str] | None:
             data, warnings = experiment.read(path)
         except ConfigError as e:
             return [Problem(path, "", str(e).removeprefix(f"{path}: "))], [], "experiment"
+        if isinstance(data, dict) and "space" in data:  # a sweep file
+            from b3py import sweep
+            _, _, warnings, probs = sweep.check_file(path)
+            return probs, warnings, "sweep file"
         probs = list(schemas.check(data, "experiment.schema.json", path))
         if not probs and isinstance(data, dict):
             probs = _experiment_problems(data, Path(path))
         return probs, warnings, "experiment"
     if kind == "b3py-qtable":
         return qtable.check(data, path), [], "b3py Q-table"
+    if kind == "b3py-sweep":
+        return list(schemas.check(data, "sweep-result.schema.json", path)), [], "b3py sweep result"
     return list(schemas.check(data, "report.schema.json", path)), [], "b3py report"
 
 
@@ -226,7 +232,7 @@ def _experiment_problems(cfg: dict, path: Path) -> list:
         scn = scenarios.make(cfg["scenario"], allow_import=False)
     except B3Error as e:
         return [Problem(str(path), "/scenario", str(e))]
-    tree = _resolve_tree(cfg.get("tree"), path.resolve().parent, cfg["scenario"])
+    tree = b3py.experiment.resolve_tree(cfg.get("tree"), path.resolve().parent, cfg["scenario"])
     try:
         doc = b3py.loader.read_document(tree, lenient=True)
     except LoadError as e:
@@ -262,8 +268,10 @@ _OWN_KINDS = {"b3py-trace": ("a b3py trace", "b3py view FILE (b3py validate FILE
               "b3py-qtable": ("a b3py Q-table file", "b3py qtable show FILE"),
               "b3py-report": ("a b3py trials report", "read report.md beside it, or b3py validate "
                               "FILE"),
-              "experiment": ("a b3py experiment file", "b3py trials FILE (b3py validate FILE "
-                             "checks it)")}
+              "experiment": ("a b3py experiment or sweep file (YAML)", "b3py trials FILE or "
+                             "b3py sweep FILE (b3py validate FILE checks it)"),
+              "b3py-sweep": ("a b3py sweep result", "read sweep.md beside it; b3py sweep --report "
+                             "DIR writes it again")}
 
 
 def _not_b3py_file(path: str, command: str) -> None:
@@ -286,7 +294,8 @@ def _own_file(path: str) -> tuple[str, Any] | None:
         data, _ = b3py.loader.read_source(path)
     except B3Error:
         return None
-    if isinstance(data, dict) and data.get("format") in ("b3py-qtable", "b3py-report"):
+    if isinstance(data, dict) and data.get("format") in ("b3py-qtable", "b3py-report",
+                                                         "b3py-sweep"):
         return data["format"], data
     return None
 
@@ -537,26 +546,13 @@ def _experiment(path: Path) -> dict:
         click.echo(str(w), err=True)
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a mapping of settings (scenario: fire-2, ...)")
+    if "space" in data:
+        raise ConfigError(f"{path}: this is a sweep file (it has a search space): run it with "
+                          f"`b3py sweep {path}`")
     probs = list(schemas.check(data, "experiment.schema.json", str(path)))
     if probs:
         raise ConfigError("\n".join(str(p) for p in probs))
     return data
-
-
-def _resolve_tree(tree: str | None, base: Path, scenario: str) -> str:
-    from b3py import scenarios
-    from b3py.trees import tree_path
-    if tree is None:
-        p = scenarios.make(scenario).tree_path()
-        if p is None:
-            raise ConfigError(f"scenario {scenario!r} ships no tree: give one")
-        return str(p)
-    p = Path(tree)
-    if not p.is_absolute() and not p.exists() and (base / p).exists():
-        p = base / p
-    if not p.exists() and tree_path(tree).exists():
-        p = tree_path(tree)
-    return str(p)
 
 
 class _DeferInterrupt:
@@ -627,6 +623,8 @@ class _Progress:
 @click.option("--force", is_flag=True, help="Write into a non-empty folder b3py did not write.")
 @click.option("--baseline", type=click.Choice(["random"]), help="Also run the random baseline.")
 @click.option("--jobs", "-j", type=click.IntRange(min=1), help="Worker processes [default: 1].")
+@click.option("--cluster", metavar="ADDRESS", help="Run the trials on a Dask distributed "
+              "scheduler (tcp://host:8786); needs b3py[sweep]. " + SEEDS)
 @click.option("--no-plot", is_flag=True, help="Skip curves.png/svg (batch jobs, sweeps).")
 @click.option("--trace-trial", type=click.IntRange(min=0), default=None, metavar="N",
               help="Also write the trace of learning trial N (trace-trial-NNN.jsonl): the same "
@@ -640,7 +638,8 @@ class _Progress:
 @declared_option
 def trials(source: str | None, scenario: str | None, trials: int | None, iterations: int | None,
            seed: int | None, out: str | None, force: bool, baseline: str | None,
-           jobs: int | None, no_plot: bool, trace_trial: int | None, quiet: bool,
+           jobs: int | None, cluster: str | None, no_plot: bool, trace_trial: int | None,
+           quiet: bool,
            tick_budget: int | None,
            max_nodes: int | None, tree_name: str | None, nodes: tuple[str, ...],
            declared: bool) -> None:
@@ -680,12 +679,12 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
     except B3Error as e:
         raise ConfigError(f"{source}:/scenario: {e}" if from_file else str(e)) from None
     settings = tr.Settings(
-        tree=_resolve_tree(tree, base, scenario), scenario=scenario,
+        tree=b3py.experiment.resolve_tree(tree, base, scenario), scenario=scenario,
         trials=trials or cfg.get("trials", 30), iterations=iterations or cfg.get("iterations", 400),
         seed=seed if seed is not None else cfg.get("seed", 0), jobs=jobs or cfg.get("jobs", 1),
         baseline=baseline or cfg.get("baseline"), overrides=cfg.get("overrides") or {},
         tree_name=tree_name or cfg.get("tree_name"), experiment=experiment, nodes=nodes,
-        declared=declared, tick_budget=tick_budget, max_nodes=max_nodes)
+        declared=declared, tick_budget=tick_budget, max_nodes=max_nodes, cluster=cluster)
     out_dir = Path(os.path.normpath(out or (base / cfg["out"] if "out" in cfg else
                                         Path("out") / scenario)))
     if trace_trial is not None and trace_trial >= settings.trials:
@@ -721,6 +720,158 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
     if result["interrupted"]:
         click.echo("interrupted: the report holds the finished trials only", err=True)
         sys.exit(130)
+
+
+# ---- sweep --------------------------------------------------------------------------------
+class _SweepProgress:
+    """One line per finished point on stderr: its objective, the best so far, points left, ETA."""
+
+    def __init__(self, total: int, done: int, quiet: bool):
+        import time
+        self.total, self.done, self.quiet = total, done, quiet
+        self.start_done, self.t0 = done, time.monotonic()
+        self.best: tuple[float, int] | None = None
+
+    def __call__(self, ev: dict) -> None:
+        import math
+        import time
+        self.done += 1
+        v = ev["value"]
+        if not ev["pruned"] and not math.isnan(v) and (self.best is None or v > self.best[0]):
+            self.best = (v, ev["number"])
+        if self.quiet:
+            return
+        rate = (time.monotonic() - self.t0) / max(1, self.done - self.start_done)
+        left = max(0, self.total - self.done) * rate
+        what = "pruned at" if ev["pruned"] else "objective"
+        best = f"best {self.best[0]:.4f} (point {self.best[1]})" if self.best else "no best yet"
+        click.echo(f"point {ev['number']}: {what} {v:.4f} · {best} · {self.done}/{self.total} "
+                   f"points · ETA {int(left // 60)}:{int(left % 60):02d}", err=True)
+
+
+@cli.command()
+@click.argument("file", required=False, type=click.Path(dir_okay=False), metavar="[SWEEP.yaml]")
+@click.option("--out", type=click.Path(file_okay=False),
+              help="Output folder, holding the study [default: the file's out, else out/NAME].")
+@click.option("--jobs", "-j", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Local worker processes.")
+@click.option("--cluster", metavar="ADDRESS", help="Run the trials on a Dask distributed "
+              "scheduler (tcp://host:8786) instead of local processes.")
+@click.option("--trials-per-point", type=click.IntRange(min=1), default=None, metavar="N",
+              help="Trials per training seed for each point [default: the file's, else 10].")
+@click.option("--storage", metavar="URL", help="Optuna storage: an RDB URL (postgresql://..., "
+              "mysql://...) several machines can share [default: sqlite in --out].")
+@click.option("--resume", "resume", type=click.Path(file_okay=False), metavar="DIR",
+              help="Continue the sweep stored in DIR (no sweep file needed).")
+@click.option("--report", "report_only", type=click.Path(file_okay=False), metavar="DIR",
+              help="Write the report files of the sweep stored in DIR again; run nothing.")
+@click.option("--force", is_flag=True, help="Start in a non-empty folder b3py did not write.")
+@click.option("--no-plot", is_flag=True, help="Skip objective.png and params.png.")
+@click.option("--quiet", "-q", is_flag=True, help="No progress on stderr.")
+@nodes_option
+@declared_option
+def sweep(file: str | None, out: str | None, jobs: int, cluster: str | None,
+          trials_per_point: int | None, storage: str | None, resume: str | None,
+          report_only: str | None, force: bool, no_plot: bool, quiet: bool,
+          nodes: tuple[str, ...], declared: bool) -> None:
+    """Search learning-node settings (Optuna) by running trials, here or on a Dask cluster.
+
+    Each point (a set of property values by node title) is scored by its trials on the training
+    seeds; the best point is then run on held-out seeds against the tree's own settings. Writes
+    sweep.json, sweep.md, points.csv, best.yaml (an experiment `b3py trials` runs) and plots into
+    --out, with the study (study.db). Killed or stopped, the same command continues where it
+    stopped. The same sweep file gives the same result with any --jobs or --cluster.
+
+    Examples:
+
+      b3py sweep trees/fire-2-sweep.yaml --jobs 2
+
+      b3py sweep trees/fire-2-sweep.yaml --cluster tcp://10.0.0.5:8786
+
+      b3py sweep --report out/fire-2-sweep
+    """
+    from b3py import sweep as sw
+    from b3py import sweep_report
+    from b3py.outdir import OutputDir
+    from b3py.pool import Pool
+    given = [x for x in (file, resume, report_only) if x]
+    if len(given) != 1:
+        raise click.UsageError("give a sweep file, or --resume DIR, or --report DIR (one of them)")
+    if file:
+        if file.endswith(".json"):
+            _not_b3py_file(file, "sweep")
+        spec, data, warnings = sw.read_spec(file, trials_per_point, nodes, declared)
+        for w in warnings:
+            click.echo(str(w), err=True)
+        out_dir = Path(os.path.normpath(out or spec.out or Path("out") / Path(file).stem))
+    else:
+        out_dir = Path(resume or report_only)
+        if out and Path(out) != out_dir:
+            raise click.UsageError("--out with --resume/--report: the folder is DIR")
+        db = out_dir / sw.DB
+        if storage is None and not db.is_file():
+            raise ConfigError(f"{out_dir}: no sweep here ({db} does not exist)")
+        spec, data = sw.open_study(storage or sw.sqlite_url(out_dir))
+        if trials_per_point is not None:
+            raise click.UsageError("--trials-per-point changes the sweep: not with --resume/--report")
+    if report_only:
+        with OutputDir(out_dir, force=True) as od:
+            s = sw.Sweep(spec, data, storage or sw.sqlite_url(out_dir))
+            key = f"holdout-{s.best().number}" if s.best() else None
+            result = s.result(s.study.user_attrs.get(key) if key else None)
+            written = sweep_report.write(result, out_dir, plots=not no_plot)
+            od.finish(written + [out_dir / sw.DB])
+        click.echo(f"wrote {out_dir}/sweep.json, sweep.md, points.csv"
+                   f"{', best.yaml' if result['best'] else ''}")
+        return
+    sw._import_optuna()  # say what to install before any folder is touched
+    with OutputDir(out_dir, force) as od:
+        url = storage or sw.sqlite_url(out_dir)
+        if storage is None:
+            od.record([out_dir / sw.DB])  # a rerun after a kill continues in this folder
+        s = sw.Sweep(spec, data, url)
+        done0 = sum(t.state.is_finished() for t in s.study.get_trials(deepcopy=False))
+        progress = _SweepProgress(spec.points, done0, quiet)
+        with Pool.open(jobs, cluster) as pool:
+            if not quiet:
+                click.echo(f"sweep: {spec.points} points ({done0} done), "
+                           f"{spec.runs_per_point} trials each, on {pool.where}", err=True)
+            s.search(pool, progress)
+            finished = not s.interrupted and all(
+                t.state.is_finished() for t in s.study.get_trials(deepcopy=False)) and \
+                len(s.study.get_trials(deepcopy=False)) >= spec.points
+            holdout = None
+            if finished:
+                if not quiet and s.best() is not None:
+                    click.echo(f"held-out evaluation: {len(spec.holdout_seeds)} seeds × "
+                               f"{spec.holdout_trials} trials, best point and the tree's own "
+                               "settings", err=True)
+                holdout = s.holdout(pool)
+        with _DeferInterrupt() as late:
+            result = s.result(holdout)
+            written = sweep_report.write(result, out_dir, plots=not no_plot)
+            od.finish(written + ([out_dir / sw.DB] if storage is None else []))
+    _sweep_summary(result, out_dir)
+    if s.interrupted or late.hit:
+        click.echo(f"interrupted: {result['points_done']} of {spec.points} points done; the "
+                   "study is kept: run the same command again to continue", err=True)
+        sys.exit(130)
+
+
+def _sweep_summary(result: dict, out_dir: Path) -> None:
+    best, h = result["best"], result.get("holdout")
+    if best is None:
+        click.echo("no point finished yet")
+    else:
+        params = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+                           for k, v in best["params"].items())
+        click.echo(f"best point {best['number']}: objective {best['value']:.4f} ({params})")
+    if h:
+        b, t = h["best"], h["tree"]
+        click.echo(f"held-out seeds: best {b['mean']:.4f} ± {b['std'] or 0:.4f}, the tree's own "
+                   f"settings {t['mean']:.4f} ± {t['std'] or 0:.4f} (mean ± std across seeds)")
+    click.echo(f"wrote {out_dir}/sweep.json, sweep.md, points.csv"
+               f"{', best.yaml' if best else ''}")
 
 
 # ---- qtable -------------------------------------------------------------------------------

@@ -1,0 +1,707 @@
+"""Sweeps: a hyper-parameter search over learning-node properties, resumable, on a cluster if need be.
+
+Optuna proposes points (property values by node title), b3py scores each point by running its
+trials, Optuna's storage (an SQLite file in the output folder by default) keeps the study. Three
+rules make a sweep's result independent of where and in which order its trials ran:
+
+- A point's trials use the sweep's training seeds and trial indices (``SeedSequence(seed,
+  spawn_key=(0, i))``, as in ``b3py trials``): every point meets the same worlds (common random
+  numbers), so points differ by their parameters, not their luck.
+- Points are asked in fixed batches (``batch``), each point with a sampler seeded from the sweep
+  seed and the point's number, and a batch is asked only when the one before it has finished. So
+  what the sampler knows when it proposes point n is the same with 1 process, 8 or a cluster.
+- Pruning decisions compare a point with the points of earlier batches only.
+
+A sweep killed at any moment (SIGKILL included) and run again continues: finished points are in the
+storage and are not run again; the points of the interrupted batch were asked already (their
+parameters are stored) and are finished with the same parameters. The result equals an
+uninterrupted run's.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import scenarios
+from .errors import B3Error, ConfigError, Problem, pointer
+from .pool import SWEEP_EXTRA, Pool
+
+STUDY = "b3py-sweep"
+DB = "study.db"
+FORMAT = "b3py-sweep"
+
+
+# ---- the sweep file ---------------------------------------------------------------------------
+@dataclass
+class Dimension:
+    """One searched property: a range (float or int, log scale, step) or a list of choices."""
+
+    node: str
+    key: str
+    low: float | None = None
+    high: float | None = None
+    log: bool = False
+    step: float | None = None
+    integer: bool = False
+    choices: list | None = None
+
+    @property
+    def name(self) -> str:
+        return f"{self.node}/{self.key}"
+
+    def distribution(self) -> Any:
+        from optuna import distributions as d
+        if self.choices is not None:
+            return d.CategoricalDistribution(self.choices)
+        if self.integer:
+            return d.IntDistribution(int(self.low), int(self.high), log=self.log,
+                                     step=int(self.step or 1))
+        return d.FloatDistribution(self.low, self.high, log=self.log, step=self.step)
+
+    def grid(self) -> list | None:
+        """The values a grid search takes (None: a continuous range has no grid)."""
+        if self.choices is not None:
+            return list(self.choices)
+        if self.integer:
+            return list(range(int(self.low), int(self.high) + 1, int(self.step or 1)))
+        if self.step:
+            n = int(math.floor((self.high - self.low) / self.step + 1e-9))
+            return [round(self.low + i * self.step, 12) for i in range(n + 1)]
+        return None
+
+
+@dataclass
+class Spec:
+    """A sweep file, checked and with its defaults filled in."""
+
+    file: str
+    scenario: str
+    tree: str
+    space: list[Dimension]
+    tree_name: str | None = None
+    iterations: int = 400
+    trials_per_point: int = 10
+    seed: int = 0
+    sampler: str = "tpe"
+    startup_points: int = 8
+    batch: int = 4
+    objective: str = "mean"
+    points: int = 20
+    minutes: float | None = None
+    train_seeds: list[int] = field(default_factory=lambda: [0])
+    holdout_seeds: list[int] = field(default_factory=lambda: list(range(1, 11)))
+    holdout_trials: int = 30
+    prune_every: int | None = None
+    prune_startup: int = 5
+    nodes: tuple[str, ...] = ()
+    declared: bool = False
+    out: str | None = None  # the file's output folder, resolved
+
+    def identity(self) -> dict:
+        """What makes two sweeps the same sweep (the budget and the places are not part of it)."""
+        d = asdict(self)
+        for k in ("file", "points", "minutes", "out", "tree"):  # the tree: by its digest
+            d.pop(k)
+        d["nodes"] = list(self.nodes)
+        return d
+
+    @classmethod
+    def from_identity(cls, ident: dict, file: str, tree: str, budget: dict | None) -> Spec:
+        """The spec a study was started with (``--resume`` / ``--report`` of its folder)."""
+        d = {k: v for k, v in ident.items() if k != "tree_digest"}
+        d["tree"] = tree
+        d["space"] = [Dimension(**x) for x in d["space"]]
+        d["nodes"] = tuple(d.get("nodes") or ())
+        budget = budget or {}
+        return cls(file=file, points=budget.get("points", 20), minutes=budget.get("minutes"),
+                   **d)
+
+    @property
+    def runs_per_point(self) -> int:
+        return self.trials_per_point * len(self.train_seeds)
+
+    def stages(self) -> list[tuple[int, int]]:
+        """The point's runs in the chunks after which pruning may stop it."""
+        n = self.runs_per_point
+        step = self.prune_every or n
+        return [(a, min(a + step, n)) for a in range(0, n, step)]
+
+
+def _seeds(v: Any) -> list[int]:
+    if isinstance(v, dict):
+        return list(range(int(v["from"]), int(v["to"]) + 1))
+    return [int(x) for x in v]
+
+
+def _dimensions(cfg: dict) -> list[Dimension]:
+    out = []
+    for node, props in cfg["space"].items():
+        for key, dim in props.items():
+            if isinstance(dim, list):
+                out.append(Dimension(node, key, choices=list(dim)))
+            else:
+                out.append(Dimension(node, key, low=dim["low"], high=dim["high"],
+                                     log=bool(dim.get("log")), step=dim.get("step"),
+                                     integer=bool(dim.get("int"))))
+    return out
+
+
+def read_spec(path: str | Path, trials_per_point: int | None = None,
+              nodes: tuple[str, ...] = (), declared: bool = False) -> tuple[Spec, Any, list]:
+    """The sweep file, checked against its schema and against what it names (the scenario,
+    the tree, the nodes and properties of the space, the seeds), every problem in one pass.
+    Returns the spec, the tree's data and the file's warnings; ConfigError lists the problems."""
+    spec, data, warnings, probs = check_file(path, trials_per_point, nodes, declared)
+    if probs:
+        raise ConfigError("\n".join(str(p) for p in probs))
+    assert spec is not None
+    return spec, data, warnings
+
+
+def check_file(path: str | Path, trials_per_point: int | None = None,
+               nodes: tuple[str, ...] = (), declared: bool = False
+               ) -> tuple[Spec | None, Any, list[Problem], list[Problem]]:
+    """(spec, tree data, warnings, problems) of a sweep file; the spec is None when the file is
+    too broken to make one. ``b3py validate`` reports the problems, ``read_spec`` raises them."""
+    from . import experiment, schemas
+    from .loader import LoadError, read_document
+    name = str(path)
+    cfg, warnings = experiment.read(path)
+    if not isinstance(cfg, dict):
+        return None, None, warnings, [Problem(name, "", "expected a mapping of settings "
+                                              "(scenario: fire-2, space: ...)")]
+    probs = list(schemas.check(cfg, "sweep.schema.json", name))
+    if probs:
+        return None, None, warnings, probs
+    try:
+        scn = scenarios.make(cfg["scenario"], allow_import=False)
+    except B3Error as e:
+        return None, None, warnings, [Problem(name, "/scenario", str(e))]
+    base = Path(path).resolve().parent
+    tree = experiment.resolve_tree(cfg.get("tree"), base, cfg["scenario"])
+    try:
+        doc = read_document(tree)
+    except LoadError as e:
+        return None, None, warnings, [Problem(name, "/tree", f"{tree}: {e.problems[0].message}")]
+    spec = Spec(file=name, scenario=cfg["scenario"], tree=str(Path(tree).resolve()),
+                space=_dimensions(cfg), tree_name=cfg.get("tree_name"), nodes=tuple(nodes),
+                declared=declared,
+                out=os.path.normpath(base / cfg["out"]) if "out" in cfg else None)
+    for key in ("iterations", "trials_per_point", "seed", "sampler", "startup_points", "batch",
+                "objective", "holdout_trials"):
+        if key in cfg:
+            setattr(spec, key, cfg[key])
+    if trials_per_point is not None:
+        spec.trials_per_point = trials_per_point
+    budget = cfg.get("budget") or {}
+    spec.minutes = budget.get("minutes")
+    if "train_seeds" in cfg:
+        spec.train_seeds = _seeds(cfg["train_seeds"])
+    if "holdout_seeds" in cfg:
+        spec.holdout_seeds = _seeds(cfg["holdout_seeds"])
+    if "prune" in cfg:
+        spec.prune_every = cfg["prune"]["every"]
+        spec.prune_startup = cfg["prune"].get("startup_points", 5)
+    from .trials import _registry
+    reg = _registry(scn, spec.nodes)
+    probs = [p for rule in RULES for p in rule(spec, cfg, doc.data, reg, scn)]
+    grid = [d.grid() for d in spec.space] if spec.sampler == "grid" and not probs else None
+    size = math.prod(len(g) for g in grid) if grid else None
+    spec.points = budget.get("points", size or 20)
+    if size is not None:
+        spec.points = min(spec.points, size)
+    return spec, doc.data, warnings, probs
+
+
+# Each rule: (spec, raw file, tree data, registry, scenario) -> problems. Small and named, so a
+# new check is a new function, and every problem of a file is reported in one pass.
+def rule_space_nodes(spec: Spec, cfg: dict, data: Any, reg: Any, scn: Any) -> list[Problem]:
+    """Every node of the space exists and has the properties named (as overrides would)."""
+    from .trials import override_problems
+    space = {d.node: {} for d in spec.space}
+    for d in spec.space:
+        space[d.node][d.key] = None
+    return [Problem(p.file, "/space" + p.pointer.removeprefix("/overrides"), p.message)
+            for p in override_problems(data, space, reg, spec.file)]
+
+
+def rule_space_values(spec: Spec, cfg: dict, data: Any, reg: Any, scn: Any) -> list[Problem]:
+    """Ranges are ordered, inside the property's own bounds, of its type; log ranges positive."""
+    from .properties import Boolean, Choice, Int, Number
+    from .trials import _trees
+    probs = []
+    classes = {}
+    for t in _trees(data):
+        for nid, n in (t.get("nodes") or {}).items():
+            if isinstance(n, dict) and isinstance(n.get("name"), str):
+                cls = reg.get(n["name"])
+                if cls is not None:
+                    classes.setdefault(nid, cls)
+                    classes.setdefault(n.get("title"), cls)
+    for d in spec.space:
+        where = pointer("space", d.node, d.key)
+        cls = classes.get(d.node)
+        prop = next((p for p in getattr(cls, "props", ()) if p.key == d.key), None)
+        if d.choices is not None:
+            if prop is None:
+                continue
+            for i, v in enumerate(d.choices):
+                try:
+                    prop.convert(v)
+                except ValueError as e:
+                    probs.append(Problem(spec.file, f"{where}/{i}", f"{cls.name}.{d.key}: {e}"))
+            continue
+        if d.low > d.high:
+            probs.append(Problem(spec.file, where, f"low {d.low} is above high {d.high}"))
+        if d.log and d.low <= 0:
+            probs.append(Problem(spec.file, where + "/low",
+                                 f"a log-scale range starts above 0, got {d.low}"))
+        if d.log and d.step:
+            probs.append(Problem(spec.file, where, "a range is either log-scale or stepped"))
+        if prop is None:
+            continue
+        if isinstance(prop.type, (Boolean, Choice)):
+            what = "true or false" if isinstance(prop.type, Boolean) else prop.type.describe()
+            probs.append(Problem(spec.file, where, f"{cls.name}.{d.key} takes {what}: give the "
+                                 "choices as a list, not a range"))
+            continue
+        if not isinstance(prop.type, (Int, Number)):
+            probs.append(Problem(spec.file, where, f"{cls.name}.{d.key} is not a number "
+                                 "property: give choices as a list"))
+            continue
+        if isinstance(prop.type, Int):
+            d.integer = True
+        if d.integer and (d.low != int(d.low) or d.high != int(d.high)):
+            probs.append(Problem(spec.file, where, f"{cls.name}.{d.key} is an integer: low and "
+                                 "high must be integers"))
+        for end in ("low", "high"):
+            v = getattr(d, end)
+            try:
+                prop.convert(v)
+            except ValueError as e:
+                probs.append(Problem(spec.file, f"{where}/{end}", f"{cls.name}.{d.key}: {e}"))
+    return probs
+
+
+def rule_seeds(spec: Spec, cfg: dict, data: Any, reg: Any, scn: Any) -> list[Problem]:
+    """Held-out seeds are seeds the search never saw."""
+    both = sorted(set(spec.train_seeds) & set(spec.holdout_seeds))
+    if not both:
+        return []
+    return [Problem(spec.file, "/holdout_seeds", "the held-out seeds must not be training seeds: "
+                    f"{', '.join(map(str, both[:10]))}{' …' if len(both) > 10 else ''} "
+                    "in both (train_seeds: "
+                    f"{', '.join(map(str, spec.train_seeds[:10]))})")]
+
+
+def rule_objective(spec: Spec, cfg: dict, data: Any, reg: Any, scn: Any) -> list[Problem]:
+    """The objective is `mean` or one of the scenario's behaviours."""
+    import difflib
+    names = ["mean", *scn.behaviours]
+    if spec.objective in names:
+        return []
+    close = difflib.get_close_matches(spec.objective, names, n=2, cutoff=0.5)
+    return [Problem(spec.file, "/objective", f"{spec.objective!r} is not an objective of "
+                    f"{spec.scenario}" + (f"; did you mean {' or '.join(map(repr, close))}?"
+                                          if close else "") +
+                    f" (one of: {', '.join(map(repr, names))})")]
+
+
+def rule_grid(spec: Spec, cfg: dict, data: Any, reg: Any, scn: Any) -> list[Problem]:
+    """A grid search needs every dimension discrete (choices, integers, or a step)."""
+    if spec.sampler != "grid":
+        return []
+    return [Problem(spec.file, pointer("space", d.node, d.key), "a grid search needs choices, "
+                    "an integer range or a `step` for every dimension")
+            for d in spec.space if d.grid() is None and d.low is not None and d.low <= d.high]
+
+
+def rule_prune(spec: Spec, cfg: dict, data: Any, reg: Any, scn: Any) -> list[Problem]:
+    if spec.prune_every and spec.prune_every >= spec.runs_per_point:
+        return [Problem(spec.file, "/prune/every", f"{spec.prune_every} trials is a whole point "
+                        f"({spec.runs_per_point} trials): nothing is left to prune")]
+    return []
+
+
+RULES: tuple[Callable[..., list[Problem]], ...] = (
+    rule_space_nodes, rule_space_values, rule_seeds, rule_objective, rule_grid, rule_prune)
+
+
+# ---- scoring ------------------------------------------------------------------------------------
+def objective_value(accuracies: list[dict], objective: str, behaviours: tuple[str, ...]) -> float:
+    """The report's table reduced to one number: the mean over behaviours of each behaviour's
+    mean accuracy over the trials (or one behaviour's); NaN when no trial scored any."""
+    wanted = behaviours if objective == "mean" else (objective,)
+    means = []
+    for b in wanted:
+        vals = [a[b] for a in accuracies if a.get(b) is not None]
+        if vals:
+            means.append(sum(vals) / len(vals))
+    return float(sum(means) / len(means)) if means else math.nan
+
+
+def _trial_job(args: tuple) -> dict:
+    """One trial of a point: only what scoring needs travels back."""
+    from .trials import run_trial
+    r = run_trial(*args)
+    return {"accuracy": r["accuracy"], "exhausted_ticks": r["exhausted_ticks"]}
+
+
+def overrides_of(params: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """Optuna's flat ``node/key`` parameters as experiment overrides ``{node: {key: v}}``."""
+    out: dict[str, dict[str, Any]] = {}
+    for name, v in params.items():
+        node, _, key = name.rpartition("/")
+        out.setdefault(node, {})[key] = v
+    return out
+
+
+class _Earlier:
+    """The study as a pruner sees it: the points of earlier batches only (deterministic)."""
+
+    def __init__(self, study: Any, before: int):
+        self._study, self._before = study, before
+        self.direction = study.direction
+        self.directions = study.directions
+
+    def get_trials(self, deepcopy: bool = True, states: Any = None) -> list:
+        return [t for t in self._study.get_trials(deepcopy=deepcopy, states=states)
+                if t.number < self._before]
+
+
+def _import_optuna() -> Any:
+    try:
+        import optuna
+    except ImportError:
+        raise ConfigError(f"b3py sweep needs Optuna and Dask: {SWEEP_EXTRA}") from None
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    import warnings
+    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
+    return optuna
+
+
+class Sweep:
+    """A sweep's study and its runs: ``search``, then ``holdout``, then ``result``."""
+
+    def __init__(self, spec: Spec, data: Any, storage: str):
+        optuna = self.optuna = _import_optuna()
+        self.spec, self.storage_url = spec, storage
+        self.scn = scenarios.make(spec.scenario)
+        from .trials import _registry, apply_overrides, tree_digest
+        self._apply = apply_overrides
+        self.reg = _registry(self.scn, spec.nodes)
+        self.data = data
+        ident = spec.identity()
+        ident["tree_digest"] = tree_digest(data)
+        try:
+            storage_obj = optuna.storages.RDBStorage(storage, engine_kwargs=_engine_kwargs(storage))
+            self.study = optuna.create_study(storage=storage_obj, study_name=STUDY,
+                                             direction="maximize", load_if_exists=True)
+        except Exception as e:  # an unreachable database, a bad URL, a file that is not SQLite
+            raise ConfigError(f"--storage {_shown(storage)}: cannot open the study "
+                              f"({type(e).__name__}: {str(e).splitlines()[0][:200]})") from None
+        old = self.study.user_attrs.get("identity")
+        if old is None:
+            self.study.set_user_attr("identity", ident)
+            self.study.set_user_attr("format", FORMAT)
+        elif old != ident:  # (the budget may change: more points continue the same study)
+            changed = sorted(k for k in set(old) | set(ident) if old.get(k) != ident.get(k))
+            raise ConfigError(f"--storage {_shown(storage)}: this study was started by another "
+                              f"sweep (differs in: {', '.join(changed)}); use another --out, or "
+                              "remove the study to start again")
+        self.study.set_user_attr("tree", spec.tree)
+        self.study.set_user_attr("budget", {"points": spec.points, "minutes": spec.minutes})
+        self.dists = {d.name: d.distribution() for d in spec.space}
+        self.interrupted = False
+
+    # -- asking --------------------------------------------------------------------------------
+    def _sampler(self, number: int) -> Any:
+        s = self.spec
+        seed = int(np.random.SeedSequence(s.seed, spawn_key=(7, number)).generate_state(1)[0])
+        samplers = self.optuna.samplers
+        if s.sampler == "grid":
+            return samplers.GridSampler({d.name: d.grid() for d in s.space}, seed=s.seed)
+        if s.sampler == "random":
+            return samplers.RandomSampler(seed=seed)
+        return samplers.TPESampler(seed=seed, n_startup_trials=s.startup_points)
+
+    def _ask_batch(self, first: int, count: int) -> None:
+        """Ask points first..first+count-1 that are not asked yet (a batch cut by a kill)."""
+        have = len(self.study.get_trials(deepcopy=False))
+        for number in range(max(first, have), first + count):
+            self.study.sampler = self._sampler(number)
+            t = self.study.ask(self.dists)
+            t.set_user_attr("batch", first // self.spec.batch)
+            assert t.number == number, (t.number, number)
+
+    # -- running -------------------------------------------------------------------------------
+    def _runs(self, params: dict, lo: int, hi: int, seeds: list[int] | None = None,
+              trials: int | None = None) -> list[tuple]:
+        s = self.spec
+        data = self._apply(self.data, overrides_of(params), s.file, self.reg) if params else \
+            self.data
+        seeds = seeds if seeds is not None else s.train_seeds
+        per = trials or s.trials_per_point
+        out = []
+        for r in range(lo, hi):
+            seed, index = seeds[r // per], r % per
+            out.append((data, s.scenario, index, seed, s.iterations, "learning", s.tree_name,
+                        False, s.tree, s.nodes, s.declared, None, None))
+        return out
+
+    def search(self, pool: Pool, progress: Callable[[dict], None] | None = None) -> None:
+        """Ask and score points, batch by batch, until the budget is spent."""
+        s = self.spec
+        start = time.monotonic()
+        stages = s.stages()
+        TrialState = self.optuna.trial.TrialState
+        try:
+            while True:
+                trials = self.study.get_trials(deepcopy=False)
+                open_ = [t for t in trials if t.state == TrialState.RUNNING]
+                if open_:  # a batch a kill or Ctrl-C cut short: finish it first
+                    first = min(t.number for t in open_) // s.batch * s.batch
+                    count = max(min(s.batch, s.points - first),
+                                max(t.number for t in open_) - first + 1)
+                else:
+                    first = len(trials)
+                    if first >= s.points:
+                        return
+                    if s.minutes is not None and time.monotonic() - start > s.minutes * 60:
+                        return
+                    count = min(s.batch, s.points - first)
+                self._ask_batch(first, count)
+                batch = [t for t in self.study.get_trials(deepcopy=False)
+                         if first <= t.number < first + count and t.state == TrialState.RUNNING]
+                self._run_batch(pool, batch, first, stages, progress)
+        except KeyboardInterrupt:
+            self.interrupted = True
+
+    def _run_batch(self, pool: Pool, batch: list, first: int, stages: list[tuple[int, int]],
+                   progress: Callable[[dict], None] | None) -> None:
+        s = self.spec
+        behaviours = self.scn.behaviours
+        attrs = {t.number: dict(t.user_attrs) for t in batch}  # stored stages, kept up to date
+        for k, (lo, hi) in enumerate(stages):
+            last = k == len(stages) - 1
+            # the runs a point has from earlier stages (stored), and what this stage still needs
+            need = [t for t in batch if f"stage{k}" not in attrs[t.number]]
+            work, owner = [], []
+            for t in need:
+                runs = self._runs(t.params, lo, hi)
+                work += runs
+                owner += [t.number] * len(runs)
+            left = {t.number: hi - lo for t in need}
+            got: dict[int, dict[int, dict]] = {t.number: {} for t in need}
+            by_number = {t.number: t for t in batch}
+            for i, r in pool.run(_trial_job, work):
+                n = owner[i]
+                got[n][i] = r
+                left[n] -= 1
+                if left[n]:
+                    continue
+                rows = [got[n][j] for j in sorted(got[n])]
+                t = by_number[n]
+                self.study._storage.set_trial_user_attr(t._trial_id, f"stage{k}", rows)
+                attrs[n][f"stage{k}"] = rows
+                acc = [a["accuracy"] for st in range(k + 1) for a in attrs[n][f"stage{st}"]]
+                value = objective_value(acc, s.objective, behaviours)
+                if last:
+                    self._finish(t, value, progress)
+                elif not math.isnan(value):
+                    self.study._storage.set_trial_intermediate_value(t._trial_id, hi, value)
+            if last:
+                return
+            batch = self._prune(batch, k, first, hi, progress)
+
+    def _finish(self, t: Any, value: float, progress: Callable[[dict], None] | None) -> None:
+        TrialState = self.optuna.trial.TrialState
+        if math.isnan(value):
+            self.study.tell(t.number, state=TrialState.FAIL)
+        else:
+            self.study.tell(t.number, value)
+        if progress:
+            progress({"number": t.number, "value": value, "pruned": False})
+
+    def _prune(self, batch: list, k: int, first: int, step: int,
+               progress: Callable[[dict], None] | None) -> list:
+        """After stage k: stop the points below the median of earlier batches' points."""
+        s = self.spec
+        pruner = self.optuna.pruners.MedianPruner(n_startup_trials=s.prune_startup,
+                                                  n_warmup_steps=0)
+        view = _Earlier(self.study, first)
+        TrialState = self.optuna.trial.TrialState
+        keep = []
+        for t in batch:
+            frozen = self.study._storage.get_trial(t._trial_id)
+            if frozen.state != TrialState.RUNNING:
+                continue
+            if step in frozen.intermediate_values and pruner.prune(view, frozen):
+                self.study.tell(t.number, state=TrialState.PRUNED)
+                if progress:
+                    progress({"number": t.number, "value": frozen.intermediate_values[step],
+                              "pruned": True})
+            else:
+                keep.append(t)
+        return keep
+
+    # -- held-out evaluation ---------------------------------------------------------------
+    def best(self) -> Any | None:
+        done = self.study.get_trials(deepcopy=False,
+                                     states=(self.optuna.trial.TrialState.COMPLETE,))
+        if not done:
+            return None
+        return max(done, key=lambda t: (t.value, -t.number))
+
+    def holdout(self, pool: Pool) -> dict | None:
+        """The best point and the tree's own settings on the held-out seeds (stored in the study,
+        so a report re-read or a resumed sweep does not run them again)."""
+        best = self.best()
+        if best is None:
+            return None
+        key = f"holdout-{best.number}"
+        if key in self.study.user_attrs:
+            return self.study.user_attrs[key]
+        s = self.spec
+        n = s.holdout_trials * len(s.holdout_seeds)
+        arms = {"best": best.params, "tree": {}}
+        work, owner = [], []
+        for arm, params in arms.items():
+            runs = self._runs(params, 0, n, seeds=s.holdout_seeds, trials=s.holdout_trials)
+            work += runs
+            owner += [arm] * len(runs)
+        rows: dict[int, dict] = {}
+        try:
+            for i, r in pool.run(_trial_job, work):
+                rows[i] = r
+        except KeyboardInterrupt:
+            self.interrupted = True
+            return None
+        out: dict[str, Any] = {"point": best.number, "seeds": s.holdout_seeds,
+                               "trials_per_seed": s.holdout_trials}
+        for arm in arms:
+            idx = [i for i in range(len(work)) if owner[i] == arm]
+            per_seed = []
+            for j in range(len(s.holdout_seeds)):
+                part = idx[j * s.holdout_trials:(j + 1) * s.holdout_trials]
+                per_seed.append(objective_value([rows[i]["accuracy"] for i in part],
+                                                s.objective, self.scn.behaviours))
+            vals = [v for v in per_seed if not math.isnan(v)]
+            out[arm] = {"per_seed": per_seed,
+                        "mean": float(np.mean(vals)) if vals else None,
+                        "std": float(np.std(vals, ddof=1)) if len(vals) > 1 else None,
+                        "min": min(vals) if vals else None, "max": max(vals) if vals else None}
+        out["tree"]["settings"] = {d.name: _tree_value(self.data, d, self.reg)
+                                   for d in s.space}
+        self.study.set_user_attr(key, out)
+        return out
+
+    # -- the result ------------------------------------------------------------------------
+    def result(self, holdout: dict | None) -> dict:
+        s = self.spec
+        TrialState = self.optuna.trial.TrialState
+        points = []
+        for t in self.study.get_trials(deepcopy=False):
+            state = {TrialState.COMPLETE: "complete", TrialState.PRUNED: "pruned",
+                     TrialState.FAIL: "failed"}.get(t.state, "unfinished")
+            runs = sum(len(v) for k, v in t.user_attrs.items() if k.startswith("stage"))
+            value = t.value if t.state == TrialState.COMPLETE else (
+                t.intermediate_values[max(t.intermediate_values)] if t.intermediate_values
+                else None)
+            points.append({"number": t.number, "state": state, "value": value,
+                           "params": {d.name: t.params.get(d.name) for d in s.space},
+                           "trials": runs, "batch": t.user_attrs.get("batch")})
+        best = self.best()
+        done = sum(p["state"] in ("complete", "pruned", "failed") for p in points)
+        ident = self.study.user_attrs["identity"]
+        return {
+            "format": FORMAT, "version": 1,
+            "sweep": {**ident, "tree": s.tree, "points": s.points, "minutes": s.minutes},
+            "points_done": done,
+            "complete": done >= s.points and not self.interrupted,
+            "best": None if best is None else {"number": best.number, "value": best.value,
+                                               "params": dict(best.params),
+                                               "overrides": overrides_of(best.params)},
+            "holdout": holdout,
+            "importance": self.importance(),
+            "points": points,
+        }
+
+    def importance(self) -> dict[str, float] | None:
+        """Which parameters mattered: Optuna's PED-ANOVA on the finished points (None when too
+        few points or a single parameter)."""
+        TrialState = self.optuna.trial.TrialState
+        done = self.study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+        if len(self.spec.space) < 2 or len(done) < 4:
+            return None
+        try:
+            from optuna.importance import PedAnovaImportanceEvaluator, get_param_importances
+            imp = get_param_importances(self.study, evaluator=PedAnovaImportanceEvaluator())
+        except Exception:  # too few distinct values, a degenerate space: say nothing
+            return None
+        return {k: round(float(v), 6) for k, v in sorted(imp.items())}
+
+
+def _tree_value(data: Any, d: Dimension, reg: Any) -> Any:
+    """The value the tree itself gives a searched property (its default when it gives none)."""
+    from .trials import _trees
+    for t in _trees(data):
+        for nid, n in (t.get("nodes") or {}).items():
+            if isinstance(n, dict) and d.node in (nid, n.get("title")):
+                props = n.get("properties") or {}
+                if d.key in props:
+                    return props[d.key]
+                cls = reg.get(n.get("name")) if isinstance(n.get("name"), str) else None
+                prop = next((p for p in getattr(cls, "props", ()) if p.key == d.key), None)
+                return None if prop is None else prop.default
+    return None
+
+
+def _engine_kwargs(url: str) -> dict:
+    # several processes may share one SQLite study (a second sweep of the same folder is refused
+    # by the folder lock, but a reader such as --report may run beside a sweep)
+    return {"connect_args": {"timeout": 60}} if url.startswith("sqlite") else {}
+
+
+def _shown(url: str) -> str:
+    """A storage URL without its password."""
+    import re
+    return re.sub(r"//([^:/@]+):[^@]*@", r"//\1:***@", url)
+
+
+def sqlite_url(folder: Path) -> str:
+    return f"sqlite:///{(folder / DB).resolve()}"
+
+
+def open_study(storage: str) -> tuple[Spec, Any]:
+    """The spec and tree data of the sweep stored at ``storage`` (``--resume`` / ``--report``):
+    the tree file is read again and must still mean what it meant."""
+    optuna = _import_optuna()
+    try:
+        summaries = optuna.study.get_all_study_summaries(storage=storage)
+    except Exception as e:
+        raise ConfigError(f"{_shown(storage)}: cannot open the study ({type(e).__name__}: "
+                          f"{str(e).splitlines()[0][:200]})") from None
+    attrs = next((s.user_attrs for s in summaries if s.study_name == STUDY), None)
+    if not attrs or "identity" not in attrs:
+        raise ConfigError(f"{_shown(storage)}: holds no b3py sweep")
+    from .loader import LoadError, read_document
+    from .trials import tree_digest
+    tree = attrs.get("tree", "")
+    try:
+        data = read_document(tree).data
+    except LoadError as e:
+        raise ConfigError(f"{_shown(storage)}: the sweep's tree {tree}: "
+                          f"{e.problems[0].message}") from None
+    if tree_digest(data) != attrs["identity"].get("tree_digest"):
+        raise ConfigError(f"{_shown(storage)}: the sweep's tree {tree} has changed since the "
+                          "sweep started; its points no longer describe it")
+    return Spec.from_identity(attrs["identity"], _shown(storage), tree, attrs.get("budget")), data
