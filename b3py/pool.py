@@ -102,7 +102,7 @@ class DaskPool(Pool):
         futures = [self._client.submit(_indexed, (i, fn, a), pure=False)
                    for i, a in enumerate(work)]
         try:
-            for fut in as_completed(futures):
+            for fut in as_completed(futures, loop=self._client.loop):
                 yield fut.result()
         finally:
             self._client.cancel(futures)

@@ -487,12 +487,13 @@ class Sweep:
 
     def _run_batch(self, pool: Pool, batch: list, first: int, stages: list[tuple[int, int]],
                    progress: Callable[[dict], None] | None) -> None:
-        s = self.spec
-        behaviours = self.scn.behaviours
         attrs = {t.number: dict(t.user_attrs) for t in batch}  # stored stages, kept up to date
         for k, (lo, hi) in enumerate(stages):
             last = k == len(stages) - 1
-            # the runs a point has from earlier stages (stored), and what this stage still needs
+            # a stage stored before a kill is not run again, only finished (its value recorded)
+            stored = [t for t in batch if f"stage{k}" in attrs[t.number]]
+            for t in stored:
+                self._stage_done(t, k, hi, attrs[t.number], last, progress)
             need = [t for t in batch if f"stage{k}" not in attrs[t.number]]
             work, owner = [], []
             for t in need:
@@ -512,15 +513,20 @@ class Sweep:
                 t = by_number[n]
                 self.study._storage.set_trial_user_attr(t._trial_id, f"stage{k}", rows)
                 attrs[n][f"stage{k}"] = rows
-                acc = [a["accuracy"] for st in range(k + 1) for a in attrs[n][f"stage{st}"]]
-                value = objective_value(acc, s.objective, behaviours)
-                if last:
-                    self._finish(t, value, progress)
-                elif not math.isnan(value):
-                    self.study._storage.set_trial_intermediate_value(t._trial_id, hi, value)
+                self._stage_done(t, k, hi, attrs[n], last, progress)
             if last:
                 return
             batch = self._prune(batch, k, first, hi, progress)
+
+    def _stage_done(self, t: Any, k: int, step: int, attrs: dict, last: bool,
+                    progress: Callable[[dict], None] | None) -> None:
+        """A point's stage k is stored: record its objective so far, or finish the point."""
+        acc = [a["accuracy"] for st in range(k + 1) for a in attrs[f"stage{st}"]]
+        value = objective_value(acc, self.spec.objective, self.scn.behaviours)
+        if last:
+            self._finish(t, value, progress)
+        elif not math.isnan(value):
+            self.study._storage.set_trial_intermediate_value(t._trial_id, step, value)
 
     def _finish(self, t: Any, value: float, progress: Callable[[dict], None] | None) -> None:
         TrialState = self.optuna.trial.TrialState

@@ -302,10 +302,11 @@ def _job(args: tuple) -> dict:
 
 
 def run(settings: Settings, progress: Callable[[int], None] | None = None,
-        prepared: tuple[Any, list] | None = None) -> dict:
+        prepared: tuple[Any, list] | None = None, pool: Any = None) -> dict:
     """Run every trial (and the baseline); returns the experiment's results. ``prepared``:
     what ``prepare(settings)`` returned, when the caller already checked the experiment.
-    Trials run here, in ``settings.jobs`` processes or on ``settings.cluster`` (``pool.Pool``).
+    Trials run in ``pool`` if given, else here, in ``settings.jobs`` processes or on
+    ``settings.cluster`` (``pool.Pool``).
 
     KeyboardInterrupt stops the run; the finished trials are kept and ``interrupted`` is set.
     """
@@ -318,8 +319,10 @@ def run(settings: Settings, progress: Callable[[int], None] | None = None,
     t0 = _cpu()
     w0 = time.perf_counter()
     try:
-        with Pool.open(settings.jobs, settings.cluster) as pool:
-            for i, r in pool.run(_job, jobs):
+        import contextlib
+        with contextlib.nullcontext(pool) if pool else \
+                Pool.open(settings.jobs, settings.cluster) as where:
+            for i, r in where.run(_job, jobs):
                 done[i] = r
                 if progress:
                     progress(1)

@@ -695,10 +695,11 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
     from b3py.errors import summarize
     for line in summarize(warnings):
         click.echo(line, err=True)
-    with OutputDir(out_dir, force) as od:
+    from b3py.pool import Pool
+    with Pool.open(settings.jobs, settings.cluster) as pool, OutputDir(out_dir, force) as od:
         total = settings.trials * (2 if settings.baseline else 1)
         with _Progress(total, quiet) as progress:
-            result = tr.run(settings, progress, prepared)
+            result = tr.run(settings, progress, prepared, pool)
         with _DeferInterrupt() as late:  # the report is written as a unit
             rep, written = report.write(result, out_dir, plots=not no_plot)
             if trace_trial is not None and not result["interrupted"]:
@@ -825,28 +826,25 @@ def sweep(file: str | None, out: str | None, jobs: int, cluster: str | None,
                    f"{', best.yaml' if result['best'] else ''}")
         return
     sw._import_optuna()  # say what to install before any folder is touched
-    with OutputDir(out_dir, force) as od:
+    with Pool.open(jobs, cluster) as pool, OutputDir(out_dir, force) as od:
         url = storage or sw.sqlite_url(out_dir)
         if storage is None:
             od.record([out_dir / sw.DB])  # a rerun after a kill continues in this folder
         s = sw.Sweep(spec, data, url)
         done0 = sum(t.state.is_finished() for t in s.study.get_trials(deepcopy=False))
         progress = _SweepProgress(spec.points, done0, quiet)
-        with Pool.open(jobs, cluster) as pool:
-            if not quiet:
-                click.echo(f"sweep: {spec.points} points ({done0} done), "
-                           f"{spec.runs_per_point} trials each, on {pool.where}", err=True)
-            s.search(pool, progress)
-            finished = not s.interrupted and all(
-                t.state.is_finished() for t in s.study.get_trials(deepcopy=False)) and \
-                len(s.study.get_trials(deepcopy=False)) >= spec.points
-            holdout = None
-            if finished:
-                if not quiet and s.best() is not None:
-                    click.echo(f"held-out evaluation: {len(spec.holdout_seeds)} seeds × "
-                               f"{spec.holdout_trials} trials, best point and the tree's own "
-                               "settings", err=True)
-                holdout = s.holdout(pool)
+        if not quiet:
+            click.echo(f"sweep: {spec.points} points ({done0} done), "
+                       f"{spec.runs_per_point} trials each, on {pool.where}", err=True)
+        s.search(pool, progress)
+        holdout = None
+        if not s.interrupted:  # the budget is spent (points, or time): evaluate the best
+            if not quiet and s.best() is not None and \
+                    f"holdout-{s.best().number}" not in s.study.user_attrs:
+                click.echo(f"held-out evaluation: {len(spec.holdout_seeds)} seeds × "
+                           f"{spec.holdout_trials} trials, best point and the tree's own "
+                           "settings", err=True)
+            holdout = s.holdout(pool)
         with _DeferInterrupt() as late:
             result = s.result(holdout)
             written = sweep_report.write(result, out_dir, plots=not no_plot)

@@ -19,7 +19,6 @@ holdout_trials: 30
 prune:
   every: 5                     # after 5 of a point's 10 trials, stop it if below the median
   startup_points: 8
-out: ../out/fire-2-sweep
 space:
   Choose a behaviour:
     alpha: {low: 0.05, high: 0.9, log: true}
