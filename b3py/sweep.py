@@ -391,7 +391,7 @@ def _import_optuna() -> Any:
 class Sweep:
     """A sweep's study and its runs: ``search``, then ``holdout``, then ``result``."""
 
-    def __init__(self, spec: Spec, data: Any, storage: str):
+    def __init__(self, spec: Spec, data: Any, storage: str, lease: bool = True):
         optuna = self.optuna = _import_optuna()
         self.spec, self.storage_url = spec, storage
         self.scn = scenarios.make(spec.scenario)
@@ -417,10 +417,53 @@ class Sweep:
             raise ConfigError(f"--storage {_shown(storage)}: this study was started by another "
                               f"sweep (differs in: {', '.join(changed)}); use another --out, or "
                               "remove the study to start again")
+        self._me: dict | None = None
+        if lease:  # a reader (--report) takes none
+            self._lease()
         self.study.set_user_attr("tree", spec.tree)
         self.study.set_user_attr("budget", {"points": spec.points, "minutes": spec.minutes})
         self.dists = {d.name: d.distribution() for d in spec.space}
         self.interrupted = False
+
+    # -- one coordinator per study -------------------------------------------------------------
+    LEASE_SECONDS = 120
+
+    def _lease(self) -> None:
+        """Take the study's lease: two sweeps asking and telling one study would run the same
+        points twice. A lease is free when its process is gone (same machine) or silent for
+        LEASE_SECONDS (another machine); scale-out is the cluster's job, not a second sweep's."""
+        import socket
+
+        from .atomic import pid_alive
+        held = self.study.user_attrs.get("lease")
+        me = {"host": socket.gethostname(), "pid": os.getpid()}
+        if held and (held.get("host"), held.get("pid")) != (me["host"], me["pid"]):
+            if held.get("host") == me["host"]:
+                busy = pid_alive(int(held.get("pid", 0)))
+            else:
+                busy = time.time() - float(held.get("beat", 0)) < self.LEASE_SECONDS
+            if busy:
+                raise ConfigError(f"--storage {_shown(self.storage_url)}: another b3py sweep "
+                                  f"(process {held.get('pid')} on {held.get('host')}) is running "
+                                  "this study; wait for it, or give it more workers with "
+                                  "--cluster instead of a second sweep")
+        self._me = me
+        self._beat(force=True)
+
+    def _beat(self, force: bool = False) -> None:
+        if self._me is None:
+            return
+        now = time.time()
+        if force or now - getattr(self, "_last_beat", 0) > 10:
+            self._last_beat = now
+            self.study.set_user_attr("lease", {**self._me, "beat": now})
+
+    def release(self) -> None:
+        """Give the lease back (the sweep stopped: finished, interrupted or refused)."""
+        lease = self.study.user_attrs.get("lease")
+        if self._me and lease and (lease.get("host"), lease.get("pid")) == (self._me["host"],
+                                                                            self._me["pid"]):
+            self.study.set_user_attr("lease", None)
 
     # -- asking --------------------------------------------------------------------------------
     def _sampler(self, number: int) -> Any:
@@ -530,6 +573,7 @@ class Sweep:
 
     def _finish(self, t: Any, value: float, progress: Callable[[dict], None] | None) -> None:
         TrialState = self.optuna.trial.TrialState
+        self._beat()
         if math.isnan(value):
             self.study.tell(t.number, state=TrialState.FAIL)
         else:

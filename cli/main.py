@@ -817,7 +817,7 @@ def sweep(file: str | None, out: str | None, jobs: int, cluster: str | None,
             raise click.UsageError("--trials-per-point changes the sweep: not with --resume/--report")
     if report_only:
         with OutputDir(out_dir, force=True) as od:
-            s = sw.Sweep(spec, data, storage or sw.sqlite_url(out_dir))
+            s = sw.Sweep(spec, data, storage or sw.sqlite_url(out_dir), lease=False)
             key = f"holdout-{s.best().number}" if s.best() else None
             result = s.result(s.study.user_attrs.get(key) if key else None)
             written = sweep_report.write(result, out_dir, plots=not no_plot)
@@ -836,15 +836,18 @@ def sweep(file: str | None, out: str | None, jobs: int, cluster: str | None,
         if not quiet:
             click.echo(f"sweep: {spec.points} points ({done0} done), "
                        f"{spec.runs_per_point} trials each, on {pool.where}", err=True)
-        s.search(pool, progress)
-        holdout = None
-        if not s.interrupted:  # the budget is spent (points, or time): evaluate the best
-            if not quiet and s.best() is not None and \
-                    f"holdout-{s.best().number}" not in s.study.user_attrs:
-                click.echo(f"held-out evaluation: {len(spec.holdout_seeds)} seeds × "
-                           f"{spec.holdout_trials} trials, best point and the tree's own "
-                           "settings", err=True)
-            holdout = s.holdout(pool)
+        try:
+            s.search(pool, progress)
+            holdout = None
+            if not s.interrupted:  # the budget is spent (points, or time): evaluate the best
+                if not quiet and s.best() is not None and \
+                        f"holdout-{s.best().number}" not in s.study.user_attrs:
+                    click.echo(f"held-out evaluation: {len(spec.holdout_seeds)} seeds × "
+                               f"{spec.holdout_trials} trials, best point and the tree's own "
+                               "settings", err=True)
+                holdout = s.holdout(pool)
+        finally:
+            s.release()
         with _DeferInterrupt() as late:
             result = s.result(holdout)
             written = sweep_report.write(result, out_dir, plots=not no_plot)

@@ -318,3 +318,58 @@ def test_an_unreachable_cluster_is_a_clear_error(tmp_path):
     assert "--cluster tcp://127.0.0.1:9: cannot reach a Dask scheduler there" in p.stderr
     assert "Traceback" not in p.stderr
     assert not (tmp_path / "o").exists()  # refused before the folder or the study was made
+
+
+def test_ctrl_c_stops_cleanly_and_the_same_command_continues(tmp_path):
+    f = sweep_file(tmp_path, iterations=300, budget={"points": 9}, trials_per_point=6,
+                   prune={"every": 3, "startup_points": 3})
+    ref = tmp_path / "ref"
+    b3py("sweep", str(f), "--out", str(ref), "--no-plot", "-q", "--jobs", "2", cwd=tmp_path)
+    out = tmp_path / "o"
+    proc = subprocess.Popen([*B3PY, "sweep", str(f), "--out", str(out), "--no-plot", "--jobs",
+                             "2"], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and sum(
+            s in ("COMPLETE", "PRUNED") for s, _ in states(out / sw.DB).values()) < 2:
+        assert proc.poll() is None, proc.stderr.read()
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    assert "interrupted:" in stderr and "run the same command again to continue" in stderr
+    assert "Traceback" not in stderr
+    part = json.loads((out / "sweep.json").read_text())
+    assert not part["complete"] and part["holdout"] is None
+    assert not (out / ".b3py-lock").exists()
+    b3py("sweep", str(f), "--out", str(out), "--no-plot", "-q", "--jobs", "2", cwd=tmp_path)
+    assert (out / "sweep.json").read_text() == (ref / "sweep.json").read_text()
+
+
+def test_a_shared_study_has_one_sweep_at_a_time(tmp_path):
+    """--storage URL: the study lives in a database (here an SQLite URL, the same RDB code path
+    as postgresql://); a second sweep on it while the first runs is refused, after it works."""
+    f = sweep_file(tmp_path, iterations=300, budget={"points": 6}, trials_per_point=6,
+                   prune=None)
+    cfg = yaml.safe_load(f.read_text())
+    del cfg["prune"]
+    f.write_text(yaml.safe_dump(cfg))
+    db = tmp_path / "shared.db"
+    url = f"sqlite:///{db}"
+    proc = subprocess.Popen([*B3PY, "sweep", str(f), "--out", str(tmp_path / "a"), "--storage",
+                             url, "--no-plot", "-q"], cwd=tmp_path, stderr=subprocess.PIPE,
+                            stdout=subprocess.DEVNULL, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not states(db):
+        time.sleep(0.02)
+    p = b3py("sweep", str(f), "--out", str(tmp_path / "b"), "--storage", url, "-q", cwd=tmp_path,
+             check=False)
+    assert proc.poll() is None, "the first sweep ended before the second started"
+    assert p.returncode == 2, p.stderr
+    assert f"another b3py sweep (process {proc.pid} on" in p.stderr
+    assert proc.wait(timeout=300) == 0, proc.stderr.read()
+    assert not (tmp_path / "a" / sw.DB).exists()  # the study is in the database
+    p = b3py("sweep", str(f), "--out", str(tmp_path / "b"), "--storage", url, "--no-plot",
+             cwd=tmp_path)
+    assert json.loads((tmp_path / "b" / "sweep.json").read_text()) == \
+        json.loads((tmp_path / "a" / "sweep.json").read_text())
