@@ -692,9 +692,12 @@ class Sweep:
         done = self.study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
         if len(self.spec.space) < 2 or len(done) < 4:
             return None
+        import warnings
         try:
             from optuna.importance import PedAnovaImportanceEvaluator, get_param_importances
-            imp = get_param_importances(self.study, evaluator=PedAnovaImportanceEvaluator())
+            with warnings.catch_warnings():  # "quantiles select the same trials": equal shares
+                warnings.simplefilter("ignore")
+                imp = get_param_importances(self.study, evaluator=PedAnovaImportanceEvaluator())
         except Exception:  # too few distinct values, a degenerate space: say nothing
             return None
         return {k: round(float(v), 6) for k, v in sorted(imp.items())}

@@ -176,16 +176,16 @@ def _b3py_file(path: str) -> tuple[list, list, str] | None:
     kind, data = own
     if kind == "b3py-trace":
         return _trace_problems(path), [], "b3py trace"
+    if kind == "sweep-file":
+        from b3py import sweep
+        _, _, warnings, probs = sweep.check_file(path)
+        return probs, warnings, "sweep file"
     if kind == "experiment":
         from b3py import experiment
         try:
             data, warnings = experiment.read(path)
         except ConfigError as e:
             return [Problem(path, "", str(e).removeprefix(f"{path}: "))], [], "experiment"
-        if isinstance(data, dict) and "space" in data:  # a sweep file
-            from b3py import sweep
-            _, _, warnings, probs = sweep.check_file(path)
-            return probs, warnings, "sweep file"
         probs = list(schemas.check(data, "experiment.schema.json", path))
         if not probs and isinstance(data, dict):
             probs = _experiment_problems(data, Path(path))
@@ -268,8 +268,10 @@ _OWN_KINDS = {"b3py-trace": ("a b3py trace", "b3py view FILE (b3py validate FILE
               "b3py-qtable": ("a b3py Q-table file", "b3py qtable show FILE"),
               "b3py-report": ("a b3py trials report", "read report.md beside it, or b3py validate "
                               "FILE"),
-              "experiment": ("a b3py experiment or sweep file (YAML)", "b3py trials FILE or "
-                             "b3py sweep FILE (b3py validate FILE checks it)"),
+              "experiment": ("a b3py experiment file", "b3py trials FILE (b3py validate FILE "
+                             "checks it)"),
+              "sweep-file": ("a b3py sweep file", "b3py sweep FILE (b3py validate FILE checks "
+                             "it)"),
               "b3py-sweep": ("a b3py sweep result", "read sweep.md beside it; b3py sweep --report "
                              "DIR writes it again")}
 
@@ -289,7 +291,13 @@ def _own_file(path: str) -> tuple[str, Any] | None:
     if path.endswith(".jsonl"):
         return "b3py-trace", None
     if path.endswith((".yaml", ".yml")):
-        return "experiment", None
+        from b3py import experiment
+        try:
+            data, _ = experiment.read(path)
+        except B3Error:
+            data = None
+        return ("sweep-file" if isinstance(data, dict) and "space" in data else "experiment",
+                None)
     try:
         data, _ = b3py.loader.read_source(path)
     except B3Error:

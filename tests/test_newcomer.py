@@ -553,7 +553,8 @@ def test_example_experiment_ships_and_docs_cite_only_repository_files():
             generated = path.startswith(("out/", "qtables")) or "trial-" in path or \
                 path in {"report.json", "report.md", "curves.csv", "soldier-out.json",
                          "qtables.json", "nodes.json", "tree.json", "old.json", "new.json",
-                         "experiment.yaml", "b3py-nodes.json", ".b3py-run.json"}
+                         "experiment.yaml", "b3py-nodes.json", ".b3py-run.json",
+                         "sweep.md", "sweep.json", "best.yaml", "sweep.yaml"}
             if not generated and not any(c.exists() for c in candidates):
                 missing.append((doc.name, path))
     assert not missing, missing

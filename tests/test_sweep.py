@@ -321,7 +321,7 @@ def test_an_unreachable_cluster_is_a_clear_error(tmp_path):
 
 
 def test_ctrl_c_stops_cleanly_and_the_same_command_continues(tmp_path):
-    f = sweep_file(tmp_path, iterations=300, budget={"points": 9}, trials_per_point=6,
+    f = sweep_file(tmp_path, iterations=300, budget={"points": 15}, trials_per_point=6,
                    prune={"every": 3, "startup_points": 3})
     ref = tmp_path / "ref"
     b3py("sweep", str(f), "--out", str(ref), "--no-plot", "-q", "--jobs", "2", cwd=tmp_path)
@@ -334,6 +334,7 @@ def test_ctrl_c_stops_cleanly_and_the_same_command_continues(tmp_path):
             s in ("COMPLETE", "PRUNED") for s, _ in states(out / sw.DB).values()) < 2:
         assert proc.poll() is None, proc.stderr.read()
         time.sleep(0.02)
+    assert proc.poll() is None, "the sweep ended before it could be interrupted"
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 130, stderr
@@ -348,8 +349,9 @@ def test_ctrl_c_stops_cleanly_and_the_same_command_continues(tmp_path):
 
 def test_a_shared_study_has_one_sweep_at_a_time(tmp_path):
     """--storage URL: the study lives in a database (here an SQLite URL, the same RDB code path
-    as postgresql://); a second sweep on it while the first runs is refused, after it works."""
-    f = sweep_file(tmp_path, iterations=300, budget={"points": 6}, trials_per_point=6,
+    as postgresql://); a second sweep on it while the first runs is refused; once the first
+    stops, another folder (another machine) continues the same study."""
+    f = sweep_file(tmp_path, iterations=300, budget={"points": 30}, trials_per_point=6,
                    prune=None)
     cfg = yaml.safe_load(f.read_text())
     del cfg["prune"]
@@ -367,9 +369,67 @@ def test_a_shared_study_has_one_sweep_at_a_time(tmp_path):
     assert proc.poll() is None, "the first sweep ended before the second started"
     assert p.returncode == 2, p.stderr
     assert f"another b3py sweep (process {proc.pid} on" in p.stderr
-    assert proc.wait(timeout=300) == 0, proc.stderr.read()
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=120) == 130, proc.stderr.read()
     assert not (tmp_path / "a" / sw.DB).exists()  # the study is in the database
-    p = b3py("sweep", str(f), "--out", str(tmp_path / "b"), "--storage", url, "--no-plot",
-             cwd=tmp_path)
-    assert json.loads((tmp_path / "b" / "sweep.json").read_text()) == \
-        json.loads((tmp_path / "a" / "sweep.json").read_text())
+    before = {n: v for n, v in states(db).items() if v[0] == "COMPLETE"}
+    assert 0 < len(before) < 30
+    b3py("sweep", str(f), "--out", str(tmp_path / "b"), "--storage", url, "--no-plot", "-q",
+         cwd=tmp_path)
+    after = states(db)
+    assert sorted(after) == list(range(30)) and all(after[n] == before[n] for n in before)
+    assert json.loads((tmp_path / "b" / "sweep.json").read_text())["complete"]
+
+
+def _free_port() -> int:
+    import socket
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_the_documented_scheduler_and_worker_commands(tmp_path):
+    """docs/sweeps.md's recipe, on 127.0.0.1: `dask scheduler`, `dask worker ... --nworkers
+    --nthreads 1` as separate processes, then `b3py sweep --cluster`: the same sweep.json as
+    one local process."""
+    dask = str(Path(sys.executable).parent / "dask")
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    f = sweep_file(tmp_path, budget={"points": 6})
+    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                               "--no-dashboard"], cwd=tmp_path, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)]
+    try:
+        procs.append(subprocess.Popen([dask, "worker", addr, "--nworkers", "2", "--nthreads",
+                                       "1", "--no-dashboard"], cwd=tmp_path,
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        from distributed import Client
+        with Client(addr, timeout="60s") as c:
+            c.wait_for_workers(2, timeout=60)
+        p = b3py("sweep", str(f), "--out", str(tmp_path / "c"), "--no-plot", "--cluster", addr,
+                 cwd=tmp_path)
+        assert f"on the Dask cluster at {addr} (2 workers)" in p.stderr
+    finally:
+        for pr in reversed(procs):
+            pr.terminate()
+        for pr in procs:
+            pr.wait(timeout=30)
+    b3py("sweep", str(f), "--out", str(tmp_path / "l"), "--no-plot", "-q", cwd=tmp_path)
+    assert (tmp_path / "c" / "sweep.json").read_text() == (tmp_path / "l" / "sweep.json").read_text()
+
+
+def test_storage_passwords_are_masked():
+    assert sw._shown("postgresql://ann:s3cret@db:5432/b3py") == "postgresql://ann:***@db:5432/b3py"
+    assert sw._shown("sqlite:////tmp/x.db") == "sqlite:////tmp/x.db"
+
+
+def test_the_shipped_example_gives_what_the_readme_quotes(tmp_path):
+    import re
+    root = Path(__file__).resolve().parent.parent
+    p = b3py("sweep", str(root / "trees" / "fire-2-sweep.yaml"), "--out", str(tmp_path / "o"),
+             "--jobs", "2", "-q", "--no-plot", cwd=tmp_path)
+    line = next(x for x in p.stdout.splitlines() if x.startswith("held-out seeds:"))
+    readme = (root / "README.md").read_text()
+    assert line in readme, (line, re.findall(r"held-out seeds:.*", readme))
+    best = next(x for x in p.stdout.splitlines() if x.startswith("best point"))
+    assert best in readme, best
