@@ -471,7 +471,7 @@ class Sweep:
         seed = int(np.random.SeedSequence(s.seed, spawn_key=(7, number)).generate_state(1)[0])
         samplers = self.optuna.samplers
         if s.sampler == "grid":
-            return samplers.GridSampler({d.name: d.grid() for d in s.space}, seed=s.seed)
+            return _Grid({d.name: d.grid() for d in s.space}, seed=s.seed)
         if s.sampler == "random":
             return samplers.RandomSampler(seed=seed)
         return samplers.TPESampler(seed=seed, n_startup_trials=s.startup_points)
@@ -506,6 +506,7 @@ class Sweep:
         start = time.monotonic()
         stages = s.stages()
         TrialState = self.optuna.trial.TrialState
+        ran = 0  # batches run by this invocation: a time budget lets at least one run
         try:
             while True:
                 trials = self.study.get_trials(deepcopy=False)
@@ -518,13 +519,15 @@ class Sweep:
                     first = len(trials)
                     if first >= s.points:
                         return
-                    if s.minutes is not None and time.monotonic() - start > s.minutes * 60:
+                    if s.minutes is not None and ran and \
+                            time.monotonic() - start > s.minutes * 60:
                         return
                     count = min(s.batch, s.points - first)
                 self._ask_batch(first, count)
                 batch = [t for t in self.study.get_trials(deepcopy=False)
                          if first <= t.number < first + count and t.state == TrialState.RUNNING]
                 self._run_batch(pool, batch, first, stages, progress)
+                ran += 1
         except KeyboardInterrupt:
             self.interrupted = True
 
@@ -701,6 +704,23 @@ class Sweep:
         except Exception:  # too few distinct values, a degenerate space: say nothing
             return None
         return {k: round(float(v), 6) for k, v in sorted(imp.items())}
+
+
+def _grid_class() -> Any:
+    from optuna.samplers import GridSampler
+
+    class Grid(GridSampler):
+        """Optuna's grid sampler, minus its ``study.stop()`` when the grid is used up: the
+        sweep's budget (capped at the grid's size) ends the search, outside ``optimize``."""
+
+        def after_trial(self, study: Any, trial: Any, state: Any, values: Any) -> None:
+            return None
+
+    return Grid
+
+
+def _Grid(*args: Any, **kw: Any) -> Any:  # noqa: N802 (a class, built when Optuna is there)
+    return _grid_class()(*args, **kw)
 
 
 def _tree_value(data: Any, d: Dimension, reg: Any) -> Any:

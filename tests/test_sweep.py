@@ -433,3 +433,49 @@ def test_the_shipped_example_gives_what_the_readme_quotes(tmp_path):
     assert line in readme, (line, re.findall(r"held-out seeds:.*", readme))
     best = next(x for x in p.stdout.splitlines() if x.startswith("best point"))
     assert best in readme, best
+
+
+def _run_api(tmp: Path, f: Path) -> dict:
+    """A sweep through the Python API, in this process."""
+    from b3py.pool import Pool
+    spec, data, _ = sw.read_spec(f)
+    out = tmp / "api"
+    out.mkdir()
+    s = sw.Sweep(spec, data, sw.sqlite_url(out))
+    with Pool.open(1) as pool:
+        s.search(pool)
+        h = s.holdout(pool)
+    s.release()
+    return s.result(h)
+
+
+def test_grid_sampler_visits_every_grid_point_once(tmp_path):
+    f = sweep_file(tmp_path, sampler="grid", budget={"points": 100}, prune=None, space={
+        "Choose a behaviour": {"epsilon": {"low": 0.01, "high": 0.03, "step": 0.01}},
+        "Use extinguisher": {"epsilon": [0.005, 0.05]}})
+    cfg = yaml.safe_load(f.read_text())
+    del cfg["prune"]
+    f.write_text(yaml.safe_dump(cfg))
+    res = _run_api(tmp_path, f)
+    assert res["sweep"]["points"] == 6  # capped at the grid's size
+    seen = sorted((p["params"]["Choose a behaviour/epsilon"], p["params"]["Use extinguisher/epsilon"])
+                  for p in res["points"])
+    assert seen == sorted((a, b) for a in (0.01, 0.02, 0.03) for b in (0.005, 0.05))
+
+
+def test_random_sampler_one_behaviour_objective_and_a_time_budget(tmp_path):
+    from b3py import trials as tr
+    f = sweep_file(tmp_path, sampler="random", objective="save victim", prune=None,
+                   budget={"points": 50, "minutes": 1e-6})
+    cfg = yaml.safe_load(f.read_text())
+    del cfg["prune"]
+    f.write_text(yaml.safe_dump(cfg))
+    res = _run_api(tmp_path, f)
+    # the time budget is spent at once: one batch (3 points) runs, then the best is evaluated
+    assert res["points_done"] == 3 and not res["complete"]
+    assert res["holdout"]["point"] == res["best"]["number"]
+    p = res["points"][0]
+    run = tr.run(tr.Settings(tree=res["sweep"]["tree"], scenario="fire-2", trials=4,
+                             iterations=80, seed=0, overrides=sw.overrides_of(p["params"])))
+    col = tr.mean_table(run["results"], "learning", ("save victim",))["save victim"]
+    assert p["value"] == pytest.approx(col, abs=1e-12)
