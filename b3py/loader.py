@@ -200,6 +200,8 @@ def detect(data: Any) -> str | None:
         return "node list"
     if not isinstance(data, dict):
         return None
+    if isinstance(data.get("root"), dict) and "nodes" not in data:
+        return "behavior3 v2 tree"
     if isinstance(data.get("data"), dict) and ("trees" in data["data"] or
                                                 data["data"].get("scope") == "project"):
         return "editor .b3 file"
@@ -238,6 +240,12 @@ def read_document(source: Any, lenient: bool = False, file: str | None = None,
                                  "({root, nodes}), a project ({trees}), a .b3 file ({data}) or "
                                  f"a node list ([...]), got {short_json(data)}")])
     doc = Document(data, fmt, name, "/data" if fmt == "editor .b3 file" else "")
+    if fmt == "behavior3 v2 tree":
+        from .v2 import NOT_RUNNABLE
+        version = data.get("version")
+        raise LoadError([Problem(name, "", f"this is a Behavior3 v2 tree (the living editor's "
+                                 f"format{', version ' + version if isinstance(version, str) else ''}"
+                                 f"): {NOT_RUNNABLE}")])
     probs = [] if _checked else list(schemas.check(data, schemas.FORMAT_SCHEMAS[fmt], name))
     if probs and not lenient:
         raise LoadError(probs)
@@ -834,10 +842,24 @@ def _structure_checks(checker: _Checker, root: BaseNode, ptr: str,
 
 def validate(source: Any, names: Any = None, *, compat: str | None = None,
              declared: bool = False, file: str | None = None,
-             max_nodes: int = DEFAULT_MAX_NODES
+             max_nodes: int = DEFAULT_MAX_NODES, palette: Any = None
              ) -> tuple[list[Problem], list[Problem], str | None]:
     """Check a file without keeping the tree: (errors, warnings, format). Every tree of a
-    project is checked and built."""
+    project is checked and built. A Behavior3 v2 tree file is checked against its palette
+    (``b3py.v2.open_tree``)."""
+    if isinstance(source, (str, os.PathLike)) and not str(source).lstrip().startswith("{"):
+        from . import v2
+        try:
+            data, _ = read_source(source)
+        except LoadError as e:
+            return e.problems, e.warnings, None
+        if v2.is_v2(data):
+            try:
+                proj = v2.open_tree(source, palette)
+            except LoadError as e:
+                return e.problems, [], v2.FORMAT
+            gen = proj.tree.main.generation
+            return proj.errors, proj.warnings, f"{v2.FORMAT} ({gen})"
     try:
         doc = read_document(source, lenient=True, file=file)
     except LoadError as e:

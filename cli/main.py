@@ -41,6 +41,10 @@ tick_budget_option = click.option(
     "--tick-budget", type=click.IntRange(min=1), default=None, metavar="N",
     help="Node executions the looping decorators may spend in one tick before it ends with ERROR "
     "[default: the tree's tickBudget property, else 5,000,000].")
+palette_option = click.option(
+    "--palette", type=click.Path(dir_okay=False), default=None, metavar="FILE",
+    help="Behavior3 v2 trees: the node palette (node-config.b3-setting) [default: the one beside "
+    "the tree's workspace, as the editors find it].")
 compat_option = click.option("--compat", type=click.Choice(["behavior3js"]), default=None,
                              help="Reproduce behavior3js 0.2.2's quirks exactly.")
 
@@ -125,10 +129,11 @@ def cli() -> None:
 @click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text",
               show_default=True)
 @max_nodes_option
+@palette_option
 def validate(files: tuple[str, ...], nodes: tuple[str, ...], declared: bool, compat: str | None,
-             strict: bool, fmt: str, max_nodes: int | None) -> None:
-    """Check editor files against the schemas and the node registry (b3py's own Q-table, report
-    and experiment files against theirs).
+             strict: bool, fmt: str, max_nodes: int | None, palette: str | None) -> None:
+    """Check editor files against the schemas and the node registry (Behavior3 v2 trees against
+    their node palette; b3py's own Q-table, report, experiment and sweep files against theirs).
 
     Prints every problem as FILE:/json/pointer: message. Exit 0 when clean, 1 with warnings
     under --strict, 2 on errors.
@@ -143,7 +148,7 @@ def validate(files: tuple[str, ...], nodes: tuple[str, ...], declared: bool, com
             errors, warnings, kind = own
         else:
             errors, warnings, kind = b3py.validate(f, reg, compat=compat, declared=declared,
-                                                   **_limit(max_nodes))
+                                                   palette=palette, **_limit(max_nodes))
         all_errors += errors
         all_warnings += warnings
         rows.append({"file": f, "format": kind, "errors": [e.to_json() for e in errors],
@@ -249,8 +254,9 @@ def _experiment_problems(cfg: dict, path: Path) -> list:
               show_default=True)
 @click.option("--ascii", "ascii_only", is_flag=True, help="Draw with ASCII characters only.")
 @max_nodes_option
+@palette_option
 def show(file: str, tree_name: str | None, nodes: tuple[str, ...], fmt: str,
-         ascii_only: bool, max_nodes: int | None) -> None:
+         ascii_only: bool, max_nodes: int | None, palette: str | None) -> None:
     """Draw a tree: titles with <key> templates filled in, names, key properties; subtrees are
     expanded and learning nodes marked ◆. Declared custom nodes need no classes here.
 
@@ -258,10 +264,32 @@ def show(file: str, tree_name: str | None, nodes: tuple[str, ...], fmt: str,
     """
     from b3py.display import dot, render
     _not_b3py_file(file, "show")
+    if _is_v2_file(file):
+        from b3py import v2
+        from b3py.errors import summarize
+        from b3py.v2.display import render as render_v2
+        if fmt == "dot":
+            raise click.UsageError("--format dot draws classic trees; a v2 tree is drawn as text")
+        proj = v2.open_tree(file, palette)
+        for line in summarize(proj.problems):
+            click.echo(line, err=True)
+        tf = proj.tree.main
+        title = f"{tf.data.get('name') or Path(file).stem}  (Behavior3 v2, {tf.generation})"
+        click.echo(render_v2(proj.tree.root, title, ascii_only), nl=False)
+        return
     tree = b3py.load(file, _registry(nodes), tree=tree_name, declared=True, draw=True,
                      qtables=False, warn=False, **_limit(max_nodes))
     _warnings(tree)
     click.echo(dot(tree) if fmt == "dot" else render(tree, ascii_only), nl=False)
+
+
+def _is_v2_file(path: str) -> bool:
+    from b3py import v2
+    try:
+        data, _ = b3py.loader.read_source(path)
+    except B3Error:
+        return False
+    return v2.is_v2(data)
 
 
 _OWN_KINDS = {"b3py-trace": ("a b3py trace", "b3py view FILE (b3py validate FILE checks it)"),
@@ -729,6 +757,87 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
     if result["interrupted"]:
         click.echo("interrupted: the report holds the finished trials only", err=True)
         sys.exit(130)
+
+
+# ---- build --------------------------------------------------------------------------------
+@cli.command()
+@click.argument("source", type=click.Path(exists=True), metavar="WORKDIR|WORKSPACE|TREE")
+@click.option("-o", "--output", "out", type=click.Path(file_okay=False), required=True,
+              help="Folder for the built trees (each at its path relative to the work folder).")
+@palette_option
+def build(source: str, out: str, palette: str | None) -> None:
+    """Build Behavior3 v2 trees as the editors' build does: subtrees inlined, overrides applied,
+    argument defaults filled, ids renumbered with the tree's prefix, editor-only keys dropped,
+    `export: false` trees skipped.
+
+    Every tree is checked against the palette; every problem of every tree is printed at the
+    end. Exit 0 when clean, 2 when any tree has errors (the trees are written either way, as the
+    editors write them).
+
+    Example: b3py build sample/workspace.b3-workspace -o build/
+    """
+    from b3py import v2
+    from b3py.atomic import write_text
+    from b3py.errors import count_line, summarize
+    from b3py.outdir import writable_dir
+    from b3py.v2 import build as vb
+    from b3py.v2.palette import find_workdir
+    src = Path(source)
+    if src.is_dir():
+        workdir = src
+        pal = Path(palette) if palette else (src / v2.palette.PALETTE_NAME
+                                             if (src / v2.palette.PALETTE_NAME).is_file() else None)
+        trees = vb.tree_files(workdir)
+    elif src.suffix == ".b3-workspace":
+        workdir = src.resolve().parent
+        pal = Path(palette) if palette else (workdir / v2.palette.PALETTE_NAME
+                                             if (workdir / v2.palette.PALETTE_NAME).is_file()
+                                             else None)
+        trees = vb.tree_files(workdir)
+    else:
+        workdir, found, _ = find_workdir(src)
+        pal = Path(palette) if palette else found
+        trees = [src]
+    out_dir = Path(out)
+    writable_dir(out_dir, "--output")
+    if out_dir.resolve() == workdir.resolve() or workdir.resolve() in out_dir.resolve().parents:
+        trees = [t for t in trees if out_dir.resolve() not in t.resolve().parents]
+    errors: list = []
+    warnings: list = []
+    built = skipped = 0
+    for t in trees:
+        try:
+            data, _ = b3py.loader.read_source(str(t))
+        except B3Error as e:
+            errors += getattr(e, "problems", [])
+            continue
+        if not v2.is_v2(data):
+            continue  # not a tree (a palette, a settings file)
+        try:
+            proj = v2.open_tree(t, pal, workdir=workdir)
+        except B3Error as e:
+            errors += getattr(e, "problems", [])
+            continue
+        errors += proj.errors
+        warnings += proj.warnings
+        tree = vb.build_tree(proj.tree, proj.palette)
+        if tree is None:
+            skipped += 1
+            click.echo(f"skip: {t} (export: false)")
+            continue
+        rel = t.resolve().relative_to(workdir.resolve()) if workdir.resolve() in \
+            t.resolve().parents else Path(t.name)
+        dest = out_dir / rel
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        write_text(dest, vb.dumps(tree))
+        built += 1
+        click.echo(f"build: {dest}")
+    for line in summarize(list(dict.fromkeys(errors + warnings))):
+        click.echo(line, err=True)
+    click.echo(f"built {built} tree(s), skipped {skipped}; "
+               + count_line(len(set(errors)), len(set(warnings)), built + skipped), err=True)
+    if errors:
+        sys.exit(2)
 
 
 # ---- sweep --------------------------------------------------------------------------------

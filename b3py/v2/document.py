@@ -1,0 +1,492 @@
+"""Behavior3 v2 tree files: reading each generation, resolving subtrees and overrides, checking.
+
+A v2 tree is one nested ``root`` per file; subtrees are other files, named by ``path`` relative to
+the work folder, and a tree may patch nodes inside the subtrees it uses (``$override`` in
+1.8.5–2.0, ``overrides`` in 2.1+, keyed by the nodes' stable ids ``$id`` / ``uuid``). Resolving
+follows the VS Code editor: a subtree is read, its own subtrees resolved and patched by it, then
+the including file's patches are applied, so the outermost patch wins; ``args`` merge key by
+key, ``desc/input/output/debug/disabled`` replace.
+
+Every problem is reported in one pass, each at the place it was made: the file (the subtree's
+own file for its nodes; the patching file for a patched value) and a JSON pointer inside it.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..errors import LoadError, Problem, pointer, short_json
+from . import expr as _expr
+from .palette import NO_DEFAULT, ArgDef, NodeDef, Palette, valid_variable_name
+
+FORMAT = "behavior3 v2 tree"
+SCHEMAS = {"pre-1.8": "behavior3-v2-tree-1.8.schema.json",
+           "1.8": "behavior3-v2-tree-1.8.schema.json",
+           "1.8.5-2.0": "behavior3-v2-tree-2.0.schema.json",
+           "2.1+": "behavior3-v2-tree-2.1.schema.json"}
+PATCH_KEYS = ("desc", "input", "output", "args", "debug", "disabled")
+
+
+def is_v2(data: Any) -> bool:
+    """A v2 tree by shape: a nested ``root`` object, no classic ``nodes`` map."""
+    return isinstance(data, dict) and isinstance(data.get("root"), dict) and "nodes" not in data
+
+
+def generation(version: Any) -> str:
+    """pre-1.8 (no version), 1.8 (1.8.0–1.8.4), 1.8.5-2.0, or 2.1+."""
+    if not isinstance(version, str):
+        return "pre-1.8"
+    try:
+        parts = tuple(int(x) for x in version.split(".")[:3])
+    except ValueError:
+        return "2.1+" if version[:1].isdigit() and version >= "2.1" else "pre-1.8"
+    parts = parts + (0,) * (3 - len(parts))
+    if parts < (1, 8, 0):
+        return "pre-1.8"
+    if parts < (1, 8, 5):
+        return "1.8"
+    if parts < (2, 1, 0):
+        return "1.8.5-2.0"
+    return "2.1+"
+
+
+def stable_id(node: dict) -> str | None:
+    v = node.get("uuid", node.get("$id"))
+    return v if isinstance(v, str) else None
+
+
+@dataclass
+class TreeFile:
+    """One v2 tree file as written, with its generation."""
+
+    file: str
+    path: Path | None
+    data: dict
+    generation: str
+    warnings: list = field(default_factory=list)
+
+    @property
+    def overrides(self) -> tuple[str, dict]:
+        """(key, patches): ``overrides`` (2.1+) or ``$override`` (1.8.5–2.0)."""
+        for key in ("overrides", "$override"):
+            if isinstance(self.data.get(key), dict):
+                return key, self.data[key]
+        return "overrides", {}
+
+    @property
+    def imports(self) -> list[str]:
+        v = self.data.get("variables")
+        if isinstance(v, dict):
+            return [x for x in v.get("imports") or [] if isinstance(x, str)]
+        return [x for x in self.data.get("import") or [] if isinstance(x, str)]
+
+    @property
+    def locals(self) -> list[str]:
+        v = self.data.get("variables")
+        decls = v.get("locals") if isinstance(v, dict) else self.data.get("vars")
+        return [d["name"] for d in decls or [] if isinstance(d, dict) and isinstance(d.get("name"), str)]
+
+
+def parse_tree(data: Any, file: str, path: Path | None = None) -> TreeFile:
+    """A parsed v2 tree file, schema-checked for its generation; LoadError with every
+    schema problem."""
+    from .. import schemas
+    if not is_v2(data):
+        raise LoadError([Problem(file, "", "not a Behavior3 v2 tree: expected {name, root: {name, "
+                                 f"children: [...]}}, ...}}, got {short_json(data)}")])
+    gen = generation(data.get("version"))
+    probs = list(schemas.check(data, SCHEMAS[gen], file))
+    if probs:
+        raise LoadError(probs)
+    return TreeFile(file, path, data, gen)
+
+
+def read_tree(path: str | Path, shown: str | None = None) -> TreeFile:
+    from ..loader import read_source
+    warnings: list = []
+    data, name = read_source(str(path), warnings)
+    tf = parse_tree(data, shown or name, Path(path))
+    tf.warnings = warnings
+    return tf
+
+
+# ---- resolving subtrees -------------------------------------------------------------------
+@dataclass
+class Node:
+    """A node of the resolved tree, with where each part of it was written."""
+
+    data: dict  # id, name, desc, args, input, output, debug, disabled, path, uuid/$id
+    children: list[Node]
+    file: str  # the file that holds the node
+    ptr: str  # its place in that file
+    arg_src: dict[str, tuple[str, str]] = field(default_factory=dict)  # arg -> (file, ptr)
+    subtree: str | None = None  # the subtree file it was replaced by
+
+    def walk(self) -> list[Node]:
+        out, stack = [], [self]
+        while stack:
+            n = stack.pop()
+            out.append(n)
+            stack.extend(reversed(n.children))
+        return out
+
+    @property
+    def name(self) -> str:
+        return self.data.get("name", "")
+
+
+@dataclass
+class Resolved:
+    """A tree with its subtrees inlined and patched; every file it read."""
+
+    main: TreeFile
+    root: Node
+    workdir: Path
+    files: dict[str, TreeFile]
+    problems: list[Problem]
+    warnings: list[Problem]
+
+
+def _inside(workdir: Path, target: Path) -> bool:
+    try:
+        target.resolve().relative_to(workdir.resolve())
+        return True
+    except ValueError:
+        return False
+
+
+def resolve(tf: TreeFile, workdir: Path) -> Resolved:
+    """Inline every subtree of ``tf`` (paths relative to ``workdir`` and inside it), apply the
+    overrides innermost first; problems (missing files, cycles, bad files, unknown override
+    targets) are collected, not raised."""
+    probs: list[Problem] = []
+    warns: list[Problem] = []
+    files: dict[str, TreeFile] = {tf.file: tf}
+
+    def shown(p: Path) -> str:
+        rel = os.path.relpath(p, Path.cwd())
+        return rel if not rel.startswith("..") else str(p)
+
+    def load(tfile: TreeFile, stack: tuple[str, ...]) -> Node:
+        def visit(raw: dict, ptr: str, is_root: bool) -> Node:
+            data = {k: copy.deepcopy(v) for k, v in raw.items() if k != "children"}
+            node = Node(data, [], tfile.file, ptr,
+                        {k: (tfile.file, f"{ptr}/args/{pointer(k)[1:]}")
+                         for k in (raw.get("args") or {})} if isinstance(raw.get("args"), dict)
+                        else {})
+            sub = raw.get("path")
+            if isinstance(sub, str) and sub and not is_root:
+                node.children = []
+                target = workdir / sub
+                where = f"{ptr}/path"
+                if not sub.endswith(".json") or os.path.isabs(sub) or not _inside(workdir, target):
+                    probs.append(Problem(tfile.file, where, f"subtree path {sub!r} must be a .json "
+                                         f"file inside the work folder {shown(workdir)}"))
+                    return node
+                key = str(target.resolve())
+                if key in stack:
+                    chain = " → ".join(Path(s).name for s in (*stack, key))
+                    probs.append(Problem(tfile.file, where, f"subtree cycle: {chain}"))
+                    return node
+                if not target.is_file():
+                    probs.append(Problem(tfile.file, where, f"subtree file {shown(target)} does "
+                                         "not exist"))
+                    return node
+                try:
+                    st = files.get(key) or read_tree(target, shown(target))
+                except LoadError as e:
+                    probs.extend(e.problems)
+                    return node
+                files[key] = st
+                inner = load(st, (*stack, key))
+                _apply(inner, tfile, probs, warns)
+                node.subtree = st.file
+                for k in ("name", "desc", "args", "input", "output"):
+                    if k in inner.data:
+                        node.data[k] = inner.data[k]
+                    else:
+                        node.data.pop(k, None)
+                node.arg_src = inner.arg_src
+                node.children = inner.children
+                return node
+            for i, c in enumerate(raw.get("children") or []):
+                if isinstance(c, dict):
+                    node.children.append(visit(c, f"{ptr}/children/{i}", False))
+            return node
+
+        return visit(tfile.data["root"], "/root", True)
+
+    root = load(tf, (str(tf.path.resolve()) if tf.path else tf.file,))
+    return Resolved(tf, root, workdir, files, probs, warns)
+
+
+def _apply(sub: Node, tfile: TreeFile, probs: list, warns: list) -> None:
+    """Patch the nodes of a resolved subtree with ``tfile``'s overrides (its outer patches come
+    later and win)."""
+    key, patches = tfile.overrides
+    if not patches:
+        return
+    by_id = {stable_id(n.data): n for n in sub.walk() if stable_id(n.data)}
+    for sid, patch in patches.items():
+        n = by_id.get(sid)
+        if n is None or not isinstance(patch, dict):
+            continue
+        base = pointer(key, sid)
+        for k, v in patch.items():
+            if k == "args" and isinstance(v, dict):
+                args = n.data.setdefault("args", {})
+                if not isinstance(args, dict):
+                    n.data["args"] = args = {}
+                for ak, av in v.items():
+                    args[ak] = copy.deepcopy(av)
+                    n.arg_src[ak] = (tfile.file, f"{base}/args/{pointer(ak)[1:]}")
+            elif k in PATCH_KEYS:
+                n.data[k] = copy.deepcopy(v)
+
+
+def _raw_ids(tf: TreeFile) -> set:
+    out, stack = set(), [tf.data.get("root")]
+    while stack:
+        n = stack.pop()
+        if isinstance(n, dict):
+            out.add(stable_id(n))
+            stack.extend(n.get("children") or [])
+    return out
+
+
+def unknown_override_targets(res: Resolved) -> list[Problem]:
+    """Override keys that name no node of another file the tree uses (a stale patch)."""
+    out = []
+    ids = {key: _raw_ids(tf) for key, tf in res.files.items()}
+    for key, tf in res.files.items():
+        okey, patches = tf.overrides
+        others = set().union(*(v for k, v in ids.items() if k != key)) if len(ids) > 1 else set()
+        for sid in patches:
+            if sid not in others:
+                out.append(Problem(tf.file, pointer(okey, sid), f"this override names node "
+                                   f"{sid!r}, which no subtree of the tree has: it changes "
+                                   "nothing", "warning"))
+    return out
+
+
+# ---- checking -----------------------------------------------------------------------------
+@dataclass
+class Context:
+    palette: Palette | None
+    groups: set | None  # the tree's enabled groups (None: the tree enables none)
+    variables: set | None  # declared variables (None: the tree declares and imports none)
+    check_expr: bool
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and float(v).is_integer()
+
+
+def _arg_value_problem(arg: ArgDef, v: Any) -> str | None:
+    t = arg.type
+    if t == "float":
+        ok = (isinstance(v, (int, float)) and not isinstance(v, bool)) or \
+            (v is None and arg.optional)
+        return None if ok else "expected a number"
+    if t == "int":
+        return None if _is_int(v) or (v is None and arg.optional) else "expected an integer"
+    if t in ("string", "expr"):
+        ok = (isinstance(v, str) and v != "") or (v in (None, "") and arg.optional)
+        what = "a non-empty string" if t == "string" else "an expression (a non-empty string)"
+        return None if ok else f"expected {what}"
+    if t == "json":
+        return None if (v is not None and v != "") or arg.optional else "expected a value"
+    if t == "bool":
+        return None if isinstance(v, bool) or v is None else "expected true or false"
+    return f"unknown argument type {arg.spelled!r}"
+
+
+def rule_known(n: Node, d: NodeDef | None, ctx: Context) -> list[Problem]:
+    if d is not None or ctx.palette is None:
+        return []
+    names = list(ctx.palette.defs)
+    close = difflib.get_close_matches(n.name, names, n=2, cutoff=0.6)
+    return [Problem(n.file, n.ptr + "/name", f"undefined node {n.name!r}" +
+                    (f"; did you mean {' or '.join(map(repr, close))}?" if close else "") +
+                    f" (the palette {ctx.palette.file} has {len(names)} nodes)",
+                    group="unknown node name", subject=n.name)]
+
+
+def rule_group(n: Node, d: NodeDef | None, ctx: Context) -> list[Problem]:
+    if d is None or not d.group or (ctx.groups and any(g in ctx.groups for g in d.group)):
+        return []
+    return [Problem(n.file, n.ptr + "/name", f"{n.name} belongs to group(s) "
+                    f"{', '.join(d.group)}, which this tree does not enable (its group: "
+                    f"{', '.join(sorted(ctx.groups or [])) or 'none'})")]
+
+
+def rule_children(n: Node, d: NodeDef | None, ctx: Context) -> list[Problem]:
+    if d is None or d.children is None or d.children == -1:
+        return []
+    count = sum(1 for c in n.children if not c.data.get("disabled"))
+    if count == d.children:
+        return []
+    where = n.ptr + ("/path" if n.subtree else "/children")
+    return [Problem(n.file, where, f"{n.name} takes {d.children} "
+                    f"child{'ren' if d.children != 1 else ''}, got {count}")]
+
+
+def rule_args(n: Node, d: NodeDef | None, ctx: Context) -> list[Problem]:
+    if d is None:
+        return []
+    probs = []
+    args = n.data.get("args") if isinstance(n.data.get("args"), dict) else {}
+    inputs = n.data.get("input") if isinstance(n.data.get("input"), list) else []
+
+    def at(key: str) -> tuple[str, str]:
+        return n.arg_src.get(key, (n.file, f"{n.ptr}/args/{pointer(key)[1:]}"))
+
+    known = {a.name for a in d.args}
+    for a in d.args:
+        v = args.get(a.name)
+        if v is None and a.default is not NO_DEFAULT:
+            v = a.default
+        file, where = at(a.name)
+        label = f"{n.name}.{a.name} ({a.spelled})"
+        if a.array:
+            if not isinstance(v, list) or not v:
+                if not a.optional:
+                    probs.append(Problem(file, where, f"{label}: expected a non-empty array, got "
+                                         f"{short_json(v)}"))
+                values = v if isinstance(v, list) else []
+            else:
+                values = v
+            for j, x in enumerate(values):
+                why = _arg_value_problem(a, x)
+                if why:
+                    probs.append(Problem(file, f"{where}/{j}", f"{label}: {why}, got "
+                                         f"{short_json(x)}"))
+        else:
+            values = [v]
+            why = _arg_value_problem(a, v)
+            if why:
+                probs.append(Problem(file, where, f"{label}: {why}, got {short_json(v)}"))
+        allowed = a.allowed(args)
+        if allowed is not None:
+            for x in values:
+                if x is None and a.optional:
+                    continue
+                if x not in allowed:
+                    probs.append(Problem(file, where, f"{label}: {short_json(x)} is not one of "
+                                         f"its options ({', '.join(map(short_json, allowed))})"))
+        if a.type == "expr":
+            for j, x in enumerate(values):
+                if isinstance(x, str) and x:
+                    why = _expr.dry_run(x)
+                    if why:
+                        probs.append(Problem(file, where + (f"/{j}" if a.array else ""),
+                                             f"{label}: {why}",
+                                             "error" if ctx.check_expr else "warning"))
+                    if ctx.variables is not None:
+                        for name in _expr.variables(x):
+                            if name not in ctx.variables:
+                                probs.append(Problem(file, where, f"{label}: the expression "
+                                                     f"reads {name!r}, which the tree does not "
+                                                     "declare (vars/variables or an import)"))
+        if a.oneof is not None:
+            idx = next((i for i, s in enumerate(d.input) if d.slot_name(s).startswith(a.oneof)),
+                       -1)
+            slot = inputs[idx] if 0 <= idx < len(inputs) else ""
+            has_arg = not (v is None or v == "" or (a.array and isinstance(v, list) and not v))
+            has_in = bool(slot)
+            if has_arg == has_in:
+                probs.append(Problem(file, where, f"{label}: give either this argument or the input "
+                                     f"{a.oneof!r}, exactly one of them" +
+                                     (f" (both are set: input {slot!r})" if has_arg else
+                                      " (neither is set)")))
+    for k in args:
+        if k not in known:
+            file, where = at(k)
+            probs.append(Problem(file, where, f"{n.name} has no argument {k!r}: nothing reads it"
+                                 f" (its arguments: {', '.join(sorted(known)) or 'none'})",
+                                 "warning"))
+    return probs
+
+
+def _slots(n: Node, d: NodeDef, kind: str, ctx: Context) -> list[Problem]:
+    slots = d.input if kind == "input" else d.output
+    given = n.data.get(kind) if isinstance(n.data.get(kind), list) else []
+    probs = []
+    where = f"{n.ptr}/{kind}"
+    for i in range(len(slots)):
+        v = given[i] if i < len(given) else ""
+        if not v and not d.slot_optional(slots, i) and not (i == len(slots) - 1 and
+                                                              d.variadic(slots)):
+            probs.append(Problem(n.file, where, f"{n.name}: the {kind} {d.slot_name(slots[i])!r} "
+                                 f"(slot {i}) is required"))
+    variadic = d.variadic(slots)
+    for i, v in enumerate(given):
+        if not isinstance(v, str):
+            probs.append(Problem(n.file, f"{where}/{i}", f"expected a variable name, got "
+                                 f"{short_json(v)}"))
+            continue
+        if v and not valid_variable_name(v):
+            probs.append(Problem(n.file, f"{where}/{i}", f"{v!r} is not a valid variable name "
+                                 "(a letter, _ or $, then letters, digits, _ or $; no keyword)"))
+        elif v and ctx.variables is not None and v not in ctx.variables:
+            probs.append(Problem(n.file, f"{where}/{i}", f"{kind} variable {v!r} is not declared "
+                                 "(vars/variables or an import)"))
+        if i >= len(slots) and not variadic and v:
+            probs.append(Problem(n.file, f"{where}/{i}", f"{n.name} has {len(slots)} {kind} "
+                                 f"slot(s); {v!r} is not read (the build drops it)", "warning"))
+    return probs
+
+
+def rule_slots(n: Node, d: NodeDef | None, ctx: Context) -> list[Problem]:
+    if d is None:
+        return []
+    return _slots(n, d, "input", ctx) + _slots(n, d, "output", ctx)
+
+
+RULES = (rule_known, rule_group, rule_children, rule_args, rule_slots)
+
+
+def declared_variables(res: Resolved) -> set | None:
+    """The variables a tree may use: its own, those of the files it imports (transitively) and
+    of its subtrees; None when it declares and imports none (then nothing is checked)."""
+    names: set = set()
+    any_decl = False
+    seen: set = set()
+    todo = [res.main, *[f for f in res.files.values() if f is not res.main]]
+    while todo:
+        tf = todo.pop()
+        key = str(tf.path.resolve()) if tf.path else tf.file
+        if key in seen:
+            continue
+        seen.add(key)
+        if tf.locals or tf.imports:
+            any_decl = True
+        names.update(tf.locals)
+        for imp in tf.imports:
+            target = res.workdir / imp
+            if _inside(res.workdir, target) and target.is_file():
+                try:
+                    todo.append(read_tree(target))
+                except LoadError:
+                    pass
+    return names if any_decl else None
+
+
+def check(res: Resolved, palette: Palette | None, check_expr: bool = False) -> list[Problem]:
+    """Every problem of a resolved tree against the palette, in one pass (errors and warnings)."""
+    groups = res.main.data.get("group")
+    ctx = Context(palette, set(groups) if isinstance(groups, list) and groups else None,
+                  declared_variables(res), check_expr)
+    out = list(res.problems) + list(res.warnings) + unknown_override_targets(res)
+    for tf in res.files.values():
+        out += tf.warnings
+    for n in res.root.walk():
+        d = palette.defs.get(n.name) if palette else None
+        for rule in RULES:
+            out += rule(n, d, ctx)
+    return list(dict.fromkeys(out))
