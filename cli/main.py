@@ -472,6 +472,10 @@ def _json_object(path: str, what: str) -> dict:
               "enter/open/tick/close/exit (and learning decisions).")
 @click.option("--clock-step", type=click.IntRange(min=0), default=None, metavar="MS",
               help="Use a simulated clock advancing MS milliseconds per tick (default: real time).")
+@click.option("--dt", type=click.FloatRange(min=0), default=0.5, show_default=True,
+              metavar="SECONDS", help="Behavior3 v2 trees: logical seconds the context advances "
+              "after each tick (timers fire then).")
+@palette_option
 @click.option("--seed", type=int, default=0, show_default=True,
               help="Seed of the learning nodes (and of the scenario's world).")
 @click.option("--qtables", type=click.Path(dir_okay=False), default=None,
@@ -487,7 +491,7 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
          bb_file: str | None, trace_path: str | None, clock_step: int | None, seed: int,
          qtables: str | None, tick_budget: int | None, max_nodes: int | None,
          tree_name: str | None, nodes: tuple[str, ...], declared: bool,
-         compat: str | None) -> None:
+         compat: str | None, dt: float, palette: str | None) -> None:
     """Tick a tree: against a scenario's world, a JSON target, or nothing (leaves are built-ins,
     registered classes or --declared stand-ins).
 
@@ -498,7 +502,12 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
       b3py tick tree.json --ticks 5 --target world.json --blackboard keys.json
 
       b3py tick tree.json --ticks 5 --declared --clock-step 100 --trace out.jsonl
+
+      b3py tick v2-tree.json --ticks 10 --dt 0.5   (a Behavior3 v2 tree: v2 semantics)
     """
+    if file and _is_v2_file(file):
+        _tick_v2(file, ticks, dt, seed, bb_file, nodes, palette)
+        return
     from b3py.status import status_name
     from b3py.trace import Tracer, TraceWriter
     if scenario and target_file:
@@ -572,6 +581,38 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
             fh.close()
     for p in b3py.qtable.save_all(tree, qtables):
         click.echo(f"saved Q-tables to {p}")
+
+
+def _tick_v2(file: str, ticks: int, dt: float, seed: int, bb_file: str | None,
+             nodes: tuple[str, ...], palette: str | None) -> None:
+    """Tick a v2 tree with v2's semantics: one line per tick (status, running node, stack)."""
+    from b3py import v2
+    from b3py.errors import summarize
+    classes: dict = {}
+    from b3py.registry import import_user_module
+    for spec in nodes:  # module:attr giving a dict name -> V2Node class, a list, or one class
+        mod, _, attr = spec.rpartition(":")
+        if not mod or not attr:
+            raise ConfigError(f"--nodes {spec!r}: expected module:attribute")
+        obj = getattr(import_user_module(mod), attr, None)
+        if obj is None:
+            raise ConfigError(f"--nodes {spec!r}: module {mod!r} has no attribute {attr!r}")
+        items = obj.items() if isinstance(obj, dict) else (
+            (c.name, c) for c in (obj if isinstance(obj, (list, tuple)) else [obj]))
+        classes.update(items)
+    tree = v2.load(file, palette=palette, nodes=classes or None, seed=seed)
+    for line in summarize(tree.warnings):
+        click.echo(line, err=True)
+    if bb_file:
+        for k, v in _json_object(bb_file, "--blackboard").items():
+            tree.blackboard.set(k, v)
+    for i in range(1, ticks + 1):
+        st = tree.tick()
+        node = tree.running_node
+        click.echo(f"tick {i}: {st}" + (f"  running {node.name}#{node.id}" if node and
+                                         st == "running" else "") +
+                   f"  stack {len(tree.stack)}  t={tree.context.time:g}")
+        tree.context.update(dt)
 
 
 # ---- trials -------------------------------------------------------------------------------

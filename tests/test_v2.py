@@ -201,13 +201,13 @@ def test_a_patched_value_is_reported_where_the_patch_is(tmp_path):
                for m in msgs), msgs
 
 
-def test_v2_trees_are_not_run_yet_and_say_so(tmp_path):
+def test_classic_load_points_v2_trees_to_the_v2_runtime(tmp_path):
     f = RUNTIME / "test-parallel.json"
     with pytest.raises(b3py.LoadError) as e:
         b3py.load(f)
-    assert "this is a Behavior3 v2 tree" in str(e.value) and "not available yet" in str(e.value)
-    r = CliRunner().invoke(cli, ["tick", str(f)])
-    assert r.exit_code == 2 and "b3py validate`, `b3py show`, `b3py build`" in r.output
+    assert "this is a Behavior3 v2 tree" in str(e.value) and "b3py.v2.load(path)" in str(e.value)
+    tree = v2.load(f)
+    assert [tree.tick() for _ in range(1)] == ["running"]
 
 
 def test_show_draws_the_resolved_tree():

@@ -6,25 +6,25 @@ What b3py does with v2 files today: read them (pre-1.8, 1.8.x, 1.8.5–2.0 with 
 overrides as the VS Code editor does, check every node against the palette (names, groups, child
 counts, typed arguments with ``oneof`` and ``options``, input/output slots, declared variables,
 expressions) with every problem in one pass, draw them, and build them. Running v2 trees with
-v2's own semantics (the stack-resume driver of ``behavior3`` 1.3.0) is not available yet:
-``b3py.load`` and ``b3py tick`` say so.
+v2's own semantics: ``b3py.v2.load(path)`` gives a ``runtime.Tree`` driven as npm ``behavior3``
+1.3.0 drives it (``runtime``, ``nodes``); ``b3py.load`` is for classic trees and says so.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from ..errors import LoadError, Problem
 from .document import FORMAT, Resolved, check, is_v2, parse_tree, read_tree, resolve
 from .palette import Palette, Workspace, find_workdir, read_palette, read_workspace
 
-__all__ = ["FORMAT", "Project", "is_v2", "open_tree", "parse_tree", "read_palette", "read_tree",
-           "resolve", "check"]
+__all__ = ["FORMAT", "Project", "is_v2", "load", "open_tree", "parse_tree", "read_palette",
+           "read_tree", "resolve", "check"]
 
-NOT_RUNNABLE = ("running Behavior3 v2 trees (the stack-resume semantics of npm behavior3 "
-                "1.3.0) is not available yet; b3py checks, draws and builds them: "
-                "`b3py validate`, `b3py show`, `b3py build`")
+NOT_RUNNABLE = ("a v2 tree runs with v2's own semantics (the stack-resume driver of npm "
+                "behavior3 1.3.0): load it with b3py.v2.load(path), or `b3py tick FILE`")
 
 
 @dataclass
@@ -75,3 +75,27 @@ def open_tree(path: str | Path, palette: str | Path | None = None,
                              "tree or its workspace: node names, arguments and slots are not "
                              "checked (give --palette FILE)", "warning"))
     return Project(res, pal, ws, list(dict.fromkeys(probs)))
+
+
+def load(source: str | Path, context: Any = None, *, palette: str | Path | None = None,
+         nodes: dict | None = None, seed: Any = None) -> Any:
+    """A v2 tree ready to tick: read, resolved, checked (LoadError with every error), built as
+    the editors build it, and made into node objects (built-ins plus ``nodes``: name → class).
+    ``context``: share one between trees (time, timers, events); default: a new one."""
+    from .build import build_tree
+    from .runtime import Context, Tree, V2Error
+    proj = open_tree(source, palette)
+    if proj.errors:
+        raise LoadError(proj.errors)
+    data = build_tree(proj.tree, proj.palette)
+    ctx = context if context is not None else Context(nodes, seed=seed)
+    if nodes and context is not None:
+        ctx.node_classes.update(nodes)
+    name = str(data.get("name") or Path(str(source)).stem)
+    try:
+        root = ctx.create(data["root"], name)
+    except (V2Error, ValueError) as e:
+        raise LoadError([Problem(proj.tree.main.file, "", str(e))]) from None
+    tree = Tree(ctx, root, name)
+    tree.warnings = proj.warnings
+    return tree

@@ -180,7 +180,8 @@ def resolve(tf: TreeFile, workdir: Path) -> Resolved:
                          for k in (raw.get("args") or {})} if isinstance(raw.get("args"), dict)
                         else {})
             sub = raw.get("path")
-            if isinstance(sub, str) and sub and not is_root:
+            # a subtree reference; one that already carries its children is build output
+            if isinstance(sub, str) and sub and not is_root and not raw.get("children"):
                 node.children = []
                 target = workdir / sub
                 where = f"{ptr}/path"

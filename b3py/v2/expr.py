@@ -174,3 +174,233 @@ def variables(expr: str) -> list[str]:
         if valid_variable_name(name):
             out.append(name)
     return out
+
+
+# ---- evaluation (JavaScript's semantics for the operators the language has) -----------------
+class EvalError(ValueError):
+    """An expression that cannot be evaluated against the blackboard (as 1.3.0 throws)."""
+
+
+def _is_num(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _truthy(v: Any) -> bool:
+    if v is None or v is False:
+        return False
+    if _is_num(v):
+        return v != 0 and v == v
+    if isinstance(v, str):
+        return v != ""
+    return True
+
+
+def _int32(v: Any) -> int:
+    import math
+    if isinstance(v, bool):
+        v = int(v)
+    if v is None or not _is_num(v) or not math.isfinite(v):
+        return 0
+    n = int(v) & 0xFFFFFFFF
+    return n - (1 << 32) if n & 0x80000000 else n
+
+
+def _strict_eq(a: Any, b: Any) -> bool:
+    if isinstance(a, bool) or isinstance(b, bool):
+        return isinstance(a, bool) and isinstance(b, bool) and a == b
+    if _is_num(a) and _is_num(b):
+        return a == b
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, (str,)) or a is None:
+        return a == b
+    return a is b
+
+
+def _num_result(v: float) -> Any:
+    return v
+
+
+class _Undefined:
+    """JavaScript's undefined, where it differs from null (a missing field, an index past the end)."""
+
+    def __repr__(self) -> str:
+        return "undefined"
+
+
+UNDEFINED = _Undefined()
+
+
+def _n(v: Any) -> Any:
+    """JavaScript's number coercion of what a numeric read lets through: booleans and null."""
+    if isinstance(v, bool):
+        return int(v)
+    if v is None:
+        return 0
+    return v
+
+
+class Evaluator:
+    """A compiled expression; ``evaluate(values)`` reads variables from ``values``."""
+
+    def __init__(self, expression: str):
+        self.expr = expression
+        self.postfix = compile_expr(expression)
+        why = dry_run(expression)
+        if why:
+            raise ExprError(f"invalid expression: {expression} ({why})")
+
+    def _value(self, tok: Any, args: dict, number: bool = True) -> Any:
+        if _is_num(tok) or isinstance(tok, bool) or tok is None:
+            return tok
+        if tok is UNDEFINED:
+            raise EvalError("token 'undefined' type not support!")
+        if isinstance(tok, str) and len(tok) >= 2 and tok[0] in "'\"" and tok[-1] == tok[0]:
+            if number:
+                raise EvalError(f"value indexed by '{tok}' is not a number'")
+            return tok[1:-1]
+        if isinstance(tok, str):
+            if tok not in args:
+                raise EvalError(f"value indexed by '{tok}' is not found")
+            v = args[tok]
+            if number and not _is_num(v):
+                raise EvalError(f"value indexed by '{tok}' is not a number'")
+            return v
+        raise EvalError(f"token '{tok}' type not support!")
+
+    def _object(self, tok: Any, args: dict) -> Any:
+        if isinstance(tok, str):
+            obj = args.get(tok)
+            if isinstance(obj, (dict, list)):
+                return obj
+            raise EvalError(f"value indexed by '{tok}' is not a object")
+        return tok
+
+    def evaluate(self, args: dict) -> Any:
+        import math
+        stack: list[Any] = []
+        val = self._value
+        for tok in self.postfix:
+            t = tok.type
+            if t in (NUMBER, BOOLEAN):
+                v = tok.value
+                stack.append(int(v) if t == NUMBER and float(v).is_integer() else v)
+            elif t == STRING:
+                stack.append(tok.value)
+            elif t == QUESTION:
+                cond, yes, no = stack.pop(), stack.pop(), stack.pop()
+                stack.append(yes if _truthy(val(cond, args, False)) else no)
+            elif t == POSITIVE:
+                stack.append(val(stack.pop(), args, False))
+            elif t == NEGATION:
+                v = val(stack.pop(), args, False)
+                stack.append(-v if _is_num(v) else -_to_number(v))
+            elif t == NOT:
+                stack.append(not _truthy(val(stack.pop(), args, False)))
+            else:
+                b = stack.pop()
+                a = stack.pop()
+                if t == DOT:  # as 1.3.0: the field's value is read as a number or a name
+                    obj = self._object(a, args)
+                    stack.append(val(_index(obj, b), args))
+                    continue
+                if t == SQUARE_BRACKET:
+                    obj = self._object(a, args)
+                    stack.append(self._object(_index(obj, val(b, args)), args))
+                    continue
+                if t == EQ:
+                    stack.append(_strict_eq(val(a, args, False), val(b, args, False)))
+                    continue
+                if t == NEQ:
+                    stack.append(not _strict_eq(val(a, args, False), val(b, args, False)))
+                    continue
+                if t == COLON:
+                    stack.append(val(a, args))
+                    stack.append(val(b, args))
+                    continue
+                if t == AND:  # JavaScript's && and ||: the right side only when needed
+                    x = val(a, args)
+                    stack.append(val(b, args) if _truthy(x) else x)
+                    continue
+                if t == OR:
+                    x = val(a, args)
+                    stack.append(x if _truthy(x) else val(b, args))
+                    continue
+                x, y = _n(val(a, args)), _n(val(b, args))
+                if t == GT:
+                    stack.append(x > y)
+                elif t == GE:
+                    stack.append(x >= y)
+                elif t == LT:
+                    stack.append(x < y)
+                elif t == LE:
+                    stack.append(x <= y)
+                elif t == ADD:
+                    stack.append(x + y)
+                elif t == SUB:
+                    stack.append(x - y)
+                elif t == MUL:
+                    stack.append(x * y)
+                elif t == DIV:
+                    if y == 0:
+                        stack.append(math.nan if x == 0 or x != x else math.copysign(math.inf, x)
+                                     * (math.copysign(1, y)))
+                    else:
+                        r = x / y
+                        stack.append(int(r) if float(r).is_integer() and abs(r) < 2 ** 53 else r)
+                elif t == MOD:
+                    stack.append(math.nan if y == 0 else (math.fmod(x, y) if isinstance(x, float)
+                                                          or isinstance(y, float) else
+                                                          int(math.fmod(x, y))))
+                elif t == SHL:
+                    stack.append(_int32(_int32(x) << (_int32(y) & 31)))
+                elif t == SHR:
+                    stack.append(_int32(x) >> (_int32(y) & 31))
+                elif t == SHRU:
+                    stack.append((_int32(x) & 0xFFFFFFFF) >> (_int32(y) & 31))
+                elif t == BAND:
+                    stack.append(_int32(_int32(x) & _int32(y)))
+                elif t == BOR:
+                    stack.append(_int32(_int32(x) | _int32(y)))
+                else:
+                    raise EvalError(f"unsupported operator: {tok.value}")
+        out = stack.pop() if stack else None
+        return None if out is UNDEFINED else out
+
+
+def _to_number(v: Any) -> float:
+    import math
+    if v is None:
+        return math.nan
+    if isinstance(v, bool):
+        return float(v)
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _index(obj: Any, key: Any) -> Any:
+    """``obj[key]`` as JavaScript reads it: UNDEFINED when absent; reading from null or
+    undefined is an error."""
+    if obj is None or obj is UNDEFINED:
+        raise EvalError(f"cannot read properties of {obj!r} (reading {key!r})")
+    if isinstance(obj, dict):
+        k = key if isinstance(key, str) else _js_key(key)
+        return obj[k] if k in obj else UNDEFINED
+    if isinstance(obj, (list, str)):
+        if _is_num(key) and float(key).is_integer() and 0 <= key < len(obj):
+            return obj[int(key)]
+        if key == "length":
+            return len(obj)
+        if isinstance(key, str) and key.isdigit() and int(key) < len(obj):
+            return obj[int(key)]
+    return UNDEFINED
+
+
+def _js_key(k: Any) -> str:
+    if isinstance(k, bool):
+        return "true" if k else "false"
+    if _is_num(k) and float(k).is_integer():
+        return str(int(k))
+    return str(k)

@@ -1,0 +1,916 @@
+"""The 41 built-in nodes of npm ``behavior3`` 1.3.0, each as its ``on_tick`` (composites,
+decorators, actions, conditions). Ported one for one; where 1.3.0 reads JavaScript values
+(``Math``, ``Log``), the port says how it maps them."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from .runtime import (
+    ERROR,
+    FAILURE,
+    NO_DEFAULT,
+    RUNNING,
+    SUCCESS,
+    Blackboard,
+    Stack,
+    StackSlice,
+    Tree,
+    V2Node,
+    _js_str,
+)
+
+MAX_SAFE_INTEGER = 2 ** 53 - 1
+
+
+def _resumed_leaf(node: V2Node, tree: Tree, status: str) -> bool:
+    """For decorators that yield ``True``: is this a resume (and not a running child)?"""
+    if isinstance(tree.resume(node), bool):
+        if status == RUNNING:
+            node.throw("unexpected status error")
+        return True
+    return False
+
+
+# ---- composites ---------------------------------------------------------------------------
+class Sequence(V2Node):
+    name, type, children = "Sequence", "Composite", -1
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        last = tree.resume(self)
+        kids = self.kids
+        i = 0
+        if isinstance(last, int) and not isinstance(last, bool):
+            if status == SUCCESS:
+                i = last + 1
+            elif status in (FAILURE, ERROR):
+                return status
+            else:
+                self.throw(f"unexpected status error: {status}")
+        while i < len(kids):
+            status = kids[i].tick(tree)
+            if status in (FAILURE, ERROR):
+                return status
+            if status == RUNNING:
+                return tree.yield_(self, i)
+            i += 1
+        return SUCCESS
+
+
+class Selector(V2Node):
+    name, type, children = "Selector", "Composite", -1
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        last = tree.resume(self)
+        kids = self.kids
+        i = 0
+        if isinstance(last, int) and not isinstance(last, bool):
+            if status in (FAILURE, ERROR):
+                i = last + 1
+            elif status == SUCCESS:
+                return SUCCESS
+            else:
+                self.throw("unexpected status error")
+        while i < len(kids):
+            status = kids[i].tick(tree)
+            if status == SUCCESS:
+                return SUCCESS
+            if status == RUNNING:
+                return tree.yield_(self, i)
+            i += 1
+        return FAILURE
+
+
+_EMPTY = StackSlice()
+
+
+def _run_slice(tree: Tree, child: V2Node, slice_: StackSlice | None, level: int) -> str:
+    """Tick a child afresh, or resume its running nodes kept in ``slice_``."""
+    stack = tree.stack
+    if slice_ is None:
+        return child.tick(tree)
+    status = FAILURE
+    slice_.move(stack, 0)
+    while len(stack) > level:
+        status = stack.top().tick(tree)
+        if status == RUNNING:
+            break
+    return status
+
+
+class Parallel(V2Node):
+    name, type, children = "Parallel", "Composite", -1
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        last = tree.resume(self) or []
+        stack = tree.stack
+        level = len(stack)
+        kids = self.kids
+        count = 0
+        for i, child in enumerate(kids):
+            slot = last[i] if i < len(last) else None
+            if slot is None or len(slot) > 0:
+                status = _run_slice(tree, child, slot, level)
+            else:
+                status = SUCCESS
+            if status == RUNNING:
+                if slot is None:
+                    slot = StackSlice()
+                stack.move(slot, level)
+            else:
+                count += 1
+                slot = _EMPTY
+            if i < len(last):
+                last[i] = slot
+            else:
+                last.append(slot)
+        if count == len(kids):
+            return SUCCESS
+        return tree.yield_(self, last)
+
+
+class Race(V2Node):
+    name, type, children = "Race", "Composite", -1
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        last = tree.resume(self) or []
+        stack = tree.stack
+        level = len(stack)
+        kids = self.kids
+        count = 0
+        for i, child in enumerate(kids):
+            slot = last[i] if i < len(last) else None
+            status = FAILURE
+            if slot is None or len(slot) > 0:
+                status = _run_slice(tree, child, slot, level)
+            if status == RUNNING:
+                if slot is None:
+                    slot = StackSlice()
+                stack.move(slot, level)
+            elif status == SUCCESS:
+                for s in last:
+                    if s is not _EMPTY:
+                        s.drop(tree)
+                return SUCCESS
+            else:
+                count += 1
+                slot = _EMPTY
+            if i < len(last):
+                last[i] = slot
+            else:
+                last.append(slot)
+        if count == len(kids):
+            return FAILURE
+        return tree.yield_(self, last)
+
+
+class IfElse(V2Node):
+    name, type, children = "IfElse", "Composite", 3
+
+    def _branch(self, tree: Tree, status: str) -> str:
+        if status == ERROR:
+            return ERROR
+        i = 1 if status == SUCCESS else 2
+        s = self.kids[i].tick(tree)
+        return tree.yield_(self, i) if s == RUNNING else s
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        i = tree.resume(self)
+        if i is not None:
+            if status == RUNNING:
+                self.throw("unexpected status error")
+            elif i == 0:
+                return self._branch(tree, status)
+            else:
+                return status
+        status = self.kids[0].tick(tree)
+        if status == RUNNING:
+            return tree.yield_(self, 0)
+        return self._branch(tree, status)
+
+
+class Switch(V2Node):
+    name, type, children = "Switch", "Composite", -1
+
+    def __init__(self, *a: Any):
+        super().__init__(*a)
+        for c in self.kids:
+            if c.name != "Case":
+                self.throw("only allow Case node")
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        step = tree.resume(self)
+        kids = self.kids
+        if isinstance(step, int) and not isinstance(step, bool):
+            if status == RUNNING:
+                self.throw("unexpected status error")
+            if step % 2 == 0:
+                step += 1 if status == SUCCESS else 2
+            else:
+                return status
+        else:
+            step = 0
+        i = step >> 1
+        while i < len(kids):
+            first, second = kids[i].kids[0], kids[i].kids[1]
+            if step % 2 == 0:
+                status = first.tick(tree)
+                if status == RUNNING:
+                    return tree.yield_(self, step)
+                step = i * 2 + 1 if status == SUCCESS else i * 2 + 2
+            if step % 2 == 1:
+                status = second.tick(tree)
+                if status == RUNNING:
+                    return tree.yield_(self, step)
+                return status
+            i += 1
+        return FAILURE
+
+
+class Case(V2Node):
+    name, type, children = "Case", "Composite", 2
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        raise RuntimeError("tick children by Switch")
+
+
+class Watchdog(V2Node):
+    name, type, children = "Watchdog", "Composite", 3
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        last = tree.resume(self)
+        stack = tree.stack
+        level = len(stack)
+        last_status = tree.last_status
+        status = self.kids[0].tick(tree)
+        tree.last_status = last_status
+        if status == RUNNING:
+            # 1.3.0 returns error with the condition left on the stack, and its next tick can
+            # loop forever (defect 2 of docs/v2.md): b3py ends the condition's run here
+            stack.pop_to(level)
+            self.error("unexpected status error: running")
+            return ERROR
+        if status == ERROR:
+            return status
+        if status == FAILURE:
+            self.kids[2].tick(tree)
+            stack.pop_to(level)
+            return FAILURE
+        if last is None:
+            status = self.kids[1].tick(tree)
+        else:
+            last.move(stack, 0)
+            while len(stack) > level:
+                status = stack.top().tick(tree)
+                if status == RUNNING:
+                    break
+        if status == RUNNING:
+            if last is None:
+                last = StackSlice()
+            stack.move(last, level)
+            return tree.yield_(self, last)
+        return status
+
+
+# ---- decorators ---------------------------------------------------------------------------
+class AlwaysFailure(V2Node):
+    name, type, children = "AlwaysFailure", "Decorator", 1
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        if _resumed_leaf(self, tree, status):
+            return FAILURE
+        if self.kids[0].tick(tree) == RUNNING:
+            return tree.yield_(self)
+        return FAILURE
+
+
+class AlwaysSuccess(V2Node):
+    name, type, children = "AlwaysSuccess", "Decorator", 1
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        if _resumed_leaf(self, tree, status):
+            return SUCCESS
+        if self.kids[0].tick(tree) == RUNNING:
+            return tree.yield_(self)
+        return SUCCESS
+
+
+class AlwaysRunning(V2Node):
+    name, type, children = "AlwaysRunning", "Decorator", 1
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        self.kids[0].tick(tree)
+        return RUNNING
+
+
+class Assert(V2Node):
+    name, type, children = "Assert", "Decorator", 1
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        if _resumed_leaf(self, tree, status):
+            if status == SUCCESS:
+                return SUCCESS
+            self.throw(str(self.args.get("message")))
+        status = self.kids[0].tick(tree)
+        if status == SUCCESS:
+            return SUCCESS
+        if status == RUNNING:
+            return tree.yield_(self)
+        self.throw(str(self.args.get("message")))
+        return SUCCESS
+
+
+class Invert(V2Node):
+    name, type, children = "Invert", "Decorator", 1
+
+    @staticmethod
+    def _invert(s: str) -> str:
+        return ERROR if s == ERROR else SUCCESS if s == FAILURE else FAILURE
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        if _resumed_leaf(self, tree, status):
+            return self._invert(status)
+        status = self.kids[0].tick(tree)
+        if status == RUNNING:
+            return tree.yield_(self)
+        return self._invert(status)
+
+
+class Once(V2Node):
+    name, type, children = "Once", "Decorator", 1
+
+    def __init__(self, *a: Any):
+        super().__init__(*a)
+        self.once_key = Blackboard.private_var(self, "ONCE")
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        if tree.blackboard.get(self.once_key) is True:
+            return FAILURE
+        if _resumed_leaf(self, tree, status):
+            tree.blackboard.set(self.once_key, True)
+            return SUCCESS
+        if self.kids[0].tick(tree) == RUNNING:
+            return tree.yield_(self)
+        tree.blackboard.set(self.once_key, True)
+        return SUCCESS
+
+
+class Repeat(V2Node):
+    name, type, children = "Repeat", "Decorator", 1
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        count = self.one_of(0, self.args.get("count"), MAX_SAFE_INTEGER)
+        i = tree.resume(self)
+        if i is not None:
+            if status == RUNNING:
+                self.throw("unexpected status error")
+            elif status in (FAILURE, ERROR):
+                return status
+            i += 1
+        else:
+            i = 0
+        while i < count:
+            status = self.kids[0].tick(tree)
+            if status == RUNNING:
+                return tree.yield_(self, i)
+            if status in (FAILURE, ERROR):
+                return status
+            i += 1
+        return SUCCESS
+
+
+class _RetryUntil(V2Node):
+    type, children = "Decorator", 1
+    goal = SUCCESS
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        most = self.one_of(0, self.args.get("count"), MAX_SAFE_INTEGER)
+        count = tree.resume(self)
+        if isinstance(count, int) and not isinstance(count, bool):
+            if status == ERROR:
+                return ERROR
+            if status == self.goal:
+                return SUCCESS
+            if count >= most:
+                return FAILURE
+            count += 1
+        else:
+            count = 1
+        status = self.kids[0].tick(tree)
+        if status == ERROR:
+            return ERROR
+        if status == self.goal:
+            return SUCCESS
+        return tree.yield_(self, count)
+
+
+class RetryUntilSuccess(_RetryUntil):
+    name, goal = "RetryUntilSuccess", SUCCESS
+
+
+class RetryUntilFailure(_RetryUntil):
+    name, goal = "RetryUntilFailure", FAILURE
+
+
+class Timeout(V2Node):
+    name, type, children = "Timeout", "Decorator", 1
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        stack, ctx = tree.stack, tree.context
+        level = len(stack)
+        last = tree.resume(self)
+        status = FAILURE
+        if last is None:
+            status = self.kids[0].tick(tree)
+        elif ctx.time >= last["expired"]:
+            last["stack"].drop(tree)  # and the dropped nodes' resume state (defect 1)
+            return FAILURE
+        else:
+            last["stack"].move(stack, 0)
+            while len(stack) > level:
+                status = stack.top().tick(tree)
+                if status == RUNNING:
+                    break
+        if status == RUNNING:
+            if last is None:
+                time = self.one_of(0, self.args.get("time"), 0)
+                last = {"stack": StackSlice(), "expired": ctx.time + time}
+            stack.move(last["stack"], level)
+            return tree.yield_(self, last)
+        return status
+
+
+class Delay(V2Node):
+    name, type, children = "Delay", "Decorator", 1
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        delay = self.one_of(0, self.args.get("delay"), 0)
+        bb = tree.blackboard
+        keys = list(self.args.get("cacheVars") or [])
+        cached = [bb.get(k) for k in keys]
+
+        def fire() -> None:
+            old = [bb.get(k) for k in keys]
+            for k, v in zip(keys, cached):
+                bb.set(k, v)
+            level = len(tree.stack)
+            if self.kids[0].tick(tree) == RUNNING:
+                tree.stack.pop_to(level)
+            for k, v in zip(keys, old):
+                bb.set(k, v)
+
+        tree.context.delay(delay, fire, tree)  # a new callback per tick, as in 1.3.0
+        return SUCCESS
+
+
+class Filter(V2Node):
+    name, type, children = "Filter", "Decorator", 1
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        arr = self.input[0] if self.input else None
+        if not isinstance(arr, list):
+            return ERROR
+        if not arr:
+            return FAILURE
+        last = tree.resume(self)
+        if isinstance(last, list):
+            i, new = last
+            if status == RUNNING:
+                self.throw("unexpected status error")
+            elif status == SUCCESS:
+                new.append(arr[i])
+        else:
+            new = []
+        i = 0  # 1.3.0 restarts its scan after a running child (docs/v2.md)
+        while i < len(arr):
+            tree.blackboard.set(self.out_names[0] if self.out_names else "", arr[i])
+            status = self.kids[0].tick(tree)
+            if status == RUNNING:
+                if isinstance(last, list):
+                    last[0], last[1] = i, new
+                else:
+                    last = [i, new]
+                return tree.yield_(self, last)
+            if status == SUCCESS:
+                new.append(arr[i])
+            i += 1
+        self.output += [None, new]
+        return FAILURE if not new else SUCCESS
+
+
+class ForEach(V2Node):
+    name, type, children = "ForEach", "Decorator", 1
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        arr = self.input[0] if self.input else None
+        names = self.out_names + ["", ""]
+        var, idx = names[0], names[1]
+        i = tree.resume(self)
+        if i is not None:
+            if status == RUNNING:
+                self.throw("unexpected status error")
+            elif status in (FAILURE, ERROR):
+                return status
+            i += 1
+        else:
+            i = 0
+        if not isinstance(arr, list):
+            raise TypeError(f"Cannot read properties of {_js_str(arr)} (reading 'length')")
+        while i < len(arr):
+            tree.blackboard.set(var, arr[i])
+            if idx:
+                tree.blackboard.set(idx, i)
+            status = self.kids[0].tick(tree)
+            if status == RUNNING:
+                return tree.yield_(self, i)
+            if status in (FAILURE, ERROR):
+                return status
+            i += 1
+        return SUCCESS
+
+
+TREE_EVENTS = ("treeInterrupted", "treeBeforeTicked", "treeAfterTicked", "treeTickedSuccess",
+               "treeTickedFailure", "treeCleaned")
+
+
+class Listen(V2Node):
+    name, type, children = "Listen", "Decorator", 1
+
+    def _outputs(self, tree: Tree, target: Any, *args: Any) -> None:
+        if self.out_names and self.out_names[0]:
+            tree.blackboard.set(self.out_names[0], target)
+        for i in range(1, len(self.out_names)):
+            if self.out_names[i]:
+                tree.blackboard.set(self.out_names[i], args[i - 1] if i - 1 < len(args) else None)
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        target = self.input[0] if self.input else None
+        event = self.args.get("event")
+        if event in TREE_EVENTS:
+            if target is not None:
+                self.warn(f"invalid target {_js_str(target)} for builtin event {event}")
+            target = tree
+
+        def callback(t: Any) -> Any:
+            def run(*args: Any) -> None:
+                self._outputs(tree, t, *args)
+                level = len(tree.stack)
+                if self.kids[0].tick(tree) == RUNNING:
+                    tree.stack.pop_to(level)
+            return run
+
+        ctx = tree.context
+        if target is not None:
+            for t in (target if isinstance(target, list) else [target]):
+                ctx.on(event, t, callback(t), tree)
+        else:
+            ctx.on(event, ctx, callback(None), tree)
+        return SUCCESS
+
+
+# ---- actions ------------------------------------------------------------------------------
+class JustSuccess(V2Node):
+    name, children = "JustSuccess", 0
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        return SUCCESS
+
+
+class JustFailure(V2Node):
+    name, children = "JustFailure", 0
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        return FAILURE
+
+
+class Wait(V2Node):
+    name, children = "Wait", 0
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        t = tree.resume(self)
+        if isinstance(t, (int, float)) and not isinstance(t, bool):
+            return SUCCESS if tree.context.time >= t else RUNNING
+        time = self.one_of(0, self.args.get("time"), 0)
+        if self.args.get("random"):
+            time += (float(tree.context.rng.random()) - 0.5) * self.args["random"]
+        return tree.yield_(self, tree.context.time + time)
+
+
+class WaitForEvent(V2Node):
+    name, children = "WaitForEvent", 0
+
+    def __init__(self, *a: Any):
+        super().__init__(*a)
+        self.trigger_key = Blackboard.temp_var(self, "trigger")
+        self.expired_key = Blackboard.temp_var(self, "expired")
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        bb, ctx = tree.blackboard, tree.context
+        tk, ek = self.trigger_key, self.expired_key
+        triggered = bb.get(tk)
+        expired = bb.get(ek)
+        expired = ctx.time if expired is None else expired
+        event = self.args.get("event")
+        if triggered is True:
+            bb.set(tk, None)
+            bb.set(ek, None)
+            return SUCCESS
+        if triggered is None:
+            bb.set(tk, False)
+            bb.set(ek, ctx.time + 5)
+
+            def fired(*_: Any) -> None:
+                bb.set(tk, True)
+                ctx.off(event, tree)
+                ctx.off("treeInterrupted", tree)
+
+            def interrupted(*_: Any) -> None:
+                bb.set(tk, None)
+                bb.set(ek, None)
+                ctx.off(event, tree)
+                ctx.off("treeInterrupted", tree)
+
+            ctx.on(event, ctx, fired, tree)
+            ctx.on("treeInterrupted", ctx, interrupted, tree)
+        elif ctx.time >= expired:
+            bb.set(ek, ctx.time + 5)
+        return RUNNING
+
+
+class Log(V2Node):
+    name, children = "Log", 0
+    PREFIX = {"info": "info", "debug": "debug", "warn": "warn", "error": "error"}
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        msg = self.input[0] if self.input else None
+        level = self.args.get("level") or "log"
+        kind = self.PREFIX.get(level, "log")
+        parts = [f"behavior3 -> {kind}:", _js_str(self.args.get("message")),
+                 "" if msg is None else _js_str(msg)]
+        tree.context.log(kind, " ".join(parts))
+        return SUCCESS
+
+
+class Let(V2Node):
+    name, children = "Let", 0
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        self.output.append(self.one_of(0, self.args.get("value"), None))
+        return SUCCESS
+
+
+class Calculate(V2Node):
+    name, children = "Calculate", 0
+
+    def __init__(self, *a: Any):
+        super().__init__(*a)
+        v = self.args.get("value")
+        if not isinstance(v, str) or not v:
+            self.throw("args.value is not a expr string")
+        self.expr = self.context.compile(v)
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        self.output.append(self.expr.evaluate(tree.blackboard.values))
+        return SUCCESS
+
+
+class Check(V2Node):
+    name, type, children = "Check", "Condition", 0
+
+    def __init__(self, *a: Any):
+        super().__init__(*a)
+        v = self.args.get("value")
+        if not isinstance(v, str) or not v:
+            self.throw("args.value is not a expr string")
+        self.expr = self.context.compile(v)
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        from .expr import _truthy
+        return SUCCESS if _truthy(self.expr.evaluate(tree.blackboard.values)) else FAILURE
+
+
+class Concat(V2Node):
+    name, children = "Concat", 0
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        a, b = (self.input + [None, None])[:2]
+        if not isinstance(a, list) or not isinstance(b, list):
+            self.error(f"invalid array: {_js_str(a)} or {_js_str(b)}")
+            return ERROR
+        self.output.append(a + b)
+        return SUCCESS
+
+
+class GetField(V2Node):
+    name, children = "GetField", 0
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        obj = self.input[0] if self.input else None
+        if not isinstance(obj, (dict, list)):
+            self.error(f"invalid object: {_js_str(obj)}")
+            return ERROR
+        field = self.one_of(1, self.args.get("field"), NO_DEFAULT)
+        if not isinstance(field, (str, int, float)) or isinstance(field, bool):
+            self.error(f"invalid field: {_js_str(field)}")
+            return ERROR
+        from .expr import UNDEFINED, _index
+        value = _index(obj, field)
+        if value is not UNDEFINED and value is not None:
+            self.output.append(value)
+            return SUCCESS
+        return FAILURE
+
+
+class SetField(V2Node):
+    name, children = "SetField", 0
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        obj = self.input[0] if self.input else None
+        if not isinstance(obj, dict):
+            self.error(f"invalid object: {_js_str(obj)}")
+            return ERROR
+        field = self.one_of(1, self.args.get("field"), NO_DEFAULT)
+        value = self.one_of(2, self.args.get("value"), None)
+        if not isinstance(field, (str, int, float)) or isinstance(field, bool):
+            self.error(f"invalid field: {_js_str(field)}")
+            return ERROR
+        key = field if isinstance(field, str) else _js_str(field)
+        if value is None:
+            obj.pop(key, None)
+        else:
+            obj[key] = value
+        return SUCCESS
+
+
+class Index(V2Node):
+    name, children = "Index", 0
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        arr = self.input[0] if self.input else None
+        if not isinstance(arr, list):
+            self.error(f"invalid array: {_js_str(arr)}")
+            return ERROR
+        index = self.one_of(1, self.args.get("index"), NO_DEFAULT)
+        ok = isinstance(index, (int, float)) and not isinstance(index, bool)
+        value = arr[int(index)] if ok and float(index).is_integer() and 0 <= index < len(arr) \
+            else None
+        if value is not None:
+            self.output.append(value)
+            return SUCCESS
+        if not ok or (isinstance(index, float) and math.isnan(index)):
+            self.error(f"invalid index: {_js_str(index)}")
+            return ERROR
+        return FAILURE
+
+
+class Push(V2Node):
+    name, children = "Push", 0
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        arr, element = (self.input + [None, None])[:2]
+        if not isinstance(arr, list):
+            self.error(f"arr is not an array: {_js_str(arr)}")
+            return ERROR
+        arr.append(element)
+        return SUCCESS
+
+
+class Now(V2Node):
+    name, children = "Now", 0
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        self.output.append(tree.context.time)
+        return SUCCESS
+
+
+class RandomIndex(V2Node):
+    name, children = "RandomIndex", 0
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        arr = self.input[0] if self.input else None
+        if not isinstance(arr, list):
+            return ERROR
+        if not arr:
+            return FAILURE
+        idx = int(tree.context.rng.integers(len(arr)))  # the context's seeded generator
+        value = arr[idx]
+        if value is None:
+            return FAILURE
+        self.output += [value, idx]
+        return SUCCESS
+
+
+class MathNode(V2Node):
+    name, children = "Math", 0
+    ONE = {"abs": abs, "ceil": math.ceil, "floor": math.floor, "sin": math.sin,
+           "cos": math.cos, "tan": math.tan, "sqrt": math.sqrt, "log": math.log,
+           "round": lambda x: math.floor(x + 0.5),
+           "sign": lambda x: (x > 0) - (x < 0) if x == x else x}
+    TWO = {"pow": math.pow, "atan2": math.atan2}
+    OPS = {*ONE, *TWO, "min", "max", "random", "randInt", "randFloat", "sum", "average",
+           "product"}
+
+    def __init__(self, *a: Any):
+        super().__init__(*a)
+        if self.args.get("op") not in self.OPS:
+            raise ValueError(f"unknown op: {self.args.get('op')}")
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        from .expr import _to_number
+        op = self.args["op"]
+        given = [_to_number(v) for v in self.input if v is not None]
+        values: list[float] = []
+        if self.args.get("value1") is not None:
+            values.append(self.args["value1"])
+        elif given:
+            values.append(given[0])
+        if self.args.get("value2") is not None:
+            values.append(self.args["value2"])
+        elif len(given) > 1:
+            values.append(given[1])
+        values += given[2:]
+        rng = tree.context.rng
+        if not values and op not in ("random", "randInt", "randFloat"):
+            self.error("at least one parameter is required")
+            return FAILURE
+        try:
+            if op in self.ONE:
+                if len(values) != 1:
+                    self.error(f"{op} operation requires exactly one parameter")
+                    return FAILURE
+                result = self.ONE[op](values[0])
+            elif op in self.TWO:
+                if len(values) != 2:
+                    self.error(f"{op} operation requires exactly two parameters")
+                    return FAILURE
+                result = self.TWO[op](values[0], values[1])
+            elif op == "min":
+                result = min(values)
+            elif op == "max":
+                result = max(values)
+            elif op == "sum":
+                result = sum(values)
+            elif op == "average":
+                result = sum(values) / len(values)
+            elif op == "product":
+                result = math.prod(values)
+            elif op == "random":
+                result = float(rng.random())
+            elif op == "randInt":
+                lo, hi = math.ceil(values[0]), math.floor(values[1])
+                if lo > hi:
+                    self.error("minimum value cannot be greater than maximum value")
+                    return FAILURE
+                result = int(rng.integers(lo, hi + 1))
+            else:
+                if values[0] > values[1]:
+                    self.error("minimum value cannot be greater than maximum value")
+                    return FAILURE
+                result = float(rng.random()) * (values[1] - values[0]) + values[0]
+        except (ValueError, OverflowError):
+            result = math.nan
+        if isinstance(result, float) and math.isnan(result):
+            self.error(f"result is NaN: {result}")
+            return ERROR
+        self.output.append(result)
+        return SUCCESS
+
+
+# ---- conditions ---------------------------------------------------------------------------
+class IsNull(V2Node):
+    name, type, children = "IsNull", "Condition", 0
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        return SUCCESS if (self.input[0] if self.input else None) is None else FAILURE
+
+
+class NotNull(V2Node):
+    name, type, children = "NotNull", "Condition", 0
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        return FAILURE if (self.input[0] if self.input else None) is None else SUCCESS
+
+
+class Includes(V2Node):
+    name, type, children = "Includes", "Condition", 0
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        arr, el = (self.input + [None, None])[:2]
+        if not isinstance(arr, list):
+            self.error(f"invalid array: {_js_str(arr)}")
+            return ERROR
+        if el is None:
+            return FAILURE
+        from .expr import _strict_eq
+        return SUCCESS if any(_strict_eq(x, el) for x in arr) else FAILURE
+
+
+BUILTINS: dict[str, type[V2Node]] = {c.name: c for c in (
+    Sequence, Selector, Parallel, Race, IfElse, Switch, Case, Watchdog,
+    AlwaysFailure, AlwaysSuccess, AlwaysRunning, Assert, Invert, Once, Repeat,
+    RetryUntilSuccess, RetryUntilFailure, Timeout, Delay, Filter, ForEach, Listen,
+    JustSuccess, JustFailure, Wait, WaitForEvent, Log, Let, Calculate, Check, Concat,
+    GetField, SetField, Index, Push, Now, RandomIndex, MathNode, IsNull, NotNull, Includes)}
+
+__all__ = ["BUILTINS", "Stack"]

@@ -1,0 +1,452 @@
+"""The Behavior3 v2 runtime: the stack-resume driver of npm ``behavior3`` 1.3.0, in Python.
+
+v2 trees are not classic trees. A node returning ``running`` stays on the tree's stack; the next
+``tree.tick()`` re-ticks the top of the stack and pops upward, each parent's ``on_tick(tree,
+status)`` continuing from the state it saved with ``tree.yield_(node, value)`` and reads back with
+``tree.resume(node)``. There are no open/close hooks; statuses are strings (``success``,
+``failure``, ``running``, ``error``); time is logical seconds, advanced by the caller with
+``context.update(dt)``, which also fires timers (``Delay``); events (``Listen``,
+``WaitForEvent``) go through ``context.dispatch``.
+
+The driver (``V2Node.tick``) is fixed; node classes override ``on_tick`` only. Exact against
+1.3.0 (a differential test ticks random trees with both), except for two defects of 1.3.0 that
+b3py fixes (``docs/v2.md``): a node dropped by ``Race`` or an expired ``Timeout`` keeps no stale
+resume state, and a ``Watchdog`` whose condition returns ``running`` ends the tick with ``error``
+instead of looping.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable
+from typing import Any
+
+from ..errors import B3Error
+
+SUCCESS, FAILURE, RUNNING, ERROR = "success", "failure", "running", "error"
+INTERRUPTED = "interrupted"
+PREFIX_PRIVATE = "__PRIVATE_VAR"
+PREFIX_TEMP = "__TEMP_VAR"
+
+
+class V2Error(B3Error):
+    """A node threw (``node.throw``): the tree is interrupted, as 1.3.0 does."""
+
+    exit_code = 1
+
+
+class Blackboard:
+    """The tree's variables; setting None removes a variable (JavaScript's undefined/null)."""
+
+    __slots__ = ("values",)
+
+    def __init__(self) -> None:
+        self.values: dict[str, Any] = {}
+
+    def get(self, k: str | None) -> Any:
+        return self.values.get(k) if k else None
+
+    def set(self, k: str | None, v: Any) -> None:
+        if k:
+            if v is None:
+                self.values.pop(k, None)
+            else:
+                self.values[k] = v
+
+    def clear(self) -> None:
+        self.values = {}
+
+    def user_values(self) -> dict[str, Any]:
+        """The variables a tree's author sees (without the runtime's temp variables)."""
+        return {k: v for k, v in self.values.items() if not k.startswith(PREFIX_TEMP)}
+
+    @staticmethod
+    def private_var(node: V2Node, k: str) -> str:
+        return f"{PREFIX_PRIVATE}_NODE#{node.id}_{k}"
+
+    @staticmethod
+    def temp_var(node: V2Node, k: str) -> str:
+        return f"{PREFIX_TEMP}_NODE#{node.id}_{k}"
+
+
+class StackSlice:
+    """Running nodes kept aside (Parallel, Race, Timeout, Watchdog hold their children's)."""
+
+    __slots__ = ("nodes",)
+
+    def __init__(self) -> None:
+        self.nodes: list[V2Node] = []
+
+    def __len__(self) -> int:
+        return len(self.nodes)
+
+    def move(self, dest: StackSlice, start: int) -> None:
+        dest.nodes.extend(self.nodes[start:])
+        del self.nodes[start:]
+
+    def drop(self, tree: Tree) -> None:
+        """Forget these running nodes, and their resume state with them (1.3.0 forgets only the
+        nodes: their next activation resumed stale state, defect 1 of docs/v2.md)."""
+        for n in self.nodes:
+            tree.blackboard.set(n.yield_key, None)
+        self.nodes.clear()
+
+
+class Stack(StackSlice):
+    __slots__ = ("tree",)
+
+    def __init__(self, tree: Tree | None):
+        super().__init__()
+        self.tree = tree
+
+    def top(self) -> V2Node | None:
+        return self.nodes[-1] if self.nodes else None
+
+    def push(self, node: V2Node) -> None:
+        self.nodes.append(node)
+
+    def pop(self) -> V2Node | None:
+        if not self.nodes:
+            return None
+        node = self.nodes.pop()
+        self.tree.blackboard.set(node.yield_key, None)
+        return node
+
+    def pop_to(self, index: int) -> None:
+        while len(self.nodes) > index:
+            self.pop()
+
+    def clear(self) -> None:
+        self.pop_to(0)
+
+
+class Context:
+    """What trees share: logical time, timers, events, compiled expressions, the node classes,
+    and where log lines go (``log(level, line)``; default: print)."""
+
+    def __init__(self, nodes: dict[str, type[V2Node]] | None = None,
+                 log: Callable[[str, str], None] | None = None, seed: Any = None):
+        import numpy as np
+
+        from .nodes import BUILTINS
+        self.node_classes: dict[str, type[V2Node]] = {**BUILTINS, **(nodes or {})}
+        self.time = 0.0
+        self._timers: list[list] = []  # [expired, callback, tag]
+        self._listeners: dict[str, list[list]] = {}  # event -> [[target, callback, tag]]
+        self._evaluators: dict[str, Any] = {}
+        self.log = log or _print_log
+        self.rng = np.random.default_rng(seed)
+
+    # timers ----------------------------------------------------------------------------
+    def delay(self, time: float, callback: Callable[[], None], tag: Any) -> None:
+        expired = time + self.time
+        timers = self._timers
+        for i, t in enumerate(timers):
+            if t[1] is callback:
+                del timers[i]
+                break
+        for i, t in enumerate(timers):
+            if t[0] > expired:
+                timers.insert(i, [expired, callback, tag])
+                return
+        timers.append([expired, callback, tag])
+
+    def update(self, dt: float) -> None:
+        self.time += dt
+        while self._timers and self._timers[0][0] <= self.time:
+            _, callback, _ = self._timers.pop(0)
+            callback()
+
+    # events ----------------------------------------------------------------------------
+    def on(self, event: str, target: Any, callback: Callable[..., None], tag: Any) -> None:
+        """Listen to ``event`` on ``target`` (the context itself for tree-wide events)."""
+        entries = self._listeners.setdefault(event, [])
+        for e in entries:
+            if _same(e[0], target) and e[1] is callback:
+                e[2] = tag
+                return
+        entries.append([target, callback, tag])
+
+    def dispatch(self, event: str, target: Any = None, *args: Any) -> None:
+        target = self if target is None else target
+        for e in [e for e in self._listeners.get(event, []) if _same(e[0], target)]:
+            e[1](*args)
+
+    def off(self, event: str, tag: Any) -> None:
+        if event in self._listeners:
+            self._listeners[event] = [e for e in self._listeners[event] if e[2] is not tag]
+
+    def off_all(self, tag: Any) -> None:
+        for ev in list(self._listeners):
+            self._listeners[ev] = [e for e in self._listeners[ev] if e[2] is not tag]
+        self._timers = [t for t in self._timers if t[2] is not tag]
+
+    # expressions -----------------------------------------------------------------------
+    def compile(self, code: str) -> Any:
+        ev = self._evaluators.get(code)
+        if ev is None:
+            from .expr import Evaluator, ExprError
+            try:
+                ev = Evaluator(code)
+            except ExprError as e:
+                raise V2Error(f"invalid expression: {code} ({e})") from None
+            self._evaluators[code] = ev
+        return ev
+
+    def create(self, cfg: dict, tree_name: str) -> V2Node:
+        cls = self.node_classes.get(cfg.get("name"))
+        if cls is None:
+            raise V2Error(f"behavior3: node '{tree_name}->{cfg.get('name')}' is not registered")
+        node = cls(self, cfg, tree_name)
+        want = cls.children
+        have = len(node.kids)
+        if want is not None and want != -1 and want != have:
+            if want == 0:
+                node.warn("no children is required")
+            elif have < want:
+                node.throw(f"at least {want} children are required")
+            else:
+                node.warn(f"exactly {want} children")
+        return node
+
+
+def _same(a: Any, b: Any) -> bool:
+    """JavaScript Map key equality: identity for objects, value for primitives."""
+    if isinstance(a, (str, int, float, bool)) and isinstance(b, (str, int, float, bool)):
+        return type(a) is type(b) and a == b
+    return a is b
+
+
+def _print_log(level: str, line: str) -> None:
+    import sys
+    print(line, file=sys.stderr if level in ("error", "warn") else sys.stdout)
+
+
+class V2Node:
+    """The base of v2 node classes: ``on_tick(tree, status) -> status`` is the hook; ``tick``
+    is the fixed driver. ``self.input`` holds the input variables' values for this tick,
+    ``self.output`` is filled by ``on_tick`` and written to the output variables when the node
+    finishes; ``self.args`` are the constant arguments (a fresh copy of objects each tick)."""
+
+    name = ""
+    type = "Action"
+    children: int | None = None  # the arity the palette declares (-1 any)
+
+    def __init__(self, context: Context, cfg: dict, tree_name: str):
+        self.context = context
+        self.cfg = cfg
+        self.tree_name = tree_name
+        self.id = str(cfg.get("id", ""))
+        self.args: dict[str, Any] = {}
+        self._object_args: dict[str, Any] = {}
+        for k, v in (cfg.get("args") or {}).items():
+            if isinstance(v, (dict, list)):
+                self._object_args[k] = v
+            else:
+                self.args[k] = v
+        self.in_names: list[str] = list(cfg.get("input") or [])
+        self.out_names: list[str] = list(cfg.get("output") or [])
+        self.input: list[Any] = []
+        self.output: list[Any] = []
+        self.debug_flag = bool(cfg.get("debug"))
+        self.parent: V2Node | None = None
+        self.yield_key = f"{PREFIX_TEMP}_NODE#{self.id}_YIELD"
+        kids = []
+        for c in cfg.get("children") or []:
+            if not c.get("disabled"):
+                child = context.create(c, tree_name)
+                child.parent = self
+                kids.append(child)
+        self.children_nodes: list[V2Node] = kids
+
+    @property
+    def kids(self) -> list[V2Node]:
+        return self.children_nodes
+
+    def on_tick(self, tree: Tree, status: str) -> str:
+        raise NotImplementedError(f"{type(self).__name__}.on_tick")
+
+    def tick(self, tree: Tree) -> str:
+        """The driver (do not override): push, read inputs, run ``on_tick``, pop and write
+        outputs when finished; an exception interrupts the tree."""
+        stack, bb = tree.stack, tree.blackboard
+        if stack.top() is not self:
+            stack.push(self)
+        self.input = [bb.get(k) for k in self.in_names]
+        self.output = []
+        for k, v in self._object_args.items():
+            self.args[k] = copy.deepcopy(v)
+        tree.running_node = self
+        status = FAILURE
+        try:
+            status = self.on_tick(tree, tree.last_status)
+        except Exception as e:  # noqa: BLE001 (a node's code is the user's: report, interrupt)
+            from .expr import EvalError
+            self.error(str(e) if isinstance(e, (V2Error, EvalError)) else
+                       f"{type(e).__name__}: {e}")
+            tree.interrupt()
+        if tree.interrupted:
+            return RUNNING
+        if status != RUNNING:
+            for i, k in enumerate(self.out_names):
+                bb.set(k, self.output[i] if i < len(self.output) else None)
+            stack.pop()
+        elif bb.get(self.yield_key) is None:
+            bb.set(self.yield_key, True)
+        tree.last_status = status
+        if self.debug_flag or tree.debug:
+            shown = ", ".join(f"{k}:{_js_str(v)}" for k, v in bb.values.items()
+                              if not k.startswith((PREFIX_TEMP, PREFIX_PRIVATE)))
+            self.context.log("info", f"[DEBUG] behavior3 -> {self.name}: tree:{self.tree_name} "
+                             f"node:{self.id}, status:{status}, values:{{{shown}}}")
+        return status
+
+    # helpers ---------------------------------------------------------------------------
+    def _where(self) -> str:
+        return f"{self.tree_name}->{self.name}#{self.id}"
+
+    def throw(self, msg: str) -> None:
+        raise V2Error(f"{self._where()}: {msg}")
+
+    def error(self, msg: str) -> None:
+        self.context.log("error", f"{self._where()}: {msg}")
+
+    def warn(self, msg: str) -> None:
+        self.context.log("warn", f"{self._where()}: {msg}")
+
+    def one_of(self, index: int, arg: Any, default: Any = None) -> Any:
+        """An input slot or its ``oneof`` argument (1.3.0's ``_checkOneof``): the input when the
+        slot names a variable (missing: an error without a default, a warning with one), else
+        the argument; ``default`` when the value is absent. ``NO_DEFAULT``: there is none."""
+        name = self.in_names[index] if index < len(self.in_names) else ""
+        if name:
+            value = self.input[index] if index < len(self.input) else None
+            if value is None:
+                if default is NO_DEFAULT:
+                    self.throw(f"missing input '{name}'")
+                self.warn(f"missing input '{name}'")
+        else:
+            value = arg
+        if value is None:
+            return None if default is NO_DEFAULT else default
+        return value
+
+
+NO_DEFAULT = object()
+
+
+def _js_str(v: Any) -> str:
+    """A value as JavaScript's String() shows it (numbers without a trailing .0)."""
+    if v is None:
+        return "undefined"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        if v != v:
+            return "NaN"
+        if v in (float("inf"), float("-inf")):
+            return "Infinity" if v > 0 else "-Infinity"
+        if v.is_integer() and abs(v) < 1e21:
+            return str(int(v))
+        return repr(v)
+    if isinstance(v, list):
+        return ",".join("" if x is None else _js_str(x) for x in v)
+    if isinstance(v, dict):
+        return "[object Object]"
+    return str(v)
+
+
+class Tree:
+    """One agent's run of a tree: its stack, blackboard and status (``success``, ``failure``,
+    ``running`` or ``interrupted``)."""
+
+    _ids = 0
+
+    def __init__(self, context: Context, root: V2Node, name: str = ""):
+        Tree._ids += 1
+        self.id = Tree._ids
+        self.context = context
+        self.root = root
+        self.name = name
+        self.blackboard = Blackboard()
+        self.stack = Stack(self)
+        self.debug = False
+        self.status = SUCCESS
+        self.ticking = False
+        self.interrupted = False
+        self.last_status = SUCCESS
+        self.running_node: V2Node | None = None
+
+    def yield_(self, node: V2Node, value: Any = None) -> str:
+        """Save ``node``'s resume state and return ``running``."""
+        self.blackboard.set(node.yield_key, True if value is None else value)
+        return RUNNING
+
+    def resume(self, node: V2Node) -> Any:
+        return self.blackboard.get(node.yield_key)
+
+    def tick(self) -> str:
+        if self.ticking:
+            top = self.stack.top()
+            raise V2Error(f"tree '{self.name}' already ticking: "
+                          f"{top.name if top else None}#{top.id if top else None}")
+        self.ticking = True
+        status = FAILURE
+        ctx = self.context
+        try:
+            if len(self.stack):
+                node = self.stack.top()
+                while node is not None:
+                    status = node.tick(self)
+                    if status == RUNNING:
+                        break
+                    node = self.stack.top()
+            else:
+                ctx.dispatch("treeBeforeTicked", self)
+                status = self.root.tick(self)
+            if status == SUCCESS:
+                self.running_node = None
+                self.status = SUCCESS
+                ctx.dispatch("treeAfterTicked", self)
+                ctx.dispatch("treeTickedSuccess", self)
+            elif status in (FAILURE, ERROR):
+                self.status = FAILURE
+                self.running_node = None
+                ctx.dispatch("treeAfterTicked", self)
+                ctx.dispatch("treeTickedFailure", self)
+            else:
+                self.status = RUNNING
+            if self.interrupted:
+                self._do_interrupt()
+        finally:
+            self.ticking = False
+        return self.status
+
+    def interrupt(self) -> None:
+        """Stop the running nodes: clear the stack and the runtime's temp variables."""
+        if self.status == RUNNING or self.ticking:
+            self.context.dispatch("treeInterrupted", self)
+            self.interrupted = True
+            if not self.ticking:
+                self._do_interrupt()
+
+    def clear(self) -> None:
+        """Back to a fresh start: interrupt, empty blackboard, listeners and timers removed."""
+        was = self.interrupted
+        self.interrupted = False
+        self.context.dispatch("treeCleaned", self)
+        self.interrupted = was
+        self.interrupt()
+        self.debug = False
+        self.interrupted = False
+        self.status = SUCCESS
+        self.stack.clear()
+        self.blackboard.clear()
+        self.context.off_all(self)
+
+    def _do_interrupt(self) -> None:
+        self.status = INTERRUPTED
+        self.stack.clear()
+        for k in [k for k in self.blackboard.values if k.startswith(PREFIX_TEMP)]:
+            del self.blackboard.values[k]
+        self.interrupted = False

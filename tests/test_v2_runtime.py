@@ -1,0 +1,280 @@
+"""The v2 runtime against the maintainers' own: npm behavior3 1.3.0 under Node ticks the same
+built trees, and every tick must agree: the tree's status, the running node, the stack, the
+blackboard's variables and the lines Log nodes print. Random trees over the built-in nodes with
+scripted leaves, the samples, and the two 1.3.0 defects b3py fixes (each shown against 1.3.0)."""
+
+from __future__ import annotations
+
+import json
+import random
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from b3py import v2
+from b3py.v2.expr import EvalError, Evaluator, ExprError
+from b3py.v2.runtime import Context, Tree, V2Node
+
+HERE = Path(__file__).resolve().parent
+ORACLE = HERE / "oracle"
+SAMPLES = HERE / "data" / "behavior3-v2-samples"
+
+
+class Script(V2Node):
+    """The oracle's scripted leaf (tests/oracle/run_v2.mjs): seq[k % len] on its k-th tick."""
+
+    name, children = "Script", 0
+
+    def on_tick(self, tree, status):
+        key = "n" + self.id
+        k = tree.blackboard.get(key) or 0
+        tree.blackboard.set(key, k + 1)
+        self.output.append(k)
+        seq = self.args["seq"]
+        return seq[k % len(seq)]
+
+
+def run_ours(case: dict) -> dict:
+    cur: list[list[str]] = [[]]  # the lines of the tick, and of the update after it
+    ctx = Context({"Script": Script}, log=lambda level, line: cur[0].append(line))
+    try:
+        root = ctx.create(json.loads(json.dumps(case["tree"]["root"])), "t")
+    except Exception as e:  # noqa: BLE001
+        return {"ok": False, "error": str(e)}
+    tree = Tree(ctx, root, "t")
+    ticks = []
+    for i in range(case["ticks"]):
+        cur[0] = lines = []
+        status = tree.tick()
+        for ev in case["events"].get(str(i), []):
+            ctx.dispatch(ev)
+        ticks.append({"status": status, "running": tree.running_node.id if tree.running_node
+                      else None, "stack": [n.id for n in tree.stack.nodes],
+                      "vars": dict(sorted(tree.blackboard.user_values().items())),
+                      "lines": lines})
+        ctx.update(case["dt"])
+    return {"ok": True, "ticks": ticks}
+
+
+def run_theirs(cases: list[dict]) -> list[dict]:
+    mjs = ORACLE / "b3v2.mjs"
+    assert mjs.exists(), f"{mjs} is missing: run `npm ci --prefix tests/oracle` (README set-up)"
+    p = subprocess.run(["node", str(ORACLE / "run_v2.mjs")], input=json.dumps(cases),
+                       capture_output=True, text=True, timeout=600, cwd=ORACLE)
+    assert p.returncode == 0, p.stderr
+    return json.loads(p.stdout)
+
+
+# ---- random trees -------------------------------------------------------------------------
+class Gen:
+    """Random built trees over the built-in nodes whose 1.3.0 behaviour is not one of its two
+    defects (Race and Timeout drop running children; a Watchdog condition must not run)."""
+
+    STATUSES = ["success", "failure", "running"]
+
+    def __init__(self, seed: int):
+        self.rng = random.Random(seed)
+        self.next = 0
+
+    def node(self, name: str, children=(), args=None, input=(), output=()) -> dict:
+        self.next += 1
+        return {"id": str(self.next), "name": name, "args": args or {}, "input": list(input),
+                "output": list(output), "children": list(children)}
+
+    def leaf(self, running: bool = True) -> dict:
+        r = self.rng.random()
+        if r < 0.5:
+            seq = [self.rng.choice(self.STATUSES if running else self.STATUSES[:2])
+                   for _ in range(self.rng.randint(1, 4))]
+            out = [self.rng.choice(["a", "b", ""])]
+            return self.node("Script", args={"seq": seq}, output=out)
+        if r < 0.6:
+            return self.node(self.rng.choice(["JustSuccess", "JustFailure"]))
+        if r < 0.7 and running:
+            return self.node("Wait", args={"time": self.rng.choice([0, 0.5, 1])})
+        if r < 0.8:
+            return self.node("Log", args={"message": f"m{self.next + 1}"},
+                             input=[self.rng.choice(["a", ""])])
+        if r < 0.9:
+            return self.node("Check", args={"value": self.rng.choice(
+                ["a > 0", "b == 1", "a + b > 2", "true", "a >= 2 && b < 3"])})
+        return self.node("Let", args={"value": self.rng.choice([1, 2, "x", 0])},
+                         output=[self.rng.choice(["a", "b"])])
+
+    def tree(self, depth: int) -> dict:
+        if depth <= 0 or self.rng.random() < 0.25:
+            return self.leaf()
+        r = self.rng.random()
+        kids = lambda lo, hi: [self.tree(depth - 1) for _ in range(self.rng.randint(lo, hi))]  # noqa: E731
+        if r < 0.22:
+            return self.node("Sequence", kids(1, 4))
+        if r < 0.40:
+            return self.node("Selector", kids(1, 4))
+        if r < 0.50:
+            return self.node("Parallel", kids(1, 3))
+        if r < 0.57:
+            return self.node("IfElse", kids(3, 3))
+        if r < 0.62:
+            return self.node("Watchdog", [self.leaf(running=False), self.tree(depth - 1),
+                                          self.tree(depth - 1)])
+        if r < 0.67:
+            cases = [self.node("Case", [self.tree(depth - 1), self.tree(depth - 1)])
+                     for _ in range(self.rng.randint(1, 3))]
+            return self.node("Switch", cases)
+        deco = self.rng.choice(["AlwaysSuccess", "AlwaysFailure", "Invert", "Once", "Repeat",
+                                "RetryUntilSuccess", "RetryUntilFailure", "AlwaysRunning"])
+        args = {"count": self.rng.randint(1, 3)} if deco in ("Repeat", "RetryUntilSuccess",
+                                                            "RetryUntilFailure") else {}
+        return self.node(deco, [self.tree(depth - 1)], args=args)
+
+
+def random_cases(n: int, seed: int = 0) -> list[dict]:
+    out = []
+    for i in range(n):
+        g = Gen(seed * 100_000 + i)
+        root = g.node("Sequence", [g.tree(g.rng.randint(1, 4)) for _ in range(g.rng.randint(1, 3))])
+        out.append({"tree": {"name": "t", "root": root}, "ticks": 12,
+                    "dt": g.rng.choice([0.25, 0.5, 1.0]), "events": {}})
+    return out
+
+
+def _compare(cases: list[dict], theirs: list[dict]) -> list[str]:
+    bad = []
+    for i, (c, t) in enumerate(zip(cases, theirs)):
+        o = run_ours(c)
+        if o != t:
+            for k, (a, b) in enumerate(zip(o.get("ticks", []), t.get("ticks", []))):
+                if a != b:
+                    bad.append(f"case {i}, tick {k + 1}:\n  b3py  {a}\n  1.3.0 {b}\n  tree "
+                               f"{json.dumps(c['tree'])[:1500]}")
+                    break
+            else:
+                bad.append(f"case {i}: b3py {str(o)[:300]} / 1.3.0 {str(t)[:300]}")
+    return bad
+
+
+def test_random_trees_tick_as_behavior3_1_3_0_does():
+    cases = random_cases(400)
+    theirs = run_theirs(cases)
+    bad = _compare(cases, theirs)
+    assert not bad, f"{len(bad)} of {len(cases)} trees differ; first:\n" + "\n".join(bad[:3])
+    # the trees exercise what they should: running, resuming, interrupts, logs, variables
+    flat = [t for r in theirs for t in r["ticks"]]
+    assert sum(t["status"] == "running" for t in flat) > 500
+    assert any(t["status"] == "interrupted" for t in flat)  # a Check on a missing variable
+    assert sum(bool(t["lines"]) for t in flat) > 200 and sum(bool(t["vars"]) for t in flat) > 1000
+
+
+def test_the_samples_tick_as_behavior3_1_3_0_does():
+    from b3py.v2.build import build_tree
+    cases = []
+    for rel in ("zhongfq-behavior3-ts@f905669/example/test-parallel.json",):
+        proj = v2.open_tree(SAMPLES / rel)
+        cases.append({"tree": build_tree(proj.tree, proj.palette), "ticks": 10, "dt": 0.5,
+                      "events": {}})
+    theirs = run_theirs(cases)
+    assert theirs[0]["ok"], theirs
+    assert [t["status"] for t in theirs[0]["ticks"][:5]] == ["running"] * 4 + ["success"]
+    assert not _compare(cases, theirs)
+
+
+def test_events_and_timers_as_behavior3_1_3_0_does():
+    g = Gen(1)
+    root = g.node("Sequence", [
+        g.node("Listen", [g.node("Log", args={"message": "after"})],
+               args={"event": "treeAfterTicked"}),
+        g.node("Delay", [g.node("Log", args={"message": "delayed"})], args={"delay": 1}),
+        g.node("Parallel", [g.node("WaitForEvent", args={"event": "go"}),
+                            g.node("Wait", args={"time": 0.5})]),
+        g.node("Log", args={"message": "done"})])
+    cases = [{"tree": {"name": "t", "root": root}, "ticks": 8, "dt": 0.5,
+              "events": {"3": ["go"]}}]
+    theirs = run_theirs(cases)
+    assert theirs[0]["ok"], theirs
+    assert not _compare(cases, theirs)
+    lines = [x for t in theirs[0]["ticks"] for x in t["lines"]]
+    assert "behavior3 -> log: done " in lines and "behavior3 -> log: delayed " in lines
+
+
+def test_defect_1_race_leaves_no_stale_resume_state():
+    """1.3.0: when Race's winner succeeds, the losers' running nodes are dropped but keep their
+    saved state; activated again they resume it ("unexpected status error") and the tree is
+    interrupted. b3py drops the state with the nodes: the second activation starts fresh."""
+    g = Gen(2)
+    loser = g.node("Sequence", [g.node("Script", args={"seq": ["running"]}),
+                                g.node("JustSuccess")])
+    root = g.node("Repeat", [g.node("Race", [g.node("Script", args={"seq": ["success"]}),
+                                             loser])], args={"count": 3})
+    # the winner answers second time round: tick 1 both run, then the winner succeeds
+    root["children"][0]["children"][0]["args"]["seq"] = ["running", "success"]
+    case = {"tree": {"name": "t", "root": root}, "ticks": 6, "dt": 0.5, "events": {}}
+    theirs = run_theirs([case])[0]
+    ours = run_ours(case)
+    assert "interrupted" in [t["status"] for t in theirs["ticks"]], theirs
+    assert "interrupted" not in [t["status"] for t in ours["ticks"]], ours
+
+
+def test_defect_2_watchdog_with_a_running_condition_ends_the_tick():
+    g = Gen(3)
+    root = g.node("Watchdog", [g.node("Script", args={"seq": ["running"]}),
+                               g.node("JustSuccess"), g.node("JustFailure")])
+    lines: list[str] = []
+    ctx = Context({"Script": Script}, log=lambda lv, line: lines.append(line))
+    tree = Tree(ctx, ctx.create(root, "t"), "t")
+    assert [tree.tick() for _ in range(3)] == ["failure"] * 3  # error reaches the tree as failure
+    assert len(tree.stack) == 0  # the condition does not stay on the stack
+    assert lines.count("t->Watchdog#4: unexpected status error: running") == 3
+
+
+def test_expressions_evaluate_as_behavior3_1_3_0_does():
+    rng = random.Random(3)
+    atoms = ["a", "b", "c", "0", "1", "2", "3.5", "true", "false", "'s'", "t", "o.x", "o.y",
+             "t[0]", "t[1]", "o.t[1]", "u[0].x", "o.n"]
+    ops = ["+", "-", "*", "/", "%", ">", ">=", "<", "<=", "==", "!=", "&&", "||", "&", "|",
+           "<<", ">>", ">>>", "?", ":", "!", "(", ")"]
+    cases = []
+    for _ in range(2000):
+        toks = [rng.choice(atoms) if i % 2 == 0 else rng.choice(ops)
+                for i in range(rng.randint(1, 7))]
+        env = {"a": rng.choice([0, 1, 2, -3, 2.5]), "b": rng.choice([0, 1, 7, True, "x"]),
+               "c": rng.choice([4, 0.5, -1]), "t": [1, 2],
+               "o": {"x": 3, "y": "a", "t": [5, 6], "n": None}, "u": [{"x": 9}]}
+        cases.append([" ".join(toks), env])
+    p = subprocess.run(["node", str(ORACLE / "run_eval.mjs")], input=json.dumps(cases),
+                       capture_output=True, text=True, timeout=120, cwd=ORACLE)
+    assert p.returncode == 0, p.stderr
+    theirs = json.loads(p.stdout)
+    diff = []
+    for (e, env), t in zip(cases, theirs):
+        try:
+            v, ok = Evaluator(e).evaluate(env), True
+            if isinstance(v, float) and v != v:
+                v = "NaN"
+            elif v in (float("inf"), float("-inf")):
+                v = "Infinity" if v > 0 else "-Infinity"
+        except (ExprError, EvalError):
+            v, ok = None, False
+        same = ok == t["ok"] and (not ok or (v == t["value"] and isinstance(v, bool) ==
+                                             isinstance(t["value"], bool)))
+        if not same:
+            diff.append((e, env, ok, v, t))
+    assert not diff, diff[:5]
+    assert sum(t["ok"] for t in theirs) > 500
+
+
+def test_load_and_tick_a_sample_from_the_command_line():
+    from b3py.cli.main import cli
+    from click.testing import CliRunner
+    f = SAMPLES / "zhongfq-behavior3-ts@f905669/example/test-parallel.json"
+    r = CliRunner().invoke(cli, ["tick", str(f), "--ticks", "5", "--dt", "0.5"])
+    assert r.exit_code == 0, r.output
+    assert "tick 5: success" in r.output and "behavior3 -> info: wait 2s complete!!!" in r.output
+
+
+@pytest.mark.parametrize("rel", ["zhongfq-behavior3-ts@f905669/example/hero.json"])
+def test_a_tree_with_game_nodes_needs_their_classes(rel):
+    from b3py.errors import LoadError
+    with pytest.raises(LoadError) as e:
+        v2.load(SAMPLES / rel)
+    assert "is not registered" in str(e.value)
