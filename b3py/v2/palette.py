@@ -194,3 +194,15 @@ def slot_label(d: NodeDef, slots: list, i: int) -> str:
     return d.slot_name(slots[i]) if i < len(slots) else f"#{i}"
 
 
+
+
+def builtin_palette() -> Palette:
+    """The definitions of npm behavior3 1.3.0's 41 built-in nodes (from the runtime's own
+    example palette, zhongfq/behavior3-ts, MIT) and of b3py's v2 learning nodes: what a tree is
+    checked against when it has no palette of its own, and what ``b3py nodes --format v2``
+    writes."""
+    import json
+    here = Path(__file__).resolve().parent
+    data = json.loads((here / "builtins.b3-setting").read_text(encoding="utf-8"))
+    from .learning import palette_entries
+    return parse_palette(data + palette_entries(), "<b3py built-in palette>")

@@ -128,14 +128,17 @@ class Context:
                  log: Callable[[str, str], None] | None = None, seed: Any = None):
         import numpy as np
 
+        from .learning import LEARNING
         from .nodes import BUILTINS
-        self.node_classes: dict[str, type[V2Node]] = {**BUILTINS, **(nodes or {})}
+        self.node_classes: dict[str, type[V2Node]] = {**BUILTINS, **LEARNING, **(nodes or {})}
         self.time = 0.0
         self._timers: list[list] = []  # [expired, callback, tag]
         self._listeners: dict[str, list[list]] = {}  # event -> [[target, callback, tag]]
         self._evaluators: dict[str, Any] = {}
         self.log = log or _print_log
-        self.rng = np.random.default_rng(seed)
+        ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+        self.rng = np.random.default_rng(ss.spawn(1)[0])
+        self.seed_entropy = ss.entropy  # learning nodes derive their generators from it
 
     # timers ----------------------------------------------------------------------------
     def delay(self, time: float, callback: Callable[[], None], tag: Any) -> None:
@@ -376,6 +379,8 @@ class Tree:
         self.interrupted = False
         self.last_status = SUCCESS
         self.running_node: V2Node | None = None
+        self.after_tick: list[Callable[[Tree], None]] = []  # b3py: run after every tick
+        self.warnings: list = []
 
     def yield_(self, node: V2Node, value: Any = None) -> str:
         """Save ``node``'s resume state and return ``running``."""
@@ -418,6 +423,8 @@ class Tree:
                 self.status = RUNNING
             if self.interrupted:
                 self._do_interrupt()
+            for hook in self.after_tick:  # learning nodes collect their rewards here
+                hook(self)
         finally:
             self.ticking = False
         return self.status

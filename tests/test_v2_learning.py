@@ -1,0 +1,133 @@
+"""Learning nodes in Behavior3 v2 trees: the update rules of docs/learning.md on the
+stack-resume driver (accumulate discounted inside the option, update on termination, partial
+update on interruption, rewards written before a choice belong to none)."""
+
+from __future__ import annotations
+
+import pytest
+
+from b3py.v2.runtime import Context, Tree, V2Node
+
+GAMMA = 0.9
+
+
+class Pay(V2Node):
+    """Adds args.p to the reward variable on each tick; runs args.ticks ticks (default 1)."""
+
+    name, children = "Pay", 0
+
+    def on_tick(self, tree, status):
+        bb = tree.blackboard
+        bb.set("reward", (bb.get("reward") or 0) + float(self.args["p"]))
+        left = tree.resume(self)
+        left = self.args.get("ticks", 1) if left is None else left
+        return "success" if left <= 1 else tree.yield_(self, left - 1)
+
+
+def node(i: int, name: str, kids=(), args=None, inp=(), out=()) -> dict:
+    return {"id": str(i), "name": name, "args": args or {}, "input": list(inp),
+            "output": list(out), "children": list(kids)}
+
+
+def tree_of(root: dict, seed: int = 0) -> Tree:
+    ctx = Context({"Pay": Pay}, seed=seed)
+    return Tree(ctx, ctx.create(root, "t"), "t")
+
+
+def learner(kids, **args) -> dict:
+    return node(1, "LearningComposite", kids, args={"alpha": 1.0, "epsilon": 0.0, **args},
+                inp=["reward", "s"])
+
+
+def test_a_learning_composite_learns_the_best_child():
+    t = tree_of(learner([node(2, "Pay", args={"p": 0.2}), node(3, "Pay", args={"p": 1.0}),
+                         node(4, "Pay", args={"p": 0.5})], alpha=0.3, epsilon=0.1), seed=1)
+    t.blackboard.set("s", "here")
+    for _ in range(400):
+        t.tick()
+    q = t.root.q[("here",)]
+    assert q.index(max(q)) == 1, q
+    assert q[1] == pytest.approx(1 / (1 - GAMMA), rel=0.05)  # bootstraps: not episodic
+
+
+def test_rewards_accumulate_discounted_inside_a_multi_tick_choice():
+    t = tree_of(learner([node(2, "Pay", args={"p": 1.0, "ticks": 3})]))
+    t.blackboard.set("s", 0)
+    assert [t.tick() for _ in range(3)] == ["running", "running", "success"]
+    # one decision: R = 1 + γ + γ², then + γ³·max Q(s') = 0 (α = 1)
+    assert t.root.q[(0,)] == [pytest.approx(1 + GAMMA + GAMMA ** 2)]
+    assert t.tick() == "running"  # a fresh decision: the reward of the next tick is its own
+
+
+def test_a_reward_written_before_the_choice_belongs_to_no_choice():
+    t = tree_of(learner([node(2, "Pay", args={"p": 1.0})]))
+    t.blackboard.set("s", 0)
+    t.blackboard.set("reward", 50)  # written by someone else before the node decides
+    t.tick()
+    assert t.root.q[(0,)] == [pytest.approx(1.0)]
+
+
+def test_an_interrupted_choice_updates_with_its_partial_return():
+    root = node(9, "Timeout", [learner([node(2, "Pay", args={"p": 1.0, "ticks": 5})])],
+                args={"time": 1.0})
+    t = tree_of(root)
+    t.blackboard.set("s", 0)
+    lc = t.root.kids[0]
+    assert t.tick() == "running"
+    t.context.update(0.5)
+    assert t.tick() == "running"
+    t.context.update(0.6)  # the Timeout expires: it drops the running choice
+    assert t.tick() == "failure"
+    # two ticks of the choice ran: R = 1 + γ, bootstrapped from the state at interruption
+    assert lc.q[(0,)] == [pytest.approx(1 + GAMMA)]
+    assert t.tick() == "running" and tree_has_fresh_choice(lc, t)
+
+
+def tree_has_fresh_choice(lc, t) -> bool:
+    c = lc._choices_by_tree[t.id]
+    return c.k == 1 and c.finished is None  # one tick of the new choice so far
+
+
+def test_a_learning_action_in_a_v2_tree():
+    root = node(1, "Sequence", [
+        node(2, "LearningAction", args={"actions": ["A", "B"], "alpha": 0.5, "epsilon": 0.2},
+             inp=["reward", "fire"], out=["act"]),
+        node(3, "Check", args={"value": "act == 'B'"})])
+    # the reward: 1 when the action fits the fire (the world, written as a node after it)
+
+    class World(V2Node):
+        name, children = "World", 0
+
+        def on_tick(self, tree, status):
+            bb = tree.blackboard
+            bb.set("reward", 1.0 if bb.get("act") == ("B" if bb.get("fire") == 1 else "A")
+                   else -1.0)
+            return "success"
+
+    root["children"][1] = node(3, "World")
+    ctx = Context({"World": World}, seed=4)
+    t = Tree(ctx, ctx.create(root, "t"), "t")
+    for i in range(300):
+        t.blackboard.set("fire", i % 2)
+        t.tick()
+    act = t.root.kids[0]
+    assert act.q[(0,)].index(max(act.q[(0,)])) == 0 and act.q[(1,)].index(max(act.q[(1,)])) == 1
+    assert max(act.q[(1,)]) == pytest.approx(1.0, abs=0.05)  # episodic: no bootstrap
+
+
+def test_learning_nodes_are_in_the_v2_palette_with_typed_args():
+    from b3py.v2.palette import builtin_palette
+    pal = builtin_palette()
+    d = pal.defs["LearningComposite"]
+    assert d.input == ["reward", "state..."]
+    types = {a.name: a.spelled for a in d.args}
+    assert types["alpha"] == "float?" and types["epsilonSchedule"] == "string?"
+    assert "Sequence" in pal.defs and len(pal.defs) == 43
+
+
+def test_bad_learning_args_are_load_errors():
+    from b3py.v2.runtime import V2Error
+    with pytest.raises(V2Error, match="args.alpha: must be ≤ 1"):
+        tree_of(learner([node(2, "Pay", args={"p": 1})], alpha=3))
+    with pytest.raises(V2Error, match="intraOption is not available in v2 trees yet"):
+        tree_of(learner([node(2, "Pay", args={"p": 1})], intraOption=True))
