@@ -403,7 +403,7 @@ def upgrade(file: str, out: str | None) -> None:
 @cli.command("nodes")
 @click.argument("name", required=False)
 @nodes_option
-@click.option("--format", "fmt", type=click.Choice(["table", "editor"]), default="table",
+@click.option("--format", "fmt", type=click.Choice(["table", "editor", "v2"]), default="table",
               show_default=True, help="editor: the node list JSON the Behavior3 editor imports "
               "(Import > Nodes), with every property and its default.")
 @click.option("--all", "include_builtins", is_flag=True,
@@ -411,8 +411,13 @@ def upgrade(file: str, out: str | None) -> None:
 def nodes_cmd(name: str | None, nodes: tuple[str, ...], fmt: str, include_builtins: bool) -> None:
     """List the node registry (built-ins, plugins and --nodes classes), or describe NAME.
 
-    Examples: b3py nodes LearningAction · b3py nodes --format editor > b3py-nodes.json
+    Examples: b3py nodes LearningAction · b3py nodes --format editor > b3py-nodes.json ·
+    b3py nodes --format v2 > node-config.b3-setting (the Behavior3 v2 palette: behavior3
+    1.3.0's built-ins, b3py's v2 learning nodes, and the V2Node classes --nodes names)
     """
+    if fmt == "v2":
+        _nodes_v2(nodes)
+        return
     from b3py.writer import EDITOR_BUILTINS, custom_node_entry
     reg = _registry(nodes)
     if name is not None:
@@ -444,6 +449,32 @@ def nodes_cmd(name: str | None, nodes: tuple[str, ...], fmt: str, include_builti
     w1 = max(len(r[1]) for r in rows)
     for r in rows:
         click.echo(f"{r[0]:<{w0}}  {r[1]:<{w1}}  {r[2]:<8}  {r[3]}")
+
+
+def _v2_classes(nodes: tuple[str, ...]) -> dict:
+    """V2Node classes named by --nodes (module:attr giving a dict, a list or one class)."""
+    from b3py.registry import import_user_module
+    classes: dict = {}
+    for spec in nodes:
+        mod, _, attr = spec.rpartition(":")
+        if not mod or not attr:
+            raise ConfigError(f"--nodes {spec!r}: expected module:attribute")
+        obj = getattr(import_user_module(mod), attr, None)
+        if obj is None:
+            raise ConfigError(f"--nodes {spec!r}: module {mod!r} has no attribute {attr!r}")
+        items = obj.items() if isinstance(obj, dict) else (
+            (c.name, c) for c in (obj if isinstance(obj, (list, tuple)) else [obj]))
+        classes.update(items)
+    return classes
+
+
+def _nodes_v2(nodes: tuple[str, ...]) -> None:
+    from b3py.v2.palette import builtin_palette
+    entries = [d.raw for d in builtin_palette().defs.values()]
+    for name, cls in _v2_classes(nodes).items():
+        entries = [e for e in entries if e["name"] != name]
+        entries.append(cls.descriptor())
+    click.echo(json.dumps(entries, indent=2, ensure_ascii=False))
 
 
 # ---- tick ---------------------------------------------------------------------------------
@@ -588,18 +619,7 @@ def _tick_v2(file: str, ticks: int, dt: float, seed: int, bb_file: str | None,
     """Tick a v2 tree with v2's semantics: one line per tick (status, running node, stack)."""
     from b3py import v2
     from b3py.errors import summarize
-    classes: dict = {}
-    from b3py.registry import import_user_module
-    for spec in nodes:  # module:attr giving a dict name -> V2Node class, a list, or one class
-        mod, _, attr = spec.rpartition(":")
-        if not mod or not attr:
-            raise ConfigError(f"--nodes {spec!r}: expected module:attribute")
-        obj = getattr(import_user_module(mod), attr, None)
-        if obj is None:
-            raise ConfigError(f"--nodes {spec!r}: module {mod!r} has no attribute {attr!r}")
-        items = obj.items() if isinstance(obj, dict) else (
-            (c.name, c) for c in (obj if isinstance(obj, (list, tuple)) else [obj]))
-        classes.update(items)
+    classes = _v2_classes(nodes)
     tree = v2.load(file, palette=palette, nodes=classes or None, seed=seed)
     for line in summarize(tree.warnings):
         click.echo(line, err=True)

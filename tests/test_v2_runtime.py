@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import random
+import re
 import subprocess
 from pathlib import Path
 
@@ -36,13 +37,16 @@ class Script(V2Node):
 
 
 def run_ours(case: dict) -> dict:
+    from b3py.v2.nodes import stand_in
     cur: list[list[str]] = [[]]  # the lines of the tick, and of the update after it
-    ctx = Context({"Script": Script}, log=lambda level, line: cur[0].append(line))
+    extra = {n: stand_in(n, k) for n, k in (case.get("standins") or {}).items()}
+    ctx = Context({"Script": Script, **extra}, log=lambda level, line: cur[0].append(line))
     try:
-        root = ctx.create(json.loads(json.dumps(case["tree"]["root"])), "t")
+        name = case["tree"].get("name", "t")
+        root = ctx.create(json.loads(json.dumps(case["tree"]["root"])), name)
     except Exception as e:  # noqa: BLE001
         return {"ok": False, "error": str(e)}
-    tree = Tree(ctx, root, "t")
+    tree = Tree(ctx, root, name)
     ticks = []
     for i in range(case["ticks"]):
         cur[0] = lines = []
@@ -54,6 +58,8 @@ def run_ours(case: dict) -> dict:
                       "vars": dict(sorted(tree.blackboard.user_values().items())),
                       "lines": lines})
         ctx.update(case["dt"])
+    for t in ticks:  # a tree's id counts the trees the process made: not comparable
+        t["lines"] = [re.sub(r"tree_id:\d+", "tree_id:*", x) for x in t["lines"]]
     return {"ok": True, "ticks": ticks}
 
 
@@ -63,7 +69,11 @@ def run_theirs(cases: list[dict]) -> list[dict]:
     p = subprocess.run(["node", str(ORACLE / "run_v2.mjs")], input=json.dumps(cases),
                        capture_output=True, text=True, timeout=600, cwd=ORACLE)
     assert p.returncode == 0, p.stderr
-    return json.loads(p.stdout)
+    out = json.loads(p.stdout)
+    for r in out:
+        for t in r.get("ticks", []):
+            t["lines"] = [re.sub(r"tree_id:\d+", "tree_id:*", x) for x in t["lines"]]
+    return out
 
 
 # ---- random trees -------------------------------------------------------------------------
@@ -166,17 +176,55 @@ def test_random_trees_tick_as_behavior3_1_3_0_does():
     assert sum(bool(t["lines"]) for t in flat) > 200 and sum(bool(t["vars"]) for t in flat) > 1000
 
 
-def test_the_samples_tick_as_behavior3_1_3_0_does():
+SAMPLE_RUNS = {
+    # file: what it does in its first ticks (with stand-ins that succeed for the palette's own
+    # game nodes), as behavior3 1.3.0 does it too
+    "zhongfq-behavior3-ts@f905669/example/test-parallel.json":
+        ["running"] * 4 + ["success"] + ["running"] * 4 + ["success"],
+    "zhongfq-behavior3-ts@f905669/example/hero.json": ["success"] + ["running"] * 9,
+    "zhandouxiaojiji-behavior3editor@9d0261f/sample/workdir/hero.json": ["running"] * 10,
+    "codetypess-vscode-behavior3@c4779a0/sample/vars/subtree.json": ["success"] * 10,
+    "codetypess-vscode-behavior3@c4779a0/sample/vars/declare-core.json":
+        ["running", "success"] * 5,
+}
+
+
+def _sample_case(rel: str) -> dict:
     from b3py.v2.build import build_tree
-    cases = []
-    for rel in ("zhongfq-behavior3-ts@f905669/example/test-parallel.json",):
-        proj = v2.open_tree(SAMPLES / rel)
-        cases.append({"tree": build_tree(proj.tree, proj.palette), "ticks": 10, "dt": 0.5,
-                      "events": {}})
-    theirs = run_theirs(cases)
+    from b3py.v2.nodes import BUILTINS
+    proj = v2.open_tree(SAMPLES / rel)
+    standins = {n: d.type for n, d in proj.palette.defs.items() if n not in BUILTINS}
+    return {"tree": build_tree(proj.tree, proj.palette), "ticks": 10, "dt": 0.5, "events": {},
+            "standins": standins}
+
+
+@pytest.mark.parametrize("rel", sorted(SAMPLE_RUNS))
+def test_the_samples_tick_as_behavior3_1_3_0_does(rel):
+    case = _sample_case(rel)
+    theirs = run_theirs([case])
     assert theirs[0]["ok"], theirs
-    assert [t["status"] for t in theirs[0]["ticks"][:5]] == ["running"] * 4 + ["success"]
-    assert not _compare(cases, theirs)
+    assert [t["status"] for t in theirs[0]["ticks"]] == SAMPLE_RUNS[rel]
+    assert not _compare([case], theirs)
+    tree = v2.load(SAMPLES / rel, declared=True)  # the same through the public API
+    tree.context.log = lambda level, line: None
+    got = []
+    for _ in range(10):
+        got.append(tree.tick())
+        tree.context.update(0.5)
+    assert got == SAMPLE_RUNS[rel]
+
+
+@pytest.mark.parametrize("rel", ["zhandouxiaojiji-behavior3editor@9d0261f/sample/vars/test-vars.json",
+                                 "codetypess-vscode-behavior3@c4779a0/sample/vars/test-vars.json"])
+def test_a_sample_made_for_another_runtime_fails_to_load_as_in_1_3_0(rel):
+    """These files use the editor's older palette, where Listen takes an argument `builtin`
+    and no child; behavior3 1.3.0's Listen needs a child, and both runtimes refuse the tree."""
+    case = _sample_case(rel)
+    theirs = run_theirs([case])[0]
+    ours = run_ours(case)
+    assert not theirs["ok"] and not ours["ok"]
+    assert "Listen" in theirs["error"] and "at least 1 children are required" in theirs["error"]
+    assert ours["error"] == theirs["error"]
 
 
 def test_events_and_timers_as_behavior3_1_3_0_does():

@@ -71,17 +71,24 @@ def open_tree(path: str | Path, palette: str | Path | None = None,
     check_expr = bool(ws and ws.settings.get("checkExpr"))
     probs += check(res, pal, check_expr)
     if pal is None and pal_path is None:
+        from .palette import builtin_palette
+        pal = builtin_palette()
+        probs = [p for p in probs if p.group != "unknown node name"] + \
+            [p for p in check(res, pal, check_expr) if p not in probs]
         probs.append(Problem(tf.file, "", "no node palette (node-config.b3-setting) beside the "
-                             "tree or its workspace: node names, arguments and slots are not "
-                             "checked (give --palette FILE)", "warning"))
+                             "tree or its workspace: checked against b3py's built-in palette "
+                             "(behavior3 1.3.0's nodes and the learning nodes); give --palette "
+                             "FILE for your own nodes", "warning"))
     return Project(res, pal, ws, list(dict.fromkeys(probs)))
 
 
 def load(source: str | Path, context: Any = None, *, palette: str | Path | None = None,
-         nodes: dict | None = None, seed: Any = None) -> Any:
+         nodes: dict | None = None, seed: Any = None, declared: bool = False) -> Any:
     """A v2 tree ready to tick: read, resolved, checked (LoadError with every error), built as
     the editors build it, and made into node objects (built-ins plus ``nodes``: name → class).
-    ``context``: share one between trees (time, timers, events); default: a new one."""
+    ``context``: share one between trees (time, timers, events); default: a new one.
+    ``declared``: palette nodes without a class get stand-ins (actions and conditions succeed,
+    composites run as Sequence, decorators return their child's status)."""
     from .build import build_tree
     from .runtime import Context, Tree, V2Error
     proj = open_tree(source, palette)
@@ -91,6 +98,11 @@ def load(source: str | Path, context: Any = None, *, palette: str | Path | None 
     ctx = context if context is not None else Context(nodes, seed=seed)
     if nodes and context is not None:
         ctx.node_classes.update(nodes)
+    if declared and proj.palette is not None:
+        from .nodes import stand_in
+        for name, d in proj.palette.defs.items():
+            if name not in ctx.node_classes:
+                ctx.node_classes[name] = stand_in(name, d.type)
     name = str(data.get("name") or Path(str(source)).stem)
     try:
         root = ctx.create(data["root"], name)

@@ -84,17 +84,20 @@ def build_tree(res: Resolved, palette: Palette | None) -> dict | None:
     return out
 
 
+def _js_numbers(v: Any) -> Any:
+    """Integral floats as integers, as JavaScript prints them."""
+    if isinstance(v, float) and v.is_integer() and abs(v) < 1e21:
+        return int(v)
+    if isinstance(v, dict):
+        return {k: _js_numbers(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_js_numbers(x) for x in v]
+    return v
+
+
 def dumps(tree: dict) -> str:
-    """``JSON.stringify(tree, null, 2)``: integral floats as integers, as JavaScript prints them."""
-    def js(v: Any) -> Any:
-        if isinstance(v, float) and v.is_integer() and abs(v) < 1e21:
-            return int(v)
-        if isinstance(v, dict):
-            return {k: js(x) for k, x in v.items()}
-        if isinstance(v, list):
-            return [js(x) for x in v]
-        return v
-    return json.dumps(js(tree), indent=2, ensure_ascii=False)
+    """``JSON.stringify(tree, null, 2)``."""
+    return json.dumps(_js_numbers(tree), indent=2, ensure_ascii=False)
 
 
 def tree_files(workdir: Path, workspace_files: list | None = None) -> list[Path]:

@@ -906,6 +906,27 @@ class Includes(V2Node):
         return SUCCESS if any(_strict_eq(x, el) for x in arr) else FAILURE
 
 
+def stand_in(name: str, kind: str) -> type[V2Node]:
+    """A class for a palette node that has none (``declared=True``): actions and conditions
+    succeed, composites run as Sequence, decorators return their child's status."""
+    if kind == "Composite":
+        return type(name, (Sequence,), {"name": name, "children": -1})
+
+    if kind == "Decorator":
+        def on_tick(self: V2Node, tree: Tree, status: str) -> str:
+            if _resumed_leaf(self, tree, status):
+                return status
+            status = self.kids[0].tick(tree) if self.kids else SUCCESS
+            return tree.yield_(self) if status == RUNNING else status
+        return type(name, (V2Node,), {"name": name, "type": kind, "children": 1,
+                                      "on_tick": on_tick})
+
+    def leaf(self: V2Node, tree: Tree, status: str) -> str:
+        return SUCCESS
+    return type(name, (V2Node,), {"name": name, "type": kind, "children": None,
+                                  "on_tick": leaf})
+
+
 BUILTINS: dict[str, type[V2Node]] = {c.name: c for c in (
     Sequence, Selector, Parallel, Race, IfElse, Switch, Case, Watchdog,
     AlwaysFailure, AlwaysSuccess, AlwaysRunning, Assert, Invert, Once, Repeat,

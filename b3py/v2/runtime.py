@@ -266,6 +266,18 @@ class V2Node:
     def kids(self) -> list[V2Node]:
         return self.children_nodes
 
+    #: extra palette keys of this class (desc, args, input, output, status, group, doc), as
+    #: behavior3's static ``descriptor``: what ``b3py nodes --format v2`` writes for it
+    palette: dict = {}
+
+    @classmethod
+    def descriptor(cls) -> dict:
+        d = {"name": cls.name, "type": cls.type}
+        if cls.children is not None:
+            d["children"] = cls.children
+        d.update(cls.palette)
+        return d
+
     def on_tick(self, tree: Tree, status: str) -> str:
         raise NotImplementedError(f"{type(self).__name__}.on_tick")
 
@@ -298,10 +310,16 @@ class V2Node:
             bb.set(self.yield_key, True)
         tree.last_status = status
         if self.debug_flag or tree.debug:
-            shown = ", ".join(f"{k}:{_js_str(v)}" for k, v in bb.values.items()
-                              if not k.startswith((PREFIX_TEMP, PREFIX_PRIVATE)))
-            self.context.log("info", f"[DEBUG] behavior3 -> {self.name}: tree:{self.tree_name} "
-                             f"node:{self.id}, status:{status}, values:{{{shown}}}")
+            import json
+            shown = "".join(f"{k}:{_js_str(v)}, " for k, v in bb.values.items()
+                            if not k.startswith((PREFIX_TEMP, PREFIX_PRIVATE)))
+            indent = " " * len(stack) if tree.debug else ""
+            from .build import _js_numbers
+            args = json.dumps(_js_numbers(self.cfg.get("args") or {}), ensure_ascii=False,
+                              separators=(",", ":"))
+            self.context.log("info", f"[DEBUG] behavior3 -> {indent}{self.name}: "
+                             f"tree:{self.tree_name} tree_id:{tree.id}, node:{self.id}, "
+                             f"status:{status}, values:{{{shown}}} args:{args}")
         return status
 
     # helpers ---------------------------------------------------------------------------

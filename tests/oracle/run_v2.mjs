@@ -29,9 +29,21 @@ class Script extends Node {
   }
 }
 
+// b3py's stand-ins (declared=True) for a palette's actions and conditions that have no class:
+// they succeed
+function standIn(name, type) {
+  return class extends Node {
+    onTick() { return "success"; }
+    static get descriptor() { return { name, type, desc: "stand-in" }; }
+  };
+}
+
 class Ctx extends Context {
-  constructor(data) { super(); this.data = data; this.registerNode(Script); }
-  async loadTree(path) { this.trees[path] = this._createTree(this.data); return this.trees[path]; }
+  constructor(data, standins) {
+    super(); this.data = data; this.registerNode(Script);
+    for (const [name, type] of Object.entries(standins ?? {})) this.registerNode(standIn(name, type));
+  }
+  loadTree(path) { this.trees[path] = this._createTree(this.data); return this.trees[path]; }
 }
 
 const cases = JSON.parse(fs.readFileSync(0, "utf-8"));
@@ -40,7 +52,7 @@ for (const c of cases) {
   lines = [];
   let res;
   try {
-    const ctx = new Ctx(JSON.parse(JSON.stringify(c.tree)));
+    const ctx = new Ctx(JSON.parse(JSON.stringify(c.tree)), c.standins);
     ctx.loadTree("t");
     const tree = new Tree(ctx, {}, "t");
     const ticks = [];
