@@ -143,7 +143,7 @@ def validate(files: tuple[str, ...], nodes: tuple[str, ...], declared: bool, com
     reg = _registry(nodes)
     all_errors, all_warnings, rows = [], [], []
     for f in files:
-        own = _b3py_file(f)
+        own = _b3py_file(f) or _v2_side_file(f)
         if own is not None:
             errors, warnings, kind = own
         else:
@@ -168,6 +168,23 @@ def validate(files: tuple[str, ...], nodes: tuple[str, ...], declared: bool, com
         sys.exit(2)
     if all_warnings and strict:
         sys.exit(1)
+
+
+def _v2_side_file(path: str) -> tuple[list, list, str] | None:
+    """A Behavior3 v2 node palette (*.b3-setting) or workspace (*.b3-workspace), checked
+    against its schema; None for anything else."""
+    from b3py.errors import LoadError
+    from b3py.v2 import palette as vp
+    try:
+        if path.endswith(".b3-setting"):
+            pal = vp.read_palette(path)
+            return [], pal.warnings, f"Behavior3 v2 node palette, {len(pal.defs)} nodes"
+        if path.endswith(".b3-workspace"):
+            vp.read_workspace(path)
+            return [], [], "Behavior3 v2 workspace"
+    except LoadError as e:
+        return e.problems, [], "Behavior3 v2 file"
+    return None
 
 
 def _b3py_file(path: str) -> tuple[list, list, str] | None:

@@ -326,3 +326,28 @@ def test_a_tree_with_game_nodes_needs_their_classes(rel):
     with pytest.raises(LoadError) as e:
         v2.load(SAMPLES / rel)
     assert "is not registered" in str(e.value)
+
+
+def test_the_worked_example_in_docs_v2(tmp_path):
+    """docs/v2.md's MoveToTarget runs as the text says: it moves, yields, arrives, writes the
+    arrival time; `limit` from the input slot when it names a variable."""
+    import re as _re
+    text = (HERE.parent / "docs" / "v2.md").read_text()
+    code = _re.search(r"```python\n(from b3py import v2\nfrom b3py.v2.runtime import NO_DEFAULT.*?)"
+                      r"\ntree = v2.load", text, _re.S).group(1)
+    ns: dict = {}
+    exec(compile(code, "docs/v2.md", "exec"), ns)  # the documentation's own code
+    cls = ns["MoveToTarget"]
+    ctx = Context({"MoveToTarget": cls})
+    cfg = {"id": "1", "name": "MoveToTarget", "args": {"speed": 1.0}, "input": ["goal", ""],
+           "output": ["arrived"], "children": []}
+    tree = Tree(ctx, ctx.create(cfg, "walk"), "walk")
+    tree.blackboard.set("goal", 3.0)
+    got = []
+    for _ in range(4):
+        got.append(tree.tick())
+        ctx.update(1.0)
+    assert got == ["running", "running", "success", "success"]  # there already
+    # arrived at t=2; tick 4 (t=3) finds it there and succeeds again, writing its time
+    assert tree.blackboard.get("arrived") == 3.0 and tree.blackboard.get("pos") == 3.0
+    assert cls.descriptor()["input"] == ["target", "limit?"]
