@@ -39,6 +39,7 @@ class Registry:
         self._builtins: dict[str, type[BaseNode]] = (
             {c.name: c for c in builtin_classes()} if builtins else {})
         self._custom: dict[str, type[BaseNode]] = {}
+        self._v2: dict[str, type] = {}  # Behavior3 v2 node classes (b3py.v2.runtime.V2Node)
         if isinstance(classes, Mapping):
             for n, c in classes.items():
                 self.register(c, name=n)
@@ -49,6 +50,12 @@ class Registry:
     def register(self, cls: Any = None, *, name: str | None = None) -> Any:
         """Register a node class (usable as a decorator). Its name is ``cls.name`` by default."""
         def do(c: Any) -> Any:
+            if isinstance(c, type) and not issubclass(c, BaseNode) and _is_v2_class(c):
+                n = name or c.name
+                if not isinstance(n, str) or not n:
+                    raise RegistryError(f"{c.__name__}: a node name must be a non-empty string")
+                self._v2[n] = c  # v2 trees have their own names (their Sequence is not ours)
+                return c
             if not (isinstance(c, type) and issubclass(c, BaseNode)):
                 raise RegistryError(f"{c!r} is not a b3py node class (subclass b3py.Action, "
                                     "Condition, Composite or Decorator)")
@@ -61,6 +68,10 @@ class Registry:
             self._custom[n] = c
             return c
         return do(cls) if cls is not None else do
+
+    def v2_classes(self) -> dict[str, type]:
+        """The Behavior3 v2 node classes registered (for ``b3py.v2.load``)."""
+        return dict(self._v2)
 
     def get(self, name: str) -> type[BaseNode] | None:
         c = self._custom.get(name)
@@ -94,6 +105,7 @@ class Registry:
         r = Registry(builtins=False)
         r._builtins = dict(self._builtins)
         r._custom = dict(self._custom)
+        r._v2 = dict(self._v2)
         return r
 
     # ---- sources of classes -------------------------------------------------------------
@@ -101,6 +113,7 @@ class Registry:
         """Register a class, an iterable of classes, a dict name→class or another Registry."""
         if isinstance(obj, Registry):
             self._custom.update(obj._custom)
+            self._v2.update(obj._v2)
         elif isinstance(obj, Mapping):
             for n, c in obj.items():
                 self.register(c, name=n)
@@ -155,6 +168,11 @@ class Registry:
                                            defaults if isinstance(defaults, Mapping) else {})
                 added.append(n)
         return added
+
+
+def _is_v2_class(c: type) -> bool:
+    from .v2.runtime import V2Node
+    return issubclass(c, V2Node)
 
 
 def import_user_module(mod: str) -> Any:

@@ -469,20 +469,8 @@ def nodes_cmd(name: str | None, nodes: tuple[str, ...], fmt: str, include_builti
 
 
 def _v2_classes(nodes: tuple[str, ...]) -> dict:
-    """V2Node classes named by --nodes (module:attr giving a dict, a list or one class)."""
-    from b3py.registry import import_user_module
-    classes: dict = {}
-    for spec in nodes:
-        mod, _, attr = spec.rpartition(":")
-        if not mod or not attr:
-            raise ConfigError(f"--nodes {spec!r}: expected module:attribute")
-        obj = getattr(import_user_module(mod), attr, None)
-        if obj is None:
-            raise ConfigError(f"--nodes {spec!r}: module {mod!r} has no attribute {attr!r}")
-        items = obj.items() if isinstance(obj, dict) else (
-            (c.name, c) for c in (obj if isinstance(obj, (list, tuple)) else [obj]))
-        classes.update(items)
-    return classes
+    """V2Node classes named by --nodes and by b3py.nodes plugins (the same registry)."""
+    return _registry(nodes).v2_classes()
 
 
 def _nodes_v2(nodes: tuple[str, ...]) -> None:

@@ -351,3 +351,43 @@ def test_the_worked_example_in_docs_v2(tmp_path):
     # arrived at t=2; tick 4 (t=3) finds it there and succeeds again, writing its time
     assert tree.blackboard.get("arrived") == 3.0 and tree.blackboard.get("pos") == 3.0
     assert cls.descriptor()["input"] == ["target", "limit?"]
+
+
+def test_v2_classes_go_in_the_same_registry(tmp_path, monkeypatch):
+    from b3py.cli.main import cli
+    from click.testing import CliRunner
+
+    import b3py
+
+    class Hello(V2Node):
+        name, children = "Hello", 0
+        palette = {"desc": "says hello", "args": [{"name": "who", "type": "string"}]}
+
+        def on_tick(self, tree, status):
+            self.context.log("log", f"hello {self.args['who']}")
+            return "success"
+
+    reg = b3py.Registry([Hello])
+    assert reg.v2_classes() == {"Hello": Hello} and "Hello" not in reg  # not a classic node
+    f = tmp_path / "t.json"
+    f.write_text(json.dumps({"name": "t", "root": {"id": 1, "name": "Sequence", "children": [
+        {"id": 2, "name": "Hello", "args": {"who": "you"}}]}}))
+    (tmp_path / "node-config.b3-setting").write_text(json.dumps([Hello.descriptor(),
+                                                                  {"name": "Sequence",
+                                                                   "type": "Composite"}]))
+    lines = []
+    tree = v2.load(f, nodes=reg)
+    tree.context.log = lambda lv, line: lines.append(line)
+    assert tree.tick() == "success" and lines == ["hello you"]
+    (tmp_path / "mynodes.py").write_text("from b3py.v2.runtime import V2Node\n"
+                                         "class Hello(V2Node):\n    name, children = 'Hello', 0\n"
+                                         "    palette = {'desc': 'says hello'}\n"
+                                         "    def on_tick(self, tree, status):\n"
+                                         "        return 'success'\nNODES = [Hello]\n")
+    monkeypatch.chdir(tmp_path)
+    r = CliRunner().invoke(cli, ["nodes", "--format", "v2", "--nodes", "mynodes:NODES"])
+    assert r.exit_code == 0, r.output
+    assert {"name": "Hello", "type": "Action", "children": 0, "desc": "says hello"} in \
+        json.loads(r.output)
+    r = CliRunner().invoke(cli, ["tick", str(f), "--nodes", "mynodes:NODES", "--ticks", "1"])
+    assert r.exit_code == 0 and "tick 1: success" in r.output, r.output

@@ -85,12 +85,16 @@ def open_tree(path: str | Path, palette: str | Path | None = None,
 def load(source: str | Path, context: Any = None, *, palette: str | Path | None = None,
          nodes: dict | None = None, seed: Any = None, declared: bool = False) -> Any:
     """A v2 tree ready to tick: read, resolved, checked (LoadError with every error), built as
-    the editors build it, and made into node objects (built-ins plus ``nodes``: name → class).
+    the editors build it, and made into node objects (built-ins plus ``nodes``: name → class,
+    or a ``b3py.Registry`` holding V2Node classes).
     ``context``: share one between trees (time, timers, events); default: a new one.
     ``declared``: palette nodes without a class get stand-ins (actions and conditions succeed,
     composites run as Sequence, decorators return their child's status)."""
+    from ..registry import Registry
     from .build import build_tree
     from .runtime import Context, Tree, V2Error
+    if isinstance(nodes, Registry):
+        nodes = nodes.v2_classes()
     proj = open_tree(source, palette)
     if proj.errors:
         raise LoadError(proj.errors)
