@@ -58,6 +58,8 @@ def b3py(*args: str, cwd: Path, timeout: float = 300, check: bool = True
 def sweep_file(tmp: Path, text: str = SMALL, name: str = "s.yaml", **changes: object) -> Path:
     cfg = yaml.safe_load(text)
     cfg.update(changes)
+    for k in [k for k, v in changes.items() if v is None]:  # None: leave the setting out
+        del cfg[k]
     p = tmp / name
     p.write_text(yaml.safe_dump(cfg, sort_keys=False))
     return p
@@ -117,9 +119,6 @@ def test_pruning_and_values_follow_the_trials(tmp_path):
     number `b3py trials` computes for the same settings and seeds."""
     from b3py import trials as tr
     f = sweep_file(tmp_path, prune=None, **{"budget": {"points": 3}})
-    cfg = yaml.safe_load(f.read_text())
-    del cfg["prune"]
-    f.write_text(yaml.safe_dump(cfg))
     b3py("sweep", str(f), "--out", str(tmp_path / "o"), "--no-plot", "-q", cwd=tmp_path)
     res = json.loads((tmp_path / "o" / "sweep.json").read_text())
     p = res["points"][1]
@@ -168,9 +167,6 @@ def test_worker_killed_mid_point_on_the_cluster(tmp_path, cluster):
     from distributed import Client
     f = sweep_file(tmp_path, iterations=300, budget={"points": 6}, trials_per_point=6,
                    prune=None)
-    cfg = yaml.safe_load(f.read_text())
-    del cfg["prune"]
-    f.write_text(yaml.safe_dump(cfg))
     ref = tmp_path / "ref"
     b3py("sweep", str(f), "--out", str(ref), "--no-plot", "-q", cwd=tmp_path)
     out = tmp_path / "c"
@@ -210,17 +206,13 @@ def test_trials_on_the_cluster_equal_local_trials(tmp_path, cluster):
 
 def test_rerun_of_a_finished_sweep_runs_nothing_and_more_points_continue(tmp_path):
     f = sweep_file(tmp_path, budget={"points": 4}, prune=None)
-    cfg = yaml.safe_load(f.read_text())
-    del cfg["prune"]
-    f.write_text(yaml.safe_dump(cfg))
     out = tmp_path / "o"
     b3py("sweep", str(f), "--out", str(out), "--no-plot", cwd=tmp_path)
     first = states(out / sw.DB)
     p = b3py("sweep", str(f), "--out", str(out), "--no-plot", cwd=tmp_path)
     assert "point " not in p.stderr.replace("best point", "")
     assert states(out / sw.DB) == first
-    cfg["budget"] = {"points": 6}
-    f.write_text(yaml.safe_dump(cfg))
+    sweep_file(tmp_path, budget={"points": 6}, prune=None)  # the same sweep, a larger budget
     p = b3py("sweep", str(f), "--out", str(out), "--no-plot", cwd=tmp_path)
     now = states(out / sw.DB)
     assert sorted(now) == list(range(6)) and all(now[n] == first[n] for n in first)
@@ -353,9 +345,6 @@ def test_a_shared_study_has_one_sweep_at_a_time(tmp_path):
     stops, another folder (another machine) continues the same study."""
     f = sweep_file(tmp_path, iterations=300, budget={"points": 30}, trials_per_point=6,
                    prune=None)
-    cfg = yaml.safe_load(f.read_text())
-    del cfg["prune"]
-    f.write_text(yaml.safe_dump(cfg))
     db = tmp_path / "shared.db"
     url = f"sqlite:///{db}"
     proc = subprocess.Popen([*B3PY, "sweep", str(f), "--out", str(tmp_path / "a"), "--storage",
@@ -453,9 +442,6 @@ def test_grid_sampler_visits_every_grid_point_once(tmp_path):
     f = sweep_file(tmp_path, sampler="grid", budget={"points": 100}, prune=None, space={
         "Choose a behaviour": {"epsilon": {"low": 0.01, "high": 0.03, "step": 0.01}},
         "Use extinguisher": {"epsilon": [0.005, 0.05]}})
-    cfg = yaml.safe_load(f.read_text())
-    del cfg["prune"]
-    f.write_text(yaml.safe_dump(cfg))
     res = _run_api(tmp_path, f)
     assert res["sweep"]["points"] == 6  # capped at the grid's size
     seen = sorted((p["params"]["Choose a behaviour/epsilon"], p["params"]["Use extinguisher/epsilon"])
@@ -467,9 +453,6 @@ def test_random_sampler_one_behaviour_objective_and_a_time_budget(tmp_path):
     from b3py import trials as tr
     f = sweep_file(tmp_path, sampler="random", objective="save victim", prune=None,
                    budget={"points": 50, "minutes": 1e-6})
-    cfg = yaml.safe_load(f.read_text())
-    del cfg["prune"]
-    f.write_text(yaml.safe_dump(cfg))
     res = _run_api(tmp_path, f)
     # the time budget is spent at once: one batch (3 points) runs, then the best is evaluated
     assert res["points_done"] == 3 and not res["complete"]

@@ -274,26 +274,24 @@ class Watchdog(V2Node):
 
 
 # ---- decorators ---------------------------------------------------------------------------
-class AlwaysFailure(V2Node):
-    name, type, children = "AlwaysFailure", "Decorator", 1
+class _Always(V2Node):
+    type, children = "Decorator", 1
+    result = SUCCESS
 
     def on_tick(self, tree: Tree, status: str) -> str:
         if _resumed_leaf(self, tree, status):
-            return FAILURE
+            return self.result
         if self.kids[0].tick(tree) == RUNNING:
             return tree.yield_(self)
-        return FAILURE
+        return self.result
 
 
-class AlwaysSuccess(V2Node):
-    name, type, children = "AlwaysSuccess", "Decorator", 1
+class AlwaysFailure(_Always):
+    name, result = "AlwaysFailure", FAILURE
 
-    def on_tick(self, tree: Tree, status: str) -> str:
-        if _resumed_leaf(self, tree, status):
-            return SUCCESS
-        if self.kids[0].tick(tree) == RUNNING:
-            return tree.yield_(self)
-        return SUCCESS
+
+class AlwaysSuccess(_Always):
+    name, result = "AlwaysSuccess", SUCCESS
 
 
 class AlwaysRunning(V2Node):
