@@ -11,7 +11,6 @@ import json
 import os
 import re
 import stat
-import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,10 +34,15 @@ from .registry import Registry
 from .status import CATEGORIES, COMPOSITE, DECORATOR
 from .tree import BehaviorTree
 
+#: Deepest tree b3py loads (subtrees expanded). A tree raises the interpreter's recursion limit
+#: to what its depth needs when it is built (``tree.room_for``); 2,000 levels is 6,000 frames,
+#: well inside the C stack of CPython 3.10 (3.11+ does not use the C stack for them).
+MAX_DEPTH = 2000
+
 
 def max_depth() -> int:
-    """Deepest tree the runtime can tick: each level costs about three Python frames."""
-    return max(10, (sys.getrecursionlimit() - 100) // 3)
+    """Deepest tree the runtime ticks: each level costs up to three Python frames."""
+    return MAX_DEPTH
 
 
 @dataclass
@@ -795,8 +799,11 @@ def _load(doc: Document, registry: Registry, tree: str | None, compat: str | Non
     if not checker.trees:
         checker.col.error(doc.base + "/trees", "the project has no trees")
         checker.col.raise_if_errors()
-    if _too_big(checker, sel, _expansion(checker), max_nodes):
+    sizes = _expansion(checker)
+    if _too_big(checker, sel, sizes, max_nodes):
         checker.col.raise_if_errors()
+    from .tree import room_for
+    room_for(2 * sizes.get(sel, (0, 0))[1])  # building a subtree level takes a few frames too
     root = _Builder(checker).build(sel, "", (sel,), "")
     checker.col.raise_if_errors()
     spec = checker.trees[sel]
@@ -832,8 +839,7 @@ def _structure_checks(checker: _Checker, root: BaseNode, ptr: str,
         stack.extend((k, d + 1) for k in kids)
     if depth > limit:
         checker.col.error(f"{ptr}/root", f"the tree is {depth} levels deep (subtrees expanded); "
-                          f"b3py ticks at most {limit} levels (sys.getrecursionlimit() "
-                          f"{sys.getrecursionlimit()})")
+                          f"b3py ticks at most {limit} levels")
         return
     for node, key, msg in loop_problems(root, checker.compat, subtrees):
         p = getattr(node, "_source_ptr", ptr)
@@ -874,6 +880,8 @@ def validate(source: Any, names: Any = None, *, compat: str | None = None,
     for i in range(len(checker.trees)):
         checker.check_tree(i)
     sizes = _expansion(checker)
+    from .tree import room_for
+    room_for(2 * max((lv for _, lv in sizes.values()), default=0))
     for i, j in checker.cycles:
         info = checker.check_tree(i)
         tid = checker.trees[j].get("id")

@@ -25,6 +25,18 @@ def monotonic_ms() -> int:
     return time.monotonic_ns() // 1_000_000
 
 
+FRAMES_PER_LEVEL = 3  # a traced or hooked level: its driver, the composite's tick, a closer
+
+
+def room_for(depth: int) -> None:
+    """Make the interpreter's recursion limit fit a tree ``depth`` levels deep (never lower
+    it): a deep tree ticks instead of raising RecursionError halfway down."""
+    import sys
+    need = FRAMES_PER_LEVEL * depth + 200
+    if sys.getrecursionlimit() < need:
+        sys.setrecursionlimit(need)
+
+
 class BehaviorTree:
     """A tree of node instances. It holds no per-agent state: that is in the Blackboard.
 
@@ -91,12 +103,17 @@ class BehaviorTree:
         self._index = index
         # subtree sizes (children follow their parent in ``nodes``): a loop iteration's cost
         size = [1] * len(nodes)
+        depth = [1] * len(nodes)
         for n in reversed(nodes):
             kids = n.children if n.children else ([n.child] if n.child is not None else [])
             for k in kids:
                 size[n._idx] += size[k._idx]
+                if depth[k._idx] >= depth[n._idx]:
+                    depth[n._idx] = depth[k._idx] + 1
             if n.child is not None and hasattr(type(n), "_cost"):
                 n._cost = size[n.child._idx]  # type: ignore[attr-defined]
+        self.depth = depth[0] if nodes else 0
+        room_for(self.depth)
         self._wire()
 
     def _wire(self) -> None:
@@ -186,9 +203,13 @@ class BehaviorTree:
         if self.compat is None:
             if last and last != curr:  # same running path as last tick: nothing to close
                 flags = mem.flags
+                still = None  # the open set, made once: a membership test per node is O(1)
                 for n in reversed(last):  # deepest first
-                    if flags[n._idx] and n not in curr:
-                        n._closer(tick)
+                    if flags[n._idx]:
+                        if still is None:
+                            still = set(curr)
+                        if n not in still:
+                            n._closer(tick)
             mem.open_nodes = curr
         else:
             curr = list(curr)

@@ -40,6 +40,7 @@ const shapes = {
   'sequence-1101-own-leaves': () => seqOfSeqs(100, 10, false, 'sequence', true),
   'priority-1101-own-leaves': () => seqOfSeqs(100, 10, true, 'priority', true),
   'memsequence-chain-10': () => memChain(10),
+  'memsequence-chain-500': () => memChain(500),
   'tree-10001': () => seqOfSeqs(1000, 9, false, 'sequence'),
 };
 

@@ -1,7 +1,7 @@
 """Tick-path benchmark: node executions per second, b3py against its peers, side by side.
 
 Run from the repository root after the README's set-up:  .venv/bin/python bench/bench.py
-Options: --seconds S (per tree and runtime, default 3), --skip-js, --skip-py-trees.
+Options: --seconds S (per tree and runtime, default 3), --skip-js, --skip-py-trees, --only TREE.
 
 Each rate is the best of 5 rounds (the machine is shared). Rows: b3py default, b3py
 compat="behavior3js", b3py default with a Tracer attached, py_trees (same shapes,
@@ -79,6 +79,7 @@ SHAPES = {
     "sequence-1101-own-leaves": lambda: seq_of_seqs(100, 10, False, "sequence", True),
     "priority-1101-own-leaves": lambda: seq_of_seqs(100, 10, True, "priority", True),
     "memsequence-chain-10": lambda: mem_chain(10),
+    "memsequence-chain-500": lambda: mem_chain(500),
     "tree-10001": lambda: seq_of_seqs(1000, 9, False, "sequence"),
 }
 
@@ -161,6 +162,7 @@ def bench_py_trees(name: str, seconds: float) -> float | None:
             "sequence-1101-own-leaves": lambda: seqs(100, 10, False, "sequence"),
             "priority-1101-own-leaves": lambda: seqs(100, 10, True, "priority"),
             "memsequence-chain-10": lambda: chain(10),
+            "memsequence-chain-500": lambda: chain(500),
             "tree-10001": lambda: seqs(1000, 9, False, "sequence")}[name]
     root = make()
     # py_trees has no node counter: count the nodes whose status was set in one tick
@@ -280,6 +282,7 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=3.0)
     ap.add_argument("--skip-js", action="store_true")
     ap.add_argument("--skip-py-trees", action="store_true")
+    ap.add_argument("--only", metavar="TREE", help="only this tree's rows (and no load rows)")
     args = ap.parse_args()
     try:
         from importlib.metadata import version
@@ -295,6 +298,8 @@ def main() -> None:
     sys.path.insert(0, str(HERE))
     import limit
     for name, make in SHAPES.items():
+        if args.only and name != args.only:
+            continue
         limit.verify(name, make)  # the limit keeps b3py's exact bookkeeping, tick by tick
         base = bench_b3py(make, None, args.seconds)
         rows = [("b3py default", base),
@@ -314,6 +319,8 @@ def main() -> None:
             vs_js = f"{rate / ref:>15.2f}x" if ref else f"{'':>16}"
             print(f"{name:<26}{label:<26}{rate:>18,.0f}{rate / base:>8.2f}x{vs_js}"
                   f"{rate / lim:>9.2f}x")
+    if args.only:
+        return
     print(f"\n{'editor file':<22}{'json.loads':>12}{'b3py.load':>12}{'ratio':>8}{'validate':>12}"
           f"{'KiB/node':>10}")
     for groups in (100, 1000, 10000):

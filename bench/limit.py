@@ -122,7 +122,8 @@ def mem_chain(tree: b3py.BehaviorTree) -> Callable[[Any], Any]:
 
 LIMITS = {"sequence-1101": seq_of_seqs, "priority-1101": seq_of_seqs,
           "sequence-1101-own-leaves": seq_of_seqs, "priority-1101-own-leaves": seq_of_seqs,
-          "memsequence-chain-10": mem_chain, "tree-10001": seq_of_seqs}
+          "memsequence-chain-10": mem_chain, "memsequence-chain-500": mem_chain,
+          "tree-10001": seq_of_seqs}
 
 
 def limited(tree: b3py.BehaviorTree, name: str) -> b3py.BehaviorTree:

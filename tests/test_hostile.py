@@ -112,9 +112,14 @@ def test_tick_budget_counts_node_executions():
 
 
 def test_deep_inputs_do_not_exhaust_the_stack(tmp_path):
-    p = run("validate", h("subtree-chain-1000.json"))
-    assert p.returncode == 2 and "nests 999 levels deep" in p.stdout
-    assert run("show", h("subtree-chain-1000.json")).returncode == 2
+    # 1,000 levels: within the 2,000 b3py ticks (the recursion limit is raised to fit)
+    assert run("validate", h("subtree-chain-1000.json")).returncode == 0
+    assert run("show", h("subtree-chain-1000.json")).returncode == 0
+    p = run("tick", h("subtree-chain-1000.json"), "--trace", str(tmp_path / "t.jsonl"))
+    assert p.returncode == 0 and "tick 1: SUCCESS" in p.stdout, p.stderr
+    p = run("validate", h("subtree-chain-2500.json"))
+    assert p.returncode == 2 and "nests 2,499 levels deep" in p.stdout, p.stdout
+    assert run("show", h("subtree-chain-2500.json")).returncode == 2
     for cmd in (["qtable", "show"], ["qtable", "diff"]):
         files = [h("qtable-deep-state.json")] * (2 if cmd[1] == "diff" else 1)
         p = run(*cmd, *files)

@@ -450,3 +450,29 @@ def test_declared_properties_cannot_hide_node_methods():
     with pytest.raises(b3py.RegistryError, match="reserved"):
         class Bad(b3py.Action):
             props = (b3py.Prop("check"),)
+
+
+def test_deep_trees_tick_traced_and_untraced():
+    """A 1,500-level MemSequence chain (over the interpreter's default recursion limit of 1,000
+    frames) ticks in both drivers; the tree raises the limit to what its depth needs."""
+    import sys
+
+    class Alternate(b3py.Action):
+        def tick(self, tick):
+            mem = tick.memory(self)
+            mem["k"] = mem.get("k", 0) + 1
+            return b3py.RUNNING if mem["k"] % 2 else b3py.SUCCESS
+
+    def chain(depth):
+        node = Alternate()
+        for _ in range(depth):
+            node = b3py.MemSequence([Alternate(), node])
+        return node
+
+    plain, traced = b3py.BehaviorTree(chain(1500)), b3py.BehaviorTree(chain(1500))
+    tr = b3py.Tracer()
+    traced.trace(tr)
+    assert sys.getrecursionlimit() >= 3 * 1501
+    a, b = b3py.Blackboard(), b3py.Blackboard()
+    got = [(plain.tick(None, a), traced.tick(None, b)) for _ in range(6)]
+    assert all(x == y for x, y in got) and {x for x, _ in got} == {b3py.RUNNING}

@@ -55,6 +55,7 @@ def main() -> None:
     put("exponential-30.json", exponential(30))
     put("exponential-16.json", exponential(16))
     put("subtree-chain-1000.json", chain(1000))
+    put("subtree-chain-2500.json", chain(2500))
     put("repeater-forever-1e308.json", tree("rep", [
         node("a", "Repeater", title="Forever", properties={"maxLoop": 1e308}, child="b"),
         node("b", "Succeeder")], "a"))
