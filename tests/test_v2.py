@@ -288,3 +288,31 @@ def test_schemas_exist_for_each_generation_the_palette_and_the_workspace():
 
 if __name__ == "__main__":
     sys.exit(pytest.main([__file__]))
+
+
+def _nested(n: int) -> dict:
+    node = {"id": str(n), "name": "JustSuccess"}
+    for i in range(n - 1, 0, -1):
+        node = {"id": str(i), "name": "Invert", "children": [node]}
+    return {"name": "deep", "root": node}
+
+
+def test_deep_v2_files_are_read_or_refused_without_a_traceback(tmp_path):
+    """A 400-level file (each node checked on its own: the schema check does not recurse), a
+    subtree chain of 2,100 files (over the 2,000 levels b3py reads), a file too deep for JSON."""
+    import sys
+    sys.setrecursionlimit(max(sys.getrecursionlimit(), 5000))  # to write the fixture
+    deep = tmp_path / "deep.json"
+    deep.write_text(json.dumps(_nested(400)))
+    r = CliRunner().invoke(cli, ["tick", str(deep)])
+    assert r.exit_code == 0 and "tick 1: failure" in r.output, r.output  # 399 Inverts
+    for i in range(2100):
+        child = ({"id": 2, "name": "Sequence", "path": f"c{i + 1}.json"} if i < 2099 else
+                 {"id": 2, "name": "JustSuccess"})
+        write(tmp_path / "chain" / f"c{i}.json",
+              {"name": f"c{i}", "root": {"id": 1, "name": "Sequence", "children": [child]}})
+    r = CliRunner().invoke(cli, ["validate", str(tmp_path / "chain" / "c0.json")])
+    assert r.exit_code == 2 and "nests deeper than 2,000 levels" in r.output, r.output[-500:]
+    (tmp_path / "json.json").write_text('{"name": "x", "root": ' + "[" * 5000 + "]" * 5000 + "}")
+    r = CliRunner().invoke(cli, ["validate", str(tmp_path / "json.json")])
+    assert r.exit_code == 2 and "Traceback" not in r.output

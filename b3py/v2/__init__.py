@@ -108,6 +108,8 @@ def load(source: str | Path, context: Any = None, *, palette: str | Path | None 
             if name not in ctx.node_classes:
                 ctx.node_classes[name] = stand_in(name, d.type)
     name = str(data.get("name") or Path(str(source)).stem)
+    from ..tree import room_for
+    room_for(_depth(data["root"]))  # creating and ticking recurse once per level
     try:
         root = ctx.create(data["root"], name)
     except (V2Error, ValueError) as e:
@@ -115,3 +117,12 @@ def load(source: str | Path, context: Any = None, *, palette: str | Path | None 
     tree = Tree(ctx, root, name)
     tree.warnings = proj.warnings
     return tree
+
+
+def _depth(root: dict) -> int:
+    deepest, stack = 0, [(root, 1)]
+    while stack:
+        n, d = stack.pop()
+        deepest = max(deepest, d)
+        stack.extend((c, d + 1) for c in n.get("children") or [])
+    return deepest

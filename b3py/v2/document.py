@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import LoadError, Problem, pointer, short_json
+from ..loader import MAX_DEPTH
 from . import expr as _expr
 from .palette import NO_DEFAULT, ArgDef, NodeDef, Palette, valid_variable_name
 
@@ -95,15 +96,51 @@ class TreeFile:
 def parse_tree(data: Any, file: str, path: Path | None = None) -> TreeFile:
     """A parsed v2 tree file, schema-checked for its generation; LoadError with every
     schema problem."""
-    from .. import schemas
     if not is_v2(data):
         raise LoadError([Problem(file, "", "not a Behavior3 v2 tree: expected {name, root: {name, "
                                  f"children: [...]}}, ...}}, got {short_json(data)}")])
     gen = generation(data.get("version"))
-    probs = list(schemas.check(data, SCHEMAS[gen], file))
+    probs = _schema_problems(data, gen, file)
     if probs:
         raise LoadError(probs)
     return TreeFile(file, path, data, gen)
+
+
+def _schema_problems(data: dict, gen: str, file: str) -> list[Problem]:
+    """The file against its generation's schema, one node at a time (iteratively, so a deeply
+    nested file cannot exhaust the stack; each node shape is validated once)."""
+    from .. import schemas
+    name = SCHEMAS[gen]
+    shallow = dict(data)
+    shallow["root"] = {"name": "-"}
+    probs = list(schemas.check(shallow, name, file))
+    node_v = schemas.validator(name).evolve(
+        schema={"$ref": schemas.schema(name)["$id"] + "#/$defs/node"})
+    ok: set = set()
+    stack = [(data["root"], "/root", 1)]
+    while stack:
+        n, ptr, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            probs.append(Problem(file, ptr, f"the tree nests deeper than {MAX_DEPTH:,} levels; "
+                                 "b3py reads at most that"))
+            break
+        kids = n.get("children") if isinstance(n, dict) else None
+        flat = dict(n) if isinstance(n, dict) else n
+        if isinstance(kids, list):
+            flat["children"] = [{"name": "-"}] * bool(kids)  # the children: checked each
+            stack.extend((c, f"{ptr}/children/{i}", depth + 1)
+                         for i, c in reversed(list(enumerate(kids))))
+        try:
+            key = schemas._shape(flat)
+        except TypeError:
+            key = None
+        if key is not None and key in ok:
+            continue
+        found = schemas._errors(node_v, flat, file, ptr)
+        if not found and key is not None:
+            ok.add(key)
+        probs += found
+    return probs
 
 
 def read_tree(path: str | Path, shown: str | None = None) -> TreeFile:
@@ -172,13 +209,17 @@ def resolve(tf: TreeFile, workdir: Path) -> Resolved:
         rel = os.path.relpath(p, Path.cwd())
         return rel if not rel.startswith("..") else str(p)
 
-    def load(tfile: TreeFile, stack: tuple[str, ...]) -> Node:
-        def visit(raw: dict, ptr: str, is_root: bool) -> Node:
+    def load(tfile: TreeFile, stack: tuple[str, ...], start: int = 1) -> Node:
+        def visit(raw: dict, ptr: str, is_root: bool, depth: int) -> Node:
             data = {k: copy.deepcopy(v) for k, v in raw.items() if k != "children"}
             node = Node(data, [], tfile.file, ptr,
                         {k: (tfile.file, f"{ptr}/args/{pointer(k)[1:]}")
                          for k in (raw.get("args") or {})} if isinstance(raw.get("args"), dict)
                         else {})
+            if depth > MAX_DEPTH:  # a subtree chain: each file is shallow, together too deep
+                probs.append(Problem(tfile.file, ptr, f"with its subtrees the tree nests deeper "
+                                     f"than {MAX_DEPTH:,} levels; b3py reads at most that"))
+                return Node(data, [], tfile.file, ptr)
             sub = raw.get("path")
             # a subtree reference; one that already carries its children is build output
             if isinstance(sub, str) and sub and not is_root and not raw.get("children"):
@@ -204,7 +245,7 @@ def resolve(tf: TreeFile, workdir: Path) -> Resolved:
                     probs.extend(e.problems)
                     return node
                 files[key] = st
-                inner = load(st, (*stack, key))
+                inner = load(st, (*stack, key), depth)
                 _apply(inner, tfile, probs, warns)
                 node.subtree = st.file
                 for k in ("name", "desc", "args", "input", "output"):
@@ -217,11 +258,13 @@ def resolve(tf: TreeFile, workdir: Path) -> Resolved:
                 return node
             for i, c in enumerate(raw.get("children") or []):
                 if isinstance(c, dict):
-                    node.children.append(visit(c, f"{ptr}/children/{i}", False))
+                    node.children.append(visit(c, f"{ptr}/children/{i}", False, depth + 1))
             return node
 
-        return visit(tfile.data["root"], "/root", True)
+        return visit(tfile.data["root"], "/root", True, start)
 
+    from ..tree import room_for
+    room_for(MAX_DEPTH)  # visit and load recurse once per level (2,000 at most)
     root = load(tf, (str(tf.path.resolve()) if tf.path else tf.file,))
     return Resolved(tf, root, workdir, files, probs, warns)
 
