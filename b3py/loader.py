@@ -842,7 +842,7 @@ def _structure_checks(checker: _Checker, root: BaseNode, ptr: str,
                           f"b3py ticks at most {limit} levels")
         return
     for node, key, msg in loop_problems(root, checker.compat, subtrees):
-        p = getattr(node, "_source_ptr", ptr)
+        p = getattr(node, "_source_ptr", "") or ptr
         checker.col.error(f"{p}/properties/{key}", msg)
 
 

@@ -83,6 +83,12 @@ class BaseNode:
         self._tree: Any = None
         self._compat = False
         self._configured = False
+        # set later (by the loader and the tree), made here in one fixed order: instances of a
+        # class then share one key table (a loaded node's __dict__ was 832 bytes, now ~300)
+        self._source_ptr = ""
+        self._execs: tuple = ()
+        self._execute: Any = None
+        self._closer: Any = None
 
     # ---- configuration -------------------------------------------------------------------
     def _configure(self, compat: bool) -> list[tuple[str, str]]:
