@@ -210,9 +210,11 @@ def load_time(groups: int = 1000) -> tuple[float, float, int, float, float]:
     text = json.dumps(data)
     b3py.load(json.dumps(b3py.BehaviorTree(b3py.Sequence([b3py.Succeeder()])).dump()),
               warn=False)  # warm: the schema validators are built on first use
-    t0 = time.perf_counter()
-    json.loads(text)
-    t_json = time.perf_counter() - t0
+    t_json = float("inf")
+    for _ in range(3):  # best of three: a single json.loads of a big file varies twofold
+        t0 = time.perf_counter()
+        json.loads(text)
+        t_json = min(t_json, time.perf_counter() - t0)
     gc.collect()
     t0 = time.perf_counter()
     loaded = b3py.load(text, warn=False)
