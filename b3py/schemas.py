@@ -109,6 +109,27 @@ def _shape(v: Any, depth: int = 0, key: str = "") -> Any:
     return type(v).__name__
 
 
+def _node_shape(n: Any) -> Any:
+    """``_shape(n)`` for a node entry, without a call per value for the common ones (strings,
+    the opaque property bags, a display {x, y}, a list of child ids): a 100,001-node file
+    computes it 100,001 times."""
+    if type(n) is not dict:
+        return _shape(n)
+    parts = []
+    for k, v in n.items():
+        t = type(v)
+        if t is str:
+            parts.append((k, ("s", v != "")))
+        elif t is dict and k in _OPAQUE:
+            parts.append((k, "object"))
+        elif t is list and all(type(x) is str for x in v):
+            parts.append((k, ("a", frozenset(("string",) if v else ()))))
+        else:
+            parts.append((k, _shape(v, 1, k)))
+    parts.sort()
+    return tuple(parts)
+
+
 class _NodeChecker:
     """Checks node entries one by one against the node schema, once per distinct shape.
 
@@ -121,13 +142,18 @@ class _NodeChecker:
             schema={"$ref": "urn:b3py:schema:common#/$defs/node"})
         self.ok: set = set()
 
-    def check(self, node: Any, file: str, base: str) -> list[Problem]:
+    def check(self, node: Any, file: str, base: str, key_name: str | None = None
+              ) -> list[Problem]:
+        """``key_name``: the node's key under ``base`` (its pointer is made only when needed)."""
         try:
-            key = _shape(node)
+            key = _node_shape(node)
             if key in self.ok:
                 return []
         except TypeError:
             key = None
+        if key_name is not None:
+            from .errors import pointer
+            base = base + pointer("nodes", key_name)
         probs = _errors(self.v, node, file, base)
         if not probs and key is not None:
             self.ok.add(key)
@@ -136,7 +162,6 @@ class _NodeChecker:
 
 def _check_tree(doc: Any, filename: str, file: str, base: str, nodes_ck: _NodeChecker
                 ) -> list[Problem]:
-    from .errors import pointer
     if not isinstance(doc, dict) or not isinstance(doc.get("nodes"), dict):
         return _errors(validator(filename), doc, file, base)
     shallow = dict(doc)
@@ -144,7 +169,7 @@ def _check_tree(doc: Any, filename: str, file: str, base: str, nodes_ck: _NodeCh
     shallow["nodes"] = {}
     probs = _errors(validator(filename), shallow, file, base)
     for k, n in nodes.items():
-        probs += nodes_ck.check(n, file, base + pointer("nodes", k))
+        probs += nodes_ck.check(n, file, base, k)
     return probs
 
 

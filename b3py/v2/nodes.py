@@ -99,8 +99,14 @@ def _run_slice(tree: Tree, child: V2Node, slice_: StackSlice | None, level: int)
     return status
 
 
-class Parallel(V2Node):
-    name, type, children = "Parallel", "Composite", -1
+class _Concurrent(V2Node):
+    """Parallel and Race: every child runs each tick, running children kept in their own
+    stack slices between ticks."""
+
+    type, children = "Composite", -1
+    idle = SUCCESS  # the status of a child that already finished
+    wins_on: str | None = None  # a child finishing so ends the node at once (Race: success)
+    all_done = SUCCESS  # when every child has finished
 
     def on_tick(self, tree: Tree, status: str) -> str:
         last = tree.resume(self) or []
@@ -110,49 +116,18 @@ class Parallel(V2Node):
         count = 0
         for i, child in enumerate(kids):
             slot = last[i] if i < len(last) else None
-            if slot is None or len(slot) > 0:
-                status = _run_slice(tree, child, slot, level)
-            else:
-                status = SUCCESS
-            if status == RUNNING:
-                if slot is None:
-                    slot = StackSlice()
-                stack.move(slot, level)
-            else:
-                count += 1
-                slot = _EMPTY
-            if i < len(last):
-                last[i] = slot
-            else:
-                last.append(slot)
-        if count == len(kids):
-            return SUCCESS
-        return tree.yield_(self, last)
-
-
-class Race(V2Node):
-    name, type, children = "Race", "Composite", -1
-
-    def on_tick(self, tree: Tree, status: str) -> str:
-        last = tree.resume(self) or []
-        stack = tree.stack
-        level = len(stack)
-        kids = self.kids
-        count = 0
-        for i, child in enumerate(kids):
-            slot = last[i] if i < len(last) else None
-            status = FAILURE
+            status = self.idle
             if slot is None or len(slot) > 0:
                 status = _run_slice(tree, child, slot, level)
             if status == RUNNING:
                 if slot is None:
                     slot = StackSlice()
                 stack.move(slot, level)
-            elif status == SUCCESS:
+            elif status == self.wins_on:
                 for s in last:
                     if s is not _EMPTY:
                         s.drop(tree)
-                return SUCCESS
+                return status
             else:
                 count += 1
                 slot = _EMPTY
@@ -161,8 +136,21 @@ class Race(V2Node):
             else:
                 last.append(slot)
         if count == len(kids):
-            return FAILURE
+            return self.all_done
         return tree.yield_(self, last)
+
+
+class Parallel(_Concurrent):
+    """Succeeds once every child has finished, whatever they returned."""
+
+    name = "Parallel"
+
+
+class Race(_Concurrent):
+    """Succeeds with the first child that succeeds (dropping the others); fails when all
+    fail."""
+
+    name, idle, wins_on, all_done = "Race", FAILURE, SUCCESS, FAILURE
 
 
 class IfElse(V2Node):
