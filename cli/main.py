@@ -982,6 +982,9 @@ def sweep(file: str | None, out: str | None, jobs: int, cluster: str | None,
     if len(given) != 1:
         raise click.UsageError("give a sweep file, or --resume DIR, or --report DIR (one of them)")
     if file:
+        from b3py.trees import tree_path
+        if not Path(file).exists() and tree_path(Path(file).name).is_file():
+            file = str(tree_path(Path(file).name))  # a sweep file shipped with b3py, by name
         if file.endswith(".json"):
             _not_b3py_file(file, "sweep")
         spec, data, warnings = sw.read_spec(file, trials_per_point, nodes, declared)

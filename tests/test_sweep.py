@@ -462,3 +462,10 @@ def test_random_sampler_one_behaviour_objective_and_a_time_budget(tmp_path):
                              iterations=80, seed=0, overrides=sw.overrides_of(p["params"])))
     col = tr.mean_table(run["results"], "learning", ("save victim",))["save victim"]
     assert p["value"] == pytest.approx(col, abs=1e-12)
+
+
+def test_a_shipped_sweep_file_is_found_by_name(tmp_path):
+    p = b3py("sweep", "fire-2-sweep.yaml", "--trials-per-point", "1", cwd=tmp_path, check=False)
+    assert p.returncode == 2  # its pruning step is a whole point of 1 trial: refused, by name
+    assert "fire-2-sweep.yaml:/prune/every: 5 trials is a whole point (1 trials)" in p.stderr
+    assert "trees" in p.stderr and not (tmp_path / "out").exists()
