@@ -542,7 +542,7 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
       b3py tick v2-tree.json --ticks 10 --dt 0.5   (a Behavior3 v2 tree: v2 semantics)
     """
     if file and _is_v2_file(file):
-        _tick_v2(file, ticks, dt, seed, bb_file, nodes, palette)
+        _tick_v2(file, ticks, dt, seed, bb_file, nodes, palette, declared)
         return
     from b3py.status import status_name
     from b3py.trace import Tracer, TraceWriter
@@ -620,12 +620,12 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
 
 
 def _tick_v2(file: str, ticks: int, dt: float, seed: int, bb_file: str | None,
-             nodes: tuple[str, ...], palette: str | None) -> None:
+             nodes: tuple[str, ...], palette: str | None, declared: bool = False) -> None:
     """Tick a v2 tree with v2's semantics: one line per tick (status, running node, stack)."""
     from b3py import v2
     from b3py.errors import summarize
     classes = _v2_classes(nodes)
-    tree = v2.load(file, palette=palette, nodes=classes or None, seed=seed)
+    tree = v2.load(file, palette=palette, nodes=classes or None, seed=seed, declared=declared)
     for line in summarize(tree.warnings):
         click.echo(line, err=True)
     if bb_file:

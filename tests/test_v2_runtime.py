@@ -325,7 +325,7 @@ def test_a_tree_with_game_nodes_needs_their_classes(rel):
     from b3py.errors import LoadError
     with pytest.raises(LoadError) as e:
         v2.load(SAMPLES / rel)
-    assert "is not registered" in str(e.value)
+    assert "no class for node 'FindEnemy'" in str(e.value) and "/root/children/" in str(e.value)
 
 
 def test_the_worked_example_in_docs_v2(tmp_path):

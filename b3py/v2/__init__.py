@@ -108,12 +108,21 @@ def load(source: str | Path, context: Any = None, *, palette: str | Path | None 
             if name not in ctx.node_classes:
                 ctx.node_classes[name] = stand_in(name, d.type)
     name = str(data.get("name") or Path(str(source)).stem)
+    missing = _without_class(proj.tree.root, ctx.node_classes)
+    if missing:
+        raise LoadError(missing)
     from ..tree import room_for
     room_for(_depth(data["root"]))  # creating and ticking recurse once per level
     try:
         root = ctx.create(data["root"], name)
     except (V2Error, ValueError) as e:
-        raise LoadError([Problem(proj.tree.main.file, "", str(e))]) from None
+        msg = str(e)
+        if "is not registered" in msg:
+            from ..errors import hint
+            msg += "; " + hint("give its class with nodes={name: YourV2Node}, or declared=True "
+                               "for stand-ins", "give its class with --nodes module:attr, or "
+                               "--declared for stand-ins")
+        raise LoadError([Problem(proj.tree.main.file, "", msg)]) from None
     tree = Tree(ctx, root, name)
     tree.warnings = proj.warnings
     return tree
@@ -126,3 +135,21 @@ def _depth(root: dict) -> int:
         deepest = max(deepest, d)
         stack.extend((c, d + 1) for c in n.get("children") or [])
     return deepest
+
+
+def _without_class(root: Any, classes: dict) -> list[Problem]:
+    """Every node the runtime would build that has no class, where it is written."""
+    from ..errors import hint
+    out = []
+    stack = [root]
+    while stack:
+        n = stack.pop()
+        if n.data.get("disabled"):
+            continue  # not constructed
+        if n.name not in classes:
+            out.append(Problem(n.file, n.ptr + "/name", f"no class for node {n.name!r}: " + hint(
+                "give it with nodes={name: YourV2Node}, or declared=True for stand-ins",
+                "give it with --nodes module:attr, or --declared for stand-ins"),
+                group="classless node name", subject=n.name))
+        stack.extend(reversed(n.children))
+    return out
