@@ -116,6 +116,9 @@ def test_generation_2_1_with_uuid_variables_and_overrides(tmp_path):
     assert proj.problems == [], "\n".join(map(str, proj.problems))
     out = build_tree(proj.tree, proj.palette)
     assert out["name"] == "main" and "overrides" not in out and out["variables"]["imports"]
+    # the VS Code editor's build model: these keys in this order
+    assert list(out) == ["version", "name", "desc", "prefix", "export", "group", "variables",
+                         "custom", "root"]
     nodes = list(_walk(out["root"]))
     assert [n["id"] for n in nodes] == ["M1", "M2", "M3", "M4", "M5"]
     assert all("uuid" not in n and "$status" not in n for n in nodes)

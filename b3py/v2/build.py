@@ -6,6 +6,9 @@ name, every ``$``-key dropped (and ``uuid``, ``overrides``), input/output lists 
 palette's slots and cut to them (unless variadic), arguments in the palette's order, leaves given
 ``children: []``; trees with ``export: false`` are skipped. Written as the editors write it:
 ``JSON.stringify(tree, null, 2)`` (two-space indent, UTF-8, no final newline), atomically.
+Trees of the 2.1+ generation get the VS Code editor's tree keys in its order (version, name,
+desc, prefix, export, group, variables, custom, root); older ones keep their own keys, as the
+Electron editor does.
 The build stops at nothing: every problem of every tree is reported at the end, and the exit
 status says whether there were errors.
 """
@@ -73,13 +76,22 @@ def build_tree(res: Resolved, palette: Palette | None) -> dict | None:
     if data.get("export") is False:
         return None
     prefix = data.get("prefix") if isinstance(data.get("prefix"), str) else ""
-    out: dict[str, Any] = {}
-    for k, v in data.items():
-        if k.startswith("$") or k in DROPPED:
-            continue
-        out[k] = v
-    if res.main.path is not None:
-        out["name"] = res.main.path.stem
+    name = res.main.path.stem if res.main.path is not None else data.get("name")
+    if res.main.generation == "2.1+":
+        # the VS Code editor's build model (createBuildDataWithContext): these keys, this order
+        tf = res.main
+        out: dict[str, Any] = {
+            "version": data.get("version"), "name": name, "desc": data.get("desc", ""),
+            "prefix": prefix, "export": data.get("export", True),
+            "group": list(data.get("group") or []),
+            "variables": {"imports": tf.imports,
+                          "locals": [dict(v) for v in ((data.get("variables") or {}).get("locals")
+                                                       or data.get("vars") or [])
+                                     if isinstance(v, dict)]},
+            "custom": dict(data.get("custom") or {})}
+    else:  # the Electron editor's: the file's own keys, in its order
+        out = {k: v for k, v in data.items() if not k.startswith("$") and k not in DROPPED}
+        out["name"] = name
     out["root"] = node_data(res.root, palette, [1], prefix)
     return out
 
