@@ -155,11 +155,12 @@ def _dimensions(cfg: dict) -> list[Dimension]:
 
 
 def read_spec(path: str | Path, trials_per_point: int | None = None,
-              nodes: tuple[str, ...] = (), declared: bool = False) -> tuple[Spec, Any, list]:
+              nodes: tuple[str, ...] = (), declared: bool = False,
+              scenario: str | None = None) -> tuple[Spec, Any, list]:
     """The sweep file, checked against its schema and against what it names (the scenario,
     the tree, the nodes and properties of the space, the seeds), every problem in one pass.
     Returns the spec, the tree's data and the file's warnings; ConfigError lists the problems."""
-    spec, data, warnings, probs = check_file(path, trials_per_point, nodes, declared)
+    spec, data, warnings, probs = check_file(path, trials_per_point, nodes, declared, scenario)
     if probs:
         raise ConfigError("\n".join(str(p) for p in probs))
     assert spec is not None
@@ -167,10 +168,13 @@ def read_spec(path: str | Path, trials_per_point: int | None = None,
 
 
 def check_file(path: str | Path, trials_per_point: int | None = None,
-               nodes: tuple[str, ...] = (), declared: bool = False
+               nodes: tuple[str, ...] = (), declared: bool = False,
+               scenario: str | None = None
                ) -> tuple[Spec | None, Any, list[Problem], list[Problem]]:
     """(spec, tree data, warnings, problems) of a sweep file; the spec is None when the file is
-    too broken to make one. ``b3py validate`` reports the problems, ``read_spec`` raises them."""
+    too broken to make one. ``b3py validate`` reports the problems, ``read_spec`` raises them.
+    ``scenario``: the command line's, which may be ``module:Class`` (a file's may not: a data
+    file never runs code)."""
     from . import experiment, schemas
     from .loader import LoadError, read_document
     name = str(path)
@@ -181,17 +185,23 @@ def check_file(path: str | Path, trials_per_point: int | None = None,
     probs = list(schemas.check(cfg, "sweep.schema.json", name))
     if probs:
         return None, None, warnings, probs
+    scn_name = scenario or cfg.get("scenario")
+    if not scn_name:
+        return None, None, warnings, [Problem(name, "/scenario", "no scenario: give one here "
+                                              "(fire-1, fire-2) or --scenario on the command "
+                                              "line (also module:Class)")]
     try:
-        scn = scenarios.make(cfg["scenario"], allow_import=False)
+        scn = scenarios.make(scn_name, allow_import=scenario is not None)
     except B3Error as e:
-        return None, None, warnings, [Problem(name, "/scenario", str(e))]
+        return None, None, warnings, [Problem(name if scenario is None else "--scenario",
+                                              "/scenario" if scenario is None else "", str(e))]
     base = Path(path).resolve().parent
-    tree = experiment.resolve_tree(cfg.get("tree"), base, cfg["scenario"])
+    tree = experiment.resolve_tree(cfg.get("tree"), base, scn_name)
     try:
         doc = read_document(tree)
     except LoadError as e:
         return None, None, warnings, [Problem(name, "/tree", f"{tree}: {e.problems[0].message}")]
-    spec = Spec(file=name, scenario=cfg["scenario"], tree=str(Path(tree).resolve()),
+    spec = Spec(file=name, scenario=scn_name, tree=str(Path(tree).resolve()),
                 space=_dimensions(cfg), tree_name=cfg.get("tree_name"), nodes=tuple(nodes),
                 declared=declared,
                 out=os.path.normpath(base / cfg["out"]) if "out" in cfg else None)

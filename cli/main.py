@@ -941,6 +941,8 @@ class _SweepProgress:
               help="Local worker processes.")
 @click.option("--cluster", metavar="ADDRESS", help="Run the trials on a Dask distributed "
               "scheduler (tcp://host:8786) instead of local processes.")
+@click.option("--scenario", metavar="NAME", help="The scenario, overriding the file's: fire-1, "
+              "fire-2, or module:Class of your own (importable by every worker).")
 @click.option("--trials-per-point", type=click.IntRange(min=1), default=None, metavar="N",
               help="Trials per training seed for each point [default: the file's, else 10].")
 @click.option("--storage", metavar="URL", help="Optuna storage: an RDB URL (postgresql://..., "
@@ -955,7 +957,8 @@ class _SweepProgress:
 @nodes_option
 @declared_option
 def sweep(file: str | None, out: str | None, jobs: int, cluster: str | None,
-          trials_per_point: int | None, storage: str | None, resume: str | None,
+          scenario: str | None, trials_per_point: int | None, storage: str | None,
+          resume: str | None,
           report_only: str | None, force: bool, no_plot: bool, quiet: bool,
           nodes: tuple[str, ...], declared: bool) -> None:
     """Search learning-node settings (Optuna) by running trials, here or on a Dask cluster.
@@ -987,7 +990,7 @@ def sweep(file: str | None, out: str | None, jobs: int, cluster: str | None,
             file = str(tree_path(Path(file).name))  # a sweep file shipped with b3py, by name
         if file.endswith(".json"):
             _not_b3py_file(file, "sweep")
-        spec, data, warnings = sw.read_spec(file, trials_per_point, nodes, declared)
+        spec, data, warnings = sw.read_spec(file, trials_per_point, nodes, declared, scenario)
         for w in warnings:
             click.echo(str(w), err=True)
         out_dir = Path(os.path.normpath(out or spec.out or Path("out") / Path(file).stem))
@@ -999,8 +1002,9 @@ def sweep(file: str | None, out: str | None, jobs: int, cluster: str | None,
         if storage is None and not db.is_file():
             raise ConfigError(f"{out_dir}: no sweep here ({db} does not exist)")
         spec, data = sw.open_study(storage or sw.sqlite_url(out_dir))
-        if trials_per_point is not None:
-            raise click.UsageError("--trials-per-point changes the sweep: not with --resume/--report")
+        if trials_per_point is not None or scenario is not None:
+            raise click.UsageError("--trials-per-point and --scenario change the sweep: not with "
+                                   "--resume/--report")
     if report_only:
         with OutputDir(out_dir, force=True) as od:
             s = sw.Sweep(spec, data, storage or sw.sqlite_url(out_dir), lease=False)

@@ -469,3 +469,24 @@ def test_a_shipped_sweep_file_is_found_by_name(tmp_path):
     assert p.returncode == 2  # its pruning step is a whole point of 1 trial: refused, by name
     assert "fire-2-sweep.yaml:/prune/every: 5 trials is a whole point (1 trials)" in p.stderr
     assert "trees" in p.stderr and not (tmp_path / "out").exists()
+
+
+def test_a_scenario_of_your_own_from_the_command_line(tmp_path):
+    (tmp_path / "myscn.py").write_text(
+        "from b3py.scenarios.fire import FireScenario\n\n"
+        "class Fire2(FireScenario):\n    def __init__(self):\n        super().__init__(2)\n")
+    cfg = yaml.safe_load(SMALL)
+    del cfg["scenario"]
+    cfg["budget"] = {"points": 3}
+    f = tmp_path / "s.yaml"
+    f.write_text(yaml.safe_dump(cfg))
+    p = b3py("sweep", str(f), "--out", "o", "-q", "--no-plot", cwd=tmp_path, check=False)
+    assert p.returncode == 2 and "s.yaml:/scenario: no scenario" in p.stderr, p.stderr
+    b3py("sweep", str(f), "--scenario", "myscn:Fire2", "--out", "o", "-q", "--no-plot",
+         "--jobs", "2", cwd=tmp_path)
+    res = json.loads((tmp_path / "o" / "sweep.json").read_text())
+    assert res["sweep"]["scenario"] == "myscn:Fire2" and res["points_done"] == 3
+    cfg["scenario"] = "myscn:Fire2"  # a file may not name code to run
+    f.write_text(yaml.safe_dump(cfg))
+    p = b3py("sweep", str(f), "--out", "o2", cwd=tmp_path, check=False)
+    assert p.returncode == 2 and "give module:Class on the command line" in p.stderr
