@@ -819,12 +819,46 @@ def _load(doc: Document, registry: Registry, tree: str | None, compat: str | Non
     except B3Error as e:
         raise LoadError([Problem(doc.file, ptr, str(e))]) from None
     bt.display = spec.get("display")
-    bt.source = doc
+    bt.source = _slim_source(doc, checker, sel, root)
     checker.col.dedupe()
     bt.warnings = checker.col.warnings  # type: ignore[attr-defined]
     bt.selected_index = sel  # type: ignore[attr-defined]
     bt.declared = checker.declared  # type: ignore[attr-defined]
     return bt
+
+
+def _slim_source(doc: Document, checker: _Checker, sel: int, root: BaseNode | None) -> Document:
+    """What ``tree.dump()`` needs of the file, not the whole parse: the trees that were built
+    keep their own keys and only the node entries the tree does not rebuild (orphans); the
+    other trees are kept whole. A loaded tree then does not hold its file's node entries twice
+    (about 0.6 KiB per node)."""
+    proj = doc.project
+    if not isinstance(proj, dict):
+        return doc
+    built = {sel}
+    stack = [root] if root is not None else []
+    while stack:
+        n = stack.pop()
+        if isinstance(n, SubTree) and n.tree_id in checker.tree_ids:
+            built.add(checker.tree_ids[n.tree_id])
+        stack.extend(n.children or ([n.child] if n.child is not None else []))
+
+    def slim(i: int, t: Any) -> Any:
+        info = checker.infos.get(i)
+        if i not in built or info is None or not isinstance(t, dict) or \
+                not isinstance(t.get("nodes"), dict):
+            return t
+        return {**t, "nodes": {k: v for k, v in t["nodes"].items() if k not in info.reachable}}
+
+    if doc.format.endswith(("project", "file")):
+        raw = proj.get("trees")
+        if not isinstance(raw, list):
+            return doc
+        new: Any = {**proj, "trees": [slim(i, t) for i, t in enumerate(raw)]}
+    else:
+        new = slim(0, proj)
+    data = {**doc.data, "data": new} if doc.format == "editor .b3 file" else new
+    return Document(data, doc.format, doc.file, doc.base, [], doc.warnings)
 
 
 def _structure_checks(checker: _Checker, root: BaseNode, ptr: str,

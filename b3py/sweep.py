@@ -20,6 +20,7 @@ uninterrupted run's.
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 import time
@@ -492,8 +493,28 @@ class Sweep:
         for number in range(max(first, have), first + count):
             self.study.sampler = self._sampler(number)
             t = self.study.ask(self.dists)
-            t.set_user_attr("batch", first // self.spec.batch)
             assert t.number == number, (t.number, number)
+            t.set_user_attr("asked", True)  # the ask finished: every parameter is stored
+
+    def _repair_asks(self) -> None:
+        """An ask is several writes: one killed half-way leaves a point with some parameters
+        missing. Ask again, in a scratch study holding exactly what the sampler knew then (the
+        points before it), with the point's own seeded sampler, and store what is missing: the
+        parameters the interrupted ask was drawing."""
+        optuna = self.optuna
+        TrialState = optuna.trial.TrialState
+        trials = self.study.get_trials(deepcopy=False)
+        for t in trials:
+            if t.state != TrialState.RUNNING or t.user_attrs.get("asked"):
+                continue
+            scratch = optuna.create_study(direction="maximize", sampler=self._sampler(t.number))
+            scratch.add_trials([copy.deepcopy(p) for p in trials if p.number < t.number])
+            again = scratch.ask(self.dists)
+            for name, dist in self.dists.items():
+                if name not in t.params:
+                    self.study._storage.set_trial_param(
+                        t._trial_id, name, dist.to_internal_repr(again.params[name]), dist)
+            self.study._storage.set_trial_user_attr(t._trial_id, "asked", True)
 
     # -- running -------------------------------------------------------------------------------
     def _runs(self, params: dict, lo: int, hi: int, seeds: list[int] | None = None,
@@ -517,6 +538,7 @@ class Sweep:
         stages = s.stages()
         TrialState = self.optuna.trial.TrialState
         ran = 0  # batches run by this invocation: a time budget lets at least one run
+        self._repair_asks()
         try:
             while True:
                 trials = self.study.get_trials(deepcopy=False)
@@ -681,7 +703,7 @@ class Sweep:
                 else None)
             points.append({"number": t.number, "state": state, "value": value,
                            "params": {d.name: t.params.get(d.name) for d in s.space},
-                           "trials": runs, "batch": t.user_attrs.get("batch")})
+                           "trials": runs, "batch": t.number // s.batch})
         best = self.best()
         done = sum(p["state"] in ("complete", "pruned", "failed") for p in points)
         ident = self.study.user_attrs["identity"]

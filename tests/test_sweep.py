@@ -490,3 +490,33 @@ def test_a_scenario_of_your_own_from_the_command_line(tmp_path):
     f.write_text(yaml.safe_dump(cfg))
     p = b3py("sweep", str(f), "--out", "o2", cwd=tmp_path, check=False)
     assert p.returncode == 2 and "give module:Class on the command line" in p.stderr
+
+
+def test_a_point_whose_ask_was_cut_short_gets_the_parameters_it_was_drawing(tmp_path):
+    """An ask writes one parameter at a time; a kill between two leaves a point half asked.
+    The next run completes it with exactly what the interrupted ask was drawing: the result
+    equals an uninterrupted sweep's."""
+    from b3py.pool import Pool
+    f = sweep_file(tmp_path, budget={"points": 6}, prune=None)
+    spec, data, _ = sw.read_spec(f)
+
+    def run(folder: str, cut: bool) -> dict:
+        out = tmp_path / folder
+        out.mkdir()
+        s = sw.Sweep(spec, data, sw.sqlite_url(out))
+        if cut:  # points 0 and 1 asked whole, point 2 killed after its first parameter
+            s._ask_batch(0, 2)
+            s.study.sampler = s._sampler(2)
+            t = s.study.ask()
+            name, dist = next(iter(s.dists.items()))
+            t._suggest(name, dist)
+            assert len(s.study.get_trials()[2].params) == 1
+        with Pool.open(1) as pool:
+            s.search(pool)
+            h = s.holdout(pool)
+        s.release()
+        return s.result(h)
+
+    whole, cut = run("whole", False), run("cut", True)
+    assert cut["points"] == whole["points"] and cut["best"] == whole["best"]
+    assert cut["holdout"] == whole["holdout"]
