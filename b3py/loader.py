@@ -848,7 +848,8 @@ def _slim_source(doc: Document, checker: _Checker, sel: int, root: BaseNode | No
         if i not in built or info is None or not isinstance(t, dict) or \
                 not isinstance(t.get("nodes"), dict):
             return t
-        return {**t, "nodes": {k: v for k, v in t["nodes"].items() if k not in info.reachable}}
+        rebuilt = set(info.reachable)
+        return {**t, "nodes": {k: v for k, v in t["nodes"].items() if k not in rebuilt}}
 
     if doc.format.endswith(("project", "file")):
         raw = proj.get("trees")
