@@ -190,12 +190,6 @@ def find_workdir(tree_file: str | Path) -> tuple[Path, Path | None, Path | None]
     return start, None, None
 
 
-def slot_label(d: NodeDef, slots: list, i: int) -> str:
-    return d.slot_name(slots[i]) if i < len(slots) else f"#{i}"
-
-
-
-
 def builtin_palette() -> Palette:
     """The definitions of npm behavior3 1.3.0's 41 built-in nodes (from the runtime's own
     example palette, zhongfq/behavior3-ts, MIT) and of b3py's v2 learning nodes: what a tree is
