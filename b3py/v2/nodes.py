@@ -34,52 +34,42 @@ def _resumed_leaf(node: V2Node, tree: Tree, status: str) -> bool:
 
 
 # ---- composites ---------------------------------------------------------------------------
-class Sequence(V2Node):
-    name, type, children = "Sequence", "Composite", -1
+class _Ordered(V2Node):
+    """Sequence and Selector: children in order, resumed at the one that was running; a child
+    finishing with a ``go_on`` status moves on, any other ends the node with that status."""
+
+    type, children = "Composite", -1
+    go_on: tuple[str, ...] = (SUCCESS,)
+    all_done = SUCCESS  # when every child moved on
+    resume_error = "unexpected status error: running"
 
     def on_tick(self, tree: Tree, status: str) -> str:
         last = tree.resume(self)
         kids = self.kids
         i = 0
         if isinstance(last, int) and not isinstance(last, bool):
-            if status == SUCCESS:
-                i = last + 1
-            elif status in (FAILURE, ERROR):
+            if status == RUNNING:
+                self.throw(self.resume_error)
+            if status not in self.go_on:
                 return status
-            else:
-                self.throw(f"unexpected status error: {status}")
+            i = last + 1
         while i < len(kids):
             status = kids[i].tick(tree)
-            if status in (FAILURE, ERROR):
+            if status == RUNNING:
+                return tree.yield_(self, i)
+            if status not in self.go_on:
                 return status
-            if status == RUNNING:
-                return tree.yield_(self, i)
             i += 1
-        return SUCCESS
+        return self.all_done
 
 
-class Selector(V2Node):
-    name, type, children = "Selector", "Composite", -1
+class Sequence(_Ordered):
+    name = "Sequence"
 
-    def on_tick(self, tree: Tree, status: str) -> str:
-        last = tree.resume(self)
-        kids = self.kids
-        i = 0
-        if isinstance(last, int) and not isinstance(last, bool):
-            if status in (FAILURE, ERROR):
-                i = last + 1
-            elif status == SUCCESS:
-                return SUCCESS
-            else:
-                self.throw("unexpected status error")
-        while i < len(kids):
-            status = kids[i].tick(tree)
-            if status == SUCCESS:
-                return SUCCESS
-            if status == RUNNING:
-                return tree.yield_(self, i)
-            i += 1
-        return FAILURE
+
+class Selector(_Ordered):
+    name, go_on, all_done = "Selector", (FAILURE, ERROR), FAILURE
+    resume_error = "unexpected status error"
 
 
 _EMPTY = StackSlice()
