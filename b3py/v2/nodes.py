@@ -235,14 +235,7 @@ class Watchdog(V2Node):
             self.kids[2].tick(tree)
             stack.pop_to(level)
             return FAILURE
-        if last is None:
-            status = self.kids[1].tick(tree)
-        else:
-            last.move(stack, 0)
-            while len(stack) > level:
-                status = stack.top().tick(tree)
-                if status == RUNNING:
-                    break
+        status = _run_slice(tree, self.kids[1], last, level)
         if status == RUNNING:
             if last is None:
                 last = StackSlice()
@@ -396,18 +389,10 @@ class Timeout(V2Node):
         stack, ctx = tree.stack, tree.context
         level = len(stack)
         last = tree.resume(self)
-        status = FAILURE
-        if last is None:
-            status = self.kids[0].tick(tree)
-        elif ctx.time >= last["expired"]:
+        if last is not None and ctx.time >= last["expired"]:
             last["stack"].drop(tree)  # and the dropped nodes' resume state (defect 1)
             return FAILURE
-        else:
-            last["stack"].move(stack, 0)
-            while len(stack) > level:
-                status = stack.top().tick(tree)
-                if status == RUNNING:
-                    break
+        status = _run_slice(tree, self.kids[0], None if last is None else last["stack"], level)
         if status == RUNNING:
             if last is None:
                 time = self.one_of(0, self.args.get("time"), 0)
