@@ -225,6 +225,16 @@ def detect(data: Any) -> str | None:
     return None
 
 
+class V2TreeFile(LoadError):
+    """Raised by the classic reader for a Behavior3 v2 tree; carries the parse, so the v2 reader
+    (``b3py.v2``) goes on from it instead of reading the file again."""
+
+    def __init__(self, problems: list[Problem], data: Any, parse_warnings: list[Problem]):
+        super().__init__(problems)
+        self.data = data
+        self.parse_warnings = parse_warnings
+
+
 def read_document(source: Any, lenient: bool = False, file: str | None = None,
                   _checked: bool = False) -> Document:
     """Parse and schema-check a file. Schema problems raise, unless ``lenient``: then they are
@@ -247,9 +257,9 @@ def read_document(source: Any, lenient: bool = False, file: str | None = None,
     if fmt == "behavior3 v2 tree":
         from .v2 import NOT_RUNNABLE
         version = data.get("version")
-        raise LoadError([Problem(name, "", f"this is a Behavior3 v2 tree (the living editor's "
-                                 f"format{', version ' + version if isinstance(version, str) else ''}"
-                                 f"): {NOT_RUNNABLE}")])
+        raise V2TreeFile([Problem(name, "", f"this is a Behavior3 v2 tree (the living editor's "
+                                  f"format{', version ' + version if isinstance(version, str) else ''}"
+                                  f"): {NOT_RUNNABLE}")], data, parse_warnings)
     probs = [] if _checked else list(schemas.check(data, schemas.FORMAT_SCHEMAS[fmt], name))
     if probs and not lenient:
         raise LoadError(probs)
@@ -888,21 +898,17 @@ def validate(source: Any, names: Any = None, *, compat: str | None = None,
     """Check a file without keeping the tree: (errors, warnings, format). Every tree of a
     project is checked and built. A Behavior3 v2 tree file is checked against its palette
     (``b3py.v2.open_tree``)."""
-    if isinstance(source, (str, os.PathLike)) and not str(source).lstrip().startswith("{"):
-        from . import v2
-        try:
-            data, _ = read_source(source)
-        except LoadError as e:
-            return e.problems, e.warnings, None
-        if v2.is_v2(data):
-            try:
-                proj = v2.open_tree(source, palette)
-            except LoadError as e:
-                return e.problems, [], v2.FORMAT
-            gen = proj.tree.main.generation
-            return proj.errors, proj.warnings, f"{v2.FORMAT} ({gen})"
     try:
         doc = read_document(source, lenient=True, file=file)
+    except V2TreeFile as e:
+        if not isinstance(source, (str, os.PathLike)):  # a v2 tree needs its work folder
+            return e.problems, [], "behavior3 v2 tree"
+        from . import v2
+        try:
+            proj = v2.open_tree(source, palette, data=e.data, parse_warnings=e.parse_warnings)
+        except LoadError as e2:
+            return e2.problems, [], v2.FORMAT
+        return proj.errors, proj.warnings, f"{v2.FORMAT} ({proj.tree.main.generation})"
     except LoadError as e:
         return e.problems, e.warnings, None
     if doc.format == "node list":

@@ -281,32 +281,28 @@ def show(file: str, tree_name: str | None, nodes: tuple[str, ...], fmt: str,
     """
     from b3py.display import dot, render
     _not_b3py_file(file, "show")
-    if _is_v2_file(file):
-        from b3py import v2
-        from b3py.errors import summarize
-        from b3py.v2.display import render as render_v2
-        if fmt == "dot":
-            raise click.UsageError("--format dot draws classic trees; a v2 tree is drawn as text")
-        proj = v2.open_tree(file, palette)
-        for line in summarize(proj.problems):
-            click.echo(line, err=True)
-        tf = proj.tree.main
-        title = f"{tf.data.get('name') or Path(file).stem}  (Behavior3 v2, {tf.generation})"
-        click.echo(render_v2(proj.tree.root, title, ascii_only), nl=False)
+    try:
+        tree = b3py.load(file, _registry(nodes), tree=tree_name, declared=True, draw=True,
+                         qtables=False, warn=False, **_limit(max_nodes))
+    except b3py.loader.V2TreeFile as e:
+        _show_v2(file, palette, fmt, ascii_only, e.data)
         return
-    tree = b3py.load(file, _registry(nodes), tree=tree_name, declared=True, draw=True,
-                     qtables=False, warn=False, **_limit(max_nodes))
     _warnings(tree)
     click.echo(dot(tree) if fmt == "dot" else render(tree, ascii_only), nl=False)
 
 
-def _is_v2_file(path: str) -> bool:
+def _show_v2(file: str, palette: str | None, fmt: str, ascii_only: bool, data: Any) -> None:
     from b3py import v2
-    try:
-        data, _ = b3py.loader.read_source(path)
-    except B3Error:
-        return False
-    return v2.is_v2(data)
+    from b3py.errors import summarize
+    from b3py.v2.display import render as render_v2
+    if fmt == "dot":
+        raise click.UsageError("--format dot draws classic trees; a v2 tree is drawn as text")
+    proj = v2.open_tree(file, palette, data=data)
+    for line in summarize(proj.problems):
+        click.echo(line, err=True)
+    tf = proj.tree.main
+    title = f"{tf.data.get('name') or Path(file).stem}  (Behavior3 v2, {tf.generation})"
+    click.echo(render_v2(proj.tree.root, title, ascii_only), nl=False)
 
 
 _OWN_KINDS = {"b3py-trace": ("a b3py trace", "b3py view FILE (b3py validate FILE checks it)"),
@@ -541,9 +537,6 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
 
       b3py tick v2-tree.json --ticks 10 --dt 0.5   (a Behavior3 v2 tree: v2 semantics)
     """
-    if file and _is_v2_file(file):
-        _tick_v2(file, ticks, dt, seed, bb_file, nodes, palette, declared)
-        return
     from b3py.status import status_name
     from b3py.trace import Tracer, TraceWriter
     if scenario and target_file:
@@ -574,9 +567,13 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
     if clock_step is not None:
         def clock() -> int:
             return now[0]
-    tree = b3py.load(file, reg, tree=tree_name, compat=compat, clock=clock,
-                     declared=declared, seed=seed, qtables=qtables, warn=False,
-                     **_limit(max_nodes))
+    try:
+        tree = b3py.load(file, reg, tree=tree_name, compat=compat, clock=clock,
+                         declared=declared, seed=seed, qtables=qtables, warn=False,
+                         **_limit(max_nodes))
+    except b3py.loader.V2TreeFile as e:  # v2 semantics, from the same parse
+        _tick_v2(file, ticks, dt, seed, bb_file, nodes, palette, declared, e.data)
+        return
     _warnings(tree)
     if tick_budget is not None:
         tree.tick_budget = tick_budget
@@ -620,12 +617,14 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
 
 
 def _tick_v2(file: str, ticks: int, dt: float, seed: int, bb_file: str | None,
-             nodes: tuple[str, ...], palette: str | None, declared: bool = False) -> None:
+             nodes: tuple[str, ...], palette: str | None, declared: bool = False,
+             data: Any = None) -> None:
     """Tick a v2 tree with v2's semantics: one line per tick (status, running node, stack)."""
     from b3py import v2
     from b3py.errors import summarize
     classes = _v2_classes(nodes)
-    tree = v2.load(file, palette=palette, nodes=classes or None, seed=seed, declared=declared)
+    tree = v2.load(file, palette=palette, nodes=classes or None, seed=seed, declared=declared,
+                   data=data)
     for line in summarize(tree.warnings):
         click.echo(line, err=True)
     if bb_file:
@@ -872,15 +871,17 @@ def build(source: str, out: str, palette: str | None) -> None:
     warnings: list = []
     built = skipped = 0
     for t in trees:
+        parse_warnings: list = []
         try:
-            data, _ = b3py.loader.read_source(str(t))
+            data, _ = b3py.loader.read_source(str(t), parse_warnings)
         except B3Error as e:
             errors += getattr(e, "problems", [])
             continue
         if not v2.is_v2(data):
             continue  # not a tree (a palette, a settings file)
         try:
-            proj = v2.open_tree(t, pal, workdir=workdir)
+            proj = v2.open_tree(t, pal, workdir=workdir, data=data,
+                                parse_warnings=parse_warnings)
         except B3Error as e:
             errors += getattr(e, "problems", [])
             continue

@@ -46,9 +46,11 @@ class Project:
 
 
 def open_tree(path: str | Path, palette: str | Path | None = None,
-              workdir: str | Path | None = None) -> Project:
+              workdir: str | Path | None = None, *, data: Any = None,
+              parse_warnings: list | None = None) -> Project:
     """Read and check a v2 tree file: the work folder, palette and workspace found as the
-    editors find them (or given); LoadError when the file itself cannot be read."""
+    editors find them (or given); LoadError when the file itself cannot be read. ``data``:
+    the file's parse, when the caller has it (``loader.V2TreeFile``)."""
     found_dir, found_pal, found_ws = find_workdir(path)
     wd = Path(workdir) if workdir is not None else found_dir
     probs: list[Problem] = []
@@ -66,7 +68,7 @@ def open_tree(path: str | Path, palette: str | Path | None = None,
             ws = read_workspace(found_ws)
         except LoadError as e:
             probs += e.problems
-    tf = read_tree(path)
+    tf = read_tree(path, data=data, parse_warnings=parse_warnings)
     res = resolve(tf, wd)
     check_expr = bool(ws and ws.settings.get("checkExpr"))
     probs += check(res, pal, check_expr)
@@ -83,7 +85,8 @@ def open_tree(path: str | Path, palette: str | Path | None = None,
 
 
 def load(source: str | Path, context: Any = None, *, palette: str | Path | None = None,
-         nodes: dict | None = None, seed: Any = None, declared: bool = False) -> Any:
+         nodes: dict | None = None, seed: Any = None, declared: bool = False,
+         data: Any = None) -> Any:
     """A v2 tree ready to tick: read, resolved, checked (LoadError with every error), built as
     the editors build it, and made into node objects (built-ins plus ``nodes``: name → class,
     or a ``b3py.Registry`` holding V2Node classes).
@@ -95,7 +98,7 @@ def load(source: str | Path, context: Any = None, *, palette: str | Path | None 
     from .runtime import Context, Tree, V2Error
     if isinstance(nodes, Registry):
         nodes = nodes.v2_classes()
-    proj = open_tree(source, palette)
+    proj = open_tree(source, palette, data=data)
     if proj.errors:
         raise LoadError(proj.errors)
     data = build_tree(proj.tree, proj.palette)

@@ -143,10 +143,14 @@ def _schema_problems(data: dict, gen: str, file: str) -> list[Problem]:
     return probs
 
 
-def read_tree(path: str | Path, shown: str | None = None) -> TreeFile:
+def read_tree(path: str | Path, shown: str | None = None, data: Any = None,
+              parse_warnings: list | None = None) -> TreeFile:
+    """A v2 tree file; ``data``: its parse when the caller has it already (not read again)."""
     from ..loader import read_source
-    warnings: list = []
-    data, name = read_source(str(path), warnings)
+    warnings: list = list(parse_warnings or [])
+    name = str(path)
+    if data is None:
+        data, name = read_source(str(path), warnings)
     tf = parse_tree(data, shown or name, Path(path))
     tf.warnings = warnings
     return tf
