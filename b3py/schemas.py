@@ -137,9 +137,9 @@ class _NodeChecker:
     10,000-node file well under a second while the schema stays the only definition.
     """
 
-    def __init__(self) -> None:
-        self.v = validator("common.schema.json").evolve(
-            schema={"$ref": "urn:b3py:schema:common#/$defs/node"})
+    def __init__(self, ref: str = "urn:b3py:schema:common#/$defs/node",
+                 filename: str = "common.schema.json") -> None:
+        self.v = validator(filename).evolve(schema={"$ref": ref})
         self.ok: set = set()
 
     def check(self, node: Any, file: str, base: str, key_name: str | None = None

@@ -114,9 +114,7 @@ def _schema_problems(data: dict, gen: str, file: str) -> list[Problem]:
     shallow = dict(data)
     shallow["root"] = {"name": "-"}
     probs = list(schemas.check(shallow, name, file))
-    node_v = schemas.validator(name).evolve(
-        schema={"$ref": schemas.schema(name)["$id"] + "#/$defs/node"})
-    ok: set = set()
+    nodes_ck = schemas._NodeChecker(schemas.schema(name)["$id"] + "#/$defs/node", name)
     stack = [(data["root"], "/root", 1)]
     while stack:
         n, ptr, depth = stack.pop()
@@ -130,16 +128,7 @@ def _schema_problems(data: dict, gen: str, file: str) -> list[Problem]:
             flat["children"] = [{"name": "-"}] * bool(kids)  # the children: checked each
             stack.extend((c, f"{ptr}/children/{i}", depth + 1)
                          for i, c in reversed(list(enumerate(kids))))
-        try:
-            key = schemas._shape(flat)
-        except TypeError:
-            key = None
-        if key is not None and key in ok:
-            continue
-        found = schemas._errors(node_v, flat, file, ptr)
-        if not found and key is not None:
-            ok.add(key)
-        probs += found
+        probs += nodes_ck.check(flat, file, ptr)
     return probs
 
 
