@@ -126,6 +126,18 @@ def run_oracle(cases: list[dict], mode: str) -> list[list[dict]]:
     return json.loads(out.stdout)
 
 
+def run_v2_oracle(script: str, payload: object, timeout: float = 600) -> object:
+    """Run one of tests/oracle's scripts for npm behavior3 1.3.0 (``run_v2.mjs``,
+    ``run_expr.mjs``, ``run_eval.mjs``) on ``payload``; fails (never skips) when it is missing."""
+    assert shutil.which("node"), "Node.js is required for the oracle tests"
+    mjs = ORACLE / "b3v2.mjs"
+    assert mjs.exists(), f"{mjs} is missing: run `npm ci --prefix tests/oracle` (README set-up)"
+    p = subprocess.run(["node", str(ORACLE / script)], input=json.dumps(payload),
+                       capture_output=True, text=True, timeout=timeout, cwd=ORACLE)
+    assert p.returncode == 0, p.stderr
+    return json.loads(p.stdout)
+
+
 def draw(node: b3py.BaseNode, indent: str = "") -> str:
     """The tree as text, printed by failing tests."""
     kids = node.children or ([node.child] if node.child is not None else [])

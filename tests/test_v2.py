@@ -6,13 +6,13 @@ from __future__ import annotations
 
 import json
 import random
-import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 from b3py.cli.main import cli
 from click.testing import CliRunner
+from helpers import run_v2_oracle
 
 import b3py
 from b3py import v2
@@ -21,7 +21,6 @@ from b3py.v2.build import build_tree, dumps
 
 HERE = Path(__file__).resolve().parent
 V2 = HERE / "data" / "behavior3-v2-samples"
-ORACLE = HERE / "oracle"
 EDITOR = V2 / "zhandouxiaojiji-behavior3editor@9d0261f" / "sample"
 VSCODE = V2 / "codetypess-vscode-behavior3@c4779a0" / "sample"
 RUNTIME = V2 / "zhongfq-behavior3-ts@f905669" / "example"
@@ -248,15 +247,6 @@ def test_build_a_workspace(tmp_path):
     assert not (tmp_path / "o2" / "a.json").exists() and (tmp_path / "o2" / "b.json").exists()
 
 
-def _oracle_valid(exprs: list[str]) -> list[bool]:
-    mjs = ORACLE / "b3v2.mjs"
-    assert mjs.exists(), f"{mjs} is missing: run `npm ci --prefix tests/oracle` (README set-up)"
-    p = subprocess.run(["node", str(ORACLE / "run_expr.mjs")], input=json.dumps(exprs),
-                       capture_output=True, text=True, timeout=120, cwd=ORACLE)
-    assert p.returncode == 0, p.stderr
-    return json.loads(p.stdout)
-
-
 def test_expression_checker_agrees_with_behavior3_1_3_0():
     rng = random.Random(7)
     atoms = ["a", "b1", "_x", "hp", "0", "12", "3.5", "true", "false", "'s'", '"t"', "target"]
@@ -269,7 +259,7 @@ def test_expression_checker_agrees_with_behavior3_1_3_0():
                 for _ in range(rng.randint(1, 9))]
         exprs.append(" ".join(toks) if rng.random() < 0.5 else "".join(toks))
     exprs = [e for e in dict.fromkeys(exprs) if e.strip()]
-    theirs = _oracle_valid(exprs)
+    theirs = run_v2_oracle("run_expr.mjs", exprs, timeout=120)
     ours = [expr.dry_run(e) is None for e in exprs]
     diff = [(e, o, t) for e, o, t in zip(exprs, ours, theirs) if o != t]
     assert not diff, diff[:10]

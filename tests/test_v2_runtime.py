@@ -8,10 +8,10 @@ from __future__ import annotations
 import json
 import random
 import re
-import subprocess
 from pathlib import Path
 
 import pytest
+from helpers import run_v2_oracle
 
 from b3py import v2
 from b3py.v2.expr import EvalError, Evaluator, ExprError
@@ -64,12 +64,7 @@ def run_ours(case: dict) -> dict:
 
 
 def run_theirs(cases: list[dict]) -> list[dict]:
-    mjs = ORACLE / "b3v2.mjs"
-    assert mjs.exists(), f"{mjs} is missing: run `npm ci --prefix tests/oracle` (README set-up)"
-    p = subprocess.run(["node", str(ORACLE / "run_v2.mjs")], input=json.dumps(cases),
-                       capture_output=True, text=True, timeout=600, cwd=ORACLE)
-    assert p.returncode == 0, p.stderr
-    out = json.loads(p.stdout)
+    out = run_v2_oracle("run_v2.mjs", cases)
     for r in out:
         for t in r.get("ticks", []):
             t["lines"] = [re.sub(r"tree_id:\d+", "tree_id:*", x) for x in t["lines"]]
@@ -289,10 +284,7 @@ def test_expressions_evaluate_as_behavior3_1_3_0_does():
                "c": rng.choice([4, 0.5, -1]), "t": [1, 2],
                "o": {"x": 3, "y": "a", "t": [5, 6], "n": None}, "u": [{"x": 9}]}
         cases.append([" ".join(toks), env])
-    p = subprocess.run(["node", str(ORACLE / "run_eval.mjs")], input=json.dumps(cases),
-                       capture_output=True, text=True, timeout=120, cwd=ORACLE)
-    assert p.returncode == 0, p.stderr
-    theirs = json.loads(p.stdout)
+    theirs = run_v2_oracle("run_eval.mjs", cases, timeout=120)
     diff = []
     for (e, env), t in zip(cases, theirs):
         try:
