@@ -285,12 +285,18 @@ class V2Node:
         """The driver (do not override): push, read inputs, run ``on_tick``, pop and write
         outputs when finished; an exception interrupts the tree."""
         stack, bb = tree.stack, tree.blackboard
-        if stack.top() is not self:
-            stack.push(self)
-        self.input = [bb.get(k) for k in self.in_names]
-        self.output = []
-        for k, v in self._object_args.items():
-            self.args[k] = copy.deepcopy(v)
+        nodes = stack.nodes
+        if not nodes or nodes[-1] is not self:
+            nodes.append(self)
+        # the same two lists every tick, refilled (as 1.3.0 does): no allocation per tick
+        inp = self.input
+        inp.clear()
+        if self.in_names:
+            inp.extend(map(bb.values.get, self.in_names))  # ("" names no variable: None)
+        self.output.clear()
+        if self._object_args:
+            for k, v in self._object_args.items():
+                self.args[k] = copy.deepcopy(v)
         tree.running_node = self
         status = FAILURE
         try:
