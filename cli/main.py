@@ -1009,8 +1009,8 @@ def sweep(file: str | None, out: str | None, jobs: int, cluster: str | None,
     if report_only:
         with OutputDir(out_dir, force=True) as od:
             s = sw.Sweep(spec, data, storage or sw.sqlite_url(out_dir), lease=False)
-            key = f"holdout-{s.best().number}" if s.best() else None
-            result = s.result(s.study.user_attrs.get(key) if key else None)
+            best = s.best()
+            result = s.result(s.study.user_attrs.get(f"holdout-{best.number}") if best else None)
             written = sweep_report.write(result, out_dir, plots=not no_plot)
             od.finish(written + [out_dir / sw.DB])
         click.echo(f"wrote {out_dir}/sweep.json, sweep.md, points.csv"
@@ -1031,8 +1031,9 @@ def sweep(file: str | None, out: str | None, jobs: int, cluster: str | None,
             s.search(pool, progress)
             holdout = None
             if not s.interrupted:  # the budget is spent (points, or time): evaluate the best
-                if not quiet and s.best() is not None and \
-                        f"holdout-{s.best().number}" not in s.study.user_attrs:
+                best = s.best()
+                if not quiet and best is not None and \
+                        f"holdout-{best.number}" not in s.study.user_attrs:
                     click.echo(f"held-out evaluation: {len(spec.holdout_seeds)} seeds × "
                                f"{spec.holdout_trials} trials, best point and the tree's own "
                                "settings", err=True)

@@ -112,16 +112,9 @@ def dumps(tree: dict) -> str:
     return json.dumps(_js_numbers(tree), indent=2, ensure_ascii=False)
 
 
-def tree_files(workdir: Path, workspace_files: list | None = None) -> list[Path]:
-    """The tree files of a work folder: the workspace's list when it has one, else every
-    ``*.json`` under the folder (as the Electron editor's build does), sorted."""
-    if workspace_files:
-        out = []
-        for f in workspace_files:
-            p = f.get("path") if isinstance(f, dict) else None
-            if isinstance(p, str) and p.endswith(".json") and (workdir / p).is_file():
-                out.append(workdir / p)
-        return sorted(set(out))
+def tree_files(workdir: Path) -> list[Path]:
+    """The tree files of a work folder: every ``*.json`` under it (as both editors' builds
+    walk it; files that are not v2 trees are passed over by the caller), sorted."""
     return sorted(p for p in workdir.rglob("*.json")
                   if not any(part.startswith(".") or part == "node_modules"
                              for part in p.relative_to(workdir).parts))
