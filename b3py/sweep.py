@@ -399,6 +399,36 @@ def _import_optuna() -> Any:
     return optuna
 
 
+class _Shielded:
+    """A study's storage whose calls Ctrl-C does not cut: a KeyboardInterrupt raised inside an
+    SQLAlchemy commit can leave the connection in an open write transaction, and the next write
+    (the lease's release) then waits on this very process's lock until SQLite times out. Ctrl-C
+    during a call is held and raised when the call has returned."""
+
+    def __init__(self, storage: Any):
+        self._inner = storage
+
+    def __getattr__(self, name: str) -> Any:
+        value = getattr(self._inner, name)
+        if not callable(value) or name.startswith("__"):
+            return value
+
+        def shielded(*args: Any, **kwargs: Any) -> Any:
+            import signal
+            import threading
+            if threading.current_thread() is not threading.main_thread():
+                return value(*args, **kwargs)
+            hit: list[object] = []
+            old = signal.signal(signal.SIGINT, lambda *a: hit.append(a))
+            try:
+                return value(*args, **kwargs)
+            finally:
+                signal.signal(signal.SIGINT, old)
+                if hit and callable(old):  # (the default handler raises KeyboardInterrupt)
+                    old(signal.SIGINT, None)
+        return shielded
+
+
 class Sweep:
     """A sweep's study and its runs: ``search``, then ``holdout``, then ``result``."""
 
@@ -419,6 +449,7 @@ class Sweep:
         except Exception as e:  # an unreachable database, a bad URL, a file that is not SQLite
             raise ConfigError(f"--storage {_shown(storage)}: cannot open the study "
                               f"({type(e).__name__}: {str(e).splitlines()[0][:200]})") from None
+        self.study._storage = _Shielded(self.study._storage)
         old = self.study.user_attrs.get("identity")
         if old is None:
             self.study.set_user_attr("identity", ident)
@@ -469,12 +500,20 @@ class Sweep:
             self._last_beat = now
             self.study.set_user_attr("lease", {**self._me, "beat": now})
 
-    def release(self) -> None:
-        """Give the lease back (the sweep stopped: finished, interrupted or refused)."""
-        lease = self.study.user_attrs.get("lease")
-        if self._me and lease and (lease.get("host"), lease.get("pid")) == (self._me["host"],
-                                                                            self._me["pid"]):
-            self.study.set_user_attr("lease", None)
+    def release(self) -> str | None:
+        """Give the lease back (the sweep stopped: finished, interrupted or refused). A storage
+        that fails now is said, not raised: the lease is free anyway once this process is gone
+        (same machine) or silent for LEASE_SECONDS, and the results are already stored."""
+        try:
+            lease = self.study.user_attrs.get("lease")
+            if self._me and lease and (lease.get("host"), lease.get("pid")) == (
+                    self._me["host"], self._me["pid"]):
+                self.study.set_user_attr("lease", None)
+        except Exception as e:
+            return (f"--storage {_shown(self.storage_url)}: could not give the study's lease back "
+                    f"({type(e).__name__}: {str(e).splitlines()[0][:200]}); it is free once this "
+                    "process has ended")
+        return None
 
     # -- asking --------------------------------------------------------------------------------
     def _sampler(self, number: int) -> Any:

@@ -1039,7 +1039,9 @@ def sweep(file: str | None, out: str | None, jobs: int, cluster: str | None,
                                "settings", err=True)
                 holdout = s.holdout(pool)
         finally:
-            s.release()
+            trouble = s.release()
+            if trouble:
+                click.echo(f"warning: {trouble}", err=True)
         with _DeferInterrupt() as late:
             result = s.result(holdout)
             written = sweep_report.write(result, out_dir, plots=not no_plot)
