@@ -37,6 +37,17 @@ def room_for(depth: int) -> None:
         sys.setrecursionlimit(need)
 
 
+def _shared(last: list, curr: list) -> int:
+    """A length p with ``last[:p] == curr[:p]`` (not always the longest): the running path
+    changes at its deep end, so p is sought from the end, each try compared at C speed."""
+    short = min(len(last), len(curr))
+    p, step = short, 1
+    while p and last[:p] != curr[:p]:
+        p = max(0, short - step)
+        step *= 2
+    return p
+
+
 class BehaviorTree:
     """A tree of node instances. It holds no per-agent state: that is in the Blackboard.
 
@@ -202,9 +213,11 @@ class BehaviorTree:
         curr = tick._stack
         if self.compat is None:
             if last and last != curr:  # same running path as last tick: nothing to close
+                # nodes on a shared prefix of both paths stay open; only the rest is looked at
+                p = _shared(last, curr)
                 flags = mem.flags
                 still = None  # the open set, made once: a membership test per node is O(1)
-                for n in reversed(last):  # deepest first
+                for n in reversed(last[p:]):  # deepest first
                     if flags[n._idx]:
                         if still is None:
                             still = set(curr)
@@ -213,8 +226,8 @@ class BehaviorTree:
             mem.open_nodes = curr
         else:
             curr = list(curr)
-            start = 0
-            for i in range(min(len(last), len(curr))):
+            start = _shared(last, curr)
+            for i in range(start, min(len(last), len(curr))):
                 start = i + 1  # quirk A: set before the comparison
                 if last[i] is not curr[i]:
                     break

@@ -9,9 +9,10 @@ root.tick_once()) and behavior3js 0.2.2 on Node.js. The trees whose leaves are b
 (Succeeder, Failer) show the compiled path at its best: a built-in leaf that finishes in the
 tick compiles to its status (b3py/compiled.py); the "-own-leaves" trees have the same shape with
 leaves of the user's own class, as real trees have. Counts are node executions (each _execute /
-tick of a node), taken from a long traced run for b3py, from nodeCount for behavior3js, and from
-the visited nodes for py_trees. Also: load + validate time of a 10,000-node file, and the memory
-one agent costs.
+tick of a node) of exactly the ticks timed: replayed from a fresh tree with a Tracer for b3py
+(and the limit, which runs the same executions), from nodeCount during the run for
+behavior3js, from a replay marking the visited nodes for py_trees. Also: load + validate time
+of a 10,000-node file, and the memory one agent costs.
 """
 
 from __future__ import annotations
@@ -84,23 +85,40 @@ SHAPES = {
 }
 
 
-def executions_per_tick(make, compat) -> float:
-    """Mean node executions per tick over a long traced run (stateful trees vary per tick)."""
+def per_round(counts, rounds: list[int]) -> list[int]:
+    """Node executions in each timed round, from a replay that counts them tick by tick.
+
+    The stateful trees (the chains) vary per tick over long cycles: a 500-deep chain's running
+    path grows one level every other tick, so counting on a short sample undercounts it
+    2.5-fold. The count therefore comes from exactly the ticks that were timed, replayed from a
+    fresh tree. A tree whose count is the same on each of its first 200 ticks is taken to be
+    constant (the stateless wide trees, whose traced replay would take 30 times the timed run).
+    ``counts`` yields the executions of tick 1, 2, ... of a fresh tree."""
+    total = sum(rounds)
+    first = [next(counts) for _ in range(min(200, total))]
+    if len(set(first)) == 1:
+        return [first[0] * r for r in rounds]
+    seen = first + [next(counts) for _ in range(total - len(first))]
+    out, at = [], 0
+    for r in rounds:
+        out.append(sum(seen[at:at + r]))
+        at += r
+    return out
+
+
+def b3py_counts(make, compat):
+    """Executions of each tick of a fresh tree (a Tracer's enter events)."""
     tree = b3py.BehaviorTree(make(), compat=compat)
     tr = b3py.Tracer()
     tree.trace(tr)
     bb = b3py.Blackboard()
-    ticks = max(4, min(1000, 200_000 // len(tree)))
-    n = 0
-    for _ in range(ticks):
+    while True:
         tree.tick(None, bb)
-        n += sum(1 for e in tr.take()[0] if e[0] == "enter")
-    return n / ticks
+        yield sum(1 for e in tr.take()[0] if e[0] == "enter")
 
 
 def bench_b3py(make, compat, seconds: float, traced: bool = False,
                limit_of: str | None = None) -> float:
-    per_tick = executions_per_tick(make, compat)
     tree = b3py.BehaviorTree(make(), compat=compat)
     if limit_of is not None:  # the CPython limit drives the same tree (bench/limit.py)
         import limit
@@ -110,7 +128,7 @@ def bench_b3py(make, compat, seconds: float, traced: bool = False,
         tree.trace(tracer)
     bb = b3py.Blackboard()
     tick = tree.tick
-    best = 0.0
+    rounds, times = [], []
     gc.collect()
     for _ in range(ROUNDS):  # best of several rounds: the machine is shared and noisy
         ticks = 0
@@ -121,8 +139,11 @@ def bench_b3py(make, compat, seconds: float, traced: bool = False,
             ticks += 10
             if tracer:
                 tracer.take()
-        best = max(best, per_tick * ticks / (time.perf_counter() - t0))
-    return best
+        times.append(time.perf_counter() - t0)
+        rounds.append(ticks)
+    # the limit runs exactly b3py's executions (limit.verify checks it tick by tick)
+    done = per_round(b3py_counts(make, compat), rounds)
+    return max(n / t for n, t in zip(done, times))
 
 
 def bench_py_trees(name: str, seconds: float) -> float | None:
@@ -164,35 +185,35 @@ def bench_py_trees(name: str, seconds: float) -> float | None:
             "memsequence-chain-10": lambda: chain(10),
             "memsequence-chain-500": lambda: chain(500),
             "tree-10001": lambda: seqs(1000, 9, False, "sequence")}[name]
+    def counts():  # py_trees has no node counter: the nodes whose tick ran, tick by tick
+        root = make()
+        while True:
+            for n in root.iterate():
+                n._b3_seen = False
+            for n in root.iterate():
+                orig = n.tick
+
+                def wrapped(orig=orig, n=n):
+                    n._b3_seen = True
+                    yield from orig()
+                n.tick = wrapped
+            root.tick_once()
+            yield sum(1 for n in root.iterate() if n._b3_seen)
+            for n in root.iterate():
+                del n.tick
+
     root = make()
-    # py_trees has no node counter: count the nodes whose status was set in one tick
-    root.tick_once()
-    per_tick = 0
-    samples = max(4, min(400, 100_000 // sum(1 for _ in root.iterate())))
-    for _ in range(samples):
-        for n in root.iterate():
-            n._b3_seen = False
-        for n in root.iterate():
-            orig = n.tick
-            def wrapped(orig=orig, n=n):
-                n._b3_seen = True
-                yield from orig()
-            n.tick = wrapped
-        root.tick_once()
-        per_tick += sum(1 for n in root.iterate() if n._b3_seen)
-        for n in root.iterate():
-            del n.tick
-    per_tick /= samples
-    root = make()
-    best = 0.0
+    rounds, times = [], []
     for _ in range(ROUNDS):
         ticks = 0
         t0 = time.perf_counter()
         while time.perf_counter() - t0 < seconds / ROUNDS:
             root.tick_once()
             ticks += 1
-        best = max(best, per_tick * ticks / (time.perf_counter() - t0))
-    return best
+        times.append(time.perf_counter() - t0)
+        rounds.append(ticks)
+    done = per_round(counts(), rounds)
+    return max(n / t for n, t in zip(done, times))
 
 
 def bench_js(seconds: float) -> dict | None:
