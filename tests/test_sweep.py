@@ -520,3 +520,33 @@ def test_a_point_whose_ask_was_cut_short_gets_the_parameters_it_was_drawing(tmp_
     whole, cut = run("whole", False), run("cut", True)
     assert cut["points"] == whole["points"] and cut["best"] == whole["best"]
     assert cut["holdout"] == whole["holdout"]
+
+
+def test_ctrl_c_inside_a_storage_call_waits_for_the_call(tmp_path):
+    """A KeyboardInterrupt raised inside an SQLAlchemy commit can leave a write transaction open
+    (the next write then waits on this process's own lock): the study's storage holds Ctrl-C
+    until the call has returned, then raises it; the storage still works afterwards."""
+    optuna = pytest.importorskip("optuna")
+    storage = optuna.storages.RDBStorage(f"sqlite:///{tmp_path / 's.db'}")
+    study = optuna.create_study(storage=storage, study_name="s")
+    inner = study._storage
+    wrote = []
+
+    class Interrupted:  # a storage whose write is hit by Ctrl-C half-way through
+        def set_study_user_attr(self, study_id, key, value):
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)  # the signal has arrived: the write goes on regardless
+            inner.set_study_user_attr(study_id, key, value)
+            wrote.append(key)
+
+        def __getattr__(self, name):
+            return getattr(inner, name)
+
+    study._storage = sw._Shielded(Interrupted())
+    with pytest.raises(KeyboardInterrupt):
+        study.set_user_attr("lease", {"pid": 1})
+    assert wrote == ["lease"]
+    study._storage = sw._Shielded(inner)
+    study.set_user_attr("lease", None)  # no lock left behind: this returns at once
+    assert optuna.load_study(study_name="s", storage=storage).user_attrs["lease"] is None
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
