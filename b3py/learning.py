@@ -216,7 +216,14 @@ class _Learner:
         for read in self._state_read:
             v = read(tick)
             t = type(v)
-            out.append(v if t is int or t is str else _scalar(v))
+            if t is int or t is str:
+                out.append(v)
+            elif v is True:
+                out.append(TRUE)
+            elif v is False:
+                out.append(FALSE)
+            else:
+                out.append(_scalar(v))
         return tuple(out)
 
     def reward_of(self, tick: Tick) -> float:
@@ -262,8 +269,11 @@ class _Learner:
             a = int(rng.integers(len(q)))
         else:
             best = max(q)
-            ties = [i for i, v in enumerate(q) if v == best]
-            a = ties[0] if len(ties) == 1 else ties[int(rng.integers(len(ties)))]
+            if q.count(best) == 1:
+                a = q.index(best)
+            else:
+                ties = [i for i, v in enumerate(q) if v == best]
+                a = ties[int(rng.integers(len(ties)))]
         self.decisions += 1
         if self.listeners or tick.tracer is not None:
             info = {"state": plain(s), "choice": self.choices[a], "q": list(q),
@@ -465,10 +475,17 @@ class LearningComposite(_Learner, Composite):
     def __init__(self, children: Any = (), **kw: Any) -> None:
         super().__init__(children, **kw)
         self._init_learning()
+        self._choices: tuple[str, ...] = ()
+        self._choices_of: tuple | None = None
 
     @property
     def choices(self) -> tuple[str, ...]:
-        return tuple(c.id for c in self.children)
+        # the children's ids, made once per wiring (the tree rewires when its nodes change)
+        execs = self._execs
+        if self._choices_of is not execs or not execs:
+            self._choices = tuple(c.id for c in self.children)
+            self._choices_of = execs
+        return self._choices
 
     def check(self, compat: bool) -> list[tuple[str, str]]:
         return self._learning_check()
