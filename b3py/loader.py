@@ -268,14 +268,19 @@ def read_document(source: Any, lenient: bool = False, file: str | None = None,
     return doc
 
 
-def _clean_tree(t: Any) -> dict:
+def _clean_tree(t: Any, valid: bool = False) -> dict:
     """A tree object with only what the structure checks can read: entries that failed the
-    schema are dropped or neutralised (their problems are already reported)."""
+    schema are dropped or neutralised (their problems are already reported). ``valid``: the
+    file passed its schema, so a node entry holding no null is already clean and is used as
+    it is (no copy: a 100,001-node file has 100,001 of them)."""
     if not isinstance(t, dict):
         return {}
     nodes = t.get("nodes") if isinstance(t.get("nodes"), dict) else {}
     clean: dict[str, dict] = {}
     for k, n in nodes.items():
+        if valid and None not in n.values():
+            clean[k] = n
+            continue
         if not isinstance(n, dict) or not isinstance(n.get("name"), str) or not n["name"]:
             # keep a placeholder so references to it are not reported a second time
             clean[k] = {"name": "", "_bad": True, "children": [],
@@ -342,9 +347,9 @@ class _Checker:
         proj = doc.project if isinstance(doc.project, dict) else {}
         if doc.format.endswith(("project", "file")):
             raw = proj.get("trees") if isinstance(proj.get("trees"), list) else []
-            self.trees: list[dict] = [_clean_tree(t) for t in raw]
+            self.trees: list[dict] = [_clean_tree(t, not doc.problems) for t in raw]
         else:
-            self.trees = [_clean_tree(proj)]
+            self.trees = [_clean_tree(proj, not doc.problems)]
         self.tree_ptrs = ([f"{doc.base}/trees/{i}" for i in range(len(self.trees))]
                           if doc.format.endswith(("project", "file")) else [""])
         self.tree_ids = {t.get("id"): i for i, t in enumerate(self.trees) if t.get("id")}
@@ -399,9 +404,14 @@ class _Checker:
         err, warn = self.col.error, self.col.warn
         n_before = len(self.col.errors)
         nodes: dict = spec.get("nodes") or {}
-        parents: dict[str, str] = {}
+        parents: dict[str, tuple[str, int]] = {}
+        def at(key: str) -> str:  # a node's pointer, made only for a message
+            return f"{ptr}/nodes/{pointer(key)[1:]}"
+
+        def ref_at(ref: tuple[str, int]) -> str:  # (parent key, child index or -1 for child)
+            return f"{at(ref[0])}/child" if ref[1] < 0 else f"{at(ref[0])}/children/{ref[1]}"
+
         for key, ns in nodes.items():
-            np = f"{ptr}/nodes/{pointer(key)[1:]}"
             name = ns["name"]
             if ns.get("_bad"):  # its schema problem is reported; keep it for reachability
                 info.kids[key] = []
@@ -415,7 +425,7 @@ class _Checker:
                          DECORATOR if ns.get("child") else "action")
                 cls = stand_in(name, shape)
                 self.registry._custom[name] = cls
-                warn(f"{np}/name", f"unknown node name {name!r} (neither registered nor declared "
+                warn(f"{at(key)}/name", f"unknown node name {name!r} (neither registered nor declared "
                      f"in custom_nodes): drawn as {_a(shape)}, as the file connects it",
                      "unknown node name", name)
             if cls is None:
@@ -435,7 +445,7 @@ class _Checker:
                 else:
                     msg += "; register a class for it " + hint(
                         "(names={" + repr(name) + ": YourClass})", "(--nodes module:attr)")
-                err(f"{np}/name", msg, "unknown node name", name)
+                err(f"{at(key)}/name", msg, "unknown node name", name)
             if cls is not None:
                 info.classes[key] = cls
             category = None if cls is None else ("tree" if isinstance(cls, tuple) else cls.category)
@@ -443,41 +453,41 @@ class _Checker:
             if d is not None and cls is not None and not isinstance(cls, tuple) and not cls.builtin:
                 dc = d.get("category") or COMPOSITE
                 if isinstance(dc, str) and dc in CATEGORIES and dc != category:
-                    err(f"{np}/name", f"{name!r} is declared in custom_nodes as {_a(dc)}, but the "
+                    err(f"{at(key)}/name", f"{name!r} is declared in custom_nodes as {_a(dc)}, but the "
                         f"registered class {cls.__name__} is {_a(category)}")
             if "id" in ns and ns["id"] != key:
-                err(f"{np}/id", f"id {ns['id']!r} differs from its key {key!r} in /nodes; "
+                err(f"{at(key)}/id", f"id {ns['id']!r} differs from its key {key!r} in /nodes; "
                     "children and root refer to nodes by key")
             children = ns.get("children") or []
             child = ns.get("child") or None  # behavior3js treats "" as no child
             if children and category not in (COMPOSITE, None):
-                err(f"{np}/children", f"{name!r} is {_a(category)}: only composites have children"
+                err(f"{at(key)}/children", f"{name!r} is {_a(category)}: only composites have children"
                     + ("; use child" if category == DECORATOR else ""))
                 children = []
             if child is not None and category not in (DECORATOR, None):
-                err(f"{np}/child", f"{name!r} is {_a(category)}: only decorators have a child"
+                err(f"{at(key)}/child", f"{name!r} is {_a(category)}: only decorators have a child"
                     + ("; use children" if category == COMPOSITE else ""))
                 child = None
-            refs = [(f"{np}/children/{j}", c) for j, c in enumerate(children)]
-            if child is not None:
-                refs.append((f"{np}/child", child))
             kid_keys = []
-            for rp, c in refs:
+            for j, c in enumerate(children if child is None else (*children, child)):
+                if child is not None and j == len(children):
+                    j = -1
                 if c not in nodes:
-                    err(rp, f"no node with id {c!r} in {ptr}/nodes")
+                    err(ref_at((key, j)), f"no node with id {c!r} in {ptr}/nodes")
                     continue
                 if c in parents:
-                    err(rp, f"node {c!r} has two parents: {parents[c]} and {rp}; a node has one "
-                        "parent (give the second use its own node)")
+                    err(ref_at((key, j)), f"node {c!r} has two parents: {ref_at(parents[c])} and "
+                        f"{ref_at((key, j))}; a node has one parent (give the second use its own "
+                        "node)")
                     continue
-                parents[c] = rp
+                parents[c] = (key, j)
                 kid_keys.append(c)
             info.kids[key] = kid_keys
             params = ns.get("parameters")
             if params and self.compat:
                 lost = [k for k in params if k not in (ns.get("properties") or {})]
                 if lost:
-                    warn(f"{np}/parameters", "compat='behavior3js' ignores 0.1.x parameters as "
+                    warn(f"{at(key)}/parameters", "compat='behavior3js' ignores 0.1.x parameters as "
                          f"behavior3js 0.2.2 does: {', '.join(map(repr, lost))} not read "
                          "(the default mode reads them; `b3py upgrade` moves them to properties)",
                          "ignored 0.1.x parameter", name)
@@ -508,7 +518,7 @@ class _Checker:
                 stack[-1] = (k, j + 1)
                 c = kids[j]
                 if c in on_path:
-                    err(parents[c], f"cycle: node {c!r} is its own ancestor")
+                    err(ref_at(parents[c]), f"cycle: node {c!r} is its own ancestor")
                     continue
                 if c in seen:
                     continue
@@ -635,9 +645,13 @@ class _Builder:
         # that property problems of the other nodes are reported in the same pass
         nodes = info.spec["nodes"]
         made: dict[str, BaseNode] = {}
+
+        def at(key: str) -> str:  # a node's pointer, made only for a message
+            return f"{info.ptr}/nodes/{pointer(key)[1:]}"
+
+        keys_of: dict[type, frozenset] = {}  # a class's property keys
         for key in info.reachable:
             ns = nodes[key]
-            np = f"{info.ptr}/nodes/{pointer(key)[1:]}"
             cls = info.classes.get(key)
             if cls is None:  # unknown name or a bad entry: already reported
                 continue
@@ -649,20 +663,22 @@ class _Builder:
                 j = self.c.tree_ids[cls[1]]
                 if j in active and self.expand:
                     chain = " → ".join(repr(self.c.trees[a].get("title")) for a in (*active, j))
-                    self.c.col.error(f"{np}/name", f"subtree reference cycle: {chain}")
+                    self.c.col.error(f"{at(key)}/name", f"subtree reference cycle: {chain}")
                     return None
                 node: BaseNode = SubTree(tree_id=cls[1], **common)
                 node.properties = dict(ns.get("properties") or {})
-                node.child = self.build(j, nid + "/", (*active, j), np) if self.expand else None
+                node.child = self.build(j, nid + "/", (*active, j), at(key)) if self.expand else None
             else:
                 props = {} if self.c.compat else dict(ns.get("parameters") or {})  # 0.1.x
                 props.update(ns.get("properties") or {})
-                declared = {p.key for p in cls.props}
+                declared = keys_of.get(cls)
+                if declared is None:
+                    declared = keys_of[cls] = frozenset(p.key for p in cls.props)
                 for k in props:
                     if k not in declared:
                         where = "properties" if k in (ns.get("properties") or {}) else "parameters"
                         has = ", ".join(sorted(declared)) or "none"
-                        self.c.col.warn(f"{np}/{where}/{pointer(k)[1:]}",
+                        self.c.col.warn(f"{at(key)}/{where}/{pointer(k)[1:]}",
                                         f"{ns['name']} has no property {k!r}: nothing reads it "
                                         f"(its properties: {has})", "undeclared property",
                                         f"{ns['name']}.{k}")
@@ -671,13 +687,13 @@ class _Builder:
                 except B3Error:
                     raise
                 except Exception as e:  # user constructors may fail in any way
-                    self.c.col.error(np, f"constructing {cls.__name__} failed: "
+                    self.c.col.error(at(key), f"constructing {cls.__name__} failed: "
                                      f"{type(e).__name__}: {e}")
                     continue
                 for key2, msg in node._configure(self.c.compat):
-                    self.c.col.error(f"{np}/properties/{pointer(key2)[1:]}",
+                    self.c.col.error(f"{at(key)}/properties/{pointer(key2)[1:]}",
                                      f"{ns['name']}.{key2}: {msg}")
-            node._source_ptr = np  # type: ignore[attr-defined]
+            node._source_at = (info.ptr, key)
             made[key] = node
         for key in info.reachable:
             node = made.get(key)

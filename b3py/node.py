@@ -12,7 +12,7 @@ import re
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, ClassVar
 
-from .errors import RegistryError
+from .errors import RegistryError, pointer
 from .properties import Prop
 from .status import ACTION, COMPOSITE, CONDITION, DECORATOR, ERROR, RUNNING, TREE, Status
 
@@ -48,7 +48,13 @@ class BaseNode:
     builtin: ClassVar[bool] = False
 
     _execute: Callable[[Tick], Any]
-    _closer: Callable[[Tick], None]
+
+    def _closer(self, tick: Tick) -> None:
+        """Close the node from outside its driver (the tree closing what was left open): one
+        method for every node instead of a closure each (the traced driver sets its own, which
+        records the event). A class that does not override ``close`` runs the no-op."""
+        tick._flags[self._idx] = 0
+        self.close(tick)
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -85,10 +91,16 @@ class BaseNode:
         self._configured = False
         # set later (by the loader and the tree), made here in one fixed order: instances of a
         # class then share one key table (a loaded node's __dict__ was 832 bytes, now ~300)
-        self._source_ptr = ""
+        self._source_at: tuple[str, str] | None = None  # (tree pointer, node key) in its file
         self._execs: tuple = ()
         self._execute: Any = None
-        self._closer: Any = None
+
+    @property
+    def _source_ptr(self) -> str:
+        """Where the node is in its file (a JSON pointer), "" for a node made in code: made
+        when a message needs it, not for every node of every loaded tree."""
+        at = self._source_at
+        return "" if at is None else f"{at[0]}/nodes/{pointer(at[1])[1:]}"
 
     # ---- configuration -------------------------------------------------------------------
     def _configure(self, compat: bool) -> list[tuple[str, str]]:
@@ -257,10 +269,7 @@ def _factory(key: tuple) -> Callable:
         finish = [ind + "    top = tick._stack.pop()", ind + "    if top is not node:",
                   ind + "        close_above(tick, node, top)"]
     lines = ["def factory(node, idx, tick_fn, enter, open_, close, exit_):",
-             "    def closer(tick):", "        tick._flags[idx] = 0"]
-    if has_close:
-        lines.append("        close(tick)")
-    lines += ["    def execute(tick):", ind + "tick._push(node)"]
+             "    def execute(tick):", ind + "tick._push(node)"]
     if has_enter:
         lines.append(ind + "enter(tick)")
     lines.append(ind + "flags = tick._flags")
@@ -274,7 +283,7 @@ def _factory(key: tuple) -> Callable:
         lines.append(ind + "    close(tick)")
     if has_exit:
         lines.append(ind + "exit_(tick)")
-    lines += [ind + "return s", "    return execute, closer"]
+    lines += [ind + "return s", "    return execute"]
     ns: dict[str, Any] = {"RUNNING": RUNNING, "close_above": close_above}
     exec(compile("\n".join(lines), f"<b3py driver {key}>", "exec"), ns)  # noqa: S102
     f = _FACTORIES[key] = ns["factory"]
@@ -353,16 +362,21 @@ def wire(node: BaseNode, compat: bool, tracer: Any) -> None:
     enter, open_, close, exit_ = node.enter, node.open, node.close, node.exit
     nid = node.id
 
+    key = _KEYS.get((type(node), compat))
+    if key is None:
+        key = _KEYS[type(node), compat] = (compat,) + tuple(
+            _overrides(node, h) for h in ("enter", "open", "close", "exit"))
     if tracer is not None:
-        key = (compat,) + tuple(_overrides(node, h) for h in ("enter", "open", "close", "exit"))
         execute, closer = _traced_factory(key)(node, idx, tick_fn, enter, open_, close, exit_,
                                                nid, tracer)
+        node._closer = closer  # type: ignore[method-assign]
     else:
-        key = (compat,) + tuple(_overrides(node, h) for h in ("enter", "open", "close", "exit"))
-        execute, closer = _factory(key)(node, idx, tick_fn, enter, open_, close, exit_)
-
+        execute = _factory(key)(node, idx, tick_fn, enter, open_, close, exit_)
+        node.__dict__.pop("_closer", None)  # a traced closer no longer: the class's method
     node._execute = execute
-    node._closer = closer
+
+
+_KEYS: dict[tuple[type, bool], tuple] = {}  # (class, compat) -> the driver's key
 
 
 __all__ = ["BaseNode", "Action", "Condition", "Composite", "Decorator", "SubTree",

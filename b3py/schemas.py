@@ -109,24 +109,43 @@ def _shape(v: Any, depth: int = 0, key: str = "") -> Any:
     return type(v).__name__
 
 
+_S_FULL, _S_EMPTY = ("s", True), ("s", False)
+_LIST_OF_STR, _LIST_EMPTY = ("a", frozenset(("string",))), ("a", frozenset())
+_SCALARS = frozenset((int, float, bool, str, type(None)))
+_STR_ONLY = {str}
+
+
 def _node_shape(n: Any) -> Any:
-    """``_shape(n)`` for a node entry, without a call per value for the common ones (strings,
-    the opaque property bags, a display {x, y}, a list of child ids): a 100,001-node file
-    computes it 100,001 times."""
+    """A key standing for ``_shape(n)`` of a node entry (two entries with the same key are
+    equally valid), without a call per value for the common ones (strings, the opaque property
+    bags, a display {x, y} of scalars, a list of child ids): a 100,001-node file computes it
+    100,001 times. Keys are in the entry's own order: the same shape written in another key
+    order is checked once more, not taken for another."""
     if type(n) is not dict:
         return _shape(n)
     parts = []
     for k, v in n.items():
         t = type(v)
         if t is str:
-            parts.append((k, ("s", v != "")))
-        elif t is dict and k in _OPAQUE:
-            parts.append((k, "object"))
-        elif t is list and all(type(x) is str for x in v):
-            parts.append((k, ("a", frozenset(("string",) if v else ()))))
+            parts.append((k, _S_FULL if v else _S_EMPTY))
+        elif t is dict:
+            if k in _OPAQUE:
+                parts.append((k, "object"))
+            else:
+                types = tuple(map(type, v.values()))
+                if _SCALARS.issuperset(types):  # the schema sees its keys and value types
+                    parts.append((k, ("o", tuple(v), types)))
+                else:
+                    parts.append((k, _shape(v, 1, k)))
+        elif t is list:
+            if not v:
+                parts.append((k, _LIST_EMPTY))
+            elif set(map(type, v)) == _STR_ONLY:
+                parts.append((k, _LIST_OF_STR))
+            else:
+                parts.append((k, _shape(v, 1, k)))
         else:
             parts.append((k, _shape(v, 1, k)))
-    parts.sort()
     return tuple(parts)
 
 
