@@ -112,21 +112,3 @@ def read(path: str | Path) -> tuple[Any, list[Problem]]:
     finally:
         loader.dispose()
     return data, warnings
-
-
-def resolve_tree(tree: str | None, base: Path, scenario: str) -> str:
-    """An experiment's tree: relative to the file's folder, else a tree shipped with b3py; none
-    given: the scenario's shipped tree."""
-    from b3py import scenarios
-    from b3py.trees import tree_path
-    if tree is None:
-        p = scenarios.make(scenario).tree_path()
-        if p is None:
-            raise ConfigError(f"scenario {scenario!r} ships no tree: give one")
-        return str(p)
-    p = Path(tree)
-    if not p.is_absolute() and not p.exists() and (base / p).exists():
-        p = base / p
-    if not p.exists() and tree_path(tree).exists():
-        p = tree_path(tree)
-    return str(p)

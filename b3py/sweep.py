@@ -178,6 +178,7 @@ def check_file(path: str | Path, trials_per_point: int | None = None,
     file never runs code)."""
     from . import experiment, schemas
     from .loader import LoadError, read_document
+    from .trees import resolve_tree
     name = str(path)
     cfg, warnings = experiment.read(path)
     if not isinstance(cfg, dict):
@@ -197,7 +198,7 @@ def check_file(path: str | Path, trials_per_point: int | None = None,
         return None, None, warnings, [Problem(name if scenario is None else "--scenario",
                                               "/scenario" if scenario is None else "", str(e))]
     base = Path(path).resolve().parent
-    tree = experiment.resolve_tree(cfg.get("tree"), base, scn_name)
+    tree = resolve_tree(cfg.get("tree"), base, scn_name)
     try:
         doc = read_document(tree)
     except LoadError as e:

@@ -254,7 +254,7 @@ def _experiment_problems(cfg: dict, path: Path) -> list:
         scn = scenarios.make(cfg["scenario"], allow_import=False)
     except B3Error as e:
         return [Problem(str(path), "/scenario", str(e))]
-    tree = b3py.experiment.resolve_tree(cfg.get("tree"), path.resolve().parent, cfg["scenario"])
+    tree = b3py.trees.resolve_tree(cfg.get("tree"), path.resolve().parent, cfg["scenario"])
     try:
         doc = b3py.loader.read_document(tree, lenient=True)
     except LoadError as e:
@@ -780,7 +780,7 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
     except B3Error as e:
         raise ConfigError(f"{source}:/scenario: {e}" if from_file else str(e)) from None
     settings = tr.Settings(
-        tree=b3py.experiment.resolve_tree(tree, base, scenario), scenario=scenario,
+        tree=b3py.trees.resolve_tree(tree, base, scenario), scenario=scenario,
         trials=trials or cfg.get("trials", 30), iterations=iterations or cfg.get("iterations", 400),
         seed=seed if seed is not None else cfg.get("seed", 0), jobs=jobs or cfg.get("jobs", 1),
         baseline=baseline or cfg.get("baseline"), overrides=cfg.get("overrides") or {},
