@@ -52,66 +52,107 @@ def _kind(c: BaseNode) -> str:
     return "t" if _hook_free(c) else "x"  # "t": its driver inline, its tick called
 
 
-def _shape(node: BaseNode, compat: bool) -> tuple:
-    return (type(node), compat, tuple(_kind(c) for c in node.children))
+#: a compiled composite child is inlined into its parent's function (no call per level) down to
+#: this many levels, and while the function has at most INLINE_SLOTS child slots in all: deep
+#: chains lose most of their calls, wide trees do not get functions thousands of lines long
+INLINE_DEPTH = 6
+INLINE_SLOTS = 40
 
 
-def _factory(shape: tuple) -> Callable:
-    f = _CODE.get(shape)
-    if f is not None:
-        return f
+def _shape(node: BaseNode, compat: bool, depth: int | None = None,
+           room: list[int] | None = None) -> tuple:
+    """(class, mode, a kind per child); a child inlined is ("c", its own shape)."""
+    if depth is None:
+        depth = INLINE_DEPTH
+    if room is None:
+        room = [INLINE_SLOTS]
+    room[0] -= len(node.children)
+    kinds: list[Any] = []
+    for c in node.children:
+        k = _kind(c)
+        if k == "x" and type(c) in _GO_ON and depth > 0 and room[0] >= len(c.children):
+            kinds.append(("c", _shape(c, compat, depth - 1, room)))
+        else:
+            kinds.append(k)
+    return (type(node), compat, tuple(kinds))
+
+
+def _args(node: BaseNode, shape: tuple, out: list) -> list:
+    """The factory's arguments for ``node`` of ``shape``, in the order ``_body`` names them."""
+    out += [node, node._idx, node.id]
+    for c, kind in zip(node.children, shape[2]):
+        if isinstance(kind, tuple):
+            _args(c, kind[1], out)
+        else:
+            out += [c, c._idx, c.tick, c._execute]
+    return out
+
+
+def _body(shape: tuple, pre: str, ind: str, body: list[str], params: list[str]) -> bool:
+    """Append the code that runs one composite of ``shape`` and leaves its status in ``s``
+    (nothing returns: an inlined composite hands ``s`` to its parent's loop). Names are made
+    unique by ``pre``, the composite's path from the function's root. Returns whether node
+    memory (``nodes``) is used."""
     cls, compat, kinds = shape
     go_on = _GO_ON[cls]
     mem = cls in _MEM
-    ind = "        "
-    params = "".join(f", c{k}, i{k}, t{k}, e{k}" for k in range(len(kinds)))
-    body = [f"def factory(node, idx, nid{params}):", "    def execute(tick):",
-            ind + "push = tick._push", ind + "push(node)", ind + "flags = tick._flags"]
+    node, idx, nid, m, i = (f"n{pre}", f"x{pre}", f"d{pre}", f"m{pre}", f"i{pre}")
+    params += [node, idx, nid]
+    body.append(ind + f"push({node})")
+    used = mem
     if mem:  # _Mem.open, inline: a fresh activation starts at the first child
-        body += [ind + "nodes = tick._mem.nodes", ind + "if not flags[idx]:",
-                 ind + "    flags[idx] = 1", ind + "    m = nodes.get(nid)",
-                 ind + "    if m is None:", ind + "        m = nodes[nid] = {'runningChild': 0}",
-                 ind + "    else:", ind + "        m['runningChild'] = 0",
-                 ind + "else:", ind + "    m = nodes[nid]", ind + "i = m['runningChild']"]
+        body += [ind + f"if not flags[{idx}]:", ind + f"    flags[{idx}] = 1",
+                 ind + f"    {m} = nodes.get({nid})", ind + f"    if {m} is None:",
+                 ind + f"        {m} = nodes[{nid}] = {{'runningChild': 0}}",
+                 ind + "    else:", ind + f"        {m}['runningChild'] = 0",
+                 ind + "else:", ind + f"    {m} = nodes[{nid}]", ind + f"{i} = {m}['runningChild']"]
     else:
-        body.append(ind + "flags[idx] = 1")
+        body.append(ind + f"flags[{idx}] = 1")
     # the loop, unrolled: a child's status either moves on or is the composite's status
     body.append(ind + "while True:")
     for k, kind in enumerate(kinds):
         pad = ind + "    "
         if mem:  # resume: children before the running one are skipped
-            body.append(pad + f"if i <= {k}:")
+            body.append(pad + f"if {i} <= {k}:")
             pad += "    "
-        leave = [pad + "    if s == 3:", pad + f"        m['runningChild'] = {k}"] if mem \
+        leave = [pad + "    if s == 3:", pad + f"        {m}['runningChild'] = {k}"] if mem \
             else []
+        if isinstance(kind, tuple):  # a compiled composite child, inline
+            used = _body(kind[1], f"{pre}_{k}", pad, body, params) or used
+            body += [pad + f"if s != {_INT[go_on]}:", *leave, pad + "    break"]
+            continue
+        c, ci, ct, ce = f"c{pre}_{k}", f"i{pre}_{k}", f"t{pre}_{k}", f"e{pre}_{k}"
+        params += [c, ci, ct, ce]
         if kind in ("SUCCESS", "FAILURE", "ERROR"):
             if kind == go_on:
                 body.append(pad + "pass")  # moves on: nothing to do
                 continue
             body += [pad + f"s = {kind}", pad + "break"]
-            if not mem:
-                break  # the children after it are never reached
+            if not mem:  # the children after it are never reached
+                _unused(kinds[k + 1:], pre, k + 1, params)
+                break
             continue
         if kind == "R":
-            body += [pad + f"push(c{k})", pad + f"flags[i{k}] = 1", pad + "s = RUNNING"]
+            body += [pad + f"push({c})", pad + f"flags[{ci}] = 1", pad + "s = RUNNING"]
             if mem:
-                body.append(pad + f"m['runningChild'] = {k}")
+                body.append(pad + f"{m}['runningChild'] = {k}")
             body.append(pad + "break")
             if not mem:
+                _unused(kinds[k + 1:], pre, k + 1, params)
                 break
             continue
         if kind == "t":  # the generic driver of a hook-free node, inline
-            body += [pad + f"push(c{k})", pad + f"flags[i{k}] = 1",
-                     pad + f"s = t{k}(tick)", pad + "if s != 3:"]
+            body += [pad + f"push({c})", pad + f"flags[{ci}] = 1",
+                     pad + f"s = {ct}(tick)", pad + "if s != 3:"]
             if compat:
                 body += [pad + "    stack = tick._stack", pad + "    if stack:",
                          pad + "        stack.pop()"]
             else:
-                body += [pad + "    top = tick._stack.pop()", pad + f"    if top is not c{k}:",
-                         pad + f"        close_above(tick, c{k}, top)"]
-            body += [pad + f"    flags[i{k}] = 0"]
+                body += [pad + "    top = tick._stack.pop()", pad + f"    if top is not {c}:",
+                         pad + f"        close_above(tick, {c}, top)"]
+            body += [pad + f"    flags[{ci}] = 0"]
         else:
-            body.append(pad + f"s = e{k}(tick)")
+            body.append(pad + f"s = {ce}(tick)")
         body += [pad + f"if s != {_INT[go_on]}:", *leave, pad + "    break"]
     else:
         body += [ind + f"    s = {go_on}", ind + "    break"]
@@ -119,12 +160,43 @@ def _factory(shape: tuple) -> Callable:
     if compat:  # quirk C: pop whatever is on top
         body += [ind + "    stack = tick._stack", ind + "    if stack:", ind + "        stack.pop()"]
     else:  # fix C: close open descendants first (rare: the popped entry is not the node)
-        body += [ind + "    top = tick._stack.pop()", ind + "    if top is not node:",
-                 ind + "        close_above(tick, node, top)"]
-    body += [ind + "    flags[idx] = 0", ind + "return s", "    return execute"]
+        body += [ind + "    top = tick._stack.pop()", ind + f"    if top is not {node}:",
+                 ind + f"        close_above(tick, {node}, top)"]
+    body.append(ind + f"    flags[{idx}] = 0")
+    return used
+
+
+def _unused(kinds: tuple, pre: str, first: int, params: list[str]) -> None:
+    """Parameter names for children the code never reaches (``_args`` passes them all)."""
+    for k, kind in enumerate(kinds, first):
+        if isinstance(kind, tuple):
+            params += [f"n{pre}_{k}", f"x{pre}_{k}", f"d{pre}_{k}"]
+            _unused(kind[1][2], f"{pre}_{k}", 0, params)
+        else:
+            params += [f"c{pre}_{k}", f"i{pre}_{k}", f"t{pre}_{k}", f"e{pre}_{k}"]
+
+
+def _label(shape: tuple) -> str:
+    return "".join(f"({_label(k[1])})" if isinstance(k, tuple) else k[0] for k in shape[2])
+
+
+def _factory(shape: tuple) -> Callable:
+    f = _CODE.get(shape)
+    if f is not None:
+        return f
+    cls, compat = shape[0], shape[1]
+    ind = "        "
+    params: list[str] = []
+    inner: list[str] = []
+    uses_mem = _body(shape, "", ind, inner, params)
+    body = [f"def factory({', '.join(params)}):", "    def execute(tick):",
+            ind + "push = tick._push", ind + "flags = tick._flags"]
+    if uses_mem:
+        body.append(ind + "nodes = tick._mem.nodes")
+    body += [*inner, ind + "return s", "    return execute"]
     ns: dict[str, Any] = {"SUCCESS": SUCCESS, "FAILURE": FAILURE, "RUNNING": RUNNING,
                           "ERROR": ERROR, "close_above": close_above}
-    name = f"<b3py compiled {cls.name} {'compat' if compat else 'default'} {''.join(k[0] for k in kinds)}>"
+    name = f"<b3py compiled {cls.name} {'compat' if compat else 'default'} {_label(shape)}>"
     exec(compile("\n".join(body), name, "exec"), ns)  # noqa: S102
     f = _CODE[shape] = ns["factory"]
     return f
@@ -137,11 +209,5 @@ def compilable(node: BaseNode) -> bool:
 def compile_node(node: BaseNode, compat: bool) -> None:
     """Give a built-in Sequence or Priority its compiled ``_execute`` (its children's drivers
     must be final: compile bottom-up)."""
-    kids = tuple(node.children)
-    execs = tuple(c._execute for c in kids)
-    ticks = tuple(c.tick for c in kids)
-    idxs = tuple(c._idx for c in kids)
-    args: list = [node, node._idx, node.id]
-    for c, e, t, i in zip(kids, execs, ticks, idxs):
-        args += [c, i, t, e]
-    node._execute = _factory(_shape(node, compat))(*args)
+    shape = _shape(node, compat)
+    node._execute = _factory(shape)(*_args(node, shape, []))

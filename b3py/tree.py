@@ -214,15 +214,20 @@ class BehaviorTree:
         if self.compat is None:
             if last and last != curr:  # same running path as last tick: nothing to close
                 # nodes on a shared prefix of both paths stay open; only the rest is looked at
-                p = _shared(last, curr)
                 flags = mem.flags
-                still = None  # the open set, made once: a membership test per node is O(1)
-                for n in reversed(last[p:]):  # deepest first
-                    if flags[n._idx]:
-                        if still is None:
-                            still = set(curr)
-                        if n not in still:
-                            n._closer(tick)
+                p = len(last) - 1
+                if last[:p] == curr[:p]:  # the usual change: the deepest entry replaced
+                    n = last[p]
+                    if flags[n._idx] and n not in curr:
+                        n._closer(tick)
+                else:
+                    still = None  # the open set, made once: a membership test per node is O(1)
+                    for n in reversed(last[_shared(last, curr):]):  # deepest first
+                        if flags[n._idx]:
+                            if still is None:
+                                still = set(curr)
+                            if n not in still:
+                                n._closer(tick)
             mem.open_nodes = curr
         else:
             curr = list(curr)
