@@ -115,8 +115,9 @@ def _body(shape: tuple, pre: str, ind: str, body: list[str], params: list[str]) 
         if mem:  # resume: children before the running one are skipped
             body.append(pad + f"if {i} <= {k}:")
             pad += "    "
-        leave = [pad + "    if s == 3:", pad + f"        {m}['runningChild'] = {k}"] if mem \
-            else []
+        # running: remember the child (unless it was the one resumed: already remembered)
+        leave = [pad + f"    if s == 3 and {i} != {k}:",
+                 pad + f"        {m}['runningChild'] = {k}"] if mem else []
         if isinstance(kind, tuple):  # a compiled composite child, inline
             used = _body(kind[1], f"{pre}_{k}", pad, body, params) or used
             body += [pad + f"if s != {_INT[go_on]}:", *leave, pad + "    break"]
