@@ -83,8 +83,8 @@ def _args(node: BaseNode, shape: tuple, out: list) -> list:
     for c, kind in zip(node.children, shape[2]):
         if isinstance(kind, tuple):
             _args(c, kind[1], out)
-        else:
-            out += [c, c._idx, c.tick, c._execute]
+        else:  # a child run inline needs no driver (see ``inlined``)
+            out += [c, c._idx, c.tick, c._execute if kind == "x" else None]
     return out
 
 
@@ -201,6 +201,14 @@ def _factory(shape: tuple) -> Callable:
     exec(compile("\n".join(body), name, "exec"), ns)  # noqa: S102
     f = _CODE[shape] = ns["factory"]
     return f
+
+
+def inlined(c: BaseNode) -> bool:
+    """Does a compiled parent run ``c`` without calling its driver (a built-in leaf folded to
+    its status, a Runner, a hook-free node's driver inline)? Then ``c`` needs no driver of its
+    own until something asks for it (``BaseNode.__getattr__`` makes it then)."""
+    return _kind(c) in ("SUCCESS", "FAILURE", "ERROR", "R", "t") and \
+        type(c).__getattr__ is BaseNode.__getattr__
 
 
 def compilable(node: BaseNode) -> bool:

@@ -655,7 +655,7 @@ class _Builder:
             cls = info.classes.get(key)
             if cls is None:  # unknown name or a bad entry: already reported
                 continue
-            nid = prefix + (ns.get("id") or key)
+            nid = prefix + key  # (an "id" that differs from its key is an error already)
             common = dict(id=nid, title=ns.get("title") or None,
                           description=ns.get("description") or None,
                           display=ns.get("display"))
@@ -693,7 +693,7 @@ class _Builder:
                 for key2, msg in node._configure(self.c.compat):
                     self.c.col.error(f"{at(key)}/properties/{pointer(key2)[1:]}",
                                      f"{ns['name']}.{key2}: {msg}")
-            node._source_at = (info.ptr, key)
+            node._source_at = (info.ptr, key) if info.ptr else key  # (a tree file: its key)
             made[key] = node
         for key in info.reachable:
             node = made.get(key)

@@ -75,15 +75,19 @@ class BaseNode:
                  display: dict | None = None, **props: Any) -> None:
         cls = type(self)
         self.id: str = id if id else _new_id()
-        self.title = title if title else (cls.title or cls.name)  # type: ignore[misc]
+        default = cls.title or cls.name
+        # a title the class has already is its string, not the file's copy of it
+        self.title = title if title and title != default else default  # type: ignore[misc]
         self.description = description if description else (cls.description or "")  # type: ignore[misc]
         merged = {p.key: p.default for p in cls.props if p.default is not None}
         if properties:
             merged.update(properties)
         merged.update(props)
         self.properties: dict[str, Any] = merged
-        self.display = display
-        self.children: list[BaseNode] = []
+        self._display: Any = None
+        self.display = display  # type: ignore[assignment]
+        # a leaf's children: the empty tuple every leaf shares (Composite makes its own list)
+        self.children: list[BaseNode] = ()  # type: ignore[assignment]
         self.child: BaseNode | None = None
         self._idx = -1
         self._tree: Any = None
@@ -91,16 +95,55 @@ class BaseNode:
         self._configured = False
         # set later (by the loader and the tree), made here in one fixed order: instances of a
         # class then share one key table (a loaded node's __dict__ was 832 bytes, now ~300)
-        self._source_at: tuple[str, str] | None = None  # (tree pointer, node key) in its file
+        # where it is in its file: (tree pointer, node key), or the key alone in a tree file
+        self._source_at: tuple[str, str] | str | None = None
         self._execs: tuple = ()
         self._execute: Any = None
+
+    def __getattr__(self, name: str) -> Any:
+        """Only for what is missing: the driver of a node whose compiled parent runs it inline
+        is made on first use (a 10,001-node tree of built-in leaves makes 9,000 fewer
+        closures); so is such a parent's ``_execs`` (``tree._wire`` removes both)."""
+        if name == "_execute":
+            tree = self._tree
+            if tree is None:
+                return None
+            wire(self, tree.compat == "behavior3js", tree.tracer)
+            return self._execute
+        if name == "_execs":
+            self._execs = tuple(c._execute for c in self.children)
+            return self._execs
+        if name in ("_tree", "children"):  # not made yet (a copy being unpickled)
+            raise AttributeError(name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    @property
+    def display(self) -> dict | None:
+        """The node's place in the editor (``{"x": ..., "y": ...}`` as in the file). An {x, y}
+        pair is kept as a tuple until it is read (a dict each was 184 bytes of a loaded node);
+        the dict made then is kept, so changes to it stay."""
+        d = self._display
+        if type(d) is tuple:
+            d = self._display = {"x": d[0], "y": d[1]}
+        return d
+
+    @display.setter
+    def display(self, value: dict | None) -> None:
+        if type(value) is dict and len(value) == 2:
+            x, y = value.get("x"), value.get("y")
+            if type(x) in _NUMBERS and type(y) in _NUMBERS and next(iter(value)) == "x":
+                value = (x, y)  # type: ignore[assignment]
+        self._display = value
 
     @property
     def _source_ptr(self) -> str:
         """Where the node is in its file (a JSON pointer), "" for a node made in code: made
         when a message needs it, not for every node of every loaded tree."""
         at = self._source_at
-        return "" if at is None else f"{at[0]}/nodes/{pointer(at[1])[1:]}"
+        if at is None:
+            return ""
+        ptr, key = ("", at) if type(at) is str else at
+        return f"{ptr}/nodes/{pointer(key)[1:]}"
 
     # ---- configuration -------------------------------------------------------------------
     def _configure(self, compat: bool) -> list[tuple[str, str]]:
@@ -220,6 +263,7 @@ def _new_id() -> str:
 
 
 _HOOKS: dict[tuple[type, str], bool] = {}
+_NUMBERS = (int, float)  # (not bool: type() is exact)
 
 
 def _overrides(node: BaseNode, hook: str) -> bool:

@@ -129,16 +129,38 @@ class BehaviorTree:
 
     def _wire(self) -> None:
         compat = self.compat == "behavior3js"
+        compiled = self.tracer is None and self.compiled
+        lazy: set[int] = set()  # run inline by a compiled parent: driver made on first use
+        if compiled:
+            from .compiled import compilable, compile_node, inlined
+            for n in self._nodes:
+                if compilable(n):
+                    lazy.update(c._idx for c in n.children if inlined(c))
         for n in self._nodes:
-            wire(n, compat, self.tracer)
-        if self.tracer is None and self.compiled:
-            from .compiled import compilable, compile_node
+            if n._idx in lazy:  # (del, not __dict__: reading that would make each node a dict)
+                try:
+                    del n._execute
+                except AttributeError:
+                    pass
+                try:
+                    del n._closer  # a traced closer no longer: the class's method
+                except AttributeError:
+                    pass
+            else:
+                wire(n, compat, self.tracer)
+        if compiled:
             for n in reversed(self._nodes):  # children before their parents
                 if compilable(n):
                     compile_node(n, compat)
         for n in self._nodes:
             if n.children:
-                n._execs = tuple(c._execute for c in n.children)  # type: ignore[attr-defined]
+                if compiled and compilable(n):
+                    try:
+                        del n._execs  # made on first use (its own tick's)
+                    except AttributeError:
+                        pass
+                else:
+                    n._execs = tuple(c._execute for c in n.children)  # type: ignore[attr-defined]
             elif hasattr(n, "_execs"):
                 n._execs = ()  # type: ignore[attr-defined]
             if hasattr(n, "_child_exec"):
