@@ -394,6 +394,50 @@ class _Checker:
                                  "(--nodes module:attr)"),
                           "shadowed declaration", name)
 
+    def _node_class(self, key: str, ns: dict, name: str, at: Callable[[str], str]
+                    ) -> tuple[Any, Any]:
+        """The class (or ("tree", id)) and category of one node entry, each problem reported
+        at the entry; (None, None) when there is no class for it."""
+        cls: Any = self.registry.get(name)
+        if cls is None and name in self.tree_ids:
+            cls = ("tree", name)
+        if cls is None and self.draw and name:
+            from .registry import stand_in
+            shape = (COMPOSITE if ns.get("children") else
+                     DECORATOR if ns.get("child") else "action")
+            cls = stand_in(name, shape)
+            self.registry._custom[name] = cls
+            self.col.warn(f"{at(key)}/name", f"unknown node name {name!r} (neither registered "
+                          f"nor declared in custom_nodes): drawn as {_a(shape)}, as the file "
+                          "connects it", "unknown node name", name)
+        if cls is None:
+            hint_names = self.registry.suggest(name, [*self.declared, *self.tree_ids])
+            msg = f"unknown node name {name!r}"
+            if name in self.declared:
+                d = self.declared[name]
+                dc = d.get("category")
+                dc = dc if isinstance(dc, str) and dc in CATEGORIES else COMPOSITE
+                msg += (f": it is declared in custom_nodes as {_a(dc)} but no class is "
+                        "registered for it; " + hint(
+                            "pass names={" + repr(name) + ": YourClass}, or declared=True "
+                            "for stand-ins", "register it with --nodes module:attr (or "
+                            "--nodes ./file.py:attr), or use --declared stand-ins"))
+            elif hint_names:
+                msg += "; did you mean " + " or ".join(repr(h) for h in hint_names) + "?"
+            else:
+                msg += "; register a class for it " + hint(
+                    "(names={" + repr(name) + ": YourClass})", "(--nodes module:attr)")
+            self.col.error(f"{at(key)}/name", msg, "unknown node name", name)
+        category = None if cls is None else ("tree" if isinstance(cls, tuple) else cls.category)
+        d = self.declared.get(name)
+        if d is not None and cls is not None and not isinstance(cls, tuple) and not cls.builtin:
+            dc = d.get("category") or COMPOSITE
+            if isinstance(dc, str) and dc in CATEGORIES and dc != category:
+                self.col.error(f"{at(key)}/name", f"{name!r} is declared in custom_nodes as "
+                               f"{_a(dc)}, but the registered class {cls.__name__} is "
+                               f"{_a(category)}")
+        return cls, category
+
     def check_tree(self, i: int) -> TreeInfo:
         if i in self.infos:
             return self.infos[i]
@@ -411,50 +455,24 @@ class _Checker:
         def ref_at(ref: tuple[str, int]) -> str:  # (parent key, child index or -1 for child)
             return f"{at(ref[0])}/child" if ref[1] < 0 else f"{at(ref[0])}/children/{ref[1]}"
 
+        known: dict[str, tuple[Any, Any]] = {}  # name -> (class, category), found cleanly
+        col = self.col
         for key, ns in nodes.items():
             name = ns["name"]
-            if ns.get("_bad"):  # its schema problem is reported; keep it for reachability
-                info.kids[key] = []
-                continue
-            cls: Any = self.registry.get(name)
-            if cls is None and name in self.tree_ids:
-                cls = ("tree", name)
-            if cls is None and self.draw and name:
-                from .registry import stand_in
-                shape = (COMPOSITE if ns.get("children") else
-                         DECORATOR if ns.get("child") else "action")
-                cls = stand_in(name, shape)
-                self.registry._custom[name] = cls
-                warn(f"{at(key)}/name", f"unknown node name {name!r} (neither registered nor declared "
-                     f"in custom_nodes): drawn as {_a(shape)}, as the file connects it",
-                     "unknown node name", name)
-            if cls is None:
-                hint_names = self.registry.suggest(name, [*self.declared, *self.tree_ids])
-                msg = f"unknown node name {name!r}"
-                if name in self.declared:
-                    d = self.declared[name]
-                    dc = d.get("category")
-                    dc = dc if isinstance(dc, str) and dc in CATEGORIES else COMPOSITE
-                    msg += (f": it is declared in custom_nodes as {_a(dc)} but no class is "
-                            "registered for it; " + hint(
-                                "pass names={" + repr(name) + ": YourClass}, or declared=True "
-                                "for stand-ins", "register it with --nodes module:attr (or "
-                                "--nodes ./file.py:attr), or use --declared stand-ins"))
-                elif hint_names:
-                    msg += "; did you mean " + " or ".join(repr(h) for h in hint_names) + "?"
-                else:
-                    msg += "; register a class for it " + hint(
-                        "(names={" + repr(name) + ": YourClass})", "(--nodes module:attr)")
-                err(f"{at(key)}/name", msg, "unknown node name", name)
-            if cls is not None:
+            hit = known.get(name)
+            if hit is not None:
+                cls, category = hit
                 info.classes[key] = cls
-            category = None if cls is None else ("tree" if isinstance(cls, tuple) else cls.category)
-            d = self.declared.get(name)
-            if d is not None and cls is not None and not isinstance(cls, tuple) and not cls.builtin:
-                dc = d.get("category") or COMPOSITE
-                if isinstance(dc, str) and dc in CATEGORIES and dc != category:
-                    err(f"{at(key)}/name", f"{name!r} is declared in custom_nodes as {_a(dc)}, but the "
-                        f"registered class {cls.__name__} is {_a(category)}")
+            else:
+                if ns.get("_bad"):  # its schema problem is reported; keep it for reachability
+                    info.kids[key] = ()
+                    continue
+                said = len(col.errors) + len(col.warnings)
+                cls, category = self._node_class(key, ns, name, at)
+                if cls is not None:
+                    info.classes[key] = cls
+                    if len(col.errors) + len(col.warnings) == said:
+                        known[name] = (cls, category)
             if "id" in ns and ns["id"] != key:
                 err(f"{at(key)}/id", f"id {ns['id']!r} differs from its key {key!r} in /nodes; "
                     "children and root refer to nodes by key")
@@ -656,10 +674,11 @@ class _Builder:
             if cls is None:  # unknown name or a bad entry: already reported
                 continue
             nid = prefix + key  # (an "id" that differs from its key is an error already)
-            common = dict(id=nid, title=ns.get("title") or None,
-                          description=ns.get("description") or None,
-                          display=ns.get("display"))
+            title, description, display = ns.get("title"), ns.get("description"), \
+                ns.get("display")
             if isinstance(cls, tuple):
+                common = dict(id=nid, title=title or None, description=description or None,
+                              display=display)
                 j = self.c.tree_ids[cls[1]]
                 if j in active and self.expand:
                     chain = " → ".join(repr(self.c.trees[a].get("title")) for a in (*active, j))
@@ -669,8 +688,10 @@ class _Builder:
                 node.properties = dict(ns.get("properties") or {})
                 node.child = self.build(j, nid + "/", (*active, j), at(key)) if self.expand else None
             else:
-                props = {} if self.c.compat else dict(ns.get("parameters") or {})  # 0.1.x
-                props.update(ns.get("properties") or {})
+                props = ns.get("properties") or {}  # (the node copies what it is given)
+                params = None if self.c.compat else ns.get("parameters")  # 0.1.x
+                if params:
+                    props = {**params, **props}
                 declared = keys_of.get(cls)
                 if declared is None:
                     declared = keys_of[cls] = frozenset(p.key for p in cls.props)
@@ -683,7 +704,8 @@ class _Builder:
                                         f"(its properties: {has})", "undeclared property",
                                         f"{ns['name']}.{k}")
                 try:
-                    node = cls(properties=props, **common)
+                    node = cls(properties=props, id=nid, title=title or None,
+                               description=description or None, display=display)
                 except B3Error:
                     raise
                 except Exception as e:  # user constructors may fail in any way

@@ -79,7 +79,11 @@ class BaseNode:
         # a title the class has already is its string, not the file's copy of it
         self.title = title if title and title != default else default  # type: ignore[misc]
         self.description = description if description else (cls.description or "")  # type: ignore[misc]
-        merged = {p.key: p.default for p in cls.props if p.default is not None}
+        defaults = _DEFAULTS.get(cls)
+        if defaults is None or defaults[0] is not cls.props:
+            defaults = _DEFAULTS[cls] = (cls.props, {p.key: p.default for p in cls.props
+                                                      if p.default is not None})
+        merged = dict(defaults[1])
         if properties:
             merged.update(properties)
         merged.update(props)
@@ -263,6 +267,7 @@ def _new_id() -> str:
 
 
 _HOOKS: dict[tuple[type, str], bool] = {}
+_DEFAULTS: dict[type, tuple[tuple, dict]] = {}  # class -> (its props, their defaults)
 _NUMBERS = (int, float)  # (not bool: type() is exact)
 
 

@@ -9,7 +9,7 @@ from typing import Any
 
 from .blackboard import Blackboard, TreeMemory
 from .errors import TreeError
-from .node import BaseNode, wire
+from .node import BaseNode, Decorator, SubTree, wire
 from .status import ERROR, Status
 from .tick import Tick
 
@@ -161,9 +161,9 @@ class BehaviorTree:
                         pass
                 else:
                     n._execs = tuple(c._execute for c in n.children)  # type: ignore[attr-defined]
-            elif hasattr(n, "_execs"):
-                n._execs = ()  # type: ignore[attr-defined]
-            if hasattr(n, "_child_exec"):
+            else:
+                n._execs = ()
+            if isinstance(n, (Decorator, SubTree)):  # (their _child_exec)
                 n._child_exec = n.child._execute if n.child is not None else None  # type: ignore[attr-defined]
 
     def _budget_exhausted(self, tick: Tick) -> Status:
