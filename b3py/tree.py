@@ -253,7 +253,11 @@ class BehaviorTree:
             mem.open_nodes = curr
         else:
             curr = list(curr)
-            start = _shared(last, curr)
+            start = len(last) - 1  # the usual change: the deepest entry replaced
+            if start < 0:
+                start = 0
+            elif last[:start] != curr[:start]:
+                start = _shared(last, curr)
             for i in range(start, min(len(last), len(curr))):
                 start = i + 1  # quirk A: set before the comparison
                 if last[i] is not curr[i]:

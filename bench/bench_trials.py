@@ -55,6 +55,15 @@ def main() -> None:
           f"{sum(times) / len(times):.3f} s mean of {len(times)} runs (floor: < 1 s)")
     here = Path(__file__).resolve().parent
     b3 = str(Path(sys.executable).parent / "b3py")
+    # bytecode as an installed package has it (an editable install compiles on first import,
+    # and not at all under PYTHONDONTWRITEBYTECODE: each process would compile b3py again)
+    import compileall
+    import importlib.util
+    for mod in ("b3py", "b3py.cli"):
+        spec = importlib.util.find_spec(mod)
+        if spec is not None and spec.submodule_search_locations:
+            for folder in spec.submodule_search_locations:
+                compileall.compile_dir(folder, quiet=1)
     with tempfile.TemporaryDirectory() as d:
         rows = [("bench/resim_fire.py (plain Python + numpy)",
                  process_cpu([sys.executable, str(here / "resim_fire.py")], args.repeat)),
