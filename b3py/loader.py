@@ -333,6 +333,8 @@ class TreeInfo:
     kids: dict[str, list[str]] = field(default_factory=dict)
     reachable: list[str] = field(default_factory=list)
     ok: bool = True
+    deepest: int = 0  # levels of the tree as reached from its root (subtrees not expanded)
+    refs: list[tuple[str, int]] = field(default_factory=list)  # (subtree id, level) of its blocks
 
 
 class _Checker:
@@ -520,12 +522,17 @@ class _Checker:
         # reachability and cycles (iterative DFS keeps deep trees from exhausting the stack)
         seen: set[str] = set()
         order: list[str] = []
+        classes, refs = info.classes, info.refs
         if root is not None:
             on_path: set[str] = set()
             stack: list[tuple[str, int]] = [(root, 0)]
             on_path.add(root)
             seen.add(root)
             order.append(root)
+            deepest = 1
+            cls = classes.get(root)
+            if type(cls) is tuple:
+                refs.append((cls[1], 1))
             while stack:
                 k, j = stack[-1]
                 kids = info.kids.get(k, [])
@@ -544,6 +551,13 @@ class _Checker:
                 on_path.add(c)
                 order.append(c)
                 stack.append((c, 0))
+                level = len(stack)
+                if level > deepest:
+                    deepest = level
+                cls = classes.get(c)
+                if type(cls) is tuple:
+                    refs.append((cls[1], level))
+            info.deepest = deepest
         info.reachable = order
         orphans = [k for k in nodes if k not in seen]
         for k in orphans:
@@ -567,19 +581,9 @@ def _expansion(checker: _Checker) -> dict[int, tuple[int, int]]:
     cycle counts as nothing here; the builder reports it."""
     local: dict[int, tuple[int, list[tuple[int, int]], int]] = {}
     for i in range(len(checker.trees)):
-        info = checker.check_tree(i)
-        depth: dict[str, int] = {}
-        refs: list[tuple[int, int]] = []
-        deepest = 0
-        for key in info.reachable:  # parents come before their children
-            d = depth.setdefault(key, 1)
-            deepest = max(deepest, d)
-            for k in info.kids.get(key, []):
-                depth.setdefault(k, d + 1)
-            cls = info.classes.get(key)
-            if isinstance(cls, tuple) and cls[1] in checker.tree_ids:
-                refs.append((checker.tree_ids[cls[1]], d))
-        local[i] = (len(info.reachable), refs, deepest)
+        info = checker.check_tree(i)  # (its walk from the root found the levels and blocks)
+        refs = [(checker.tree_ids[t], d) for t, d in info.refs if t in checker.tree_ids]
+        local[i] = (len(info.reachable), refs, info.deepest)
     out: dict[int, tuple[int, int]] = {}
     state: dict[int, int] = {}  # 1 on the path, 2 done
     checker.tree_order = []  # dependencies first

@@ -233,7 +233,9 @@ def stand_in(name: str, category: str, title: Any = None, description: Any = Non
                        if isinstance(k, str) and k and not reserved_prop(base, k)),
         "__doc__": f"Stand-in for the declared {category} {name!r}.",
     }
-    return type(f"StandIn_{name}", (base,), attrs)
+    # the class's own name only shows in reprs; a file's name may hold anything (a NUL is
+    # refused by type()), so it is spelt with escapes there
+    return type("StandIn_" + name.encode("unicode_escape").decode("ascii"), (base,), attrs)
 
 
 

@@ -71,6 +71,19 @@ def test_show_text_and_dot(runner):
     assert r.output.startswith("digraph") and "->" in r.output
 
 
+def test_show_draws_a_node_whose_unknown_name_holds_a_nul(runner, tmp_path):
+    """Found by the fuzz test: a stand-in class was named after the node, and type() refuses
+    a NUL in a class name (a ValueError traceback)."""
+    f = tmp_path / "t.json"
+    f.write_text(json.dumps({"root": "a", "nodes": {
+        "a": {"id": "a", "name": "Sequence", "children": ["b"]},
+        "b": {"id": "b", "name": "My\u0000Action"}}}))
+    r = runner.invoke(cli, ["show", str(f)])
+    assert r.exit_code == 0, r.output
+    assert "unknown node name 'My\\x00Action'" in r.output
+    assert r.exception is None
+
+
 def test_nodes_table_and_editor_export(runner, tmp_path):
     r = runner.invoke(cli, ["nodes"])
     assert "LearningAction" in r.output and "maxLoop" in r.output

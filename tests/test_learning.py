@@ -421,7 +421,9 @@ def test_mutated_qtable_files_raise_only_qtable_errors(tmp_path_factory):
     from click.testing import CliRunner
     runner = CliRunner()
 
+    # the same examples on every run (CI must not turn red on a draw); B3PY_FUZZ_RANDOM=1 explores
     @settings(max_examples=int(os.environ.get("B3PY_FUZZ", 200)), deadline=None,
+              derandomize=not os.environ.get("B3PY_FUZZ_RANDOM"),
               suppress_health_check=list(HealthCheck))
     @given(st.integers(0, 10**6), values, st.booleans())
     def check(pick, value, delete):

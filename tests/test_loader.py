@@ -356,7 +356,9 @@ def test_mutated_editor_files_raise_only_b3py_errors(tmp_path):
                        st.text(max_size=5), st.lists(st.text(max_size=3), max_size=3),
                        st.dictionaries(st.sampled_from(["x", "y", "z"]), st.integers(), max_size=2))
 
+    # the same examples on every run (CI must not turn red on a draw); B3PY_FUZZ_RANDOM=1 explores
     @settings(max_examples=int(os.environ.get("B3PY_FUZZ", 300)), deadline=None,
+              derandomize=not os.environ.get("B3PY_FUZZ_RANDOM"),
               suppress_health_check=list(HealthCheck))
     @given(st.integers(0, len(bases) - 1), st.lists(st.tuples(st.integers(0, 10**6), values,
                                                                st.sampled_from(["set", "del", "ref"])),
