@@ -900,6 +900,8 @@ def _slim_source(doc: Document, checker: _Checker, sel: int, root: BaseNode | No
         if i not in built or info is None or not isinstance(t, dict) or \
                 not isinstance(t.get("nodes"), dict):
             return t
+        if len(info.reachable) == len(t["nodes"]):  # every entry was built: no orphans kept
+            return {**t, "nodes": {}}
         rebuilt = set(info.reachable)
         return {**t, "nodes": {k: v for k, v in t["nodes"].items() if k not in rebuilt}}
 
@@ -916,18 +918,7 @@ def _slim_source(doc: Document, checker: _Checker, sel: int, root: BaseNode | No
 
 def _structure_checks(checker: _Checker, root: BaseNode, ptr: str,
                       subtrees: dict[str, frozenset] | None = None) -> None:
-    limit = max_depth()
-    depth = 0
-    stack = [(root, 1)]
-    while stack:
-        n, d = stack.pop()
-        depth = max(depth, d)
-        kids = n.children or ([n.child] if n.child is not None else [])
-        stack.extend((k, d + 1) for k in kids)
-    if depth > limit:
-        checker.col.error(f"{ptr}/root", f"the tree is {depth} levels deep (subtrees expanded); "
-                          f"b3py ticks at most {limit} levels")
-        return
+    # (the depth was checked before building: ``_too_big`` on the expanded reference graph)
     for node, key, msg in loop_problems(root, checker.compat, subtrees):
         p = getattr(node, "_source_ptr", "") or ptr
         checker.col.error(f"{p}/properties/{key}", msg)

@@ -101,8 +101,10 @@ class BehaviorTree:
                 index[n.id] = n._idx
                 nodes.append(n)
                 n._tree = self
-                kids = n.children if n.children else ([n.child] if n.child is not None else [])
-                stack.extend(reversed(kids))
+                if n.children:
+                    stack.extend(reversed(n.children))
+                elif n.child is not None:
+                    stack.append(n.child)
         compat = self.compat == "behavior3js"
         for n in nodes:
             if not n._configured or n._compat != compat:
@@ -116,13 +118,20 @@ class BehaviorTree:
         size = [1] * len(nodes)
         depth = [1] * len(nodes)
         for n in reversed(nodes):
-            kids = n.children if n.children else ([n.child] if n.child is not None else [])
-            for k in kids:
-                size[n._idx] += size[k._idx]
-                if depth[k._idx] >= depth[n._idx]:
-                    depth[n._idx] = depth[k._idx] + 1
-            if n.child is not None and hasattr(type(n), "_cost"):
-                n._cost = size[n.child._idx]  # type: ignore[attr-defined]
+            if n.children:
+                i = n._idx
+                for k in n.children:
+                    size[i] += size[k._idx]
+                    if depth[k._idx] >= depth[i]:
+                        depth[i] = depth[k._idx] + 1
+                if n.child is not None and hasattr(type(n), "_cost"):  # (a node with both)
+                    n._cost = size[n.child._idx]  # type: ignore[attr-defined]
+            elif n.child is not None:
+                i, k = n._idx, n.child._idx
+                size[i] += size[k]
+                depth[i] = depth[k] + 1
+                if hasattr(type(n), "_cost"):
+                    n._cost = size[k]  # type: ignore[attr-defined]
         self.depth = depth[0] if nodes else 0
         room_for(self.depth)
         self._wire()
