@@ -207,8 +207,15 @@ def inlined(c: BaseNode) -> bool:
     """Does a compiled parent run ``c`` without calling its driver (a built-in leaf folded to
     its status, a Runner, a hook-free node's driver inline)? Then ``c`` needs no driver of its
     own until something asks for it (``BaseNode.__getattr__`` makes it then)."""
-    return _kind(c) in ("SUCCESS", "FAILURE", "ERROR", "R", "t") and \
-        type(c).__getattr__ is BaseNode.__getattr__
+    t = type(c)
+    v = _INLINED.get(t)
+    if v is None:  # (a question about the class: its kind and hooks)
+        v = _INLINED[t] = _kind(c) in ("SUCCESS", "FAILURE", "ERROR", "R", "t") and \
+            t.__getattr__ is BaseNode.__getattr__
+    return v
+
+
+_INLINED: dict[type, bool] = {}
 
 
 def compilable(node: BaseNode) -> bool:

@@ -440,6 +440,15 @@ class _Checker:
                                f"{_a(category)}")
         return cls, category
 
+    def _lost_parameters(self, key: str, ns: dict, name: str, params: dict,
+                         at: Callable[[str], str]) -> None:
+        lost = [k for k in params if k not in (ns.get("properties") or {})]
+        if lost:
+            self.col.warn(f"{at(key)}/parameters", "compat='behavior3js' ignores 0.1.x parameters "
+                          f"as behavior3js 0.2.2 does: {', '.join(map(repr, lost))} not read "
+                          "(the default mode reads them; `b3py upgrade` moves them to "
+                          "properties)", "ignored 0.1.x parameter", name)
+
     def check_tree(self, i: int) -> TreeInfo:
         if i in self.infos:
             return self.infos[i]
@@ -478,8 +487,14 @@ class _Checker:
             if "id" in ns and ns["id"] != key:
                 err(f"{at(key)}/id", f"id {ns['id']!r} differs from its key {key!r} in /nodes; "
                     "children and root refer to nodes by key")
-            children = ns.get("children") or []
+            children = ns.get("children") or ()
             child = ns.get("child") or None  # behavior3js treats "" as no child
+            if not children and child is None:  # a leaf (most entries)
+                info.kids[key] = ()
+                params = ns.get("parameters")
+                if params and self.compat:
+                    self._lost_parameters(key, ns, name, params, at)
+                continue
             if children and category not in (COMPOSITE, None):
                 err(f"{at(key)}/children", f"{name!r} is {_a(category)}: only composites have children"
                     + ("; use child" if category == DECORATOR else ""))
@@ -505,12 +520,7 @@ class _Checker:
             info.kids[key] = kid_keys
             params = ns.get("parameters")
             if params and self.compat:
-                lost = [k for k in params if k not in (ns.get("properties") or {})]
-                if lost:
-                    warn(f"{at(key)}/parameters", "compat='behavior3js' ignores 0.1.x parameters as "
-                         f"behavior3js 0.2.2 does: {', '.join(map(repr, lost))} not read "
-                         "(the default mode reads them; `b3py upgrade` moves them to properties)",
-                         "ignored 0.1.x parameter", name)
+                self._lost_parameters(key, ns, name, params, at)
         root = spec.get("root") or None
         if root is None:
             if nodes:
@@ -721,11 +731,15 @@ class _Builder:
                                      f"{ns['name']}.{key2}: {msg}")
             node._source_at = (info.ptr, key) if info.ptr else key  # (a tree file: its key)
             made[key] = node
+        kids_of = info.kids
         for key in info.reachable:
+            kk = kids_of.get(key)
+            if not kk:
+                continue  # a leaf: nothing to connect
             node = made.get(key)
             if node is None:
                 continue
-            kids = [made[k] for k in info.kids.get(key, []) if k in made]
+            kids = [made[k] for k in kk if k in made]
             if node.category == COMPOSITE:
                 node.children = kids
             elif node.category == DECORATOR:
@@ -888,7 +902,7 @@ def _slim_source(doc: Document, checker: _Checker, sel: int, root: BaseNode | No
     if not isinstance(proj, dict):
         return doc
     built = {sel}
-    stack = [root] if root is not None else []
+    stack = [root] if root is not None and len(checker.trees) > 1 else []  # (subtrees)
     while stack:
         n = stack.pop()
         if isinstance(n, SubTree) and n.tree_id in checker.tree_ids:

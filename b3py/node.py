@@ -88,8 +88,7 @@ class BaseNode:
             merged.update(properties)
         merged.update(props)
         self.properties: dict[str, Any] = merged
-        self._display: Any = None
-        self.display = display  # type: ignore[assignment]
+        self._display: Any = _compact(display)
         # a leaf's children: the empty tuple every leaf shares (Composite makes its own list)
         self.children: list[BaseNode] = ()  # type: ignore[assignment]
         self.child: BaseNode | None = None
@@ -133,11 +132,7 @@ class BaseNode:
 
     @display.setter
     def display(self, value: dict | None) -> None:
-        if type(value) is dict and len(value) == 2:
-            x, y = value.get("x"), value.get("y")
-            if type(x) in _NUMBERS and type(y) in _NUMBERS and next(iter(value)) == "x":
-                value = (x, y)  # type: ignore[assignment]
-        self._display = value
+        self._display = _compact(value)
 
     @property
     def _source_ptr(self) -> str:
@@ -269,6 +264,15 @@ def _new_id() -> str:
 _HOOKS: dict[tuple[type, str], bool] = {}
 _DEFAULTS: dict[type, tuple[tuple, dict]] = {}  # class -> (its props, their defaults)
 _NUMBERS = (int, float)  # (not bool: type() is exact)
+
+
+def _compact(display: Any) -> Any:
+    """An editor position {"x": number, "y": number} as the tuple (x, y); anything else as is."""
+    if type(display) is dict and len(display) == 2:
+        x, y = display.get("x"), display.get("y")
+        if type(x) in _NUMBERS and type(y) in _NUMBERS and next(iter(display)) == "x":
+            return (x, y)
+    return display
 
 
 def _overrides(node: BaseNode, hook: str) -> bool:
