@@ -682,6 +682,7 @@ class _Builder:
             return f"{info.ptr}/nodes/{pointer(key)[1:]}"
 
         keys_of: dict[type, frozenset] = {}  # a class's property keys
+        compat, col, tree_ptr = self.c.compat, self.c.col, info.ptr
         for key in info.reachable:
             ns = nodes[key]
             cls = info.classes.get(key)
@@ -690,7 +691,7 @@ class _Builder:
             nid = prefix + key  # (an "id" that differs from its key is an error already)
             title, description, display = ns.get("title"), ns.get("description"), \
                 ns.get("display")
-            if isinstance(cls, tuple):
+            if type(cls) is tuple:
                 common = dict(id=nid, title=title or None, description=description or None,
                               display=display)
                 j = self.c.tree_ids[cls[1]]
@@ -703,13 +704,13 @@ class _Builder:
                 node.child = self.build(j, nid + "/", (*active, j), at(key)) if self.expand else None
             else:
                 props = ns.get("properties") or {}  # (the node copies what it is given)
-                params = None if self.c.compat else ns.get("parameters")  # 0.1.x
+                params = None if compat else ns.get("parameters")  # 0.1.x
                 if params:
                     props = {**params, **props}
                 declared = keys_of.get(cls)
                 if declared is None:
                     declared = keys_of[cls] = frozenset(p.key for p in cls.props)
-                for k in props:
+                for k in props if props else ():
                     if k not in declared:
                         where = "properties" if k in (ns.get("properties") or {}) else "parameters"
                         has = ", ".join(sorted(declared)) or "none"
@@ -726,10 +727,10 @@ class _Builder:
                     self.c.col.error(at(key), f"constructing {cls.__name__} failed: "
                                      f"{type(e).__name__}: {e}")
                     continue
-                for key2, msg in node._configure(self.c.compat):
-                    self.c.col.error(f"{at(key)}/properties/{pointer(key2)[1:]}",
-                                     f"{ns['name']}.{key2}: {msg}")
-            node._source_at = (info.ptr, key) if info.ptr else key  # (a tree file: its key)
+                for key2, msg in node._configure(compat):
+                    col.error(f"{at(key)}/properties/{pointer(key2)[1:]}",
+                              f"{ns['name']}.{key2}: {msg}")
+            node._source_at = (tree_ptr, key) if tree_ptr else key  # (a tree file: its key)
             made[key] = node
         kids_of = info.kids
         for key in info.reachable:

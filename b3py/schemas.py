@@ -187,7 +187,13 @@ def _check_tree(doc: Any, filename: str, file: str, base: str, nodes_ck: _NodeCh
     nodes = shallow.pop("nodes")
     shallow["nodes"] = {}
     probs = _errors(validator(filename), shallow, file, base)
+    ok = nodes_ck.ok
     for k, n in nodes.items():
+        try:  # the checker's own first step, here: most entries have a shape seen already
+            if _node_shape(n) in ok:
+                continue
+        except TypeError:
+            pass
         probs += nodes_ck.check(n, file, base, k)
     return probs
 

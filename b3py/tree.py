@@ -137,15 +137,17 @@ class BehaviorTree:
         self._wire()
 
     def _wire(self) -> None:
+        """Drivers for every node: top-down (a compiled parent marks the children it runs
+        inline: their drivers are made on first use), then bottom-up (compiled parents get
+        their function, every parent its children's drivers)."""
         compat = self.compat == "behavior3js"
-        compiled = self.tracer is None and self.compiled
+        tracer = self.tracer
+        compiled = tracer is None and self.compiled
+        from .compiled import compilable, compile_node, inlined
         lazy: set[int] = set()  # run inline by a compiled parent: driver made on first use
-        if compiled:
-            from .compiled import compilable, compile_node, inlined
-            for n in self._nodes:
-                if compilable(n):
-                    lazy.update(c._idx for c in n.children if inlined(c))
-        for n in self._nodes:
+        for n in self._nodes:  # parents before their children
+            if compiled and n.children and compilable(n):
+                lazy.update(c._idx for c in n.children if inlined(c))
             if n._idx in lazy:  # (del, not __dict__: reading that would make each node a dict)
                 try:
                     del n._execute
@@ -156,14 +158,11 @@ class BehaviorTree:
                 except AttributeError:
                     pass
             else:
-                wire(n, compat, self.tracer)
-        if compiled:
-            for n in reversed(self._nodes):  # children before their parents
-                if compilable(n):
-                    compile_node(n, compat)
-        for n in self._nodes:
+                wire(n, compat, tracer)
+        for n in reversed(self._nodes):  # children before their parents
             if n.children:
                 if compiled and compilable(n):
+                    compile_node(n, compat)
                     try:
                         del n._execs  # made on first use (its own tick's)
                     except AttributeError:
