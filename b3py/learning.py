@@ -190,6 +190,7 @@ class _Learner:
     def _init_learning(self) -> None:
         self.q: dict[tuple, list[float]] = {}
         self.n: dict[tuple, list[int]] = {}
+        self._shown: dict[tuple, list] = {}  # state key -> plain(state) (listeners get a copy)
         self.decisions = 0
         self.rng = np.random.default_rng()
         self.listeners: list[Callable[[BaseNode, dict], None]] = []
@@ -276,7 +277,10 @@ class _Learner:
                 a = ties[int(rng.integers(len(ties)))]
         self.decisions += 1
         if self.listeners or tick.tracer is not None:
-            info = {"state": plain(s), "choice": self.choices[a], "q": list(q),
+            shown = self._shown.get(s)  # a state's plain form, made once per state
+            if shown is None:
+                shown = self._shown[s] = plain(s)
+            info = {"state": list(shown), "choice": self.choices[a], "q": list(q),
                     "explored": explored}
             if tick.tracer is not None:
                 tick.tracer.decision(self.id, info)
