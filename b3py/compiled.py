@@ -1,6 +1,9 @@
-"""The compiled tick path: built-in Sequence and Priority nodes get one generated function each
-that does their own driver bookkeeping, runs their loop unrolled, and runs built-in leaf
-children inline.
+"""The compiled tick path: built-in Sequence, Priority, MemSequence and MemPriority nodes get one
+generated function each that does their own driver bookkeeping, runs their loop unrolled, runs
+built-in leaf children and hook-free children's drivers inline, and inlines compiled composite
+children (down to ``INLINE_DEPTH`` levels, ``INLINE_SLOTS`` child slots a function: a deep chain
+pays no Python call per level). A child run inline has no driver of its own until something
+asks for one (``inlined``; ``BaseNode.__getattr__`` makes it then).
 
 What a node's generic driver does (``node._factory``) is kept exactly where it can be seen:
 the composite is pushed on the open-node stack and flagged open, finishes with the same pop
@@ -12,8 +15,8 @@ compiled code keeps. Any other child (a decorator, a user's node, a node with ho
 through its own driver, as before. Nothing is compiled while a Tracer is attached: the traced
 driver records every hook call.
 
-One code object is generated per shape (class, mode, which children are which leaves) and
-shared by every node of that shape.
+One code object is generated per shape (class, mode, which children are which leaves, the
+shapes of the inlined children) and shared by every node of that shape.
 """
 
 from __future__ import annotations
