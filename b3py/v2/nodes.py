@@ -24,15 +24,6 @@ from .runtime import (
 MAX_SAFE_INTEGER = 2 ** 53 - 1
 
 
-def _resumed_leaf(node: V2Node, tree: Tree, status: str) -> bool:
-    """For decorators that yield ``True``: is this a resume (and not a running child)?"""
-    if isinstance(tree.resume(node), bool):
-        if status == RUNNING:
-            node.throw("unexpected status error")
-        return True
-    return False
-
-
 # ---- composites ---------------------------------------------------------------------------
 class _Ordered(V2Node):
     """Sequence and Selector: children in order, resumed at the one that was running; a child
@@ -245,15 +236,31 @@ class Watchdog(V2Node):
 
 
 # ---- decorators ---------------------------------------------------------------------------
-class _Always(V2Node):
+class _Finishing(V2Node):
+    """A decorator whose status follows from its child's once the child has finished: the
+    child is ticked (or, on a resume, its status is taken), the node yields while the child
+    runs, then ``finish`` turns the child's status into the node's."""
+
     type, children = "Decorator", 1
-    result = SUCCESS
+
+    def finish(self, tree: Tree, status: str) -> str:
+        return status
 
     def on_tick(self, tree: Tree, status: str) -> str:
-        if _resumed_leaf(self, tree, status):
-            return self.result
-        if self.kids[0].tick(tree) == RUNNING:
-            return tree.yield_(self)
+        if isinstance(tree.resume(self), bool):  # resumed: the child has finished
+            if status == RUNNING:
+                self.throw("unexpected status error")
+        else:
+            status = self.kids[0].tick(tree) if self.kids else SUCCESS
+            if status == RUNNING:
+                return tree.yield_(self)
+        return self.finish(tree, status)
+
+
+class _Always(_Finishing):
+    result = SUCCESS
+
+    def finish(self, tree: Tree, status: str) -> str:
         return self.result
 
 
@@ -273,41 +280,24 @@ class AlwaysRunning(V2Node):
         return RUNNING
 
 
-class Assert(V2Node):
-    name, type, children = "Assert", "Decorator", 1
+class Assert(_Finishing):
+    name = "Assert"
 
-    def on_tick(self, tree: Tree, status: str) -> str:
-        if _resumed_leaf(self, tree, status):
-            if status == SUCCESS:
-                return SUCCESS
+    def finish(self, tree: Tree, status: str) -> str:
+        if status != SUCCESS:
             self.throw(str(self.args.get("message")))
-        status = self.kids[0].tick(tree)
-        if status == SUCCESS:
-            return SUCCESS
-        if status == RUNNING:
-            return tree.yield_(self)
-        self.throw(str(self.args.get("message")))
         return SUCCESS
 
 
-class Invert(V2Node):
-    name, type, children = "Invert", "Decorator", 1
+class Invert(_Finishing):
+    name = "Invert"
 
-    @staticmethod
-    def _invert(s: str) -> str:
-        return ERROR if s == ERROR else SUCCESS if s == FAILURE else FAILURE
-
-    def on_tick(self, tree: Tree, status: str) -> str:
-        if _resumed_leaf(self, tree, status):
-            return self._invert(status)
-        status = self.kids[0].tick(tree)
-        if status == RUNNING:
-            return tree.yield_(self)
-        return self._invert(status)
+    def finish(self, tree: Tree, status: str) -> str:
+        return ERROR if status == ERROR else SUCCESS if status == FAILURE else FAILURE
 
 
-class Once(V2Node):
-    name, type, children = "Once", "Decorator", 1
+class Once(_Finishing):
+    name = "Once"
 
     def __init__(self, *a: Any):
         super().__init__(*a)
@@ -316,11 +306,9 @@ class Once(V2Node):
     def on_tick(self, tree: Tree, status: str) -> str:
         if tree.blackboard.get(self.once_key) is True:
             return FAILURE
-        if _resumed_leaf(self, tree, status):
-            tree.blackboard.set(self.once_key, True)
-            return SUCCESS
-        if self.kids[0].tick(tree) == RUNNING:
-            return tree.yield_(self)
+        return super().on_tick(tree, status)
+
+    def finish(self, tree: Tree, status: str) -> str:
         tree.blackboard.set(self.once_key, True)
         return SUCCESS
 
@@ -873,14 +861,8 @@ def stand_in(name: str, kind: str) -> type[V2Node]:
     if kind == "Composite":
         return type(name, (Sequence,), {"name": name, "children": -1})
 
-    if kind == "Decorator":
-        def on_tick(self: V2Node, tree: Tree, status: str) -> str:
-            if _resumed_leaf(self, tree, status):
-                return status
-            status = self.kids[0].tick(tree) if self.kids else SUCCESS
-            return tree.yield_(self) if status == RUNNING else status
-        return type(name, (V2Node,), {"name": name, "type": kind, "children": 1,
-                                      "on_tick": on_tick})
+    if kind == "Decorator":  # (finishing with its child's status)
+        return type(name, (_Finishing,), {"name": name, "type": kind, "children": 1})
 
     def leaf(self: V2Node, tree: Tree, status: str) -> str:
         return SUCCESS
