@@ -91,7 +91,7 @@ def _args(node: BaseNode, shape: tuple, out: list) -> list:
     return out
 
 
-def _body(shape: tuple, pre: str, ind: str, body: list[str], params: list[str]) -> bool:
+def _body(shape: tuple, pre: str, ind: str, body: list[str]) -> bool:
     """Append the code that runs one composite of ``shape`` and leaves its status in ``s``
     (nothing returns: an inlined composite hands ``s`` to its parent's loop). Names are made
     unique by ``pre``, the composite's path from the function's root. Returns whether node
@@ -100,7 +100,6 @@ def _body(shape: tuple, pre: str, ind: str, body: list[str], params: list[str]) 
     go_on = _GO_ON[cls]
     mem = cls in _MEM
     node, idx, nid, m, i = (f"n{pre}", f"x{pre}", f"d{pre}", f"m{pre}", f"i{pre}")
-    params += [node, idx, nid]
     body.append(ind + f"push({node})")
     used = mem
     if mem:  # _Mem.open, inline: a fresh activation starts at the first child
@@ -122,19 +121,17 @@ def _body(shape: tuple, pre: str, ind: str, body: list[str], params: list[str]) 
         leave = [pad + f"    if s == 3 and {i} != {k}:",
                  pad + f"        {m}['runningChild'] = {k}"] if mem else []
         if isinstance(kind, tuple):  # a compiled composite child, inline
-            used = _body(kind[1], f"{pre}_{k}", pad, body, params) or used
+            used = _body(kind[1], f"{pre}_{k}", pad, body) or used
             body += [pad + f"if s != {_INT[go_on]}:", *leave, pad + "    break"]
             continue
         c, ci, ct, ce = f"c{pre}_{k}", f"i{pre}_{k}", f"t{pre}_{k}", f"e{pre}_{k}"
-        params += [c, ci, ct, ce]
         if kind in ("SUCCESS", "FAILURE", "ERROR"):
             if kind == go_on:
                 body.append(pad + "pass")  # moves on: nothing to do
                 continue
             body += [pad + f"s = {kind}", pad + "break"]
-            if not mem:  # the children after it are never reached
-                _unused(kinds[k + 1:], pre, k + 1, params)
-                break
+            if not mem:
+                break  # the children after it are never reached
             continue
         if kind == "R":
             body += [pad + f"push({c})", pad + f"flags[{ci}] = 1", pad + "s = RUNNING"]
@@ -142,7 +139,6 @@ def _body(shape: tuple, pre: str, ind: str, body: list[str], params: list[str]) 
                 body.append(pad + f"{m}['runningChild'] = {k}")
             body.append(pad + "break")
             if not mem:
-                _unused(kinds[k + 1:], pre, k + 1, params)
                 break
             continue
         if kind == "t":  # the generic driver of a hook-free node, inline
@@ -170,14 +166,15 @@ def _body(shape: tuple, pre: str, ind: str, body: list[str], params: list[str]) 
     return used
 
 
-def _unused(kinds: tuple, pre: str, first: int, params: list[str]) -> None:
-    """Parameter names for children the code never reaches (``_args`` passes them all)."""
-    for k, kind in enumerate(kinds, first):
+def _params(shape: tuple, pre: str, out: list[str]) -> list[str]:
+    """The factory's parameter names, in ``_args``'s order (``_body`` uses the same names)."""
+    out += [f"n{pre}", f"x{pre}", f"d{pre}"]
+    for k, kind in enumerate(shape[2]):
         if isinstance(kind, tuple):
-            params += [f"n{pre}_{k}", f"x{pre}_{k}", f"d{pre}_{k}"]
-            _unused(kind[1][2], f"{pre}_{k}", 0, params)
+            _params(kind[1], f"{pre}_{k}", out)
         else:
-            params += [f"c{pre}_{k}", f"i{pre}_{k}", f"t{pre}_{k}", f"e{pre}_{k}"]
+            out += [f"c{pre}_{k}", f"i{pre}_{k}", f"t{pre}_{k}", f"e{pre}_{k}"]
+    return out
 
 
 def _label(shape: tuple) -> str:
@@ -190,9 +187,9 @@ def _factory(shape: tuple) -> Callable:
         return f
     cls, compat = shape[0], shape[1]
     ind = "        "
-    params: list[str] = []
+    params = _params(shape, "", [])
     inner: list[str] = []
-    uses_mem = _body(shape, "", ind, inner, params)
+    uses_mem = _body(shape, "", ind, inner)
     body = [f"def factory({', '.join(params)}):", "    def execute(tick):",
             ind + "push = tick._push", ind + "flags = tick._flags"]
     if uses_mem:
