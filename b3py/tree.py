@@ -101,10 +101,8 @@ class BehaviorTree:
                 index[n.id] = n._idx
                 nodes.append(n)
                 n._tree = self
-                if n.children:
-                    stack.extend(reversed(n.children))
-                elif n.child is not None:
-                    stack.append(n.child)
+                kids = n.children or ((n.child,) if n.child is not None else ())
+                stack.extend(reversed(kids))
         compat = self.compat == "behavior3js"
         for n in nodes:
             if not n._configured or n._compat != compat:
@@ -118,20 +116,16 @@ class BehaviorTree:
         size = [1] * len(nodes)
         depth = [1] * len(nodes)
         for n in reversed(nodes):
-            if n.children:
-                i = n._idx
-                for k in n.children:
-                    size[i] += size[k._idx]
-                    if depth[k._idx] >= depth[i]:
-                        depth[i] = depth[k._idx] + 1
-                if n.child is not None and hasattr(type(n), "_cost"):  # (a node with both)
-                    n._cost = size[n.child._idx]  # type: ignore[attr-defined]
-            elif n.child is not None:
-                i, k = n._idx, n.child._idx
-                size[i] += size[k]
-                depth[i] = depth[k] + 1
-                if hasattr(type(n), "_cost"):
-                    n._cost = size[k]  # type: ignore[attr-defined]
+            kids = n.children or ((n.child,) if n.child is not None else ())
+            if not kids:
+                continue  # a leaf (most nodes)
+            i = n._idx
+            for k in kids:
+                size[i] += size[k._idx]
+                if depth[k._idx] >= depth[i]:
+                    depth[i] = depth[k._idx] + 1
+            if n.child is not None and hasattr(type(n), "_cost"):
+                n._cost = size[n.child._idx]  # type: ignore[attr-defined]
         self.depth = depth[0] if nodes else 0
         room_for(self.depth)
         self._wire()
