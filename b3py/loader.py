@@ -461,7 +461,7 @@ class _Checker:
         nodes: dict = spec.get("nodes") or {}
         parents: dict[str, tuple[str, int]] = {}
         def at(key: str) -> str:  # a node's pointer, made only for a message
-            return f"{ptr}/nodes/{pointer(key)[1:]}"
+            return ptr + pointer("nodes", key)
 
         def ref_at(ref: tuple[str, int]) -> str:  # (parent key, child index or -1 for child)
             return f"{at(ref[0])}/child" if ref[1] < 0 else f"{at(ref[0])}/children/{ref[1]}"
@@ -573,7 +573,7 @@ class _Checker:
         for k in orphans:
             t = nodes[k].get("title")
             label = f"{nodes[k]['name']!r} node" + (f" {t!r}" if t and t != nodes[k]["name"] else "")
-            warn(f"{ptr}/nodes/{pointer(k)[1:]}", f"{label} is not reachable from the root (an "
+            warn(ptr + pointer("nodes", k), f"{label} is not reachable from the root (an "
                  "orphan): it is kept but never ticked", "orphan node", nodes[k]["name"])
         info.ok = len(self.col.errors) == n_before
         return info
@@ -642,7 +642,7 @@ def _too_big(checker: _Checker, i: int, sizes: dict[int, tuple[int, int]], max_n
             j = checker.tree_ids[cls[1]]
             sub_n, sub_levels = sizes.get(j, (0, 0))
             total += sub_n
-            ptr = f"{info.ptr}/nodes/{pointer(key)[1:]}/name"
+            ptr = info.ptr + pointer("nodes", key) + "/name"
             title = checker.trees[j].get("title") or cls[1]
             if total > max_nodes:
                 checker.col.error(ptr, f"expanding subtree {title!r} here gives {n:,} nodes in "
@@ -679,7 +679,7 @@ class _Builder:
         made: dict[str, BaseNode] = {}
 
         def at(key: str) -> str:  # a node's pointer, made only for a message
-            return f"{info.ptr}/nodes/{pointer(key)[1:]}"
+            return info.ptr + pointer("nodes", key)
 
         keys_of: dict[type, frozenset] = {}  # a class's property keys
         compat, col, tree_ptr = self.c.compat, self.c.col, info.ptr
@@ -978,7 +978,7 @@ def validate(source: Any, names: Any = None, *, compat: str | None = None,
             cls = info.classes.get(key)
             if isinstance(cls, tuple) and cls[1] == tid:
                 chain = " → ".join(repr(checker.trees[a].get("title")) for a in (i, j))
-                checker.col.error(f"{info.ptr}/nodes/{pointer(key)[1:]}/name",
+                checker.col.error(info.ptr + pointer("nodes", key) + "/name",
                                   f"subtree reference cycle: {chain} → …")
                 break
     # each tree is built once, its subtree blocks unexpanded (the used trees are checked on

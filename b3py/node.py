@@ -142,7 +142,7 @@ class BaseNode:
         if at is None:
             return ""
         ptr, key = ("", at) if type(at) is str else at
-        return f"{ptr}/nodes/{pointer(key)[1:]}"
+        return ptr + pointer("nodes", key)
 
     # ---- configuration -------------------------------------------------------------------
     def _configure(self, compat: bool) -> list[tuple[str, str]]:
