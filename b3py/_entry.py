@@ -3,11 +3,16 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 
 
 def main() -> None:
+    # b3py does no linear algebra: the BLAS thread pool numpy starts on import (a thread per
+    # core) is only CPU spent at start-up, and with --jobs N it oversubscribes the cores N
+    # times. One thread, as Dask's worker processes have it; a value the user set is kept.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     hit: list[int] = []
     # while importing, Ctrl-C is only noted: a KeyboardInterrupt raised in the middle of an
     # import (or of importlib's own bookkeeping) would print a traceback

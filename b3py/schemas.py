@@ -9,6 +9,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from . import validity
 from .errors import Problem, short_json
 
 FORMAT_SCHEMAS = {
@@ -44,7 +45,50 @@ def _all() -> dict[str, dict]:
 
 
 @cache
+def _compiler() -> validity.Compiler:
+    return validity.Compiler({s["$id"]: s for s in _all().values() if "$id" in s})
+
+
+@cache
+def _predicate(uri: str) -> validity.Pred | None:
+    """The yes/no check of a schema (by ``$id``) or a part of one (``$id#/pointer``); None if
+    it uses a keyword the fast path does not implement."""
+    try:
+        return _compiler().ref(uri)
+    except validity.Unsupported:
+        return None
+
+
+def is_valid(doc: Any, filename: str) -> bool:
+    """Whether ``doc`` is valid against ``schemas/<filename>`` (jsonschema's answer; a
+    valid document is answered without it)."""
+    return not _problems(_uri(filename), doc, "", "")
+
+
+def _uri(filename: str) -> str:
+    return _all()[filename]["$id"]
+
+
+def _problems(uri: str, doc: Any, file: str, base: str) -> list[Problem]:
+    """``doc``'s violations of the schema at ``uri``: none when the fast check finds it valid,
+    else jsonschema's errors (the fast check only decides when jsonschema must be asked)."""
+    pred = _predicate(uri)
+    if pred is not None and validity.answer(pred, doc):
+        return []
+    return _errors(_validator_at(uri), doc, file, base)
+
+
+@cache
+def _validator_at(uri: str) -> Any:
+    for name, s in _all().items():
+        if s.get("$id") == uri:
+            return validator(name)
+    return validator("common.schema.json").evolve(schema={"$ref": uri})
+
+
+@cache
 def validator(filename: str) -> Any:
+    """The jsonschema validator of ``schemas/<filename>`` (imported when first needed)."""
     from jsonschema import Draft202012Validator
     from referencing import Registry, Resource
 
@@ -156,9 +200,8 @@ class _NodeChecker:
     10,000-node file well under a second while the schema stays the only definition.
     """
 
-    def __init__(self, ref: str = "urn:b3py:schema:common#/$defs/node",
-                 filename: str = "common.schema.json") -> None:
-        self.v = validator(filename).evolve(schema={"$ref": ref})
+    def __init__(self, ref: str = "urn:b3py:schema:common#/$defs/node") -> None:
+        self.ref = ref
         self.ok: set = set()
 
     def check(self, node: Any, file: str, base: str, key_name: str | None = None
@@ -173,7 +216,7 @@ class _NodeChecker:
         if key_name is not None:
             from .errors import pointer
             base = base + pointer("nodes", key_name)
-        probs = _errors(self.v, node, file, base)
+        probs = _problems(self.ref, node, file, base)
         if not probs and key is not None:
             self.ok.add(key)
         return probs
@@ -182,11 +225,11 @@ class _NodeChecker:
 def _check_tree(doc: Any, filename: str, file: str, base: str, nodes_ck: _NodeChecker
                 ) -> list[Problem]:
     if not isinstance(doc, dict) or not isinstance(doc.get("nodes"), dict):
-        return _errors(validator(filename), doc, file, base)
+        return _problems(_uri(filename), doc, file, base)
     shallow = dict(doc)
     nodes = shallow.pop("nodes")
     shallow["nodes"] = {}
-    probs = _errors(validator(filename), shallow, file, base)
+    probs = _problems(_uri(filename), shallow, file, base)
     ok = nodes_ck.ok
     for k, n in nodes.items():
         try:  # the checker's own first step, here: most entries have a shape seen already
@@ -214,11 +257,11 @@ def check(doc: Any, filename: str, file: str, base: str = "") -> Iterator[Proble
             stripped["trees"] = [{**t, "nodes": {}} if isinstance(t, dict) and
                                  isinstance(t.get("nodes"), dict) else t for t in trees]
             outer = {**doc, "data": stripped} if inner is not doc else stripped
-            yield from _errors(validator(filename), outer, file, base)
+            yield from _problems(_uri(filename), outer, file, base)
             for i, t in enumerate(trees):
                 if isinstance(t, dict) and isinstance(t.get("nodes"), dict):
                     from .errors import pointer
                     for k, n in t["nodes"].items():
                         yield from ck.check(n, file, pre + pointer("trees", i, "nodes", k))
             return
-    yield from _errors(validator(filename), doc, file, base)
+    yield from _problems(_uri(filename), doc, file, base)

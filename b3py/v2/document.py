@@ -114,7 +114,7 @@ def _schema_problems(data: dict, gen: str, file: str) -> list[Problem]:
     shallow = dict(data)
     shallow["root"] = {"name": "-"}
     probs = list(schemas.check(shallow, name, file))
-    nodes_ck = schemas._NodeChecker(schemas.schema(name)["$id"] + "#/$defs/node", name)
+    nodes_ck = schemas._NodeChecker(schemas.schema(name)["$id"] + "#/$defs/node")
     stack = [(data["root"], "/root", 1)]
     while stack:
         n, ptr, depth = stack.pop()
