@@ -51,29 +51,80 @@ def parse_source(spec: str, allow_empty: bool = False) -> tuple[str, str] | None
     return kind, name
 
 
-def reader(node: BaseNode, src: tuple[str, str]) -> Callable[[Tick], Any]:
-    """A function reading ``src`` for ``node``, built once at load: the hot path makes no
-    decisions about the kind of source."""
+def getter(node: BaseNode, src: tuple[str, str], tt: type) -> Callable[[Tick, Any], Any]:
+    """``get(tick, target)`` reading ``src`` for ``node`` on targets of type ``tt``, made once
+    per node and target type: the hot path makes no decisions about the kind of source. A
+    target is read as a key of a mapping or as an attribute (a property's getter is called
+    directly); a callable value is called."""
+    kind, name = src
+    if kind == "blackboard":
+        return lambda tick, t: tick.blackboard.get(name)
+    if kind == "tree":
+        return lambda tick, t: tick.blackboard.get(name, tick.tree.id)
+
+    def missing(t: Any) -> TreeError:
+        return TreeError(f"{node!r}: the target ({type(t).__name__}) has no {name!r} "
+                         f"(read as target.{name})")
+    if issubclass(tt, Mapping):
+        def key(tick: Tick, t: Any) -> Any:
+            try:
+                v = t[name]
+            except KeyError:
+                raise missing(t) from None
+            return v() if callable(v) else v
+        return key
+    found = next((k.__dict__[name] for k in tt.__mro__ if name in k.__dict__), None)
+    if type(found) is property and found.fget is not None:
+        fget = found.fget  # a data descriptor: no instance attribute can shadow it
+
+        def prop(tick: Tick, t: Any) -> Any:
+            try:
+                v = fget(t)
+            except AttributeError:
+                raise missing(t) from None
+            return v() if callable(v) else v
+        return prop
+
+    def attr(tick: Tick, t: Any) -> Any:
+        try:
+            v = getattr(t, name)
+        except AttributeError:
+            raise missing(t) from None
+        return v() if callable(v) else v
+    return attr
+
+
+def performer(node: BaseNode, src: tuple[str, str]) -> Callable[[Tick, str], Any]:
+    """A function carrying a chosen action out on ``src`` (``perform``), built once at load."""
     kind, name = src
     if kind == "target":
-        mappings: dict[type, bool] = {}  # target type → is it a Mapping (asked once per type)
+        methods: dict[type, bool] = {}  # target type -> is it a Mapping
 
-        def read_target(tick: Tick) -> Any:
+        def call(tick: Tick, action: str) -> Any:
             t = tick.target
-            tt = type(t)
-            m = mappings.get(tt)
+            m = methods.get(type(t))
             if m is None:
-                m = mappings[tt] = isinstance(t, Mapping)
-            try:
-                v = t[name] if m else getattr(t, name)
-            except (KeyError, AttributeError):
-                raise TreeError(f"{node!r}: the target ({type(t).__name__}) has no {name!r} "
-                                f"(read as target.{name})") from None
-            return v() if callable(v) else v
-        return read_target
+                m = methods[type(t)] = isinstance(t, Mapping)
+            f = t.get(name) if m else getattr(t, name, None)
+            if not callable(f):
+                raise TreeError(f"{node!r}: target.{name} is not a method of the target")
+            s = f(action)
+            if s is True or s is None:
+                return SUCCESS
+            if s is False:
+                return FAILURE
+            return s
+        return call
     if kind == "blackboard":
-        return lambda tick: tick.blackboard.get(name)
-    return lambda tick: tick.blackboard.get(name, tick.tree.id)
+        def put(tick: Tick, action: str) -> Any:
+            tick.blackboard.set(name, action)
+            return SUCCESS
+        return put
+
+    def put_tree(tick: Tick, action: str) -> Any:
+        tick.blackboard.set(name, action, tick.tree.id)
+        return SUCCESS
+    return put_tree
 
 
 class _Mark:
@@ -195,27 +246,43 @@ class _Learner:
         self.rng = np.random.default_rng()
         self.listeners: list[Callable[[BaseNode, dict], None]] = []
         self.random_policy = False  # the random baseline: uniform choices, no learning
+        self._getters: dict[type, tuple] = {}  # target type -> the sources' getters for it
+        self._bound_to: type | None = None
 
     def _learning_check(self) -> list[tuple[str, str]]:
         errs = []
         try:
             self._state_src = [parse_source(s) for s in self.state]
-            self._state_read = tuple(reader(self, s) for s in self._state_src)  # type: ignore[arg-type]
         except ValueError as e:
             errs.append(("state", str(e)))
         try:
             self._reward_src = parse_source(self.reward)
-            self._reward_read = reader(self, self._reward_src)  # type: ignore[arg-type]
         except ValueError as e:
             errs.append(("reward", str(e)))
+        self._bound_to = None  # the target type the getters below were made for
         return errs
+
+    def _bind(self, tt: type) -> None:
+        """Make the sources' getters for targets of type ``tt`` (kept per type)."""
+        got = self._getters.get(tt)
+        if got is None:
+            ready = getattr(self, "_ready_src", None)
+            got = self._getters[tt] = (
+                tuple(getter(self, s, tt) for s in self._state_src),  # type: ignore[arg-type]
+                getter(self, self._reward_src, tt),  # type: ignore[arg-type]
+                None if ready is None else getter(self, ready, tt))
+        self._state_get, self._reward_get, self._ready_get = got
+        self._bound_to = tt
 
     # ---- hooks a subclass may override ---------------------------------------------------
     def observe(self, tick: Tick) -> tuple:
         """The node's discrete state: a tuple of JSON scalars."""
+        target = tick.target
+        if type(target) is not self._bound_to:
+            self._bind(type(target))
         out = []
-        for read in self._state_read:
-            v = read(tick)
+        for get in self._state_get:
+            v = get(tick, target)
             t = type(v)
             if t is int or t is str:
                 out.append(v)
@@ -229,14 +296,16 @@ class _Learner:
 
     def reward_of(self, tick: Tick) -> float:
         """The reward on the node's channel for this tick (read after the choice ran)."""
-        src = self._reward_src
-        v = self._reward_read(tick)
-        if src[0] != "target" and v:
-            if src[0] == "blackboard":
-                tick.blackboard.set(src[1], 0)
+        t = tick.target
+        if type(t) is not self._bound_to:
+            self._bind(type(t))
+        v = self._reward_get(tick, t)
+        if v and self._reward_src[0] != "target":
+            if self._reward_src[0] == "blackboard":
+                tick.blackboard.set(self._reward_src[1], 0)
             else:
-                tick.blackboard.set(src[1], 0, tick.tree.id)
-        return float(v or 0.0)
+                tick.blackboard.set(self._reward_src[1], 0, tick.tree.id)
+        return float(v) if v else 0.0
 
     # ---- the learning rules ----------------------------------------------------------
     @property
@@ -262,9 +331,16 @@ class _Learner:
 
     def decide(self, tick: Tick, s: tuple) -> int:
         """ε-greedy with uniform random tie-breaking among the maximal Q-values."""
-        q = self.values(s)
+        q = self.q.get(s)
+        if q is None:
+            q = self.values(s)
         rng = self.rng
-        eps = 1.0 if self.random_policy else self.current_epsilon()
+        if self.random_policy:
+            eps = 1.0
+        elif self.epsilonSchedule == "constant" and not self.frozen:
+            eps = self.epsilonMin if self.epsilonMin > self.epsilon else self.epsilon
+        else:
+            eps = self.current_epsilon()
         explored = eps > 0 and rng.random() < eps
         if explored:
             a = int(rng.integers(len(q)))
@@ -301,8 +377,12 @@ class _Learner:
         """Q(s,a) ← Q(s,a) + α[R + γ^k max Q(s',·) − Q(s,a)]; no bootstrap when s' is None."""
         if self.frozen or self.random_policy:
             return
-        q = self.values(s)
-        target = ret if s_next is None else ret + (self.gamma ** k) * max(self.values(s_next))
+        q = self.q.get(s) or self.values(s)
+        if s_next is None:
+            target = ret
+        else:
+            nxt = self.q.get(s_next) or self.values(s_next)
+            target = ret + (self.gamma ** k) * max(nxt)
         old = q[a]
         q[a] += self._alpha(s, a) * (target - q[a])
         if self._tracer is not None:
@@ -355,8 +435,8 @@ class _Learner:
 
     def close(self, tick: Tick) -> None:
         """Interrupted while its choice runs: update with the partial return, then forget it."""
-        mem = tick.memory(self)
-        if mem.get("choice") is None:
+        mem = tick._mem.nodes.get(self.id)  # (closed after every finished tick: no choice)
+        if mem is None or mem.get("choice") is None:
             return
         if mem["k"] > 0 and not self.intraOption:
             self.update(mem["s"], mem["choice"], mem["R"], mem["k"], self.observe(tick))
@@ -423,41 +503,32 @@ class LearningAction(_Learner, Action):
         errs = self._learning_check()
         try:
             self._perform_src = parse_source(self.perform)
+            self._do = performer(self, self._perform_src)  # type: ignore[arg-type]
         except ValueError as e:
             errs.append(("perform", str(e)))
         try:
             self._ready_src = parse_source(self.ready, allow_empty=True)
-            self._ready_read = None if self._ready_src is None else reader(self, self._ready_src)
         except ValueError as e:
             errs.append(("ready", str(e)))
         return errs
 
     def is_ready(self, tick: Tick) -> bool:
-        read = self._ready_read
-        return True if read is None else bool(read(tick))
+        if self._ready_src is None:
+            return True
+        t = tick.target
+        if type(t) is not self._bound_to:
+            self._bind(type(t))
+        return bool(self._ready_get(tick, t))
 
     def do(self, tick: Tick, action: str) -> Any:
         """Carry out ``action``; return its status."""
-        kind, name = self._perform_src
-        if kind == "target":
-            t = tick.target
-            f = t.get(name) if isinstance(t, Mapping) else getattr(t, name, None)
-            if not callable(f):
-                raise TreeError(f"{self!r}: target.{name} is not a method of the target")
-            s = f(action)
-            if s is True or s is None:
-                return SUCCESS
-            if s is False:
-                return FAILURE
-            return s
-        if kind == "blackboard":
-            tick.blackboard.set(name, action)
-        else:
-            tick.blackboard.set(name, action, tick.tree.id)
-        return SUCCESS
+        return self._do(tick, action)
 
     def tick(self, tick: Tick) -> Any:
-        mem = tick.memory(self)
+        nodes = tick._mem.nodes  # (tick.memory(self), without the call)
+        mem = nodes.get(self.id)
+        if mem is None:
+            mem = nodes[self.id] = {}
         a = mem.get("choice")
         if a is None:
             if not self.is_ready(tick):
@@ -498,7 +569,10 @@ class LearningComposite(_Learner, Composite):
         execs = self._execs
         if not execs:
             return ERROR
-        mem = tick.memory(self)
+        nodes = tick._mem.nodes  # (tick.memory(self), without the call)
+        mem = nodes.get(self.id)
+        if mem is None:
+            mem = nodes[self.id] = {}
         a = mem.get("choice")
         if a is None:
             a = self._begin(tick, mem)

@@ -75,12 +75,30 @@ def _band(results: list[dict], arm: str, title: str) -> dict[str, list[float]]:
     hi = np.full(m.shape[1], np.nan)
     full = ~np.isnan(m).any(axis=0)  # most iterations: every trial has a value (vectorised)
     if full.any():
-        lo[full], hi[full] = np.percentile(m[:, full], [25, 75], axis=0)
+        lo[full], hi[full] = percentiles(m[:, full], (25, 75))
     for j in np.flatnonzero(~full):  # the rest as nanpercentile would, column by column
         col = m[:, j][~np.isnan(m[:, j])]
         if col.size:
-            lo[j], hi[j] = np.percentile(col, [25, 75])
+            lo[j], hi[j] = percentiles(col[:, None], (25, 75))[:, 0]
     return {"p25": [float(x) for x in lo], "p75": [float(x) for x in hi]}
+
+
+def percentiles(m: np.ndarray, qs: tuple[float, ...]) -> np.ndarray:
+    """``np.percentile(m, qs, axis=0)`` of columns without NaN, bit for bit (its default,
+    linear method, with its two-sided interpolation), without what np.percentile imports on
+    first use (numpy.ma: ~10 ms of a short command's start-up)."""
+    s = np.sort(m, axis=0)
+    n = s.shape[0]
+    out = np.empty((len(qs), s.shape[1]))
+    for i, q in enumerate(qs):
+        v = (n - 1) * (np.float64(q) / 100)
+        lo = int(np.floor(v))
+        hi = min(lo + 1, n - 1)
+        g = v - lo
+        a, b = s[lo], s[hi]
+        d = b - a
+        out[i] = b - d * (1 - g) if g >= 0.5 else a + d * g
+    return out
 
 
 def markdown(rep: dict, plot_file: str | None = None) -> str:

@@ -534,6 +534,18 @@ def test_no_plot_title_and_band(runner, tmp_path):
                                "trials)")
 
 
+def test_report_band_percentiles_are_numpys_bit_for_bit():
+    import numpy as np
+
+    from b3py.report import percentiles
+    rng = np.random.default_rng(0)
+    for n in range(1, 45):
+        for k in range(12):  # continuous values and many ties
+            m = rng.random((n, 5)) if k % 3 else rng.integers(0, 3, (n, 5)) / 3
+            for qs in ((25, 75), (0, 50, 100), (33.3, 66.7)):
+                assert np.array_equal(percentiles(m, qs), np.percentile(m, qs, axis=0)), (n, qs)
+
+
 def test_example_experiment_ships_and_docs_cite_only_repository_files():
     import re
     exp = ROOT / "examples" / "experiment-fire-2.yaml"

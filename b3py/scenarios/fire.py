@@ -206,6 +206,7 @@ class FireScenario(Scenario):
         self.variant = variant
         self.name = f"fire-{variant}"
         self.default_tree = f"fire-scenario-{variant}.json"
+        self._behaviours: dict[Any, dict[str, str | None]] = {}  # node -> choice -> behaviour
         self.paper_table = ({SAVE: 1.0, EXTINGUISH: 1.0, CHANGE: 1.0} if variant == 1 else
                             {SAVE: 0.974, EXTINGUISH: 0.991, CHANGE: 0.991})
 
@@ -227,12 +228,20 @@ class FireScenario(Scenario):
         return None
 
     def score(self, world: FireWorld, node: Any, info: dict) -> bool | None:
-        if type(node).name == "LearningAction":
-            t = info["state"][0] if info["state"] else 0
-            return info["choice"] == world.right.get(t)
-        if type(node).name == "LearningComposite":
-            child = node.children[node.choices.index(info["choice"])]
-            return self.behaviour_of(child) == world.expected
+        kind = type(node).name
+        if kind == "LearningAction":
+            st = info["state"]
+            return info["choice"] == world.right.get(st[0] if st else 0)
+        if kind == "LearningComposite":
+            # the behaviour each choice stands for, looked up once per node and choice
+            per = self._behaviours.get(node)
+            if per is None:
+                per = self._behaviours[node] = {}
+            b = per.get(info["choice"], per)
+            if b is per:
+                child = node.children[node.choices.index(info["choice"])]
+                b = per[info["choice"]] = self.behaviour_of(child)
+            return b == world.expected
         return None
 
     def policy_ok(self, tree: Any, world: FireWorld) -> dict[str, bool]:
