@@ -932,7 +932,7 @@ def _slim_source(doc: Document, checker: _Checker, sel: int, root: BaseNode | No
 
 
 def _structure_checks(checker: _Checker, root: BaseNode, ptr: str,
-                      subtrees: dict[str, frozenset] | None = None) -> None:
+                      subtrees: Any = None) -> None:
     # (the depth was checked before building: ``_too_big`` on the expanded reference graph)
     for node, key, msg in loop_problems(root, checker.compat, subtrees):
         p = getattr(node, "_source_ptr", "") or ptr
@@ -983,8 +983,8 @@ def validate(source: Any, names: Any = None, *, compat: str | None = None,
                 break
     # each tree is built once, its subtree blocks unexpanded (the used trees are checked on
     # their own, dependencies first; their statuses feed the loop analysis): linear in the file
-    done: dict[str, frozenset] = {}
-    from .analysis import statuses
+    from .analysis import TreeStatuses
+    done = TreeStatuses(compat == "behavior3js")
     for i in checker.tree_order:
         before = len(checker.col.errors)
         if _too_big(checker, i, sizes, max_nodes):
@@ -994,7 +994,7 @@ def validate(source: Any, names: Any = None, *, compat: str | None = None,
             _structure_checks(checker, root, checker.tree_ptrs[i], done)
         tid = checker.trees[i].get("id")
         if root is not None and tid:
-            done[tid] = statuses(root, compat == "behavior3js", None, done)
+            done.add(tid, root)
     errors = list(dict.fromkeys(checker.col.errors))
     warnings = list(dict.fromkeys(checker.col.warnings))
     return errors, warnings, doc.format

@@ -32,12 +32,13 @@ def one(seed: int) -> float:
     return time.process_time() - t0
 
 
-def process_cpu(cmd: list[str], repeat: int) -> float:
+def process_cpu(cmd: list[str], repeat: int, env: dict | None = None) -> float:
     """Best CPU seconds (user + system) of a whole process over ``repeat`` runs."""
     best = float("inf")
     for _ in range(repeat):
         t0 = os.times()
-        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL,
+                       env=None if env is None else {**os.environ, **env})
         t1 = os.times()
         best = min(best, (t1.children_user - t0.children_user) +
                    (t1.children_system - t0.children_system))
@@ -65,17 +66,22 @@ def main() -> None:
             for folder in spec.submodule_search_locations:
                 compileall.compile_dir(folder, quiet=1)
     with tempfile.TemporaryDirectory() as d:
-        rows = [("bench/resim_fire.py (plain Python + numpy)",
-                 process_cpu([sys.executable, str(here / "resim_fire.py")], args.repeat)),
+        resim = [sys.executable, str(here / "resim_fire.py")]
+        rows = [("bench/resim_fire.py (plain Python + numpy)", process_cpu(resim, args.repeat)),
+                # what the b3py command gives itself (b3py/_entry.py): numpy's BLAS pool of a
+                # thread per core costs CPU at import; the floor with the same setting
+                ("  the same, OPENBLAS_NUM_THREADS=1",
+                 process_cpu(resim, args.repeat, {"OPENBLAS_NUM_THREADS": "1"})),
                 ("b3py trials --scenario fire-2 --no-plot",
                  process_cpu([b3, "trials", "--scenario", "fire-2", "--no-plot", "-q", "--out",
                               os.path.join(d, "a")], args.repeat)),
                 ("b3py trials --scenario fire-2 (with its plot)",
                  process_cpu([b3, "trials", "--scenario", "fire-2", "-q", "--out",
                               os.path.join(d, "b")], args.repeat))]
-    print(f"\n{'whole process, 30 × 400, scenario 2':<48}{'CPU s':>8}{'ratio':>8}")
+    print(f"\n{'whole process, 30 × 400, scenario 2':<48}{'CPU s':>8}{'ratio':>8}"
+          f"{'ratio (1 BLAS thread)':>23}")
     for name, cpu in rows:
-        print(f"{name:<48}{cpu:>8.3f}{cpu / rows[0][1]:>7.2f}x")
+        print(f"{name:<48}{cpu:>8.3f}{cpu / rows[0][1]:>7.2f}x{cpu / rows[1][1]:>22.2f}x")
     if args.profile:
         pr = cProfile.Profile()
         pr.enable()

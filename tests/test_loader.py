@@ -236,6 +236,25 @@ class TestBadInput:
         data["nodes"]["b"]["name"] = "Succeeder"
         assert "without end" in problems(data)[0].message
 
+    def test_forever_repeater_over_a_subtree_that_only_succeeds(self):
+        # the subtree's statuses come from its own tree (validated first, whatever the order
+        # in the file); a tree nobody uses as a subtree is not analysed for it
+        inner = {"id": "B", "title": "B", "root": "x",
+                 "nodes": {"x": {"id": "x", "name": "Sequence", "children": ["y"]},
+                           "y": {"id": "y", "name": "Succeeder"}}}
+        outer = {"id": "A", "title": "A", "root": "r",
+                 "nodes": {"r": {"id": "r", "name": "Repeater", "properties": {"maxLoop": -1},
+                                 "child": "s"}, "s": {"id": "s", "name": "B"}}}
+        for trees, at in (([outer, inner], 0), ([inner, outer], 1)):
+            proj = {"version": "0.3.0", "scope": "project", "selectedTree": "A",
+                    "trees": trees, "custom_nodes": []}
+            errors, _, _ = b3py.validate(json.dumps(proj))
+            assert [(p.pointer, "without end" in p.message) for p in errors] == [
+                (f"/trees/{at}/nodes/r/properties/maxLoop", True)], errors
+            inner["nodes"]["y"]["name"] = "Runner"  # now the loop can end (RUNNING)
+            assert b3py.validate(json.dumps(proj))[0] == []
+            inner["nodes"]["y"]["name"] = "Succeeder"
+
     def test_too_deep(self):
         n = b3py.loader.max_depth() + 5
         nodes = {f"n{i}": {"id": f"n{i}", "name": "Inverter", "child": f"n{i+1}"}

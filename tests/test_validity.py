@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from helpers import DATA, ROOT
+from helpers import DATA, ROOT, json_paths
 
 from b3py import schemas, validity
 
@@ -104,19 +104,9 @@ TRICKY = [True, False, 0, 1, -1, 1.0, 2.5, -0.5, 1e308, math.nan, math.inf, "", 
           ["a"], [True], {"x": 1}, {"name": "x"}, [1, 1.0], {"from": 1, "to": 0}]
 
 
-def _paths(doc, here=()):
-    yield here
-    if isinstance(doc, dict):
-        for k, v in doc.items():
-            yield from _paths(v, (*here, k))
-    elif isinstance(doc, list):
-        for i, v in enumerate(doc):
-            yield from _paths(v, (*here, i))
-
-
 def _mutate(doc, rng):
     doc = copy.deepcopy(doc)
-    paths = list(_paths(doc))
+    paths = list(json_paths(doc))
     path = paths[int(rng.integers(len(paths)))]
     if not path:
         return TRICKY[int(rng.integers(len(TRICKY)))]
