@@ -253,3 +253,19 @@ def test_validate_knows_b3py_own_formats(runner, tmp_path):
     exp.write_text("scenario: fire-1\ntrials: zero\n")
     r = runner.invoke(cli, ["validate", str(exp)])
     assert r.exit_code == 2 and f"{exp}:/trials: expected integer" in r.output
+
+
+def test_the_command_gives_numpy_one_blas_thread_unless_the_user_chose():
+    import os
+    import subprocess
+    import sys
+    code = ("import os, sys; sys.argv = ['b3py', '--help']\n"
+            "from b3py._entry import main\n"
+            "try:\n    main()\nexcept SystemExit:\n    pass\n"
+            "import numpy\nprint('threads', os.environ.get('OPENBLAS_NUM_THREADS'))")
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.stdout.splitlines()[-1] == "threads 1", out.stderr
+    out = subprocess.run([sys.executable, "-c", code], env={**env, "OPENBLAS_NUM_THREADS": "2"},
+                         capture_output=True, text=True)
+    assert out.stdout.splitlines()[-1] == "threads 2", out.stderr
