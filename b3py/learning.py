@@ -74,7 +74,8 @@ def getter(node: BaseNode, src: tuple[str, str], tt: type) -> Callable[[Tick, An
             return v() if callable(v) else v
         return key
     found = next((k.__dict__[name] for k in tt.__mro__ if name in k.__dict__), None)
-    if type(found) is property and found.fget is not None:
+    if type(found) is property and found.fget is not None and \
+            tt.__getattribute__ is object.__getattribute__:
         fget = found.fget  # a data descriptor: no instance attribute can shadow it
 
         def prop(tick: Tick, t: Any) -> Any:
@@ -259,6 +260,7 @@ class _Learner:
             self._reward_src = parse_source(self.reward)
         except ValueError as e:
             errs.append(("reward", str(e)))
+        self._getters.clear()  # (made from the sources just parsed, when first needed)
         self._bound_to = None  # the target type the getters below were made for
         return errs
 

@@ -448,3 +448,56 @@ def test_mutated_qtable_files_raise_only_qtable_errors(tmp_path_factory):
             [(k, v) for n in learning_nodes(fresh) for k, v in n.q.items()]
 
     check()
+
+
+def test_target_sources_read_attributes_properties_methods_keys_and_say_what_is_missing():
+    """The getters made once per target type read what getattr / [] would, and the same
+    target type may change between ticks (a getter per type)."""
+    seen = []
+
+    class Props:
+        def __init__(self):
+            self.n = 0
+
+        @property
+        def x(self):
+            self.n += 1
+            return self.n % 2 == 0  # False, True, ...
+
+        def r(self):
+            return 1.0
+
+    class Shadowing:  # __getattribute__ decides: a property's getter may not be called directly
+        x = property(lambda self: "never")
+
+        def __getattribute__(self, name):
+            return 7 if name == "x" else object.__getattribute__(self, name)
+
+        def r(self):
+            return 0.0
+
+    class Plain:
+        def __init__(self):
+            self.x = "a"
+            self.r = lambda: 2.0  # an instance attribute, called
+
+    act = LearningAction(properties={"actions": "A", "state": "target.x", "reward": "target.r",
+                                     "perform": "blackboard.act"})
+    act.listeners.append(lambda node, info: seen.append(info["state"]))
+    tree = b3py.BehaviorTree(act)
+    bb = b3py.Blackboard()
+    p = Props()
+    for target in (p, p, Shadowing(), Plain(), {"x": 3, "r": 0.5}):
+        assert tree.tick(target, bb) == SUCCESS
+    assert seen == [[False], [True], [7], ["a"], [3]]
+    with pytest.raises(b3py.TreeError, match=r"the target \(dict\) has no 'x' \(read as target.x\)"):
+        tree.tick({"r": 0.5}, bb)
+
+    class Broken:
+        r = 0.0
+
+        @property
+        def x(self):
+            raise AttributeError("inside")
+    with pytest.raises(b3py.TreeError, match=r"the target \(Broken\) has no 'x'"):
+        tree.tick(Broken(), bb)
