@@ -59,12 +59,6 @@ def _predicate(uri: str) -> validity.Pred | None:
         return None
 
 
-def is_valid(doc: Any, filename: str) -> bool:
-    """Whether ``doc`` is valid against ``schemas/<filename>`` (jsonschema's answer; a
-    valid document is answered without it)."""
-    return not _problems(_uri(filename), doc, "", "")
-
-
 def _uri(filename: str) -> str:
     return _all()[filename]["$id"]
 
