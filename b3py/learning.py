@@ -333,16 +333,9 @@ class _Learner:
 
     def decide(self, tick: Tick, s: tuple) -> int:
         """ε-greedy with uniform random tie-breaking among the maximal Q-values."""
-        q = self.q.get(s)
-        if q is None:
-            q = self.values(s)
+        q = self.q.get(s) or self.values(s)
         rng = self.rng
-        if self.random_policy:
-            eps = 1.0
-        elif self.epsilonSchedule == "constant" and not self.frozen:
-            eps = self.epsilonMin if self.epsilonMin > self.epsilon else self.epsilon
-        else:
-            eps = self.current_epsilon()
+        eps = 1.0 if self.random_policy else self.current_epsilon()
         explored = eps > 0 and rng.random() < eps
         if explored:
             a = int(rng.integers(len(q)))
@@ -380,11 +373,8 @@ class _Learner:
         if self.frozen or self.random_policy:
             return
         q = self.q.get(s) or self.values(s)
-        if s_next is None:
-            target = ret
-        else:
-            nxt = self.q.get(s_next) or self.values(s_next)
-            target = ret + (self.gamma ** k) * max(nxt)
+        target = ret if s_next is None else \
+            ret + (self.gamma ** k) * max(self.q.get(s_next) or self.values(s_next))
         old = q[a]
         q[a] += self._alpha(s, a) * (target - q[a])
         if self._tracer is not None:
@@ -437,8 +427,8 @@ class _Learner:
 
     def close(self, tick: Tick) -> None:
         """Interrupted while its choice runs: update with the partial return, then forget it."""
-        mem = tick._mem.nodes.get(self.id)  # (closed after every finished tick: no choice)
-        if mem is None or mem.get("choice") is None:
+        mem = tick.memory(self)
+        if mem.get("choice") is None:
             return
         if mem["k"] > 0 and not self.intraOption:
             self.update(mem["s"], mem["choice"], mem["R"], mem["k"], self.observe(tick))
@@ -527,10 +517,7 @@ class LearningAction(_Learner, Action):
         return self._do(tick, action)
 
     def tick(self, tick: Tick) -> Any:
-        nodes = tick._mem.nodes  # (tick.memory(self), without the call)
-        mem = nodes.get(self.id)
-        if mem is None:
-            mem = nodes[self.id] = {}
+        mem = tick.memory(self)
         a = mem.get("choice")
         if a is None:
             if not self.is_ready(tick):
@@ -571,10 +558,7 @@ class LearningComposite(_Learner, Composite):
         execs = self._execs
         if not execs:
             return ERROR
-        nodes = tick._mem.nodes  # (tick.memory(self), without the call)
-        mem = nodes.get(self.id)
-        if mem is None:
-            mem = nodes[self.id] = {}
+        mem = tick.memory(self)
         a = mem.get("choice")
         if a is None:
             a = self._begin(tick, mem)
