@@ -205,7 +205,7 @@ class _NodeChecker:
             key = _node_shape(node)
             if key in self.ok:
                 return []
-        except TypeError:
+        except TypeError:  # (an unhashable shape: checked every time)
             key = None
         if key_name is not None:
             from .errors import pointer
@@ -224,13 +224,7 @@ def _check_tree(doc: Any, filename: str, file: str, base: str, nodes_ck: _NodeCh
     nodes = shallow.pop("nodes")
     shallow["nodes"] = {}
     probs = _problems(_uri(filename), shallow, file, base)
-    ok = nodes_ck.ok
     for k, n in nodes.items():
-        try:  # the checker's own first step, here: most entries have a shape seen already
-            if _node_shape(n) in ok:
-                continue
-        except TypeError:
-            pass
         probs += nodes_ck.check(n, file, base, k)
     return probs
 
