@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from itertools import product
-from typing import Any
 
 from .node import BaseNode, SubTree
 from .status import ERROR, FAILURE, RUNNING, SUCCESS
@@ -19,7 +18,7 @@ ANY = frozenset({S, F, R, E})
 
 
 def statuses(node: BaseNode, compat: bool, memo: dict[int, frozenset] | None = None,
-             subtrees: Any = None) -> frozenset:
+             subtrees: dict[str, frozenset] | None = None) -> frozenset:
     """An over-approximation of the statuses ``node`` can return. ``subtrees``: the statuses of
     trees that unexpanded subtree blocks (no child) stand for, by tree id."""
     from . import actions, composites, decorators
@@ -71,41 +70,6 @@ def statuses(node: BaseNode, compat: bool, memo: dict[int, frozenset] | None = N
     return out
 
 
-class TreeStatuses:
-    """Tree id -> the statuses its root can return, for the subtree blocks that stand for it;
-    each computed when first asked for (most trees are nobody's subtree: a 100,001-node file is
-    not walked for nothing). A tree sees only the trees added before it, as when they were
-    computed in that order."""
-
-    def __init__(self, compat: bool, limit: int | None = None,
-                 shared: TreeStatuses | None = None) -> None:
-        self.compat = compat
-        self._order: dict[str, int] = shared._order if shared else {}
-        self._roots: dict[str, BaseNode] = shared._roots if shared else {}
-        self._got: dict[str, frozenset] = shared._got if shared else {}
-        self._limit = limit
-
-    def add(self, tree_id: str, root: BaseNode) -> None:
-        self._order.setdefault(tree_id, len(self._order))
-        self._roots[tree_id] = root
-
-    def __contains__(self, tree_id: object) -> bool:
-        i = self._order.get(tree_id)  # type: ignore[call-overload]
-        return i is not None and (self._limit is None or i < self._limit)
-
-    def __bool__(self) -> bool:
-        return any(tid in self for tid in self._order)
-
-    def __getitem__(self, tree_id: str) -> frozenset:
-        if tree_id not in self:
-            raise KeyError(tree_id)
-        got = self._got.get(tree_id)
-        if got is None:
-            before = TreeStatuses(self.compat, self._order[tree_id], self)
-            got = self._got[tree_id] = statuses(self._roots[tree_id], self.compat, None, before)
-        return got
-
-
 def _chain(kids: list[frozenset], go_on: int) -> frozenset:
     """Sequence (go_on=S) / Priority (go_on=F): first status that is not go_on, else go_on."""
     out: set = set()
@@ -149,7 +113,7 @@ def _repeat(t: type, max_loop: int, child: frozenset) -> frozenset:
     return child
 
 
-def loop_problems(root: BaseNode, compat: bool, subtrees: Any = None,
+def loop_problems(root: BaseNode, compat: bool, subtrees: dict[str, frozenset] | None = None,
                   memo: dict[int, frozenset] | None = None
                   ) -> Iterator[tuple[BaseNode, str, str]]:
     """(node, property, message) for every forever-loop that can never end."""

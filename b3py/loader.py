@@ -932,7 +932,7 @@ def _slim_source(doc: Document, checker: _Checker, sel: int, root: BaseNode | No
 
 
 def _structure_checks(checker: _Checker, root: BaseNode, ptr: str,
-                      subtrees: Any = None) -> None:
+                      subtrees: dict[str, frozenset] | None = None) -> None:
     # (the depth was checked before building: ``_too_big`` on the expanded reference graph)
     for node, key, msg in loop_problems(root, checker.compat, subtrees):
         p = getattr(node, "_source_ptr", "") or ptr
@@ -983,8 +983,10 @@ def validate(source: Any, names: Any = None, *, compat: str | None = None,
                 break
     # each tree is built once, its subtree blocks unexpanded (the used trees are checked on
     # their own, dependencies first; their statuses feed the loop analysis): linear in the file
-    from .analysis import TreeStatuses
-    done = TreeStatuses(compat == "behavior3js")
+    # (only a tree some subtree block stands for needs its statuses: most are nobody's subtree)
+    done: dict[str, frozenset] = {}
+    used = {t for i in checker.tree_order for t, _ in checker.check_tree(i).refs}
+    from .analysis import statuses
     for i in checker.tree_order:
         before = len(checker.col.errors)
         if _too_big(checker, i, sizes, max_nodes):
@@ -993,8 +995,8 @@ def validate(source: Any, names: Any = None, *, compat: str | None = None,
         if root is not None and len(checker.col.errors) == before:
             _structure_checks(checker, root, checker.tree_ptrs[i], done)
         tid = checker.trees[i].get("id")
-        if root is not None and tid:
-            done.add(tid, root)
+        if root is not None and tid in used:
+            done[tid] = statuses(root, compat == "behavior3js", None, done)
     errors = list(dict.fromkeys(checker.col.errors))
     warnings = list(dict.fromkeys(checker.col.warnings))
     return errors, warnings, doc.format
