@@ -2,25 +2,41 @@
 
 A tree keeps no per-agent state of its own: everything an agent's tick changes lives here, so one
 loaded tree can serve thousands of agents. Per tree, the node flags live in a ``bytearray`` (one
-byte a node) and node memory is created only for nodes that use it.
+byte a node) and node memory is created only for nodes that use it. A Mem composite's flag also
+holds its running child (``runningChild`` reads it, see ``TreeMemory.running_child``).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+#: a Mem composite's open flag holds 1 + its running child below this index; from it on, the flag
+#: holds WIDE + 1 and the index is in the node's memory (``runningChild``)
+WIDE = 254
+
 
 class TreeMemory:
     """Everything one tree remembers for one agent."""
 
-    __slots__ = ("values", "nodes", "flags", "open_nodes", "index")
+    __slots__ = ("values", "nodes", "flags", "open_nodes", "index", "coded")
 
     def __init__(self) -> None:
         self.values: dict[str, Any] = {}
         self.nodes: dict[str, dict[str, Any]] = {}
         self.flags: bytearray = bytearray()
         self.open_nodes: list = []
-        self.index: dict[str, int] | None = None
+        self.index: dict[str, int] | None = None  # the tree's node ids -> flag positions
+        #: the Mem composites, whose open flag is 1 + their running child (composites._Mem)
+        self.coded: dict[str, int] = {}
+
+    def running_child(self, node_id: str) -> int | None:
+        """A Mem composite's running child while it is open (kept in its flag), else what its
+        node memory says (``None``: nothing)."""
+        f = self.flags[self.coded[node_id]]
+        if 0 < f <= WIDE:
+            return f - 1
+        d = self.nodes.get(node_id)
+        return None if d is None else d.get("runningChild")
 
     def node(self, node_id: str) -> dict[str, Any]:
         m = self.nodes.get(node_id)
@@ -53,6 +69,8 @@ class Blackboard:
             if key == "isOpen" and mem.index is not None and node_scope in mem.index:
                 i = mem.index[node_scope]
                 return bool(mem.flags[i]) if i < len(mem.flags) else False
+            if key == "runningChild" and node_scope in mem.coded:
+                return mem.running_child(node_scope)
             d = mem.nodes.get(node_scope)
             return None if d is None else d.get(key)
         if key == "openNodes":
@@ -70,8 +88,17 @@ class Blackboard:
         mem = self._tree(tree_scope)
         if node_scope:
             if key == "isOpen" and mem.index is not None and node_scope in mem.index:
-                mem.flags[mem.index[node_scope]] = 1 if value else 0
+                i = mem.index[node_scope]
+                if not value:
+                    mem.flags[i] = 0
+                elif not mem.flags[i]:  # (an open Mem composite keeps its running child)
+                    mem.flags[i] = 1
                 return
+            if (key == "runningChild" and node_scope in mem.coded and type(value) is int
+                    and value >= 0 and mem.flags[mem.coded[node_scope]]):  # open: resumes there
+                mem.flags[mem.coded[node_scope]] = value + 1 if value < WIDE else WIDE + 1
+                if value < WIDE:
+                    return
             mem.node(node_scope)[key] = value
             return
         if key == "openNodes":

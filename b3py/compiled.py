@@ -25,7 +25,7 @@ from collections.abc import Callable
 from typing import Any
 
 from .actions import Error, Failer, Runner, Succeeder
-from .composites import MemPriority, MemSequence, Priority, Sequence
+from .composites import WIDE, MemPriority, MemSequence, Priority, Sequence, _Mem, running_child
 from .node import BaseNode, _overrides, close_above
 from .status import ERROR, FAILURE, RUNNING, SUCCESS
 
@@ -35,7 +35,7 @@ _DONE = {Succeeder: "SUCCESS", Failer: "FAILURE", Error: "ERROR"}
 _GO_ON = {Sequence: "SUCCESS", Priority: "FAILURE", MemSequence: "SUCCESS",
           MemPriority: "FAILURE"}
 _INT = {"SUCCESS": int(SUCCESS), "FAILURE": int(FAILURE)}  # statuses compare as ints (C speed)
-_MEM = (MemSequence, MemPriority)  # resume from the child that was RUNNING (their open hook)
+_MEM = (MemSequence, MemPriority)  # resume from the child that was RUNNING (kept in their flag)
 
 _CODE: dict[tuple, Callable] = {}
 
@@ -52,7 +52,9 @@ def _kind(c: BaseNode) -> str:
         return "R"
     if t in _GO_ON:
         return "x"  # compiled itself: call it
-    return "t" if _hook_free(c) else "x"  # "t": its driver inline, its tick called
+    if _hook_free(c) and not isinstance(c, _Mem):  # (a Mem's flag is more than a flag)
+        return "t"  # its driver inline, its tick called
+    return "x"
 
 
 #: a compiled composite child is inlined into its parent's function (no call per level) down to
@@ -82,7 +84,7 @@ def _shape(node: BaseNode, compat: bool, depth: int | None = None,
 
 def _args(node: BaseNode, shape: tuple, out: list) -> list:
     """The factory's arguments for ``node`` of ``shape``, in the order ``_body`` names them."""
-    out += [node, node._idx, node.id]
+    out += [node, node._idx]
     for c, kind in zip(node.children, shape[2]):
         if isinstance(kind, tuple):
             _args(c, kind[1], out)
@@ -91,37 +93,41 @@ def _args(node: BaseNode, shape: tuple, out: list) -> list:
     return out
 
 
-def _body(shape: tuple, pre: str, ind: str, body: list[str]) -> bool:
+def _body(shape: tuple, pre: str, ind: str, body: list[str]) -> None:
     """Append the code that runs one composite of ``shape`` and leaves its status in ``s``
     (nothing returns: an inlined composite hands ``s`` to its parent's loop). Names are made
-    unique by ``pre``, the composite's path from the function's root. Returns whether node
-    memory (``nodes``) is used."""
+    unique by ``pre``, the composite's path from the function's root."""
     cls, compat, kinds = shape
     go_on = _GO_ON[cls]
     mem = cls in _MEM
-    node, idx, nid, m, i = (f"n{pre}", f"x{pre}", f"d{pre}", f"m{pre}", f"i{pre}")
+    node, idx, i = f"n{pre}", f"x{pre}", f"i{pre}"
     body.append(ind + f"push({node})")
-    used = mem
-    if mem:  # _Mem.open, inline: a fresh activation starts at the first child
-        body += [ind + f"if not flags[{idx}]:", ind + f"    flags[{idx}] = 1",
-                 ind + f"    {m} = nodes.get({nid})", ind + f"    if {m} is None:",
-                 ind + f"        {m} = nodes[{nid}] = {{'runningChild': 0}}",
-                 ind + "    else:", ind + f"        {m}['runningChild'] = 0",
-                 ind + "else:", ind + f"    {m} = nodes[{nid}]", ind + f"{i} = {m}['runningChild']"]
-    else:
+    if mem:  # the flag holds 1 + the running child (0: not open, a fresh start at child 0)
+        body += [ind + f"{i} = flags[{idx}]", ind + f"if not {i}:",
+                 ind + f"    flags[{idx}] = {i} = 1"]
+        if len(kinds) > WIDE:  # (index WIDE on: in node memory, composites._Mem)
+            body += [ind + f"elif {i} == {WIDE + 1}:",
+                     ind + f"    {i} = tick.memory({node})['runningChild'] + 1"]
+
+    def remember(k: int) -> list[str]:  # child k is the running one
+        if k < WIDE:
+            return [f"flags[{idx}] = {k + 1}"]
+        return [f"running_child(tick, {node}, {k})"]
+
+    if not mem:
         body.append(ind + f"flags[{idx}] = 1")
     # the loop, unrolled: a child's status either moves on or is the composite's status
     body.append(ind + "while True:")
     for k, kind in enumerate(kinds):
         pad = ind + "    "
         if mem:  # resume: children before the running one are skipped
-            body.append(pad + f"if {i} <= {k}:")
+            body.append(pad + f"if {i} <= {k + 1}:")
             pad += "    "
         # running: remember the child (unless it was the one resumed: already remembered)
-        leave = [pad + f"    if s == 3 and {i} != {k}:",
-                 pad + f"        {m}['runningChild'] = {k}"] if mem else []
+        leave = [pad + f"    if s == 3 and {i} != {k + 1}:",
+                 *(pad + "        " + ln for ln in remember(k))] if mem else []
         if isinstance(kind, tuple):  # a compiled composite child, inline
-            used = _body(kind[1], f"{pre}_{k}", pad, body) or used
+            _body(kind[1], f"{pre}_{k}", pad, body)
             body += [pad + f"if s != {_INT[go_on]}:", *leave, pad + "    break"]
             continue
         c, ci, ct, ce = f"c{pre}_{k}", f"i{pre}_{k}", f"t{pre}_{k}", f"e{pre}_{k}"
@@ -136,7 +142,7 @@ def _body(shape: tuple, pre: str, ind: str, body: list[str]) -> bool:
         if kind == "R":
             body += [pad + f"push({c})", pad + f"flags[{ci}] = 1", pad + "s = RUNNING"]
             if mem:
-                body.append(pad + f"{m}['runningChild'] = {k}")
+                body += [pad + ln for ln in remember(k)]
             body.append(pad + "break")
             if not mem:
                 break
@@ -163,12 +169,11 @@ def _body(shape: tuple, pre: str, ind: str, body: list[str]) -> bool:
         body += [ind + "    top = tick._stack.pop()", ind + f"    if top is not {node}:",
                  ind + f"        close_above(tick, {node}, top)"]
     body.append(ind + f"    flags[{idx}] = 0")
-    return used
 
 
 def _params(shape: tuple, pre: str, out: list[str]) -> list[str]:
     """The factory's parameter names, in ``_args``'s order (``_body`` uses the same names)."""
-    out += [f"n{pre}", f"x{pre}", f"d{pre}"]
+    out += [f"n{pre}", f"x{pre}"]
     for k, kind in enumerate(shape[2]):
         if isinstance(kind, tuple):
             _params(kind[1], f"{pre}_{k}", out)
@@ -189,14 +194,13 @@ def _factory(shape: tuple) -> Callable:
     ind = "        "
     params = _params(shape, "", [])
     inner: list[str] = []
-    uses_mem = _body(shape, "", ind, inner)
+    _body(shape, "", ind, inner)
     body = [f"def factory({', '.join(params)}):", "    def execute(tick):",
-            ind + "push = tick._push", ind + "flags = tick._flags"]
-    if uses_mem:
-        body.append(ind + "nodes = tick._mem.nodes")
-    body += [*inner, ind + "return s", "    return execute"]
+            ind + "push = tick._push", ind + "flags = tick._flags",
+            *inner, ind + "return s", "    return execute"]
     ns: dict[str, Any] = {"SUCCESS": SUCCESS, "FAILURE": FAILURE, "RUNNING": RUNNING,
-                          "ERROR": ERROR, "close_above": close_above}
+                          "ERROR": ERROR, "close_above": close_above,
+                          "running_child": running_child}
     name = f"<b3py compiled {cls.name} {'compat' if compat else 'default'} {_label(shape)}>"
     exec(compile("\n".join(body), name, "exec"), ns)  # noqa: S102
     f = _CODE[shape] = ns["factory"]

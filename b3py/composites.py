@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, ClassVar
 
+from .blackboard import WIDE
 from .node import Composite
 from .properties import Int, Prop
 from .status import ERROR, FAILURE, RUNNING, SUCCESS, Status
@@ -39,32 +40,46 @@ class Priority(Composite):
 
 
 class _Mem(Composite):
-    """Resumes from the child that was RUNNING; ``go_on`` is the status that moves on."""
+    """Resumes from the child that was RUNNING; ``go_on`` is the status that moves on.
+
+    The running child is kept in the agent's open flag of the node (one byte, see
+    ``b3py.blackboard``): 1 + its index while the node is open, 0 once it closes. A fresh
+    activation (the flag was 0: behavior3js's ``open`` setting ``runningChild`` to 0) therefore
+    starts at the first child with nothing to reset. From index ``WIDE`` on the byte holds
+    ``WIDE + 1`` and the index is in the node's memory (``runningChild``).
+    """
 
     go_on: ClassVar[int]
 
-    def open(self, tick: Tick) -> None:
-        nodes = tick._mem.nodes
-        m = nodes.get(self.id)
-        if m is None:
-            nodes[self.id] = {"runningChild": 0}
-        else:
-            m["runningChild"] = 0
-
     def tick(self, tick: Tick) -> Status:
-        mem = tick._mem.nodes[self.id]  # open() made it
+        flags = tick._flags
+        x = self._idx
+        i = flags[x] - 1  # the driver set the flag to 1 if the node was not open
+        if i < 0:  # (ticked without its driver)
+            i = 0
+        elif i == WIDE:
+            i = tick.memory(self)["runningChild"]
+        start = i
         execs = self._execs
         go_on = self.go_on
-        i = mem["runningChild"]
         n = len(execs)
         while i < n:
             s = execs[i](tick)
             if s != go_on:
-                if s == RUNNING:
-                    mem["runningChild"] = i
+                if s == RUNNING and i != start:
+                    running_child(tick, self, i)
                 return s
             i += 1
         return go_on  # type: ignore[return-value]
+
+
+def running_child(tick: Tick, node: Composite, i: int) -> None:
+    """Remember ``i`` as ``node``'s running child (a Mem composite: see ``_Mem``)."""
+    if i < WIDE:
+        tick._flags[node._idx] = i + 1
+    else:
+        tick._flags[node._idx] = WIDE + 1
+        tick.memory(node)["runningChild"] = i
 
 
 class MemSequence(_Mem):

@@ -328,8 +328,8 @@ def _factory(key: tuple) -> Callable:
     lines.append(ind + "flags = tick._flags")
     if has_open:
         lines += [ind + "if not flags[idx]:", ind + "    flags[idx] = 1", ind + "    open_(tick)"]
-    else:
-        lines.append(ind + "flags[idx] = 1")
+    else:  # (set only if not: a Mem composite's flag holds its running child)
+        lines += [ind + "if not flags[idx]:", ind + "    flags[idx] = 1"]
     lines += [ind + "s = tick_fn(tick)", ind + "if s != RUNNING:", *finish,
               ind + "    flags[idx] = 0"]
     if has_close:

@@ -107,6 +107,10 @@ def _snapshot(bb: Any) -> dict[tuple, Any]:
         for nid, d in mem.nodes.items():
             for k, v in d.items():
                 out[("node", tid, nid, k)] = v
+        for nid in mem.coded:  # a Mem composite's running child is in its open flag
+            v = mem.running_child(nid)
+            if v is not None:
+                out[("node", tid, nid, "runningChild")] = v
     return out
 
 

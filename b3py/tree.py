@@ -81,6 +81,7 @@ class BehaviorTree:
         self.compiled = True
         self._nodes: list[BaseNode] = []
         self._index: dict[str, int] = {}
+        self._coded: dict[str, int] = {}
         self._build()
 
     # ---- structure ----------------------------------------------------------------------
@@ -127,6 +128,16 @@ class BehaviorTree:
             if n.child is not None and hasattr(type(n), "_cost"):
                 n._cost = size[n.child._idx]  # type: ignore[attr-defined]
         self.depth = depth[0] if nodes else 0
+        # every node with several children leaves at most one of them open (the built-in
+        # Sequence, Priority and Mem* stop at a RUNNING child): an agent's open nodes are then
+        # always one path from the root, and tick() can close them by looking at its deep end
+        from .composites import MemPriority, MemSequence, Priority, Sequence, _Mem
+        single = (Sequence, Priority, MemSequence, MemPriority)
+        self._one_path = all(len(n.children) < 2 or type(n) in single for n in nodes)
+        # Mem composites keep their running child in their open flag (what the blackboard's
+        # runningChild key reads for them)
+        self._coded = {n.id: n._idx for n in nodes
+                       if isinstance(n, _Mem) and type(n).tick is _Mem.tick}
         room_for(self.depth)
         self._wire()
 
@@ -215,6 +226,7 @@ class BehaviorTree:
             if len(mem.flags) != len(self._nodes):
                 mem.flags = bytearray(len(self._nodes))
             mem.index = self._index
+            mem.coded = self._coded
         return mem
 
     def tick(self, target: Any = None, blackboard: Blackboard | None = None) -> Status:
@@ -236,7 +248,13 @@ class BehaviorTree:
         last = mem.open_nodes
         curr = tick._stack
         if self.compat is None:
-            if last and last != curr:  # same running path as last tick: nothing to close
+            if not last:
+                pass
+            elif self._one_path and not mem.flags[last[-1]._idx]:
+                # last tick's open nodes were one path and its deepest node was run or closed in
+                # this tick: so was every node above it, and nothing is left to close
+                pass
+            elif last != curr:  # same running path as last tick: nothing to close
                 # nodes on a shared prefix of both paths stay open; only the rest is looked at
                 flags = mem.flags
                 p = len(last) - 1

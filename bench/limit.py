@@ -1,6 +1,6 @@
 """The CPython limit: hand-written plain-Python functions that tick bench.py's trees with the
 same control flow and the same per-node bookkeeping as b3py (push on the open-node stack, set
-the open flag, tick, pop and clear unless RUNNING; a MemSequence's open hook and resume index),
+the open flag, tick, pop and clear unless RUNNING; a MemSequence's resume index in its flag),
 and nothing else: no generic drivers, no hook dispatch. A limit replaces the root's driver, so
 the tick around it (the Tick object, closing abandoned nodes) is b3py's own.
 
@@ -70,7 +70,7 @@ def mem_chain(tree: b3py.BehaviorTree) -> Callable[[Any], Any]:
     node = tree.root
     while type(node) is b3py.MemSequence:
         leaf, nxt = node.children
-        levels.append((node, node._idx, node.id, leaf, leaf._idx, leaf.tick))
+        levels.append((node, node._idx, leaf, leaf._idx, leaf.tick))
         node = nxt
     last, last_i, last_tick = node, node._idx, node.tick
 
@@ -85,33 +85,25 @@ def mem_chain(tree: b3py.BehaviorTree) -> Callable[[Any], Any]:
                 stack.pop()
                 flags[last_i] = 0
             return s
-        node, ni, nid, leaf, li, tick = levels[k]
+        node, ni, leaf, li, tick = levels[k]
         stack.append(node)
-        nodes = t._mem.nodes
-        if not flags[ni]:
-            flags[ni] = 1
-            m = nodes.get(nid)
-            if m is None:
-                m = nodes[nid] = {"runningChild": 0}
-            else:
-                m["runningChild"] = 0
-        else:
-            m = nodes[nid]
-        i = m["runningChild"]
+        i = flags[ni]  # 1 + the running child while open (b3py.composites._Mem)
+        if not i:
+            flags[ni] = i = 1
         s = b3py.SUCCESS
-        if i <= 0:
+        if i <= 1:
             stack.append(leaf)
             flags[li] = 1
             s = tick(t)
             if s != RUNNING:
                 stack.pop()
                 flags[li] = 0
-            if s == RUNNING:
-                m["runningChild"] = 0
+            if s == RUNNING and i != 1:
+                flags[ni] = 1
         if s == SUCCESS:
             s = run(t, k + 1)
-            if s == RUNNING:
-                m["runningChild"] = 1
+            if s == RUNNING and i != 2:
+                flags[ni] = 2
         if s != RUNNING:
             stack.pop()
             flags[ni] = 0

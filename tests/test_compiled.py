@@ -1,7 +1,8 @@
 """The compiled tick path (b3py/compiled.py) against the generic drivers it replaces: on random
 trees over every core node (Parallel too), with leaves that define hooks and leaves that do not,
 both modes, the per-agent state after every tick must be identical: statuses, the open flags of
-every node, the open-node stack, node memory, and the order of every user hook call."""
+every node, the open-node stack, node memory, and the order of every user hook call. So must the
+tick's shortcut for closing abandoned nodes in trees whose open nodes are always one path."""
 
 from __future__ import annotations
 
@@ -66,13 +67,18 @@ def state(tree: b3py.BehaviorTree, bb: b3py.Blackboard) -> tuple:
 def test_compiled_path_keeps_every_bit_of_state(compat):
     rng = np.random.default_rng(1234)
     reg = {"Hooked": Hooked, "Quiet": Quiet}
-    checked = 0
+    checked = one_path = 0
     for case in range(400):
         spec = variant(random_tree(rng, max_depth=int(rng.integers(2, 6))), rng)
         runs = []
-        for compiled in (False, True):
+        # the generic drivers, the compiled path, and the compiled path with the tick's closing
+        # of abandoned nodes done the general way (the one-path shortcut off)
+        for compiled, shortcut in ((False, True), (True, True), (True, False)):
             tree = b3py.load(spec, reg, compat=compat, warn=False,
                              clock=lambda: 0)  # Wait/MaxTime: a fixed clock
+            one_path += tree._one_path and shortcut
+            if not shortcut:
+                tree._one_path = False
             tree.compiled = compiled
             tree._wire()
             bb = b3py.Blackboard()
@@ -85,9 +91,10 @@ def test_compiled_path_keeps_every_bit_of_state(compat):
             tree.close(None, bb)
             trail.append(("closed", state(tree, bb), list(CALLS)))
             runs.append(trail)
-        assert runs[0] == runs[1], f"case {case}, compat={compat}:\n{draw(tree.root)}"
+        assert runs[0] == runs[1] == runs[2], f"case {case}, compat={compat}:\n{draw(tree.root)}"
         checked += 1
     assert checked == 400
+    assert one_path > 400  # (most trees have no Parallel: their ticks take the shortcut)
 
 
 def test_the_paths_are_really_different():

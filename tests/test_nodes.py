@@ -62,6 +62,55 @@ class TestCoreNodes:
         assert run(b3py.MemPriority([]), compat=compat) == [FAILURE]
         assert run(b3py.MemSequence([]), compat=compat) == [SUCCESS]
 
+    @pytest.mark.parametrize("compiled", [True, False])
+    def test_mem_running_child_reads_and_writes_through_the_blackboard(self, compat, compiled):
+        # the running child lives in the node's open flag; behavior3js's key still reads it
+        a, b, c = sc(1, id="a"), sc(3, 1, id="b"), sc(1, id="c")
+        m = b3py.MemSequence([a, b, c], id="m")
+        tree = b3py.BehaviorTree(b3py.Sequence([m], id="top"), compat=compat)
+        tree.compiled = compiled
+        tree._wire()
+        bb = b3py.Blackboard()
+        assert tree.tick(None, bb) == RUNNING
+        assert bb.get("runningChild", tree.id, "m") == 1
+        bb.set("isOpen", True, tree.id, "m")  # (already open: the running child stays)
+        assert bb.get("runningChild", tree.id, "m") == 1 and bb.get("isOpen", tree.id, "m")
+        bb.set("runningChild", 2, tree.id, "m")  # resume at c
+        assert tree.tick(None, bb) == SUCCESS
+        assert (a.k, b.k, c.k) == (1, 1, 1)
+        assert bb.get("isOpen", tree.id, "m") is False
+        assert bb.get("runningChild", tree.id, "m") is None  # closed: nothing kept
+        assert tree.memory(bb).nodes == {}  # no per-agent dict for it
+
+    @pytest.mark.parametrize("compiled", [True, False])
+    @pytest.mark.parametrize("cls", ["MemSequence", "MemPriority"])
+    def test_mem_composite_resumes_past_the_flag_byte(self, compat, compiled, cls):
+        # from child 254 on the index does not fit the flag: it goes to node memory
+        go_on = 1 if cls == "MemSequence" else 2
+        for at in (3, 253, 254, 299):
+            kids = [sc(go_on, id=f"k{j}") for j in range(300)]
+            kids[at] = sc(3, 3, go_on, id=f"k{at}")
+            tree = b3py.BehaviorTree(getattr(b3py, cls)(kids, id="m"), compat=compat)
+            tree.compiled = compiled
+            tree._wire()
+            bb = b3py.Blackboard()
+            assert [tree.tick(None, bb) for _ in range(3)] == [RUNNING, RUNNING, go_on]
+            assert bb.get("runningChild", tree.id, "m") is None or at >= 254
+            assert [k.k for k in kids] == [3 if j == at else 1 for j in range(300)], at
+            tree.tick(None, bb)
+            assert bb.get("runningChild", tree.id, "m") == at
+            assert (kids[0].k, kids[at].k) == (2, 4)
+
+    def test_a_subclass_of_mem_sequence_resumes_under_a_compiled_parent(self, compat):
+        class Mine(b3py.MemSequence):
+            pass
+
+        a, b = sc(1, id="a"), sc(3, 3, 1, id="b")
+        tree = b3py.BehaviorTree(b3py.Sequence([Mine([a, b])]), compat=compat)
+        bb = b3py.Blackboard()
+        assert [tree.tick(None, bb) for _ in range(3)] == [RUNNING, RUNNING, SUCCESS]
+        assert (a.k, b.k) == (1, 3)
+
     def test_inverter(self, compat):
         assert run(b3py.Inverter(b3py.Succeeder()), compat=compat) == [FAILURE]
         assert run(b3py.Inverter(b3py.Failer()), compat=compat) == [SUCCESS]

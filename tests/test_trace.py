@@ -104,6 +104,22 @@ def test_blackboard_changes_and_values_json_cannot_hold(tmp_path):
     assert tree.tracer is None  # record() detaches its tracer
 
 
+def test_a_mem_composites_running_child_is_in_the_trace(tmp_path):
+    # kept in the node's open flag, shown as behavior3js's node-scope key runningChild
+    from helpers import Script
+    leaves = [Script(id="a", script=[1]), Script(id="b", script=[3, 1]),
+              Script(id="c", script=[3, 1])]
+    tree = b3py.BehaviorTree(b3py.MemSequence(leaves, id="m"))
+    path = tmp_path / "t.jsonl"
+    with b3py.record(tree, str(path)) as rec:
+        for _ in range(4):
+            rec.tick()
+    _, *ticks = lines(path)
+    seen = [[(c["node"], c["value"]) for c in t.get("blackboard", [])
+             if c["key"] == "runningChild"] for t in ticks]
+    assert seen == [[("m", 1)], [("m", 2)], [], [("m", 1)]]
+
+
 def test_validate_reports_bad_trace_lines(tmp_path):
     bad = tmp_path / "bad.jsonl"
     bad.write_text('{"tick": 1, "status": "SUCCESS", "events": []}\n{"tick": 0, "events": 3}\nnot json\n')
