@@ -17,6 +17,7 @@ class Sequence(Composite):
     """Ticks children in order until one does not succeed; no memory between ticks."""
 
     builtin = True
+    _one_open = True  # (tree._one_path)
 
     def tick(self, tick: Tick) -> Status:
         for ex in self._execs:
@@ -30,6 +31,7 @@ class Priority(Composite):
     """Selector: ticks children in order until one does not fail (ERROR stops it too)."""
 
     builtin = True
+    _one_open = True  # (tree._one_path)
 
     def tick(self, tick: Tick) -> Status:
         for ex in self._execs:
@@ -86,6 +88,7 @@ class MemSequence(_Mem):
     """A Sequence that resumes from the child that was RUNNING."""
 
     builtin = True
+    _one_open = True  # (tree._one_path)
     go_on = SUCCESS
 
 
@@ -93,6 +96,7 @@ class MemPriority(_Mem):
     """A Priority that resumes from the child that was RUNNING."""
 
     builtin = True
+    _one_open = True  # (tree._one_path)
     go_on = FAILURE
 
 

@@ -532,6 +532,7 @@ class LearningComposite(_Learner, Composite):
     """Learns which child to tick in each state; the chosen child runs until it finishes."""
 
     builtin = True
+    _one_open = True  # its choice is its only open child (tree._one_path)
     title = "Learn a child"
     props = (*_COMMON_PROPS,
              Prop("episodic", Boolean(), False, "no bootstrap when a choice terminates"))

@@ -128,12 +128,13 @@ class BehaviorTree:
             if n.child is not None and hasattr(type(n), "_cost"):
                 n._cost = size[n.child._idx]  # type: ignore[attr-defined]
         self.depth = depth[0] if nodes else 0
-        # every node with several children leaves at most one of them open (the built-in
-        # Sequence, Priority and Mem* stop at a RUNNING child): an agent's open nodes are then
-        # always one path from the root, and tick() can close them by looking at its deep end
-        from .composites import MemPriority, MemSequence, Priority, Sequence, _Mem
-        single = (Sequence, Priority, MemSequence, MemPriority)
-        self._one_path = all(len(n.children) < 2 or type(n) in single for n in nodes)
+        # every node with several children leaves at most one of them open (its class itself,
+        # not a subclass, says ``_one_open``: the built-in Sequence, Priority and Mem* stop at a
+        # RUNNING child, a learning composite runs one): an agent's open nodes are then always
+        # one path from the root, and tick() can close them by looking at its deep end
+        from .composites import _Mem
+        self._one_path = all(len(n.children) < 2 or type(n).__dict__.get("_one_open", False)
+                             for n in nodes)
         # Mem composites keep their running child in their open flag (what the blackboard's
         # runningChild key reads for them)
         self._coded = {n.id: n._idx for n in nodes

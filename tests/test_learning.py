@@ -501,3 +501,44 @@ def test_target_sources_read_attributes_properties_methods_keys_and_say_what_is_
             raise AttributeError("inside")
     with pytest.raises(b3py.TreeError, match=r"the target \(Broken\) has no 'x'"):
         tree.tick(Broken(), bb)
+
+
+def test_a_learning_composite_closes_abandoned_choices_the_same_by_the_path_shortcut():
+    # a learning composite runs one child at a time, so a tree of them and the built-in
+    # composites takes tick()'s one-path shortcut for closing abandoned nodes: it must close
+    # (and so update on) exactly what the general search closes
+    class Counter:
+        reward = 0.0
+
+    def make(rng_seed: int) -> b3py.BehaviorTree:
+        def lc(kids, i):
+            return LearningComposite(kids, id=f"lc{i}", state=["blackboard.phase"],
+                                     reward="blackboard.reward", epsilon=0.3)
+        root = b3py.Priority([
+            b3py.Sequence([Script(id="gate", script=[2, 1, 1, 2, 1]),
+                           lc([Script(id="a", script=[3, 3, 1]), Script(id="b", script=[3, 2]),
+                               lc([Script(id="c", script=[3, 1]), Script(id="d", script=[1])], 2)],
+                              1)], id="seq"),
+            lc([Script(id="e", script=[3, 3, 3, 1]), Script(id="f", script=[2])], 3)], id="top")
+        tree = b3py.BehaviorTree(root, id="t")
+        b3py.learning.seed_tree(tree, rng_seed)
+        return tree
+
+    runs = []
+    for shortcut in (True, False):
+        tree = make(7)
+        assert tree._one_path
+        tree._one_path = shortcut
+        bb = b3py.Blackboard()
+        trail = []
+        for k in range(300):
+            bb.set("phase", k % 3)
+            bb.set("reward", float(k % 5) - 2)
+            s = tree.tick(Counter(), bb)
+            mem = tree.memory(bb)
+            trail.append((int(s), bytes(mem.flags), [n.id for n in mem.open_nodes]))
+        tree.close(Counter(), bb)
+        q = {n.id: dict(n.q) for n in learning_nodes(tree)}
+        runs.append((trail, q))
+    assert runs[0] == runs[1]
+    assert any(len(open_) >= 3 for _, _, open_ in runs[0][0])  # choices did run over ticks
