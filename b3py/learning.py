@@ -51,48 +51,67 @@ def parse_source(spec: str, allow_empty: bool = False) -> tuple[str, str] | None
     return kind, name
 
 
-def getter(node: BaseNode, src: tuple[str, str], tt: type) -> Callable[[Tick, Any], Any]:
-    """``get(tick, target)`` reading ``src`` for ``node`` on targets of type ``tt``, made once
-    per node and target type: the hot path makes no decisions about the kind of source. A
-    target is read as a key of a mapping or as an attribute (a property's getter is called
-    directly); a callable value is called."""
+def _how(src: tuple[str, str], tt: type) -> tuple[str, Any]:
+    """How a source is read on targets of type ``tt``: a kind of read and what it needs (the
+    name, or a property's getter). A target is read as a key of a mapping or as an attribute
+    (a property's getter is called directly: a data descriptor no instance attribute can
+    shadow, unless the class defines ``__getattribute__``)."""
     kind, name = src
-    if kind == "blackboard":
-        return lambda tick, t: tick.blackboard.get(name)
-    if kind == "tree":
-        return lambda tick, t: tick.blackboard.get(name, tick.tree.id)
-
-    def missing(t: Any) -> TreeError:
-        return TreeError(f"{node!r}: the target ({type(t).__name__}) has no {name!r} "
-                         f"(read as target.{name})")
+    if kind != "target":
+        return kind, name
     if issubclass(tt, Mapping):
-        def key(tick: Tick, t: Any) -> Any:
-            try:
-                v = t[name]
-            except KeyError:
-                raise missing(t) from None
-            return v() if callable(v) else v
-        return key
+        return "key", name
     found = next((k.__dict__[name] for k in tt.__mro__ if name in k.__dict__), None)
     if type(found) is property and found.fget is not None and \
             tt.__getattribute__ is object.__getattribute__:
-        fget = found.fget  # a data descriptor: no instance attribute can shadow it
+        return "prop", found.fget
+    return "attr", name
 
-        def prop(tick: Tick, t: Any) -> Any:
-            try:
-                v = fget(t)
-            except AttributeError:
-                raise missing(t) from None
-            return v() if callable(v) else v
-        return prop
 
-    def attr(tick: Tick, t: Any) -> Any:
-        try:
-            v = getattr(t, name)
-        except AttributeError:
-            raise missing(t) from None
-        return v() if callable(v) else v
-    return attr
+#: the read of each kind: ``{v}`` the value, ``{a}`` what it needs, ``{i}`` the source's place
+_READ = {
+    "blackboard": ["{v} = tick.blackboard.get({a})"],
+    "tree": ["{v} = tick.blackboard.get({a}, tick.tree.id)"],
+    "key": ["try:", "    {v} = t[{a}]", "except KeyError:", "    raise missing({i}, t) from None",
+            "if callable({v}):", "    {v} = {v}()"],
+    "prop": ["try:", "    {v} = {a}(t)", "except AttributeError:",
+             "    raise missing({i}, t) from None", "if callable({v}):", "    {v} = {v}()"],
+    "attr": ["try:", "    {v} = getattr(t, {a})", "except AttributeError:",
+             "    raise missing({i}, t) from None", "if callable({v}):", "    {v} = {v}()"],
+}
+_READERS: dict[tuple, Callable] = {}
+
+
+def reader(node: BaseNode, srcs: list[tuple[str, str]], tt: type,
+           state: bool) -> Callable[[Tick, Any], Any]:
+    """``read(tick, target)`` of the sources for ``node`` on targets of type ``tt``, made once
+    per node and target type (one code object per combination of kinds): the hot path makes
+    no decisions about the kind of source and calls no getter per source. ``state``: the
+    values as a state key (a tuple of JSON scalars); else the one source's value. A callable
+    value read from the target is called."""
+    hows = [_how(s, tt) for s in srcs]
+    kinds = tuple(h[0] for h in hows)
+    make = _READERS.get((kinds, state))
+    if make is None:
+        body = []
+        for i, k in enumerate(kinds):
+            body += ["    " + ln.format(v=f"v{i}", a=f"a{i}", i=i) for ln in _READ[k]]
+            if state:  # a state value: ints and strings as they are, the rest as JSON types
+                body += [f"    c = type(v{i})", "    if not (c is int or c is str):",
+                         f"        v{i} = TRUE if v{i} is True else FALSE if v{i} is False "
+                         f"else _scalar(v{i})"]
+        out = "(" + "".join(f"v{i}, " for i in range(len(kinds))) + ")" if state else "v0"
+        args = "".join(f"a{i}, " for i in range(len(kinds)))
+        code = [f"def make({args}missing):", "    def read(tick, t):",
+                *("    " + ln for ln in body), f"        return {out}", "    return read"]
+        ns: dict[str, Any] = {"TRUE": TRUE, "FALSE": FALSE, "_scalar": _scalar}
+        exec(compile("\n".join(code), f"<b3py source reader {kinds}>", "exec"), ns)  # noqa: S102
+        make = _READERS[kinds, state] = ns["make"]
+
+    def missing(i: int, t: Any) -> TreeError:
+        return TreeError(f"{node!r}: the target ({type(t).__name__}) has no {srcs[i][1]!r} "
+                         f"(read as target.{srcs[i][1]})")
+    return make(*(h[1] for h in hows), missing)
 
 
 def performer(node: BaseNode, src: tuple[str, str]) -> Callable[[Tick, str], Any]:
@@ -270,9 +289,9 @@ class _Learner:
         if got is None:
             ready = getattr(self, "_ready_src", None)
             got = self._getters[tt] = (
-                tuple(getter(self, s, tt) for s in self._state_src),  # type: ignore[arg-type]
-                getter(self, self._reward_src, tt),  # type: ignore[arg-type]
-                None if ready is None else getter(self, ready, tt))
+                reader(self, self._state_src, tt, True),  # type: ignore[arg-type]
+                reader(self, [self._reward_src], tt, False),  # type: ignore[list-item]
+                None if ready is None else reader(self, [ready], tt, False))
         self._state_get, self._reward_get, self._ready_get = got
         self._bound_to = tt
 
@@ -282,19 +301,7 @@ class _Learner:
         target = tick.target
         if type(target) is not self._bound_to:
             self._bind(type(target))
-        out = []
-        for get in self._state_get:
-            v = get(tick, target)
-            t = type(v)
-            if t is int or t is str:
-                out.append(v)
-            elif v is True:
-                out.append(TRUE)
-            elif v is False:
-                out.append(FALSE)
-            else:
-                out.append(_scalar(v))
-        return tuple(out)
+        return self._state_get(tick, target)
 
     def reward_of(self, tick: Tick) -> float:
         """The reward on the node's channel for this tick (read after the choice ran)."""
