@@ -542,3 +542,27 @@ def test_a_learning_composite_closes_abandoned_choices_the_same_by_the_path_shor
         runs.append((trail, q))
     assert runs[0] == runs[1]
     assert any(len(open_) >= 3 for _, _, open_ in runs[0][0])  # choices did run over ticks
+
+
+def test_a_state_of_mixed_sources_is_the_state_key_of_their_values():
+    # one generated reader per combination of source kinds: each value keeps its JSON type
+    act = LearningAction(properties={"actions": "A", "perform": "blackboard.act",
+                                     "state": "target.f,blackboard.b,tree.t,target.m",
+                                     "reward": "blackboard.reward"})
+    tree = b3py.BehaviorTree(act)
+    bb = b3py.Blackboard()
+
+    class World:
+        f = 1.0
+
+        def m(self):
+            return "x"
+
+    for b, t in ((True, None), (False, 2), (3, "s")):
+        bb.set("b", b)
+        bb.set("t", t, tree.id)
+        tree.tick(World(), bb)
+    from b3py.learning import state_key
+    assert list(act.q) == [state_key([1.0, True, None, "x"]), state_key([1.0, False, 2, "x"]),
+                           state_key([1.0, 3, "s", "x"])]
+    assert state_key([1.0]) != state_key([1]) and state_key([True]) != state_key([1])
