@@ -365,3 +365,62 @@ class TestCustomNodes:
     def test_title_templates(self):
         node = b3py.Repeater(b3py.Succeeder(), maxLoop=3)
         assert node.display_title() == "Repeat 3x"
+
+
+class TestTickObjects:
+    """tree.tick reuses an agent's Tick only when nothing else holds it."""
+
+    def test_a_tick_nobody_kept_is_reused_and_a_kept_one_is_left_as_it_was(self):
+        seen, kept = [], []
+
+        class Look(b3py.Action):
+            def tick(self, tick):
+                seen.append((id(tick), tick.target, len(tick.open_nodes)))
+                if tick.target == "keep":
+                    kept.append(tick)
+                return SUCCESS
+
+        tree = b3py.BehaviorTree(b3py.Sequence([Look()]))
+        bb = b3py.Blackboard()
+        for target in ("a", "b", "keep", "c", "d"):
+            assert tree.tick(target, bb) == SUCCESS
+        ids = [i for i, _, _ in seen]
+        assert ids[0] == ids[1] == ids[2]  # reused while nobody held it
+        assert ids[3] != ids[2] and ids[4] == ids[3]  # the kept one is not
+        assert kept[0].target == "keep" and kept[0].blackboard is bb
+        assert [t for _, t, _ in seen] == ["a", "b", "keep", "c", "d"]
+        assert {n for _, _, n in seen} == {2}  # a fresh open-node stack each tick
+
+    def test_a_tick_inside_a_tick_of_the_same_agent_gets_its_own(self):
+        log = []
+
+        class Again(b3py.Action):
+            def tick(self, tick):
+                if tick.target < 2:
+                    tick.tree.tick(tick.target + 1, tick.blackboard)
+                log.append((tick.target, tick.budget > 0))
+                return SUCCESS
+
+        tree = b3py.BehaviorTree(Again())
+        bb = b3py.Blackboard()
+        assert tree.tick(0, bb) == SUCCESS
+        assert tree.tick(0, bb) == SUCCESS
+        assert log == [(2, True), (1, True), (0, True)] * 2
+
+    def test_a_tracer_attached_between_ticks_is_the_ticks_tracer(self):
+        got = []
+
+        class Look(b3py.Action):
+            def tick(self, tick):
+                got.append(tick.tracer)
+                return SUCCESS
+
+        tree = b3py.BehaviorTree(Look())
+        bb = b3py.Blackboard()
+        tree.tick(None, bb)
+        tr = b3py.Tracer()
+        tree.trace(tr)
+        tree.tick(None, bb)
+        tree.trace(None)
+        tree.tick(None, bb)
+        assert got == [None, tr, None]
