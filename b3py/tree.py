@@ -120,6 +120,15 @@ class BehaviorTree:
         # subtree sizes (children follow their parent in ``nodes``): a loop iteration's cost
         size = [1] * len(nodes)
         depth = [1] * len(nodes)
+        # every node with several children leaves at most one of them open (its class itself,
+        # not a subclass, says ``_one_open``: the built-in Sequence, Priority and Mem* stop at a
+        # RUNNING child, a learning composite runs one): an agent's open nodes are then always
+        # one path from the root, and tick() can close them by looking at its deep end
+        one_path = True
+        # Mem composites keep their running child in their open flag (what the blackboard's
+        # runningChild key reads for them)
+        from .composites import _Mem
+        coded = {}
         for n in reversed(nodes):
             kids = n.children or ((n.child,) if n.child is not None else ())
             if not kids:
@@ -131,18 +140,13 @@ class BehaviorTree:
                     depth[i] = depth[k._idx] + 1
             if n.child is not None and hasattr(type(n), "_cost"):
                 n._cost = size[n.child._idx]  # type: ignore[attr-defined]
+            elif len(kids) > 1 and not type(n).__dict__.get("_one_open", False):
+                one_path = False
+            if isinstance(n, _Mem) and type(n).tick is _Mem.tick:
+                coded[n.id] = i
         self.depth = depth[0] if nodes else 0
-        # every node with several children leaves at most one of them open (its class itself,
-        # not a subclass, says ``_one_open``: the built-in Sequence, Priority and Mem* stop at a
-        # RUNNING child, a learning composite runs one): an agent's open nodes are then always
-        # one path from the root, and tick() can close them by looking at its deep end
-        from .composites import _Mem
-        self._one_path = all(len(n.children) < 2 or type(n).__dict__.get("_one_open", False)
-                             for n in nodes)
-        # Mem composites keep their running child in their open flag (what the blackboard's
-        # runningChild key reads for them)
-        self._coded = {n.id: n._idx for n in nodes
-                       if isinstance(n, _Mem) and type(n).tick is _Mem.tick}
+        self._one_path = one_path
+        self._coded = coded
         room_for(self.depth)
         self._wire()
 
