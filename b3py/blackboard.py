@@ -18,7 +18,7 @@ WIDE = 254
 class TreeMemory:
     """Everything one tree remembers for one agent."""
 
-    __slots__ = ("values", "nodes", "flags", "open_nodes", "index", "coded", "spare")
+    __slots__ = ("values", "nodes", "flags", "open_nodes", "index", "coded")
 
     def __init__(self) -> None:
         self.values: dict[str, Any] = {}
@@ -28,7 +28,6 @@ class TreeMemory:
         self.index: dict[str, int] | None = None  # the tree's node ids -> flag positions
         #: the Mem composites, whose open flag is 1 + their running child (composites._Mem)
         self.coded: dict[str, int] = {}
-        self.spare: Any = None  # the last tick's Tick, reused when nothing else holds it
 
     def running_child(self, node_id: str) -> int | None:
         """A Mem composite's running child while it is open (kept in its flag), else what its

@@ -10,9 +10,7 @@ if TYPE_CHECKING:
 
 
 class Tick:
-    """What a node's hooks get in one ``tree.tick()``: ``tick.tree``, ``tick.blackboard``,
-    ``tick.target``. An agent's Tick is reused by its next tick only when nothing else holds it
-    (a node that keeps the tick keeps it as it was: the next tick gets a new one).
+    """Made anew for each ``tree.tick()``. ``tick.tree``, ``tick.blackboard``, ``tick.target``.
 
     ``_stack`` holds the nodes entered and not yet closed in this tick, in entry order;
     ``_flags`` and ``_mem`` are the agent's open flags and node memory for this tree.

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 import time
 import uuid
 from collections.abc import Callable, Iterator
@@ -32,13 +31,10 @@ FRAMES_PER_LEVEL = 3  # a traced or hooked level: its driver, the composite's ti
 def room_for(depth: int) -> None:
     """Make the interpreter's recursion limit fit a tree ``depth`` levels deep (never lower
     it): a deep tree ticks instead of raising RecursionError halfway down."""
+    import sys
     need = FRAMES_PER_LEVEL * depth + 200
     if sys.getrecursionlimit() < need:
         sys.setrecursionlimit(need)
-
-
-#: the reference count of an object (CPython), to reuse a Tick only when no one kept it
-_refs = getattr(sys, "getrefcount", None)
 
 
 def _shared(last: list, curr: list) -> int:
@@ -245,22 +241,10 @@ class BehaviorTree:
         mem = blackboard._trees.get(self.id)
         if mem is None or mem.index is not self._index:
             mem = self.memory(blackboard)
+        tick = Tick(self, blackboard, target, mem, self.tracer)
         root = self.root
         if root is None:
             return ERROR
-        if _refs is not None and _refs(mem.spare) == 2 and mem.spare.tracer is self.tracer:
-            # last tick's Tick, which nothing but this memory holds (sys.getrefcount counts
-            # the slot and its own argument): set anew what a tick changes
-            tick = mem.spare
-            tick.target = target
-            stack = tick._stack = []
-            tick._push = stack.append
-            tick._flags = mem.flags
-            tick.budget = self.tick_budget if tick.tracer is None else \
-                min(self.tick_budget, tick.tracer.max_budget)
-            tick.exhausted = None
-        else:
-            tick = mem.spare = Tick(self, blackboard, target, mem, self.tracer)
         state = root._execute(tick)
         if tick.exhausted is not None:
             state = self._budget_exhausted(tick)

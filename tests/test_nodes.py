@@ -368,9 +368,10 @@ class TestCustomNodes:
 
 
 class TestTickObjects:
-    """tree.tick reuses an agent's Tick only when nothing else holds it."""
+    """Each tree.tick has its own Tick (reusing one measured too little to keep: see the
+    closing note of issue 12), so a node that keeps one keeps it as it was."""
 
-    def test_a_tick_nobody_kept_is_reused_and_a_kept_one_is_left_as_it_was(self):
+    def test_a_kept_tick_is_left_as_it_was(self):
         seen, kept = [], []
 
         class Look(b3py.Action):
@@ -384,9 +385,6 @@ class TestTickObjects:
         bb = b3py.Blackboard()
         for target in ("a", "b", "keep", "c", "d"):
             assert tree.tick(target, bb) == SUCCESS
-        ids = [i for i, _, _ in seen]
-        assert ids[0] == ids[1] == ids[2]  # reused while nobody held it
-        assert ids[3] != ids[2] and ids[4] == ids[3]  # the kept one is not
         assert kept[0].target == "keep" and kept[0].blackboard is bb
         assert [t for _, t, _ in seen] == ["a", "b", "keep", "c", "d"]
         assert {n for _, _, n in seen} == {2}  # a fresh open-node stack each tick
@@ -424,3 +422,23 @@ class TestTickObjects:
         tree.trace(None)
         tree.tick(None, bb)
         assert got == [None, tr, None]
+
+    def test_an_agents_memory_is_freed_without_the_cyclic_gc(self):
+        # games often run with gc disabled: a dropped blackboard must not sit in a cycle
+        import gc
+        import weakref
+
+        tree = b3py.BehaviorTree(b3py.Sequence([b3py.MemSequence([b3py.Runner()]),
+                                                 b3py.Succeeder()]))
+        bb = b3py.Blackboard()
+        was = gc.isenabled()
+        gc.disable()
+        try:
+            for _ in range(3):
+                tree.tick(object(), bb)
+            gone = weakref.ref(bb)
+            del bb
+            assert gone() is None
+        finally:
+            if was:
+                gc.enable()
