@@ -1,7 +1,8 @@
 """Tick-path benchmark: node executions per second, b3py against its peers, side by side.
 
 Run from the repository root after the README's set-up:  .venv/bin/python bench/bench.py
-Options: --seconds S (per tree and runtime, default 3), --skip-js, --skip-py-trees, --only TREE.
+Options: --seconds S (per tree and runtime, default 3), --skip-js, --skip-py-trees, --only TREE,
+--skip-trials.
 
 Each rate is the best of 5 rounds (the machine is shared). Rows: b3py default, b3py
 compat="behavior3js", b3py default with a Tracer attached, py_trees (same shapes,
@@ -11,8 +12,10 @@ tick compiles to its status (b3py/compiled.py); the "-own-leaves" trees have the
 leaves of the user's own class, as real trees have. Counts are node executions (each _execute /
 tick of a node) of exactly the ticks timed: replayed from a fresh tree with a Tracer for b3py
 (and the limit, which runs the same executions), from nodeCount during the run for
-behavior3js, from a replay marking the visited nodes for py_trees. Also: load + validate time
-of a 10,000-node file, and the memory one agent costs.
+behavior3js, from a replay marking the visited nodes for py_trees. Also: load and validate
+times and the memory per loaded node of 1,001-, 10,001- and 100,001-node files against
+json.loads of the same text, the memory one agent costs, many agents on one tree, and the trials
+rows of bench_trials.py (b3py trials against bench/resim_fire.py as whole processes).
 """
 
 from __future__ import annotations
@@ -241,15 +244,13 @@ def load_time(groups: int = 1000) -> tuple[float, float, int, float, float]:
     loaded = b3py.load(text, warn=False)
     t_load = time.perf_counter() - t0
     del loaded
-    kib = float("nan")
-    if groups <= 1000:  # tracemalloc slows a load tenfold: memory of the smaller files only
-        gc.collect()
-        tracemalloc.start()
-        loaded = b3py.load(text, warn=False)
-        size, _ = tracemalloc.get_traced_memory()
-        tracemalloc.stop()
-        del loaded
-        kib = size / len(data["nodes"]) / 1024
+    gc.collect()  # (tracemalloc slows a load tenfold: timed above, measured here)
+    tracemalloc.start()
+    loaded = b3py.load(text, warn=False)
+    size, _ = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    del loaded
+    kib = size / len(data["nodes"]) / 1024
     t0 = time.perf_counter()
     errors, _, _ = b3py.validate(text)
     t_val = time.perf_counter() - t0
@@ -306,6 +307,8 @@ def main() -> None:
     ap.add_argument("--skip-js", action="store_true")
     ap.add_argument("--skip-py-trees", action="store_true")
     ap.add_argument("--only", metavar="TREE", help="only this tree's rows (and no load rows)")
+    ap.add_argument("--skip-trials", action="store_true",
+                    help="no trials rows (bench_trials.py: whole processes, best of 3)")
     args = ap.parse_args()
     try:
         from importlib.metadata import version
@@ -354,6 +357,9 @@ def main() -> None:
     print(f"1,000 agents on one 1,101-node tree: {per_agent / 1024:.1f} KiB per agent "
           f"(its blackboard), {per_tick * 1e6:.0f} µs per agent tick")
     print(f"1,000 agents on one 7-node tree: {small_tree_agents():,.0f} agent ticks/s")
+    if not args.skip_trials:  # the paper's main job against its plain re-simulation
+        import bench_trials
+        bench_trials.print_rows(bench_trials.process_rows(3))
 
 
 if __name__ == "__main__":

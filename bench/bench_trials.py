@@ -45,15 +45,8 @@ def process_cpu(cmd: list[str], repeat: int, env: dict | None = None) -> float:
     return best
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--profile", action="store_true")
-    args = ap.parse_args()
-    one(0)  # warm imports
-    times = [one(seed) for seed in range(args.repeat)]
-    print(f"scenario 2, 30 trials × 400 iterations: CPU {min(times):.3f} s best, "
-          f"{sum(times) / len(times):.3f} s mean of {len(times)} runs (floor: < 1 s)")
+def process_rows(repeat: int) -> list[tuple[str, float]]:
+    """(what, best CPU seconds of the whole process) for the plain script and b3py trials."""
     here = Path(__file__).resolve().parent
     b3 = str(Path(sys.executable).parent / "b3py")
     # bytecode as an installed package has it (an editable install compiles on first import,
@@ -67,21 +60,37 @@ def main() -> None:
                 compileall.compile_dir(folder, quiet=1)
     with tempfile.TemporaryDirectory() as d:
         resim = [sys.executable, str(here / "resim_fire.py")]
-        rows = [("bench/resim_fire.py (plain Python + numpy)", process_cpu(resim, args.repeat)),
+        rows = [("bench/resim_fire.py (plain Python + numpy)", process_cpu(resim, repeat)),
                 # what the b3py command gives itself (b3py/_entry.py): numpy's BLAS pool of a
                 # thread per core costs CPU at import; the floor with the same setting
                 ("  the same, OPENBLAS_NUM_THREADS=1",
-                 process_cpu(resim, args.repeat, {"OPENBLAS_NUM_THREADS": "1"})),
+                 process_cpu(resim, repeat, {"OPENBLAS_NUM_THREADS": "1"})),
                 ("b3py trials --scenario fire-2 --no-plot",
                  process_cpu([b3, "trials", "--scenario", "fire-2", "--no-plot", "-q", "--out",
-                              os.path.join(d, "a")], args.repeat)),
+                              os.path.join(d, "a")], repeat)),
                 ("b3py trials --scenario fire-2 (with its plot)",
                  process_cpu([b3, "trials", "--scenario", "fire-2", "-q", "--out",
-                              os.path.join(d, "b")], args.repeat))]
+                              os.path.join(d, "b")], repeat))]
+    return rows
+
+
+def print_rows(rows: list[tuple[str, float]]) -> None:
     print(f"\n{'whole process, 30 × 400, scenario 2':<48}{'CPU s':>8}{'ratio':>8}"
           f"{'ratio (1 BLAS thread)':>23}")
     for name, cpu in rows:
         print(f"{name:<48}{cpu:>8.3f}{cpu / rows[0][1]:>7.2f}x{cpu / rows[1][1]:>22.2f}x")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--profile", action="store_true")
+    args = ap.parse_args()
+    one(0)  # warm imports
+    times = [one(seed) for seed in range(args.repeat)]
+    print(f"scenario 2, 30 trials × 400 iterations: CPU {min(times):.3f} s best, "
+          f"{sum(times) / len(times):.3f} s mean of {len(times)} runs (floor: < 1 s)")
+    print_rows(process_rows(args.repeat))
     if args.profile:
         pr = cProfile.Profile()
         pr.enable()
