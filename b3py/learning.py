@@ -575,6 +575,13 @@ class LearningComposite(_Learner, Composite):
         return status
 
 
+# ``close`` does nothing when these nodes' own ``tick`` finishes (it ended the choice and forgot
+# it), so the untraced driver does not call it then (a subclass that overrides either does get
+# the call); the tree's closing of an abandoned node (``_closer``) and the traced driver still do
+LearningAction._idle_close = (LearningAction.close, LearningAction.tick)  # type: ignore[attr-defined]
+LearningComposite._idle_close = (LearningComposite.close, LearningComposite.tick)  # type: ignore[attr-defined]
+
+
 def labels(nodes: list[Any]) -> list[str]:
     """Report labels of learning nodes: the title, with the id's start added when two nodes
     share a title (a report keyed by title alone would drop one of them)."""

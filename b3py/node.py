@@ -424,6 +424,9 @@ def wire(node: BaseNode, compat: bool, tracer: Any) -> None:
                                                nid, tracer)
         node._closer = closer  # type: ignore[method-assign]
     else:
+        idle = getattr(type(node), "_idle_close", None)  # (close, tick) of a class whose close
+        if key[3] and idle and idle == (type(node).close, type(node).tick):  # does nothing
+            key = (*key[:3], False, key[4])  # when its tick finishes: not called then
         execute = _factory(key)(node, idx, tick_fn, enter, open_, close, exit_)
         node.__dict__.pop("_closer", None)  # a traced closer no longer: the class's method
     node._execute = execute

@@ -566,3 +566,24 @@ def test_a_state_of_mixed_sources_is_the_state_key_of_their_values():
     assert list(act.q) == [state_key([1.0, True, None, "x"]), state_key([1.0, False, 2, "x"]),
                            state_key([1.0, 3, "s", "x"])]
     assert state_key([1.0]) != state_key([1]) and state_key([True]) != state_key([1])
+
+
+def test_a_subclass_that_overrides_close_is_closed_when_it_finishes():
+    # the built-in learning nodes' close does nothing when their own tick finishes, so their
+    # driver skips it then; a subclass's own close is called as for any node
+    calls = []
+
+    class Mine(LearningComposite):
+        def close(self, tick):
+            calls.append("close")
+            super().close(tick)
+
+    for cls, want in ((LearningComposite, []), (Mine, ["close"] * 3)):
+        calls.clear()
+        node = cls([b3py.Succeeder(), b3py.Failer()], reward="blackboard.r")
+        tree = b3py.BehaviorTree(node)
+        bb = b3py.Blackboard()
+        for _ in range(3):
+            tree.tick(None, bb)
+        assert calls == want, cls
+        assert node.decisions == 3 and tree.memory(bb).nodes[node.id]["choice"] is None
