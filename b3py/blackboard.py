@@ -38,6 +38,14 @@ class TreeMemory:
         d = self.nodes.get(node_id)
         return None if d is None else d.get("runningChild")
 
+    def remember_child(self, idx: int, node_id: str, i: int) -> None:
+        """Keep ``i`` as the running child of the open Mem composite at flag ``idx``."""
+        if i < WIDE:
+            self.flags[idx] = i + 1
+        else:
+            self.flags[idx] = WIDE + 1
+            self.node(node_id)["runningChild"] = i
+
     def node(self, node_id: str) -> dict[str, Any]:
         m = self.nodes.get(node_id)
         if m is None:
@@ -96,9 +104,8 @@ class Blackboard:
                 return
             if (key == "runningChild" and node_scope in mem.coded and type(value) is int
                     and value >= 0 and mem.flags[mem.coded[node_scope]]):  # open: resumes there
-                mem.flags[mem.coded[node_scope]] = value + 1 if value < WIDE else WIDE + 1
-                if value < WIDE:
-                    return
+                mem.remember_child(mem.coded[node_scope], node_scope, value)
+                return
             mem.node(node_scope)[key] = value
             return
         if key == "openNodes":

@@ -25,7 +25,8 @@ from collections.abc import Callable
 from typing import Any
 
 from .actions import Error, Failer, Runner, Succeeder
-from .composites import WIDE, MemPriority, MemSequence, Priority, Sequence, _Mem, running_child
+from .blackboard import WIDE
+from .composites import MemPriority, MemSequence, Priority, Sequence, _Mem
 from .node import BaseNode, _overrides, close_above
 from .status import ERROR, FAILURE, RUNNING, SUCCESS
 
@@ -112,7 +113,7 @@ def _body(shape: tuple, pre: str, ind: str, body: list[str]) -> None:
     def remember(k: int) -> list[str]:  # child k is the running one
         if k < WIDE:
             return [f"flags[{idx}] = {k + 1}"]
-        return [f"running_child(tick, {node}, {k})"]
+        return [f"tick._mem.remember_child({idx}, {node}.id, {k})"]
 
     if not mem:
         body.append(ind + f"flags[{idx}] = 1")
@@ -199,8 +200,7 @@ def _factory(shape: tuple) -> Callable:
             ind + "push = tick._push", ind + "flags = tick._flags",
             *inner, ind + "return s", "    return execute"]
     ns: dict[str, Any] = {"SUCCESS": SUCCESS, "FAILURE": FAILURE, "RUNNING": RUNNING,
-                          "ERROR": ERROR, "close_above": close_above,
-                          "running_child": running_child}
+                          "ERROR": ERROR, "close_above": close_above}
     name = f"<b3py compiled {cls.name} {'compat' if compat else 'default'} {_label(shape)}>"
     exec(compile("\n".join(body), name, "exec"), ns)  # noqa: S102
     f = _CODE[shape] = ns["factory"]

@@ -69,19 +69,10 @@ class _Mem(Composite):
             s = execs[i](tick)
             if s != go_on:
                 if s == RUNNING and i != start:
-                    running_child(tick, self, i)
+                    tick._mem.remember_child(x, self.id, i)
                 return s
             i += 1
         return go_on  # type: ignore[return-value]
-
-
-def running_child(tick: Tick, node: Composite, i: int) -> None:
-    """Remember ``i`` as ``node``'s running child (a Mem composite: see ``_Mem``)."""
-    if i < WIDE:
-        tick._flags[node._idx] = i + 1
-    else:
-        tick._flags[node._idx] = WIDE + 1
-        tick.memory(node)["runningChild"] = i
 
 
 class MemSequence(_Mem):

@@ -326,10 +326,10 @@ def _factory(key: tuple) -> Callable:
     if has_enter:
         lines.append(ind + "enter(tick)")
     lines.append(ind + "flags = tick._flags")
+    # (set only if not: a Mem composite's flag holds its running child)
+    lines += [ind + "if not flags[idx]:", ind + "    flags[idx] = 1"]
     if has_open:
-        lines += [ind + "if not flags[idx]:", ind + "    flags[idx] = 1", ind + "    open_(tick)"]
-    else:  # (set only if not: a Mem composite's flag holds its running child)
-        lines += [ind + "if not flags[idx]:", ind + "    flags[idx] = 1"]
+        lines.append(ind + "    open_(tick)")
     lines += [ind + "s = tick_fn(tick)", ind + "if s != RUNNING:", *finish,
               ind + "    flags[idx] = 0"]
     if has_close:

@@ -8,6 +8,7 @@ from collections.abc import Callable, Iterator
 from typing import Any
 
 from .blackboard import Blackboard, TreeMemory
+from .composites import _Mem
 from .errors import TreeError
 from .node import BaseNode, Decorator, SubTree, wire
 from .status import ERROR, Status
@@ -123,7 +124,6 @@ class BehaviorTree:
         one_path = True
         # Mem composites keep their running child in their open flag (what the blackboard's
         # runningChild key reads for them)
-        from .composites import _Mem
         coded = {}
         for n in reversed(nodes):
             kids = n.children or ((n.child,) if n.child is not None else ())

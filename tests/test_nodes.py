@@ -368,8 +368,8 @@ class TestCustomNodes:
 
 
 class TestTickObjects:
-    """Each tree.tick has its own Tick (reusing one measured too little to keep: see the
-    closing note of issue 12), so a node that keeps one keeps it as it was."""
+    """Each tree.tick has its own Tick (one kept in the agent's memory for the next tick would
+    make a cycle with the blackboard), so a node that keeps one keeps it as it was."""
 
     def test_a_kept_tick_is_left_as_it_was(self):
         seen, kept = [], []
