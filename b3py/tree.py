@@ -136,7 +136,7 @@ class BehaviorTree:
                     depth[i] = depth[k._idx] + 1
             if n.child is not None and hasattr(type(n), "_cost"):
                 n._cost = size[n.child._idx]  # type: ignore[attr-defined]
-            elif len(kids) > 1 and not type(n).__dict__.get("_one_open", False):
+            if len(kids) > 1 and not type(n).__dict__.get("_one_open", False):
                 one_path = False
             if isinstance(n, _Mem) and type(n).tick is _Mem.tick:
                 coded[n.id] = i

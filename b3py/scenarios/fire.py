@@ -237,11 +237,10 @@ class FireScenario(Scenario):
             per = self._behaviours.get(node)
             if per is None:
                 per = self._behaviours[node] = {}
-            b = per.get(info["choice"], per)
-            if b is per:
-                child = node.children[node.choices.index(info["choice"])]
-                b = per[info["choice"]] = self.behaviour_of(child)
-            return b == world.expected
+            choice = info["choice"]
+            if choice not in per:
+                per[choice] = self.behaviour_of(node.children[node.choices.index(choice)])
+            return per[choice] == world.expected
         return None
 
     def policy_ok(self, tree: Any, world: FireWorld) -> dict[str, bool]:
