@@ -710,7 +710,7 @@ class _Builder:
                 declared = keys_of.get(cls)
                 if declared is None:
                     declared = keys_of[cls] = frozenset(p.key for p in cls.props)
-                for k in props if props else ():
+                for k in props:
                     if k not in declared:
                         where = "properties" if k in (ns.get("properties") or {}) else "parameters"
                         has = ", ".join(sorted(declared)) or "none"
