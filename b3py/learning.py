@@ -82,31 +82,41 @@ _READ = {
 _READERS: dict[tuple, Callable] = {}
 
 
+#: a reward read: a channel on the blackboard is reset to 0 once it read a value (rule 4)
+_RESET = {"blackboard": ["if v0:", "    tick.blackboard.set(a0, 0)"],
+          "tree": ["if v0:", "    tick.blackboard.set(a0, 0, tick.tree.id)"]}
+
+
 def reader(node: BaseNode, srcs: list[tuple[str, str]], tt: type,
-           state: bool) -> Callable[[Tick, Any], Any]:
+           mode: str) -> Callable[[Tick, Any], Any]:
     """``read(tick, target)`` of the sources for ``node`` on targets of type ``tt``, made once
     per node and target type (one code object per combination of kinds): the hot path makes
-    no decisions about the kind of source and calls no getter per source. ``state``: the
-    values as a state key (a tuple of JSON scalars); else the one source's value. A callable
-    value read from the target is called."""
+    no decisions about the kind of source and calls no getter per source. ``mode`` "state":
+    the values as a state key (a tuple of JSON scalars); "reward": the one source's value as
+    a float (0.0 when false; a blackboard channel is reset); "value": the one source's value.
+    A callable value read from the target is called."""
     hows = [_how(s, tt) for s in srcs]
     kinds = tuple(h[0] for h in hows)
-    make = _READERS.get((kinds, state))
+    make = _READERS.get((kinds, mode))
     if make is None:
         body = []
         for i, k in enumerate(kinds):
             body += ["    " + ln.format(v=f"v{i}", a=f"a{i}", i=i) for ln in _READ[k]]
-            if state:  # a state value: ints and strings as they are, the rest as JSON types
+            if mode == "state":  # a state value: ints and strings as they are, the rest as JSON
                 body += [f"    c = type(v{i})", "    if not (c is int or c is str):",
                          f"        v{i} = TRUE if v{i} is True else FALSE if v{i} is False "
                          f"else _scalar(v{i})"]
-        out = "(" + "".join(f"v{i}, " for i in range(len(kinds))) + ")" if state else "v0"
+        if mode == "reward":
+            body += ["    " + ln for ln in _RESET.get(kinds[0], ())]
+        out = {"state": "(" + "".join(f"v{i}, " for i in range(len(kinds))) + ")",
+               "reward": "float(v0) if v0 else 0.0", "value": "v0"}[mode]
         args = "".join(f"a{i}, " for i in range(len(kinds)))
         code = [f"def make({args}missing):", "    def read(tick, t):",
                 *("    " + ln for ln in body), f"        return {out}", "    return read"]
         ns: dict[str, Any] = {"TRUE": TRUE, "FALSE": FALSE, "_scalar": _scalar}
-        exec(compile("\n".join(code), f"<b3py source reader {kinds}>", "exec"), ns)  # noqa: S102
-        make = _READERS[kinds, state] = ns["make"]
+        exec(compile("\n".join(code), f"<b3py source reader {kinds} {mode}>",  # noqa: S102
+                     "exec"), ns)
+        make = _READERS[kinds, mode] = ns["make"]
 
     def missing(i: int, t: Any) -> TreeError:
         return TreeError(f"{node!r}: the target ({type(t).__name__}) has no {srcs[i][1]!r} "
@@ -268,6 +278,12 @@ class _Learner:
         self.random_policy = False  # the random baseline: uniform choices, no learning
         self._getters: dict[type, tuple] = {}  # target type -> the sources' getters for it
         self._bound_to: type | None = None
+        # the rules call the state, reward and ε hooks only when a subclass overrides them
+        # (otherwise the hooks' own code runs inline: the same reads, a call less each)
+        cls = type(self)
+        self._own_reads = not (cls.observe is _Learner.observe and
+                               cls.reward_of is _Learner.reward_of)
+        self._own_epsilon = cls.current_epsilon is not _Learner.current_epsilon
 
     def _learning_check(self) -> list[tuple[str, str]]:
         errs = []
@@ -289,9 +305,9 @@ class _Learner:
         if got is None:
             ready = getattr(self, "_ready_src", None)
             got = self._getters[tt] = (
-                reader(self, self._state_src, tt, True),  # type: ignore[arg-type]
-                reader(self, [self._reward_src], tt, False),  # type: ignore[list-item]
-                None if ready is None else reader(self, [ready], tt, False))
+                reader(self, self._state_src, tt, "state"),  # type: ignore[arg-type]
+                reader(self, [self._reward_src], tt, "reward"),  # type: ignore[list-item]
+                None if ready is None else reader(self, [ready], tt, "value"))
         self._state_get, self._reward_get, self._ready_get = got
         self._bound_to = tt
 
@@ -308,13 +324,7 @@ class _Learner:
         t = tick.target
         if type(t) is not self._bound_to:
             self._bind(type(t))
-        v = self._reward_get(tick, t)
-        if v and self._reward_src[0] != "target":
-            if self._reward_src[0] == "blackboard":
-                tick.blackboard.set(self._reward_src[1], 0)
-            else:
-                tick.blackboard.set(self._reward_src[1], 0, tick.tree.id)
-        return float(v) if v else 0.0
+        return self._reward_get(tick, t)  # (a blackboard channel is reset by the read)
 
     # ---- the learning rules ----------------------------------------------------------
     @property
@@ -331,18 +341,28 @@ class _Learner:
     def current_epsilon(self) -> float:
         if self.frozen:
             return 0.0
-        e, n = self.epsilon, self.decisions
-        if self.epsilonSchedule == "linear":
-            e = e - self.epsilonDecay * n
-        elif self.epsilonSchedule == "exponential":
-            e = e * (self.epsilonDecay ** n)
-        return max(self.epsilonMin, e)
+        e = self.epsilon
+        schedule = self.epsilonSchedule
+        if schedule != "constant":
+            if schedule == "linear":
+                e = e - self.epsilonDecay * self.decisions
+            else:
+                e = e * (self.epsilonDecay ** self.decisions)
+        floor = self.epsilonMin
+        return e if e > floor else floor  # max(floor, e), without the call
 
     def decide(self, tick: Tick, s: tuple) -> int:
         """ε-greedy with uniform random tie-breaking among the maximal Q-values."""
         q = self.q.get(s) or self.values(s)
         rng = self.rng
-        eps = 1.0 if self.random_policy else self.current_epsilon()
+        if self.random_policy:
+            eps = 1.0
+        elif self._own_epsilon or self.frozen or self.epsilonSchedule != "constant":
+            eps = self.current_epsilon()
+        else:  # current_epsilon's constant schedule, inline
+            eps = self.epsilon
+            if eps < self.epsilonMin:
+                eps = self.epsilonMin
         explored = eps > 0 and rng.random() < eps
         if explored:
             a = int(rng.integers(len(q)))
@@ -391,8 +411,15 @@ class _Learner:
     def _begin(self, tick: Tick, mem: dict) -> int:
         # rule 4: a reward written while the node held no running choice belongs to no choice
         # of this node; read the channel once and drop it (a blackboard key is reset to 0)
-        self.reward_of(tick)
-        s = self.observe(tick)
+        if self._own_reads:
+            self.reward_of(tick)
+            s = self.observe(tick)
+        else:  # reward_of and observe, inline
+            t = tick.target
+            if type(t) is not self._bound_to:
+                self._bind(type(t))
+            self._reward_get(tick, t)
+            s = self._state_get(tick, t)
         a = self.decide(tick, s)
         mem["choice"] = a
         mem["s"] = s
@@ -402,9 +429,16 @@ class _Learner:
         return a
 
     def _after_tick(self, tick: Tick, mem: dict, status: Any) -> None:
-        r = self.reward_of(tick)
+        if self._own_reads:
+            r = self.reward_of(tick)
+        else:  # reward_of, inline
+            t = tick.target
+            if type(t) is not self._bound_to:
+                self._bind(type(t))
+            r = self._reward_get(tick, t)
         k = mem["k"]
-        mem["R"] += (self.gamma ** k) * r
+        if r:  # (adding γ^k·0 changes nothing)
+            mem["R"] += (self.gamma ** k) * r
         mem["k"] = k + 1
         done = status != RUNNING
         if self.intraOption:
@@ -428,7 +462,12 @@ class _Learner:
                 mem["choice"] = None
             return
         if done:
-            s_next = None if self.episodic else self.observe(tick)
+            if self.episodic:
+                s_next = None
+            elif self._own_reads:
+                s_next = self.observe(tick)
+            else:  # observe, inline (the getters were bound above)
+                s_next = self._state_get(tick, t)
             self.update(mem["s"], mem["choice"], mem["R"], mem["k"], s_next)
             mem["choice"] = None
 
@@ -524,7 +563,7 @@ class LearningAction(_Learner, Action):
         return self._do(tick, action)
 
     def tick(self, tick: Tick) -> Any:
-        mem = tick.memory(self)
+        mem = tick._mem.node(self.id)  # tick.memory(self)
         a = mem.get("choice")
         if a is None:
             if not self.is_ready(tick):
@@ -566,7 +605,7 @@ class LearningComposite(_Learner, Composite):
         execs = self._execs
         if not execs:
             return ERROR
-        mem = tick.memory(self)
+        mem = tick._mem.node(self.id)  # tick.memory(self)
         a = mem.get("choice")
         if a is None:
             a = self._begin(tick, mem)

@@ -587,3 +587,58 @@ def test_a_subclass_that_overrides_close_is_closed_when_it_finishes():
             tree.tick(None, bb)
         assert calls == want, cls
         assert node.decisions == 3 and tree.memory(bb).nodes[node.id]["choice"] is None
+
+
+@pytest.mark.parametrize("channel", ["blackboard.r", "tree.r", "target.r"])
+def test_a_reward_is_credited_once_and_a_blackboard_channel_reset(channel):
+    class Pay(b3py.Action):
+        def tick(self, tick):
+            if channel == "blackboard.r":
+                tick.blackboard.set("r", 2.0)
+            elif channel == "tree.r":
+                tick.blackboard.set("r", 2.0, tick.tree.id)
+            else:
+                tick.target["r"] = 2.0
+            return SUCCESS
+
+    lc = LearningComposite([Pay()], reward=channel, alpha=1.0, gamma=GAMMA, epsilon=0.0)
+    tree = b3py.BehaviorTree(lc)
+    bb, world = b3py.Blackboard(), {"r": 0.0}
+    tree.tick(world, bb)
+    # R = 2, bootstrap γ · max Q(()) = γ · 0 (the row was 0 when the target was made)
+    assert lc.q[()] == [2.0]
+    left = (bb.get("r") if channel == "blackboard.r" else bb.get("r", tree.id)
+            if channel == "tree.r" else world["r"])
+    assert left == (2.0 if channel == "target.r" else 0)  # a target's value is the world's
+    tree.tick(world, bb)
+    assert lc.q[()] == [2.0 + GAMMA * 2.0]
+
+
+def test_a_subclass_s_state_reward_and_epsilon_hooks_drive_the_rules():
+    # the built-in nodes run these hooks' code inline; a subclass that overrides them is called
+    calls = []
+
+    class Mine(LearningAction):
+        def observe(self, tick):
+            calls.append("observe")
+            return ("mine",)
+
+        def reward_of(self, tick):
+            calls.append("reward")
+            return 3.0
+
+        def current_epsilon(self):
+            calls.append("epsilon")
+            return 1.0  # always explore
+
+    la = Mine(actions=["X", "Y"], perform="blackboard.did", alpha=1.0, epsilon=0.0)
+    picks = []
+    la.listeners.append(lambda n, info: picks.append(info["explored"]))
+    tree = b3py.BehaviorTree(la)
+    bb = b3py.Blackboard()
+    for _ in range(4):
+        tree.tick(None, bb)
+    assert list(la.q) == [("mine",)] and sorted(set(la.q[("mine",)])) in ([3.0], [0.0, 3.0])
+    assert picks == [True] * 4
+    # per tick: the dropped reward, the state, ε, the earned reward (episodic: no next state)
+    assert calls == ["reward", "observe", "epsilon", "reward"] * 4
