@@ -3,7 +3,7 @@ generated function each that does their own driver bookkeeping, runs their loop 
 built-in leaf children and hook-free children's drivers inline, and inlines compiled composite
 children (down to ``INLINE_DEPTH`` levels, ``INLINE_SLOTS`` child slots a function: a deep chain
 pays no Python call per level). A child run inline has no driver of its own until something
-asks for one (``inlined``; ``BaseNode.__getattr__`` makes it then).
+asks for one (``inlined``; ``BaseNode._execute`` makes it then).
 
 What a node's generic driver does (``node._factory``) is kept exactly where it can be seen:
 the composite is pushed on the open-node stack and flagged open, finishes with the same pop
@@ -210,16 +210,22 @@ def _factory(shape: tuple) -> Callable:
 def inlined(c: BaseNode) -> bool:
     """Does a compiled parent run ``c`` without calling its driver (a built-in leaf folded to
     its status, a Runner, a hook-free node's driver inline)? Then ``c`` needs no driver of its
-    own until something asks for it (``BaseNode.__getattr__`` makes it then)."""
+    own until something asks for it (``BaseNode._execute`` makes it then)."""
     t = type(c)
     v = _INLINED.get(t)
     if v is None:  # (a question about the class: its kind and hooks)
         v = _INLINED[t] = _kind(c) in ("SUCCESS", "FAILURE", "ERROR", "R", "t") and \
-            t.__getattr__ is BaseNode.__getattr__
+            _first_use(t)
     return v
 
 
 _INLINED: dict[type, bool] = {}
+
+
+def _first_use(t: type) -> bool:
+    """Are ``t``'s driver and ``_execs`` BaseNode's made-on-first-use ones?"""
+    return all(next(k.__dict__[a] for k in t.__mro__ if a in k.__dict__) is
+               BaseNode.__dict__[a] for a in ("_execute", "_execs"))
 
 
 def compilable(node: BaseNode) -> bool:

@@ -278,12 +278,8 @@ class _Learner:
         self.random_policy = False  # the random baseline: uniform choices, no learning
         self._getters: dict[type, tuple] = {}  # target type -> the sources' getters for it
         self._bound_to: type | None = None
-        # the rules call the state, reward and ε hooks only when a subclass overrides them
-        # (otherwise the hooks' own code runs inline: the same reads, a call less each)
-        cls = type(self)
-        self._own_reads = not (cls.observe is _Learner.observe and
-                               cls.reward_of is _Learner.reward_of)
-        self._own_epsilon = cls.current_epsilon is not _Learner.current_epsilon
+        # decide runs current_epsilon's constant schedule inline unless a subclass overrides it
+        self._own_epsilon = type(self).current_epsilon is not _Learner.current_epsilon
 
     def _learning_check(self) -> list[tuple[str, str]]:
         errs = []
@@ -411,15 +407,8 @@ class _Learner:
     def _begin(self, tick: Tick, mem: dict) -> int:
         # rule 4: a reward written while the node held no running choice belongs to no choice
         # of this node; read the channel once and drop it (a blackboard key is reset to 0)
-        if self._own_reads:
-            self.reward_of(tick)
-            s = self.observe(tick)
-        else:  # reward_of and observe, inline
-            t = tick.target
-            if type(t) is not self._bound_to:
-                self._bind(type(t))
-            self._reward_get(tick, t)
-            s = self._state_get(tick, t)
+        self.reward_of(tick)
+        s = self.observe(tick)
         a = self.decide(tick, s)
         mem["choice"] = a
         mem["s"] = s
@@ -429,13 +418,7 @@ class _Learner:
         return a
 
     def _after_tick(self, tick: Tick, mem: dict, status: Any) -> None:
-        if self._own_reads:
-            r = self.reward_of(tick)
-        else:  # reward_of, inline
-            t = tick.target
-            if type(t) is not self._bound_to:
-                self._bind(type(t))
-            r = self._reward_get(tick, t)
+        r = self.reward_of(tick)
         k = mem["k"]
         if r:  # (adding γ^k·0 changes nothing)
             mem["R"] += (self.gamma ** k) * r
@@ -462,12 +445,7 @@ class _Learner:
                 mem["choice"] = None
             return
         if done:
-            if self.episodic:
-                s_next = None
-            elif self._own_reads:
-                s_next = self.observe(tick)
-            else:  # observe, inline (the getters were bound above)
-                s_next = self._state_get(tick, t)
+            s_next = None if self.episodic else self.observe(tick)
             self.update(mem["s"], mem["choice"], mem["R"], mem["k"], s_next)
             mem["choice"] = None
 
@@ -504,7 +482,70 @@ class _Learner:
         self.rng = np.random.default_rng(child)
 
 
-class LearningAction(_Learner, Action):
+class _Classic(_Learner):
+    """A learning node of classic trees, ticked by its driver (v2 trees run their own)."""
+
+    _composite = False  # its choices are its children (else primitive actions)
+    #: the hooks ``tick`` runs the code of inline: a subclass that overrides one of them is
+    #: ticked by the hooks (``_tick_by_hooks``)
+    _inline_hooks = ("observe", "reward_of", "_begin", "_after_tick", "_tick_by_hooks",
+                     "is_ready", "do")
+
+    def _init_learning(self) -> None:
+        super()._init_learning()
+        cls = type(self)
+        base = LearningComposite if self._composite else LearningAction
+        self._by_hooks = any(getattr(cls, h, None) is not getattr(base, h, None)
+                             for h in self._inline_hooks)
+
+    def tick(self, tick: Tick) -> Any:
+        """Decide when no choice runs (rule 1), run the choice, credit its reward (rule 2),
+        update when it terminates (rule 3). This is ``_tick_by_hooks`` with the code of
+        ``_begin``, ``_after_tick``, ``observe`` and ``reward_of`` inline: the same reads,
+        writes and draws, a few calls less on the hot path. Traced ticks, intra-option
+        learning and subclasses that override a hook go through the hooks."""
+        if self._by_hooks or self.intraOption or tick.tracer is not None:
+            return self._tick_by_hooks(tick)
+        composite = self._composite
+        if composite and not self._execs:  # type: ignore[attr-defined]
+            return ERROR
+        mem = tick._mem.node(self.id)
+        a = mem.get("choice")
+        t = tick.target
+        if type(t) is not self._bound_to:
+            self._bind(type(t))
+        if a is None:
+            ready = self._ready_get
+            if ready is not None and not ready(tick, t):
+                return FAILURE  # (a learning action's precondition)
+            self._reward_get(tick, t)  # rule 4: dropped (a blackboard channel is reset)
+            s = self._state_get(tick, t)
+            a = self.decide(tick, s)
+            mem["choice"] = a
+            mem["s"] = s
+            mem["sk"] = s
+            mem["R"] = 0.0
+            mem["k"] = 0
+        if composite:
+            status = self._execs[a](tick)  # type: ignore[attr-defined]
+        else:
+            status = self._do(tick, self.actions[a])  # type: ignore[attr-defined]
+        r = self._reward_get(tick, t)
+        k = mem["k"]
+        if r:
+            mem["R"] += (self.gamma ** k) * r
+        mem["k"] = k = k + 1
+        if status != RUNNING:
+            self.update(mem["s"], a, mem["R"], k,
+                        None if self.episodic else self._state_get(tick, t))
+            mem["choice"] = None
+        return status
+
+    def _tick_by_hooks(self, tick: Tick) -> Any:
+        raise NotImplementedError
+
+
+class LearningAction(_Classic, Action):
     """Learns which primitive action to perform in each state (an option over actions).
 
     ``perform`` carries the chosen action out: ``target.<method>`` is called with the action's
@@ -562,8 +603,8 @@ class LearningAction(_Learner, Action):
         """Carry out ``action``; return its status."""
         return self._do(tick, action)
 
-    def tick(self, tick: Tick) -> Any:
-        mem = tick._mem.node(self.id)  # tick.memory(self)
+    def _tick_by_hooks(self, tick: Tick) -> Any:
+        mem = tick.memory(self)
         a = mem.get("choice")
         if a is None:
             if not self.is_ready(tick):
@@ -574,7 +615,7 @@ class LearningAction(_Learner, Action):
         return status
 
 
-class LearningComposite(_Learner, Composite):
+class LearningComposite(_Classic, Composite):
     """Learns which child to tick in each state; the chosen child runs until it finishes."""
 
     builtin = True
@@ -601,11 +642,13 @@ class LearningComposite(_Learner, Composite):
     def check(self, compat: bool) -> list[tuple[str, str]]:
         return self._learning_check()
 
-    def tick(self, tick: Tick) -> Any:
+    _composite = True
+
+    def _tick_by_hooks(self, tick: Tick) -> Any:
         execs = self._execs
         if not execs:
             return ERROR
-        mem = tick._mem.node(self.id)  # tick.memory(self)
+        mem = tick.memory(self)
         a = mem.get("choice")
         if a is None:
             a = self._begin(tick, mem)
@@ -617,8 +660,8 @@ class LearningComposite(_Learner, Composite):
 # ``close`` does nothing when these nodes' own ``tick`` finishes (it ended the choice and forgot
 # it), so the untraced driver does not call it then (a subclass that overrides either does get
 # the call); the tree's closing of an abandoned node (``_closer``) and the traced driver still do
-LearningAction._idle_close = (LearningAction.close, LearningAction.tick)  # type: ignore[attr-defined]
-LearningComposite._idle_close = (LearningComposite.close, LearningComposite.tick)  # type: ignore[attr-defined]
+LearningAction._idle_close = (LearningAction.close, _Classic.tick)  # type: ignore[attr-defined]
+LearningComposite._idle_close = (LearningComposite.close, _Classic.tick)  # type: ignore[attr-defined]
 
 
 def labels(nodes: list[Any]) -> list[str]:

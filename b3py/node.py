@@ -33,6 +33,21 @@ def reserved_prop(cls: type, key: str) -> bool:
 _TEMPLATE = re.compile(r"<(\w+)>")
 
 
+class _OnFirstUse:
+    """A node attribute made when it is first read, then an ordinary instance attribute (a
+    non-data descriptor: the instance's own value, once set, is found first)."""
+
+    __slots__ = ("make",)
+
+    def __init__(self, make: Callable[[Any], Any]) -> None:
+        self.make = make
+
+    def __get__(self, node: Any, owner: Any = None) -> Any:
+        if node is None:
+            return self
+        return self.make(node)
+
+
 class BaseNode:
     """Base of every node. Subclass one of Action, Condition, Composite, Decorator.
 
@@ -46,8 +61,6 @@ class BaseNode:
     description: ClassVar[str] = ""
     props: ClassVar[tuple[Prop, ...]] = ()
     builtin: ClassVar[bool] = False
-
-    _execute: Callable[[Tick], Any]
 
     def _closer(self, tick: Tick) -> None:
         """Close the node from outside its driver (the tree closing what was left open): one
@@ -103,22 +116,24 @@ class BaseNode:
         self._execs: tuple = ()
         self._execute: Any = None
 
-    def __getattr__(self, name: str) -> Any:
-        """Only for what is missing: the driver of a node whose compiled parent runs it inline
-        is made on first use (a 10,001-node tree of built-in leaves makes 9,000 fewer
-        closures); so is such a parent's ``_execs`` (``tree._wire`` removes both)."""
-        if name == "_execute":
-            tree = self._tree
-            if tree is None:
-                return None
-            wire(self, tree.compat == "behavior3js", tree.tracer)
-            return self._execute
-        if name == "_execs":
-            self._execs = tuple(c._execute for c in self.children)
-            return self._execs
-        if name in ("_tree", "children"):  # not made yet (a copy being unpickled)
-            raise AttributeError(name)
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+    # The driver of a node whose compiled parent runs it inline is made on first use (a
+    # 10,001-node tree of built-in leaves makes 9,000 fewer closures); so is such a parent's
+    # ``_execs``: ``tree._wire`` removes the instance attributes, these make them again when
+    # read. (Descriptors, not ``__getattr__``: on CPython 3.11 a class with ``__getattr__``
+    # reads every attribute of its instances the slow way, ~34 ns a read instead of ~7.)
+    _execute = _OnFirstUse(lambda node: node._wire_on_use())
+    _execs = _OnFirstUse(lambda node: node._execs_on_use())
+
+    def _wire_on_use(self) -> Any:
+        tree = self._tree
+        if tree is None:
+            return None
+        wire(self, tree.compat == "behavior3js", tree.tracer)
+        return self.__dict__["_execute"]
+
+    def _execs_on_use(self) -> tuple:
+        self._execs = tuple(c._execute for c in self.children)
+        return self._execs
 
     @property
     def display(self) -> dict | None:

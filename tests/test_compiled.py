@@ -97,6 +97,22 @@ def test_compiled_path_keeps_every_bit_of_state(compat):
     assert one_path > 400  # (most trees have no Parallel: their ticks take the shortcut)
 
 
+def test_a_child_run_inline_gets_its_driver_when_asked():
+    # a compiled parent runs built-in leaves without their drivers: none is made at load, one
+    # is made (and kept) the first time something reads it, and it runs the leaf
+    leaf = b3py.Failer()
+    tree = b3py.BehaviorTree(b3py.Sequence([b3py.Succeeder(), leaf]))
+    assert "_execute" not in vars(leaf) and "_execs" not in vars(tree.root)
+    ex = leaf._execute
+    assert callable(ex) and vars(leaf)["_execute"] is ex and leaf._execute is ex
+    assert tree.root._execs == (tree.root.children[0]._execute, ex)
+    from b3py.blackboard import Blackboard
+    from b3py.tick import Tick
+    bb = Blackboard()
+    assert ex(Tick(tree, bb, None, tree.memory(bb))) == b3py.FAILURE
+    assert b3py.Failer()._execute is None  # (no tree: no driver)
+
+
 def test_the_paths_are_really_different():
     tree = b3py.BehaviorTree(b3py.Sequence([b3py.Succeeder(), b3py.Priority([b3py.Failer()])]))
     assert "compiled" in tree.root._execute.__code__.co_filename
