@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 import pytest
-from helpers import Script, mutate
+from helpers import Script, draw, mutate
 
 import b3py
 from b3py import RUNNING, SUCCESS, qtable
@@ -642,3 +642,110 @@ def test_a_subclass_s_state_reward_and_epsilon_hooks_drive_the_rules():
     assert picks == [True] * 4
     # per tick: the dropped reward, the state, ε, the earned reward (episodic: no next state)
     assert calls == ["reward", "observe", "epsilon", "reward"] * 4
+
+
+# ---- the built-in nodes' tick against the hooks it inlines ----------------------------------
+class Room:
+    """A world whose reward channel, state and statuses come from its own seeded generator."""
+
+    def __init__(self, seed, channel):
+        self.rng = np.random.default_rng(seed)
+        self.channel = channel
+        self.x = 0
+        self.r = 0.0
+
+    @property
+    def phase(self):
+        return self.x % 3
+
+    def ready(self):
+        return self.rng.random() < 0.8
+
+    def take(self):  # the target channel: read once
+        r, self.r = self.r, 0.0
+        return r
+
+    def pay(self, tick, v):
+        if self.channel == "target.take":
+            self.r += v
+        elif self.channel == "blackboard.r":
+            tick.blackboard.set("r", (tick.blackboard.get("r") or 0) + v)
+        else:
+            tick.blackboard.set("r", (tick.blackboard.get("r", tick.tree.id) or 0) + v,
+                                tick.tree.id)
+
+    def act(self, a):
+        self.x += 1 + "ABC".index(a)
+        return [SUCCESS, b3py.FAILURE, RUNNING][int(self.rng.integers(3))]
+
+
+class Step(b3py.Action):
+    def tick(self, tick):
+        w = tick.target
+        w.pay(tick, round(float(w.rng.normal()), 3))
+        w.x += 1
+        return [SUCCESS, b3py.FAILURE, RUNNING, RUNNING][int(w.rng.integers(4))]
+
+
+class Gate(b3py.Condition):
+    def tick(self, tick):  # now and then a higher-priority branch takes over (interruptions)
+        if tick.target.rng.random() < 0.15:
+            tick.target.pay(tick, 100.0)  # on the channel while no choice runs: dropped
+            return SUCCESS
+        return b3py.FAILURE
+
+
+def _random_learner_tree(rng, channel):
+    def props():
+        p = dict(alpha=float(rng.choice([0.1, 0.5, 1.0])), gamma=float(rng.choice([0.5, 0.9])),
+                 epsilon=float(rng.choice([0.0, 0.2, 1.0])), q0=float(rng.choice([0.0, 1.0])),
+                 epsilonSchedule=str(rng.choice(["constant", "linear", "exponential"])),
+                 epsilonDecay=float(rng.choice([0.0, 0.01, 0.9])), epsilonMin=0.05,
+                 alphaSchedule=str(rng.choice(["constant", "visits"])), reward=channel,
+                 frozen=bool(rng.random() < 0.1))
+        if rng.random() < 0.5:
+            p["episodic"] = bool(rng.random() < 0.5)
+        return p
+    la = LearningAction(id="la", actions=["A", "B", "C"], perform="target.act",
+                        state=["target.phase"], ready="target.ready" if rng.random() < 0.5 else "",
+                        **props())
+    kids = [Step(id="s1"), la, Step(id="s2")][: int(rng.integers(2, 4))]
+    lc = LearningComposite(kids, id="lc", state=["target.phase", "blackboard.m"], **props())
+    return b3py.BehaviorTree(b3py.Priority([Gate(id="gate"), lc], id="root"), id="t")
+
+
+def test_the_inline_tick_is_the_hooks_tick():
+    # the built-in learning nodes' tick runs _begin, _after_tick, observe, reward_of, is_ready
+    # and do inline; ticked through those hooks instead (what a subclass gets), every random
+    # tree gives the same statuses, decisions, node memory and Q-tables, tick for tick
+    cases = 0
+    for case in range(60):
+        channel = ["target.take", "blackboard.r", "tree.r"][case % 3]
+        runs = []
+        for by_hooks in (False, True):
+            tree = _random_learner_tree(np.random.default_rng(case), channel)
+            nodes = learning_nodes(tree)
+            b3py.learning.seed_tree(tree, case)
+            seen = []
+            for n in nodes:
+                assert n._by_hooks is False
+                n.listeners.append(lambda n, info, seen=seen: seen.append((n.id, info)))
+                n.random_policy = case % 7 == 0
+                if by_hooks:
+                    n._by_hooks = True
+                else:  # the inline tick never falls back to the hooks here
+                    n._tick_by_hooks = None
+            agents = [(Room(case * 10 + i, channel), b3py.Blackboard()) for i in range(2)]
+            trail = []
+            for t in range(80):
+                world, bb = agents[t % 2]
+                bb.set("m", t % 4 < 2)
+                trail.append((tree.tick(world, bb), world.r, bb.get("r"), bb.get("r", tree.id),
+                              [dict(tree.memory(bb).nodes.get(n.id, {})) for n in nodes]))
+            for world, bb in agents:
+                tree.close(world, bb)
+                trail.append([dict(tree.memory(bb).nodes.get(n.id, {})) for n in nodes])
+            runs.append((trail, seen, [(n.q, n.n, n.decisions) for n in nodes]))
+        assert runs[0] == runs[1], f"case {case}:\n{draw(tree.root)}"
+        cases += bool(runs[0][1])
+    assert cases > 50  # (decisions were made)
