@@ -245,6 +245,15 @@ _COMMON_PROPS = (
 )
 
 
+def _started(mem: dict, a: int, s: tuple) -> None:
+    """A choice starts: the node's memory for the agent holds it until it terminates."""
+    mem["choice"] = a
+    mem["s"] = s
+    mem["sk"] = s  # (intra-option learning: the state before the latest tick)
+    mem["R"] = 0.0
+    mem["k"] = 0
+
+
 class _Learner:
     """The Q-learning machinery shared by both learning nodes (a mixin over BaseNode)."""
 
@@ -410,11 +419,7 @@ class _Learner:
         self.reward_of(tick)
         s = self.observe(tick)
         a = self.decide(tick, s)
-        mem["choice"] = a
-        mem["s"] = s
-        mem["sk"] = s
-        mem["R"] = 0.0
-        mem["k"] = 0
+        _started(mem, a, s)
         return a
 
     def _after_tick(self, tick: Tick, mem: dict, status: Any) -> None:
@@ -521,11 +526,7 @@ class _Classic(_Learner):
             self._reward_get(tick, t)  # rule 4: dropped (a blackboard channel is reset)
             s = self._state_get(tick, t)
             a = self.decide(tick, s)
-            mem["choice"] = a
-            mem["s"] = s
-            mem["sk"] = s
-            mem["R"] = 0.0
-            mem["k"] = 0
+            _started(mem, a, s)
         if composite:
             status = self._execs[a](tick)  # type: ignore[attr-defined]
         else:
