@@ -506,9 +506,10 @@ class _Classic(_Learner):
     def tick(self, tick: Tick) -> Any:
         """Decide when no choice runs (rule 1), run the choice, credit its reward (rule 2),
         update when it terminates (rule 3). This is ``_tick_by_hooks`` with the code of
-        ``_begin``, ``_after_tick``, ``observe`` and ``reward_of`` inline: the same reads,
-        writes and draws, a few calls less on the hot path. Traced ticks, intra-option
-        learning and subclasses that override a hook go through the hooks."""
+        ``_begin``, ``_after_tick``, ``observe``, ``reward_of`` (and a learning action's
+        ``is_ready`` and ``do``) inline: the same reads, writes and draws, a few calls less on
+        the hot path. Traced ticks, intra-option learning and subclasses that override one of
+        these go through the hooks."""
         if self._by_hooks or self.intraOption or tick.tracer is not None:
             return self._tick_by_hooks(tick)
         composite = self._composite
@@ -620,6 +621,7 @@ class LearningComposite(_Classic, Composite):
     """Learns which child to tick in each state; the chosen child runs until it finishes."""
 
     builtin = True
+    _composite = True
     _one_open = True  # its choice is its only open child (tree._one_path)
     title = "Learn a child"
     props = (*_COMMON_PROPS,
@@ -642,8 +644,6 @@ class LearningComposite(_Classic, Composite):
 
     def check(self, compat: bool) -> list[tuple[str, str]]:
         return self._learning_check()
-
-    _composite = True
 
     def _tick_by_hooks(self, tick: Tick) -> Any:
         execs = self._execs
