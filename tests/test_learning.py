@@ -695,7 +695,7 @@ class Gate(b3py.Condition):
         return b3py.FAILURE
 
 
-def _random_learner_tree(rng, channel):
+def _random_learner_tree(rng, channel, compat=None):
     def props():
         p = dict(alpha=float(rng.choice([0.1, 0.5, 1.0])), gamma=float(rng.choice([0.5, 0.9])),
                  epsilon=float(rng.choice([0.0, 0.2, 1.0])), q0=float(rng.choice([0.0, 1.0])),
@@ -711,19 +711,22 @@ def _random_learner_tree(rng, channel):
                         **props())
     kids = [Step(id="s1"), la, Step(id="s2")][: int(rng.integers(2, 4))]
     lc = LearningComposite(kids, id="lc", state=["target.phase", "blackboard.m"], **props())
-    return b3py.BehaviorTree(b3py.Priority([Gate(id="gate"), lc], id="root"), id="t")
+    return b3py.BehaviorTree(b3py.Priority([Gate(id="gate"), lc], id="root"), id="t",
+                             compat=compat)
 
 
 def test_the_inline_tick_is_the_hooks_tick():
     # the built-in learning nodes' tick runs _begin, _after_tick, observe, reward_of, is_ready
     # and do inline; ticked through those hooks instead (what a subclass gets), every random
-    # tree gives the same statuses, decisions, node memory and Q-tables, tick for tick
+    # tree gives the same statuses, decisions, node memory and Q-tables, tick for tick, in
+    # both modes
     cases = 0
-    for case in range(60):
+    for case in range(80):
         channel = ["target.take", "blackboard.r", "tree.r"][case % 3]
+        compat = "behavior3js" if case % 4 == 3 else None
         runs = []
         for by_hooks in (False, True):
-            tree = _random_learner_tree(np.random.default_rng(case), channel)
+            tree = _random_learner_tree(np.random.default_rng(case), channel, compat)
             nodes = learning_nodes(tree)
             b3py.learning.seed_tree(tree, case)
             seen = []
@@ -748,4 +751,4 @@ def test_the_inline_tick_is_the_hooks_tick():
             runs.append((trail, seen, [(n.q, n.n, n.decisions) for n in nodes]))
         assert runs[0] == runs[1], f"case {case}:\n{draw(tree.root)}"
         cases += bool(runs[0][1])
-    assert cases > 50  # (decisions were made)
+    assert cases > 70  # (decisions were made)
