@@ -536,6 +536,9 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
       b3py tick tree.json --ticks 5 --declared --clock-step 100 --trace out.jsonl
 
       b3py tick v2-tree.json --ticks 10 --dt 0.5   (a Behavior3 v2 tree: v2 semantics)
+
+    A Behavior3 v2 tree takes --ticks, --blackboard, --dt, --palette, --seed, --nodes and
+    --declared; the other options are for classic trees (given with a v2 tree: an error).
     """
     from b3py.status import status_name
     from b3py.trace import Tracer, TraceWriter
@@ -572,6 +575,8 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
                          declared=declared, seed=seed, qtables=qtables, warn=False,
                          **_limit(max_nodes))
     except b3py.loader.V2TreeFile as e:  # v2 semantics, from the same parse
+        _refuse_for_v2(("scenario", "target_file", "trace_path", "clock_step", "qtables",
+                        "tick_budget", "max_nodes", "tree_name", "compat"), file)
         _tick_v2(file, ticks, dt, seed, bb_file, nodes, palette, declared, e.data)
         return
     _warnings(tree)
@@ -614,6 +619,21 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
             fh.close()
     for p in b3py.qtable.save_all(tree, qtables):
         click.echo(f"saved Q-tables to {p}")
+
+
+def _refuse_for_v2(names: tuple[str, ...], file: str) -> None:
+    """Options given on the command line that a Behavior3 v2 tree has no use for are an error
+    naming them (ignoring them would leave the user believing they took effect)."""
+    ctx = click.get_current_context()
+    given = [p.opts[0] for p in ctx.command.params if p.name in names and
+             ctx.get_parameter_source(p.name) not in (None, click.core.ParameterSource.DEFAULT)]
+    if given:
+        used = [p.opts[0] for p in ctx.command.params
+                if isinstance(p, click.Option) and p.name not in names and p.opts[0] != "--help"]
+        raise click.UsageError(
+            f"{file} is a Behavior3 v2 tree: {', '.join(given)} "
+            f"{'does' if len(given) == 1 else 'do'} not apply to v2 trees, which run with v2's "
+            f"own semantics (for them: {', '.join(used)})")
 
 
 def _tick_v2(file: str, ticks: int, dt: float, seed: int, bb_file: str | None,
