@@ -1,6 +1,7 @@
 """Q-table files: JSON, validated against ``schemas/qtable.schema.json`` and the live tree.
 
-One document per tree, keyed by each learning node's id. States are canonical JSON values (lists
+One document per tree, keyed by each learning node's id; a tree is a classic ``BehaviorTree``
+or a Behavior3 v2 ``b3py.v2.runtime.Tree`` (the same format for both). States are canonical JSON values (lists
 of scalars), actions are action names or child ids. Writes are atomic; NaN and infinity are
 refused; a file that does not fit the tree is an error naming the node, never a silent reset.
 Never pickled.
@@ -26,13 +27,45 @@ FORMAT = "b3py-qtable"
 VERSION = 1
 
 
+# ---- classic and v2 trees, read alike --------------------------------------------------------
+def _is_v2(tree: Any) -> bool:
+    return type(tree).__module__ == "b3py.v2.runtime"  # (without importing the v2 runtime)
+
+
+def _nodes(tree: Any) -> list:
+    """Every node, in tree order (a v2 tree's from its root, depth first)."""
+    if not _is_v2(tree):
+        return list(tree.nodes())
+    out, stack = [], [tree.root]
+    while stack:
+        n = stack.pop()
+        out.append(n)
+        stack.extend(reversed(n.kids))
+    return out
+
+
+def _kids(n: Any, v2: bool) -> list:
+    if v2:
+        return list(n.kids)
+    return list(n.children) or ([n.child] if n.child is not None else [])
+
+
+def _learners(tree: Any) -> list:
+    return [n for n in _nodes(tree) if isinstance(n, _Learner)] if _is_v2(tree) \
+        else learning_nodes(tree)
+
+
+def _tree_title(tree: Any) -> str:
+    return tree.name if _is_v2(tree) else tree.title
+
+
 def fingerprint(tree: Any) -> str:
     """A hash of the tree's structure: node ids, names and child order, and learning choices."""
     parts = []
-    for n in tree.nodes():
-        name = n.tree_id if isinstance(n, SubTree) else type(n).name
-        kids = [c.id for c in n.children] or ([n.child.id] if n.child is not None else [])
-        entry: list = [n.id, name, kids]
+    v2 = _is_v2(tree)
+    for n in _nodes(tree):
+        name = n.name if v2 else n.tree_id if isinstance(n, SubTree) else type(n).name
+        entry: list = [n.id, name, [c.id for c in _kids(n, v2)]]
         if isinstance(n, _Learner):
             entry.append(list(n.choices))
         parts.append(entry)
@@ -43,26 +76,32 @@ def fingerprint(tree: Any) -> str:
 def to_document(tree: Any, nodes_only: list | None = None) -> dict:
     """The Q-table document of the tree's learning nodes (or of ``nodes_only``)."""
     nodes = {}
-    for n in (learning_nodes(tree) if nodes_only is None else nodes_only):
+    v2 = _is_v2(tree)
+    for n in (_learners(tree) if nodes_only is None else nodes_only):
         for s, row in n.q.items():
             for v in row:
                 if not math.isfinite(v):
                     raise QTableError(f"{n!r}: Q-value {v} in state {plain(s)} is not finite; "
                                       "refusing to save it (the file on disk is unchanged)")
+        kids = _kids(n, v2)
         nodes[n.id] = {
             "name": type(n).name,  # type: ignore[attr-defined]
             "title": n.title,
-            "kind": "actions" if isinstance(n, LearningAction) else "children",
+            "kind": "actions" if (n.type == "Action" if v2 else isinstance(n, LearningAction))
+            else "children",
             "actions": list(n.choices),
-            "labels": [c.title for c in n.children] if n.children else list(n.choices),
-            "state_names": list(n.state),
+            "labels": [str(c.cfg.get("desc") or c.name) if v2 else c.title for c in kids]
+            if kids else list(n.choices),
+            # a v2 node's state: the variables of its input slots after the reward's
+            "state_names": n.in_names[1:] if v2 else list(n.state),
             "hyperparameters": n.hyperparameters(),
             "decisions": n.decisions,
             "states": [{"state": plain(s), "q": list(row), "n": list(n.n.get(s, [0] * len(row)))}
                        for s, row in n.q.items()],
         }
     return {"format": FORMAT, "version": VERSION,
-            "tree": {"title": tree.title, "id": tree.file_id, "fingerprint": fingerprint(tree)},
+            "tree": {"title": _tree_title(tree), "id": None if v2 else tree.file_id,
+                     "fingerprint": fingerprint(tree)},
             "nodes": nodes}
 
 
@@ -214,13 +253,13 @@ def load(tree: Any, path: str | os.PathLike, *, check_fingerprint: bool = True,
                      f"(file {data['tree']['fingerprint'][:19]}…, tree {fp[:19]}…); "
                      + hint("reset it with b3py.qtable.reset(), or load with "
                             "check_fingerprint=False", "reset it with `b3py qtable reset`"))
-    live = {n.id: n for n in (learning_nodes(tree) if nodes is None else nodes)}
+    live = {n.id: n for n in (_learners(tree) if nodes is None else nodes)}
     staged = []
     for nid, entry in data["nodes"].items():
         where = f"{name}:{pointer('nodes', nid)}"
         node = live.get(nid)
         if node is None:
-            probs.append(f"{where}: no learning node with this id in tree {tree.title!r}")
+            probs.append(f"{where}: no learning node with this id in tree {_tree_title(tree)!r}")
             continue
         if list(node.choices) != entry["actions"]:
             probs.append(f"{where}/actions: node {node.title!r} has actions {list(node.choices)}, "

@@ -537,8 +537,8 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
 
       b3py tick v2-tree.json --ticks 10 --dt 0.5   (a Behavior3 v2 tree: v2 semantics)
 
-    A Behavior3 v2 tree takes --ticks, --blackboard, --dt, --palette, --seed, --nodes and
-    --declared; the other options are for classic trees (given with a v2 tree: an error).
+    A Behavior3 v2 tree takes --ticks, --blackboard, --dt, --palette, --seed, --qtables, --nodes
+    and --declared; the other options are for classic trees (given with a v2 tree: an error).
     """
     from b3py.status import status_name
     from b3py.trace import Tracer, TraceWriter
@@ -575,9 +575,9 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
                          declared=declared, seed=seed, qtables=qtables, warn=False,
                          **_limit(max_nodes))
     except b3py.loader.V2TreeFile as e:  # v2 semantics, from the same parse
-        _refuse_for_v2(("scenario", "target_file", "trace_path", "clock_step", "qtables",
-                        "tick_budget", "max_nodes", "tree_name", "compat"), file)
-        _tick_v2(file, ticks, dt, seed, bb_file, nodes, palette, declared, e.data)
+        _refuse_for_v2(("scenario", "target_file", "trace_path", "clock_step", "tick_budget",
+                        "max_nodes", "tree_name", "compat"), file)
+        _tick_v2(file, ticks, dt, seed, bb_file, nodes, palette, declared, e.data, qtables)
         return
     _warnings(tree)
     if tick_budget is not None:
@@ -638,8 +638,9 @@ def _refuse_for_v2(names: tuple[str, ...], file: str) -> None:
 
 def _tick_v2(file: str, ticks: int, dt: float, seed: int, bb_file: str | None,
              nodes: tuple[str, ...], palette: str | None, declared: bool = False,
-             data: Any = None) -> None:
-    """Tick a v2 tree with v2's semantics: one line per tick (status, running node, stack)."""
+             data: Any = None, qtables: str | None = None) -> None:
+    """Tick a v2 tree with v2's semantics: one line per tick (status, running node, stack).
+    ``qtables``: the learning nodes' file, loaded if it exists and saved after the last tick."""
     from b3py import v2
     from b3py.errors import summarize
     classes = _v2_classes(nodes)
@@ -650,6 +651,8 @@ def _tick_v2(file: str, ticks: int, dt: float, seed: int, bb_file: str | None,
     if bb_file:
         for k, v in _json_object(bb_file, "--blackboard").items():
             tree.blackboard.set(k, v)
+    if qtables and Path(qtables).exists():
+        b3py.qtable.load(tree, qtables)
     for i in range(1, ticks + 1):
         st = tree.tick()
         node = tree.running_node
@@ -657,6 +660,9 @@ def _tick_v2(file: str, ticks: int, dt: float, seed: int, bb_file: str | None,
                                          st == "running" else "") +
                    f"  stack {len(tree.stack)}  t={tree.context.time:g}")
         tree.context.update(dt)
+    if qtables:
+        b3py.qtable.save(tree, qtables)
+        click.echo(f"saved Q-tables to {qtables}")
 
 
 # ---- trials -------------------------------------------------------------------------------

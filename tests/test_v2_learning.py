@@ -131,3 +131,67 @@ def test_bad_learning_args_are_load_errors():
         tree_of(learner([node(2, "Pay", args={"p": 1})], alpha=3))
     with pytest.raises(V2Error, match="intraOption is not available in v2 trees yet"):
         tree_of(learner([node(2, "Pay", args={"p": 1})], intraOption=True))
+
+
+LEARN_TREE = {"name": "learn", "root": {
+    "id": 1, "name": "LearningComposite", "desc": "pick one", "input": ["reward", "s"],
+    "args": {"alpha": 0.5, "epsilon": 0.2},
+    "children": [
+        {"id": 2, "name": "Let", "desc": "small", "args": {"value": 0.2}, "output": ["reward"]},
+        {"id": 3, "name": "Sequence", "children": [
+            {"id": 4, "name": "Let", "args": {"value": 1}, "output": ["reward"]},
+            {"id": 5, "name": "LearningAction", "args": {"actions": ["A", "B"]},
+             "input": ["r2", "s"], "output": ["act"]}]}]}}
+
+
+def test_q_tables_of_a_v2_tree_round_trip(tmp_path):
+    import json
+
+    from b3py import qtable, v2
+    f = tmp_path / "learn.json"
+    f.write_text(json.dumps(LEARN_TREE))
+    t = v2.load(f, seed=3)
+    for _ in range(40):
+        t.tick()
+    qtable.save(t, tmp_path / "q.json")
+    doc = qtable.read(tmp_path / "q.json")  # (schema-checked)
+    lc, la = doc["nodes"]["1"], doc["nodes"]["5"]
+    assert (lc["kind"], lc["labels"], lc["state_names"]) == ("children", ["small", "Sequence"],
+                                                               ["s"])
+    assert (la["kind"], la["actions"], la["name"]) == ("actions", ["A", "B"], "LearningAction")
+    assert lc["decisions"] == 40 and lc["states"][0]["state"] == [None]
+    fresh = v2.load(f, seed=3)
+    qtable.load(fresh, tmp_path / "q.json")
+    assert fresh.root.q == t.root.q and fresh.root.n == t.root.n
+    assert fresh.root.decisions == 40
+    other = dict(LEARN_TREE, root=dict(LEARN_TREE["root"], children=LEARN_TREE["root"]
+                                       ["children"][::-1]))
+    (tmp_path / "other.json").write_text(json.dumps(other))
+    with pytest.raises(qtable.QTableError, match="another tree structure"):
+        qtable.load(v2.load(tmp_path / "other.json"), tmp_path / "q.json")
+
+
+def test_tick_keeps_a_v2_tree_s_q_tables_across_runs(tmp_path):
+    import json
+
+    from b3py.cli.main import cli
+    from click.testing import CliRunner
+    f = tmp_path / "learn.json"
+    f.write_text(json.dumps(LEARN_TREE))
+    q = tmp_path / "q.json"
+    run = CliRunner().invoke
+    r = run(cli, ["tick", str(f), "--ticks", "30", "--qtables", str(q)])
+    assert r.exit_code == 0 and f"saved Q-tables to {q}" in r.output, r.output
+    first = q.read_bytes()
+    r = run(cli, ["tick", str(f), "--ticks", "30", "--qtables", str(tmp_path / "q2.json")])
+    assert (tmp_path / "q2.json").read_bytes() == first  # the same seed, the same table
+    r = run(cli, ["tick", str(f), "--ticks", "5", "--qtables", str(q)])
+    assert r.exit_code == 0, r.output
+    assert json.loads(q.read_text())["nodes"]["1"]["decisions"] == 35  # loaded, then learnt on
+    kept = q.read_bytes()
+    bad = json.loads(json.dumps(LEARN_TREE))
+    bad["root"]["children"][1]["children"][1]["args"]["actions"] = ["A", "B", "C"]
+    f.write_text(json.dumps(bad))
+    r = run(cli, ["tick", str(f), "--ticks", "1", "--qtables", str(q)])
+    assert r.exit_code == 2 and "/nodes/5/actions" in r.output and "['A', 'B', 'C']" in r.output
+    assert "Traceback" not in r.output and q.read_bytes() == kept  # the file is untouched

@@ -313,17 +313,16 @@ def test_load_and_tick_a_sample_from_the_command_line():
 
 
 def test_tick_options_a_v2_tree_has_no_use_for_are_refused_by_name(tmp_path):
-    # a classic tree's options (a trace, Q-table files, a target...) given with a v2 tree are
-    # an error naming them, not silently ignored
+    # a classic tree's options (a trace, a target, a clock...) given with a v2 tree are an
+    # error naming them, not silently ignored
     from b3py.cli.main import cli
     from click.testing import CliRunner
     f = SAMPLES / "zhongfq-behavior3-ts@f905669/example/test-parallel.json"
     (tmp_path / "w.json").write_text("{}")
     r = CliRunner().invoke(cli, ["tick", str(f), "--trace", str(tmp_path / "t.jsonl"),
-                                 "--qtables", str(tmp_path / "q.json"),
-                                 "--target", str(tmp_path / "w.json")])
+                                 "--clock-step", "5", "--target", str(tmp_path / "w.json")])
     assert r.exit_code == 2, r.output
-    assert "is a Behavior3 v2 tree: --target, --trace, --qtables do not apply" in r.output
+    assert "is a Behavior3 v2 tree: --target, --trace, --clock-step do not apply" in r.output
     assert "--dt" in r.output and "Traceback" not in r.output
     assert sorted(p.name for p in tmp_path.iterdir()) == ["w.json"]  # nothing written
     r = CliRunner().invoke(cli, ["tick", str(f), "--compat", "behavior3js"])

@@ -16,7 +16,8 @@ interruption.
   it out (default: write the action's name to output slot 0 and succeed; override it in a
   subclass to act over several ticks, returning ``running`` meanwhile).
 
-Intra-option learning and Q-table files are not available in v2 trees yet (refused at load).
+Q-tables: ``b3py.qtable.save/load`` take a v2 tree (``b3py tick --qtables`` uses them).
+Intra-option learning is not available in v2 trees yet (refused at load).
 """
 
 from __future__ import annotations
@@ -31,7 +32,8 @@ from .runtime import RUNNING, Tree, V2Error, V2Node
 
 _ARG_TYPES = {"Number": "float", "Boolean": "bool", "Choice": "string", "String": "string",
               "Int": "int", "Names": "string[]"}
-_SKIP = {"state", "reward", "qtable"}  # v2 reads these from input slots; no Q-table files yet
+# v2 reads state and reward from input slots; a Q-table file is given by the caller
+_SKIP = {"state", "reward", "qtable"}
 
 
 class _Shim:
