@@ -1,8 +1,8 @@
 """Q-table files: JSON, validated against ``schemas/qtable.schema.json`` and the live tree.
 
 One document per tree, keyed by each learning node's id; a tree is a classic ``BehaviorTree``
-or a Behavior3 v2 ``b3py.v2.runtime.Tree`` (the same format for both). States are canonical JSON values (lists
-of scalars), actions are action names or child ids. Writes are atomic; NaN and infinity are
+or a Behavior3 v2 ``b3py.v2.runtime.Tree`` (the same format for both). States are canonical
+JSON values (lists of scalars), actions are action names or child ids. Writes are atomic; NaN and infinity are
 refused; a file that does not fit the tree is an error naming the node, never a silent reset.
 Never pickled.
 """
@@ -29,7 +29,9 @@ VERSION = 1
 
 # ---- classic and v2 trees, read alike --------------------------------------------------------
 def _is_v2(tree: Any) -> bool:
-    return type(tree).__module__ == "b3py.v2.runtime"  # (without importing the v2 runtime)
+    """A v2 runtime Tree, or a subclass of it? (Asked without importing the v2 runtime.)"""
+    return any(k.__name__ == "Tree" and k.__module__ == "b3py.v2.runtime"
+               for k in type(tree).__mro__)
 
 
 def _nodes(tree: Any) -> list:
