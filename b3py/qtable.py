@@ -2,9 +2,9 @@
 
 One document per tree, keyed by each learning node's id; a tree is a classic ``BehaviorTree``
 or a Behavior3 v2 ``b3py.v2.runtime.Tree`` (the same format for both). States are canonical
-JSON values (lists of scalars), actions are action names or child ids. Writes are atomic; NaN and infinity are
-refused; a file that does not fit the tree is an error naming the node, never a silent reset.
-Never pickled.
+JSON values (lists of scalars), actions are action names or child ids. Writes are atomic; NaN
+and infinity are refused; a file that does not fit the tree is an error naming the node, never
+a silent reset. Never pickled.
 """
 
 from __future__ import annotations
