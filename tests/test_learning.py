@@ -644,6 +644,16 @@ def test_a_subclass_s_state_reward_and_epsilon_hooks_drive_the_rules():
     assert calls == ["reward", "observe", "epsilon", "reward"] * 4
 
 
+def test_a_learning_composite_without_children_errors_without_deciding():
+    lc = LearningComposite([], reward="blackboard.r")
+    tree = b3py.BehaviorTree(lc)
+    bb = b3py.Blackboard()
+    for by_hooks in (False, True):
+        lc._by_hooks = by_hooks
+        assert tree.tick(None, bb) == b3py.ERROR
+    assert lc.decisions == 0 and not lc.q and tree.memory(bb).nodes.get(lc.id) is None
+
+
 # ---- the built-in nodes' tick against the hooks it inlines ----------------------------------
 class Room:
     """A world whose reward channel, state and statuses come from its own seeded generator."""
