@@ -553,8 +553,9 @@ def test_example_experiment_ships_and_docs_cite_only_repository_files():
     missing = []
     for doc in [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]:
         text = doc.read_text()
-        # nothing cites the project's ../shared folder (an upstream repository's own
-        # webview/shared/ path, quoted in a spec copy, is another thing)
+        # nothing cites the development folder of shared inputs beside the repository (an
+        # upstream repository's own webview/shared/ path, quoted in a spec copy, is another
+        # thing): the docs, like the tests, use only what the repository holds
         assert not re.search(r"(?<![\w/])shared/", text), doc
         for link in re.findall(r"\]\(([^)#\s]+)\)", text):
             if "://" not in link and not (doc.parent / link).exists():
