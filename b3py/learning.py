@@ -661,8 +661,7 @@ class LearningComposite(_Classic, Composite):
 # ``close`` does nothing when these nodes' own ``tick`` finishes (it ended the choice and forgot
 # it), so the untraced driver does not call it then (a subclass that overrides either does get
 # the call); the tree's closing of an abandoned node (``_closer``) and the traced driver still do
-LearningAction._idle_close = (LearningAction.close, _Classic.tick)  # type: ignore[attr-defined]
-LearningComposite._idle_close = (LearningComposite.close, _Classic.tick)  # type: ignore[attr-defined]
+_Classic._idle_close = (_Learner.close, _Classic.tick)  # type: ignore[attr-defined]
 
 
 def labels(nodes: list[Any]) -> list[str]:

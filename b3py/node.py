@@ -121,9 +121,6 @@ class BaseNode:
     # ``_execs``: ``tree._wire`` removes the instance attributes, these make them again when
     # read. (Descriptors, not ``__getattr__``: on CPython 3.11 a class with ``__getattr__``
     # reads every attribute of its instances the slow way, ~34 ns a read instead of ~7.)
-    _execute = _OnFirstUse(lambda node: node._wire_on_use())
-    _execs = _OnFirstUse(lambda node: node._execs_on_use())
-
     def _wire_on_use(self) -> Any:
         tree = self._tree
         if tree is None:
@@ -134,6 +131,9 @@ class BaseNode:
     def _execs_on_use(self) -> tuple:
         self._execs = tuple(c._execute for c in self.children)
         return self._execs
+
+    _execute = _OnFirstUse(_wire_on_use)
+    _execs = _OnFirstUse(_execs_on_use)
 
     @property
     def display(self) -> dict | None:
