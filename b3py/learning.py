@@ -287,8 +287,6 @@ class _Learner:
         self.random_policy = False  # the random baseline: uniform choices, no learning
         self._getters: dict[type, tuple] = {}  # target type -> the sources' getters for it
         self._bound_to: type | None = None
-        # decide runs current_epsilon's constant schedule inline unless a subclass overrides it
-        self._own_epsilon = type(self).current_epsilon is not _Learner.current_epsilon
 
     def _learning_check(self) -> list[tuple[str, str]]:
         errs = []
@@ -360,14 +358,7 @@ class _Learner:
         """ε-greedy with uniform random tie-breaking among the maximal Q-values."""
         q = self.q.get(s) or self.values(s)
         rng = self.rng
-        if self.random_policy:
-            eps = 1.0
-        elif self._own_epsilon or self.frozen or self.epsilonSchedule != "constant":
-            eps = self.current_epsilon()
-        else:  # current_epsilon's constant schedule, inline
-            eps = self.epsilon
-            if eps < self.epsilonMin:
-                eps = self.epsilonMin
+        eps = 1.0 if self.random_policy else self.current_epsilon()
         explored = eps > 0 and rng.random() < eps
         if explored:
             a = int(rng.integers(len(q)))
