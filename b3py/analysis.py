@@ -27,6 +27,7 @@ def statuses(node: BaseNode, compat: bool, memo: dict[int, frozenset] | None = N
     key = id(node)
     if key in memo:
         return memo[key]
+    memo[key] = ANY  # a cycle (reported by the checker) reads as "anything" instead of recursing
     t = type(node)
     kids = [statuses(c, compat, memo, subtrees) for c in node.children]
     child = statuses(node.child, compat, memo, subtrees) if node.child is not None else None
@@ -121,8 +122,12 @@ def loop_problems(root: BaseNode, compat: bool, subtrees: dict[str, frozenset] |
 
     memo = {} if memo is None else memo
     stack = [root]
+    seen: set[int] = set()  # a cyclic graph (the checker reports the cycle) is walked once
     while stack:
         n = stack.pop()
+        if id(n) in seen:
+            continue
+        seen.add(id(n))
         stack.extend(n.children)
         if n.child is not None:
             stack.append(n.child)

@@ -10,6 +10,7 @@ with a byte-order mark) before YAML sees it. Then the schema (``experiment.schem
 from __future__ import annotations
 
 import codecs
+import os
 from pathlib import Path
 from typing import Any
 
@@ -112,3 +113,18 @@ def read(path: str | Path) -> tuple[Any, list[Problem]]:
     finally:
         loader.dispose()
     return data, warnings
+
+
+def out_problem(file: str | Path, raw: Any, kind: str = "experiment") -> Problem | None:
+    """The problem with an ``out:`` a data file names, or None: it must stay inside the file's
+    folder (a file someone sends cannot make b3py write elsewhere; ``--out`` on the command
+    line is free)."""
+    if raw is None:
+        return None
+    base = Path(file).resolve().parent
+    out = (base / str(raw)).resolve()
+    if os.path.isabs(str(raw)) or (out != base and base not in out.parents):
+        return Problem(str(file), "/out", f"out: {str(raw)!r} leads outside the {kind} file's "
+                       f"folder {base}: a path a data file names stays inside its folder (to "
+                       "write elsewhere, leave out: out of the file and give --out)")
+    return None

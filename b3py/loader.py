@@ -553,7 +553,10 @@ class _Checker:
                 stack[-1] = (k, j + 1)
                 c = kids[j]
                 if c in on_path:
-                    err(ref_at(parents[c]), f"cycle: node {c!r} is its own ancestor")
+                    ring = [e for e, _ in stack]
+                    ring = ring[ring.index(c):] + [c]
+                    err(ref_at(parents[c]), f"cycle: node {c!r} is its own ancestor ("
+                        + " → ".join(repr(e) for e in ring) + ")")
                     continue
                 if c in seen:
                     continue
@@ -953,7 +956,9 @@ def validate(source: Any, names: Any = None, *, compat: str | None = None,
             return e.problems, [], "behavior3 v2 tree"
         from . import v2
         try:
-            proj = v2.open_tree(source, palette, data=e.data, parse_warnings=e.parse_warnings)
+            classes = _registry(names).v2_classes()  # (a class given is a palette entry)
+            proj = v2.open_tree(source, palette, data=e.data, parse_warnings=e.parse_warnings,
+                                max_nodes=max_nodes, nodes=classes or None)
         except LoadError as e2:
             return e2.problems, [], v2.FORMAT
         return proj.errors, proj.warnings, f"{v2.FORMAT} ({proj.tree.main.generation})"

@@ -67,6 +67,16 @@ class Dimension:
                                      step=int(self.step or 1))
         return d.FloatDistribution(self.low, self.high, log=self.log, step=self.step)
 
+    def grid_size(self) -> int | None:
+        """How many values ``grid()`` takes, counted without listing them."""
+        if self.choices is not None:
+            return len(self.choices)
+        if self.integer:
+            return max(0, len(range(int(self.low), int(self.high) + 1, int(self.step or 1))))
+        if self.step:
+            return int(math.floor((self.high - self.low) / self.step + 1e-9)) + 1
+        return None
+
     def grid(self) -> list | None:
         """The values a grid search takes (None: a continuous range has no grid)."""
         if self.choices is not None:
@@ -327,13 +337,34 @@ def rule_objective(spec: Spec, cfg: dict, data: Any, reg: Any, scn: Any) -> list
                     f" (one of: {', '.join(map(repr, names))})")]
 
 
+#: most points a grid search may have: Optuna's grid sampler lists every point up front
+MAX_GRID_POINTS = 1_000_000
+
+
 def rule_grid(spec: Spec, cfg: dict, data: Any, reg: Any, scn: Any) -> list[Problem]:
-    """A grid search needs every dimension discrete (choices, integers, or a step)."""
+    """A grid search needs every dimension discrete (choices, integers, or a step), and a grid
+    small enough to list (counted first: 12 dimensions of 100 values are 10^24 points)."""
     if spec.sampler != "grid":
         return []
-    return [Problem(spec.file, pointer("space", d.node, d.key), "a grid search needs choices, "
-                    "an integer range or a `step` for every dimension")
-            for d in spec.space if d.grid() is None and d.low is not None and d.low <= d.high]
+    out = [Problem(spec.file, pointer("space", d.node, d.key), "a grid search needs choices, "
+                   "an integer range or a `step` for every dimension")
+           for d in spec.space if d.grid_size() is None and d.low is not None and d.low <= d.high]
+    sizes = [d.grid_size() for d in spec.space]
+    if not out and all(n is not None for n in sizes):
+        total = math.prod(sizes)  # type: ignore[arg-type]
+        if total > MAX_GRID_POINTS:
+            shown = f"{total:,}" if total < 10 ** 15 else f"about 10^{len(str(total)) - 1}"
+            out.append(Problem(spec.file, "/space", f"the grid has {shown} points ("
+                               + " × ".join(str(n) for n in sizes) + f"), over the limit of "
+                               f"{MAX_GRID_POINTS:,}: use fewer values, or sampler: tpe or random"))
+    return out
+
+
+def rule_out(spec: Spec, cfg: dict, data: Any, reg: Any, scn: Any) -> list[Problem]:
+    """``out:`` names a folder inside the sweep file's folder."""
+    from .experiment import out_problem
+    p = out_problem(spec.file, cfg.get("out"), "sweep")
+    return [p] if p else []
 
 
 def rule_prune(spec: Spec, cfg: dict, data: Any, reg: Any, scn: Any) -> list[Problem]:
@@ -344,7 +375,8 @@ def rule_prune(spec: Spec, cfg: dict, data: Any, reg: Any, scn: Any) -> list[Pro
 
 
 RULES: tuple[Callable[..., list[Problem]], ...] = (
-    rule_space_nodes, rule_space_values, rule_seeds, rule_objective, rule_grid, rule_prune)
+    rule_space_nodes, rule_space_values, rule_seeds, rule_objective, rule_grid, rule_prune,
+    rule_out)
 
 
 # ---- scoring ------------------------------------------------------------------------------------

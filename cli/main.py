@@ -254,12 +254,15 @@ def _experiment_problems(cfg: dict, path: Path) -> list:
         scn = scenarios.make(cfg["scenario"], allow_import=False)
     except B3Error as e:
         return [Problem(str(path), "/scenario", str(e))]
+    from b3py.experiment import out_problem
+    out = [p for p in [out_problem(path, cfg.get("out"))] if p]
     tree = b3py.trees.resolve_tree(cfg.get("tree"), path.resolve().parent, cfg["scenario"])
     try:
         doc = b3py.loader.read_document(tree, lenient=True)
     except LoadError as e:
-        return [Problem(str(path), "/tree", f"{tree}: {e.problems[0].message}")]
-    return tr.override_problems(doc.data, cfg.get("overrides") or {}, tr._registry(scn), str(path))
+        return [*out, Problem(str(path), "/tree", f"{tree}: {e.problems[0].message}")]
+    return out + list(tr.override_problems(doc.data, cfg.get("overrides") or {},
+                                           tr._registry(scn), str(path)))
 
 
 # ---- show ---------------------------------------------------------------------------------
@@ -285,19 +288,20 @@ def show(file: str, tree_name: str | None, nodes: tuple[str, ...], fmt: str,
         tree = b3py.load(file, _registry(nodes), tree=tree_name, declared=True, draw=True,
                          qtables=False, warn=False, **_limit(max_nodes))
     except b3py.loader.V2TreeFile as e:
-        _show_v2(file, palette, fmt, ascii_only, e.data)
+        _show_v2(file, palette, fmt, ascii_only, e.data, nodes)
         return
     _warnings(tree)
     click.echo(dot(tree) if fmt == "dot" else render(tree, ascii_only), nl=False)
 
 
-def _show_v2(file: str, palette: str | None, fmt: str, ascii_only: bool, data: Any) -> None:
+def _show_v2(file: str, palette: str | None, fmt: str, ascii_only: bool, data: Any,
+             nodes: tuple[str, ...] = ()) -> None:
     from b3py import v2
     from b3py.errors import summarize
     from b3py.v2.display import render as render_v2
     if fmt == "dot":
         raise click.UsageError("--format dot draws classic trees; a v2 tree is drawn as text")
-    proj = v2.open_tree(file, palette, data=data)
+    proj = v2.open_tree(file, palette, data=data, nodes=_v2_classes(nodes) or None)
     for line in summarize(proj.problems):
         click.echo(line, err=True)
     tf = proj.tree.main
@@ -537,8 +541,9 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
 
       b3py tick v2-tree.json --ticks 10 --dt 0.5   (a Behavior3 v2 tree: v2 semantics)
 
-    A Behavior3 v2 tree takes --ticks, --blackboard, --dt, --palette, --seed, --qtables, --nodes
-    and --declared; the other options are for classic trees (given with a v2 tree: an error).
+    A Behavior3 v2 tree takes --ticks, --blackboard, --dt, --palette, --seed, --qtables, --nodes,
+    --declared, --tick-budget and --max-nodes; the other options are for classic trees (given
+    with a v2 tree: an error).
     """
     from b3py.status import status_name
     from b3py.trace import Tracer, TraceWriter
@@ -575,9 +580,10 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
                          declared=declared, seed=seed, qtables=qtables, warn=False,
                          **_limit(max_nodes))
     except b3py.loader.V2TreeFile as e:  # v2 semantics, from the same parse
-        _refuse_for_v2(("scenario", "target_file", "trace_path", "clock_step", "tick_budget",
-                        "max_nodes", "tree_name", "compat"), file)
-        _tick_v2(file, ticks, dt, seed, bb_file, nodes, palette, declared, e.data, qtables)
+        _refuse_for_v2(("scenario", "target_file", "trace_path", "clock_step",
+                        "tree_name", "compat"), file)
+        _tick_v2(file, ticks, dt, seed, bb_file, nodes, palette, declared, e.data, qtables,
+                 tick_budget, max_nodes)
         return
     _warnings(tree)
     if tick_budget is not None:
@@ -638,14 +644,15 @@ def _refuse_for_v2(names: tuple[str, ...], file: str) -> None:
 
 def _tick_v2(file: str, ticks: int, dt: float, seed: int, bb_file: str | None,
              nodes: tuple[str, ...], palette: str | None, declared: bool = False,
-             data: Any = None, qtables: str | None = None) -> None:
+             data: Any = None, qtables: str | None = None,
+             tick_budget: int | None = None, max_nodes: int | None = None) -> None:
     """Tick a v2 tree with v2's semantics: one line per tick (status, running node, stack).
     ``qtables``: the learning nodes' file, loaded if it exists and saved after the last tick."""
     from b3py import v2
     from b3py.errors import summarize
     classes = _v2_classes(nodes)
     tree = v2.load(file, palette=palette, nodes=classes or None, seed=seed, declared=declared,
-                   data=data)
+                   data=data, tick_budget=tick_budget, max_nodes=max_nodes)
     for line in summarize(tree.warnings):
         click.echo(line, err=True)
     if bb_file:
@@ -659,6 +666,8 @@ def _tick_v2(file: str, ticks: int, dt: float, seed: int, bb_file: str | None,
         click.echo(f"tick {i}: {st}" + (f"  running {node.name}#{node.id}" if node and
                                          st == "running" else "") +
                    f"  stack {len(tree.stack)}  t={tree.context.time:g}")
+        if tree.exhausted:
+            click.echo(f"tick {i}: {tree.exhausted}", err=True)
         tree.context.update(dt)
     if qtables:
         b3py.qtable.save(tree, qtables)
@@ -677,6 +686,9 @@ def _experiment(path: Path) -> dict:
         raise ConfigError(f"{path}: this is a sweep file (it has a search space): run it with "
                           f"`b3py sweep {path}`")
     probs = list(schemas.check(data, "experiment.schema.json", str(path)))
+    if not probs:
+        from b3py.experiment import out_problem
+        probs = [p for p in [out_problem(path, data.get("out"))] if p]
     if probs:
         raise ConfigError("\n".join(str(p) for p in probs))
     return data
@@ -917,6 +929,10 @@ def build(source: str, out: str, palette: str | None) -> None:
         if tree is None:
             skipped += 1
             click.echo(f"skip: {t} (export: false)")
+            if len(trees) == 1:
+                click.echo(f"{t}: the tree has \"export\": false (a tree in progress, which the "
+                           "editors' build skips): nothing written; set export to true to build "
+                           "it (`b3py tick` and `validate` take it as it is)", err=True)
             continue
         rel = t.resolve().relative_to(workdir.resolve()) if workdir.resolve() in \
             t.resolve().parents else Path(t.name)

@@ -47,10 +47,12 @@ class Project:
 
 def open_tree(path: str | Path, palette: str | Path | None = None,
               workdir: str | Path | None = None, *, data: Any = None,
-              parse_warnings: list | None = None) -> Project:
+              parse_warnings: list | None = None, max_nodes: int | None = None,
+              nodes: dict | None = None) -> Project:
     """Read and check a v2 tree file: the work folder, palette and workspace found as the
     editors find them (or given); LoadError when the file itself cannot be read. ``data``:
-    the file's parse, when the caller has it (``loader.V2TreeFile``)."""
+    the file's parse, when the caller has it (``loader.V2TreeFile``). ``nodes``: the user's node
+    classes (name → V2Node class), palette entries beside the palette file's."""
     found_dir, found_pal, found_ws = find_workdir(path)
     wd = Path(workdir) if workdir is not None else found_dir
     probs: list[Problem] = []
@@ -69,39 +71,59 @@ def open_tree(path: str | Path, palette: str | Path | None = None,
         except LoadError as e:
             probs += e.problems
     tf = read_tree(path, data=data, parse_warnings=parse_warnings)
-    res = resolve(tf, wd)
+    res = resolve(tf, wd, max_nodes)
     check_expr = bool(ws and ws.settings.get("checkExpr"))
+    if pal is not None and nodes:
+        pal = _with_classes(pal, nodes)
     probs += check(res, pal, check_expr)
     if pal is None and pal_path is None:
         from .palette import builtin_palette
-        pal = builtin_palette()
+        pal = _with_classes(builtin_palette(), nodes or {})
         probs = [p for p in probs if p.group != "unknown node name"] + \
             [p for p in check(res, pal, check_expr) if p not in probs]
-        probs.append(Problem(tf.file, "", "no node palette (node-config.b3-setting) beside the "
-                             "tree or its workspace: checked against b3py's built-in palette "
-                             "(behavior3 1.3.0's nodes and the learning nodes); give --palette "
-                             "FILE for your own nodes", "warning"))
+        if not nodes:
+            probs.append(Problem(tf.file, "", "no node palette (node-config.b3-setting) beside "
+                                 "the tree or its workspace: checked against b3py's built-in "
+                                 "palette (behavior3 1.3.0's nodes and the learning nodes); give "
+                                 "--palette FILE, or your node classes, for your own nodes",
+                                 "warning"))
     return Project(res, pal, ws, list(dict.fromkeys(probs)))
+
+
+def _with_classes(pal: Palette, nodes: dict) -> Palette:
+    """``pal`` with an entry for each given node class it does not define (the class's
+    ``descriptor()``, as ``b3py nodes --format v2`` writes it): a class the user gives is a
+    palette entry, so a tree using it checks without a palette file naming it."""
+    from .palette import parse_palette
+    extra = [cls.descriptor() for name, cls in nodes.items()
+             if name not in pal.defs and hasattr(cls, "descriptor")]
+    if not extra:
+        return pal
+    given = parse_palette(extra, "<the node classes given>")
+    return Palette(pal.file, {**pal.defs, **given.defs}, pal.warnings)
 
 
 def load(source: str | Path, context: Any = None, *, palette: str | Path | None = None,
          nodes: dict | None = None, seed: Any = None, declared: bool = False,
-         data: Any = None) -> Any:
+         data: Any = None, tick_budget: int | None = None, max_nodes: int | None = None) -> Any:
     """A v2 tree ready to tick: read, resolved, checked (LoadError with every error), built as
     the editors build it, and made into node objects (built-ins plus ``nodes``: name → class,
     or a ``b3py.Registry`` holding V2Node classes).
     ``context``: share one between trees (time, timers, events); default: a new one.
     ``declared``: palette nodes without a class get stand-ins (actions and conditions succeed,
-    composites run as Sequence, decorators return their child's status)."""
+    composites run as Sequence, decorators return their child's status).
+    ``max_nodes``: most nodes the tree may have with its subtrees inlined (default 1,000,000,
+    counted before inlining). ``tick_budget``: node executions one tick may spend (default
+    1,000,000) before it ends with ``error`` naming the node (``tree.exhausted``)."""
     from ..registry import Registry
     from .build import build_tree
     from .runtime import Context, Tree, V2Error
     if isinstance(nodes, Registry):
         nodes = nodes.v2_classes()
-    proj = open_tree(source, palette, data=data)
+    proj = open_tree(source, palette, data=data, max_nodes=max_nodes, nodes=nodes)
     if proj.errors:
         raise LoadError(proj.errors)
-    data = build_tree(proj.tree, proj.palette)
+    data = build_tree(proj.tree, proj.palette, to_run=True)  # (export: false too)
     ctx = context if context is not None else Context(nodes, seed=seed)
     if nodes and context is not None:
         ctx.node_classes.update(nodes)
@@ -128,6 +150,8 @@ def load(source: str | Path, context: Any = None, *, palette: str | Path | None 
         raise LoadError([Problem(proj.tree.main.file, "", msg)]) from None
     tree = Tree(ctx, root, name)
     tree.warnings = proj.warnings
+    if tick_budget is not None:
+        tree.tick_budget = tick_budget
     return tree
 
 

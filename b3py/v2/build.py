@@ -70,10 +70,11 @@ def node_data(n: Node, palette: Palette | None, counter: list[int], prefix: str)
     return out
 
 
-def build_tree(res: Resolved, palette: Palette | None) -> dict | None:
-    """The build output of one resolved tree (None for ``export: false``)."""
+def build_tree(res: Resolved, palette: Palette | None, *, to_run: bool = False) -> dict | None:
+    """The build output of one resolved tree (None for ``export: false``, which the editors'
+    build skips; ``to_run``: built all the same, a tree in progress is still run and ticked)."""
     data = res.main.data
-    if data.get("export") is False:
+    if data.get("export") is False and not to_run:
         return None
     prefix = data.get("prefix") if isinstance(data.get("prefix"), str) else ""
     name = res.main.path.stem if res.main.path is not None else data.get("name")

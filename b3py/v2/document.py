@@ -190,17 +190,102 @@ def _inside(workdir: Path, target: Path) -> bool:
         return False
 
 
-def resolve(tf: TreeFile, workdir: Path) -> Resolved:
+def _shown(p: Path) -> str:
+    """A path as messages show it: relative to the current folder when inside it."""
+    rel = os.path.relpath(p, Path.cwd())
+    return rel if not rel.startswith("..") else str(p)
+
+
+def _place(workdir: Path, sub: str, memo: dict) -> tuple[Path, str, bool, bool]:
+    """(path, resolved key, a .json inside the work folder, is a file) of a relative path a
+    tree names, looked up once per resolve (resolving a path costs a system call per part)."""
+    got = memo.get(sub)
+    if got is None:
+        target = workdir / sub
+        key = str(target.resolve())
+        ok = sub.endswith(".json") and not os.path.isabs(sub) and _inside(workdir, target)
+        got = memo[sub] = (target, key, ok, ok and target.is_file())
+    return got
+
+
+def _subtree_target(raw: dict, is_root: bool, workdir: Path) -> Path | None:
+    """The file a subtree reference names (None: the node is no subtree reference, or one
+    that already carries its children, i.e. build output)."""
+    sub = raw.get("path")
+    if isinstance(sub, str) and sub and not is_root and not raw.get("children"):
+        return workdir / sub
+    return None
+
+
+def _expanded_size(tf: TreeFile, workdir: Path, cache: dict[str, TreeFile], limit: int,
+                   places: dict) -> tuple[int, str, str]:
+    """(nodes once every subtree is inlined, file, pointer of the reference past which the
+    count first passes ``limit``) without inlining anything: each file is counted once and its
+    count reused (30 files each using the next one twice are 30 counts, not 2^30 nodes).
+    Unreadable files and cycles count as one node here; ``resolve`` reports them."""
+    sizes: dict[str, int] = {}
+    worst = ["", ""]
+
+    def count(tfile: TreeFile, key: str, stack: tuple[str, ...]) -> int:
+        if key in sizes:
+            return sizes[key]
+        total = 0
+        todo = [(tfile.data.get("root"), "/root", True)]
+        while todo:
+            raw, ptr, is_root = todo.pop()
+            if not isinstance(raw, dict):
+                continue
+            target = _subtree_target(raw, is_root, workdir)
+            if target is not None:
+                target, k, _, is_file = _place(workdir, raw["path"], places)
+                n = 1
+                if is_file and k not in stack:
+                    st = cache.get(k)
+                    if st is None:
+                        try:
+                            st = cache[k] = read_tree(target, _shown(target))
+                        except LoadError:
+                            st = None
+                    if st is not None:
+                        n = count(st, k, (*stack, k))
+                total += n
+                if total > limit and not worst[0] and len(stack) == 1:
+                    worst[:] = [tfile.file, f"{ptr}/path"]
+                continue
+            total += 1
+            kids = raw.get("children")
+            if isinstance(kids, list):
+                todo.extend(reversed([(c, f"{ptr}/children/{i}", False)
+                                      for i, c in enumerate(kids)]))  # (in document order)
+        sizes[key] = total
+        return total
+
+    key = str(tf.path.resolve()) if tf.path else tf.file
+    return count(tf, key, (key,)), worst[0], worst[1]
+
+
+def resolve(tf: TreeFile, workdir: Path, max_nodes: int | None = None) -> Resolved:
     """Inline every subtree of ``tf`` (paths relative to ``workdir`` and inside it), apply the
     overrides innermost first; problems (missing files, cycles, bad files, unknown override
-    targets) are collected, not raised."""
+    targets) are collected, not raised. A tree whose subtrees would expand past ``max_nodes``
+    (default: the classic limit, 1,000,000) is an error, counted before anything is inlined;
+    its subtrees are then left out."""
+    from ..loader import DEFAULT_MAX_NODES
     probs: list[Problem] = []
     warns: list[Problem] = []
     files: dict[str, TreeFile] = {tf.file: tf}
+    cache: dict[str, TreeFile] = {}
+    limit = DEFAULT_MAX_NODES if max_nodes is None else max_nodes
+    places: dict = {}
+    size, where_file, where_ptr = _expanded_size(tf, workdir, cache, limit, places)
+    expand = size <= limit
+    if not expand:
+        probs.append(Problem(where_file or tf.file, where_ptr or "/root",
+                             f"with its subtrees expanded the tree would have {size:,} nodes, over "
+                             f"the limit of {limit:,}: b3py refuses to build it (raise it with "
+                             "max_nodes=, or --max-nodes)"))
 
-    def shown(p: Path) -> str:
-        rel = os.path.relpath(p, Path.cwd())
-        return rel if not rel.startswith("..") else str(p)
+    shown = _shown
 
     def load(tfile: TreeFile, stack: tuple[str, ...], start: int = 1) -> Node:
         def visit(raw: dict, ptr: str, is_root: bool, depth: int) -> Node:
@@ -215,25 +300,27 @@ def resolve(tf: TreeFile, workdir: Path) -> Resolved:
                 return Node(data, [], tfile.file, ptr)
             sub = raw.get("path")
             # a subtree reference; one that already carries its children is build output
-            if isinstance(sub, str) and sub and not is_root and not raw.get("children"):
+            target = _subtree_target(raw, is_root, workdir)
+            if target is not None:
                 node.children = []
-                target = workdir / sub
+                if not expand:
+                    return node
                 where = f"{ptr}/path"
-                if not sub.endswith(".json") or os.path.isabs(sub) or not _inside(workdir, target):
+                target, key, inside, is_file = _place(workdir, sub, places)
+                if not inside:
                     probs.append(Problem(tfile.file, where, f"subtree path {sub!r} must be a .json "
                                          f"file inside the work folder {shown(workdir)}"))
                     return node
-                key = str(target.resolve())
                 if key in stack:
                     chain = " → ".join(Path(s).name for s in (*stack, key))
                     probs.append(Problem(tfile.file, where, f"subtree cycle: {chain}"))
                     return node
-                if not target.is_file():
+                if not is_file:
                     probs.append(Problem(tfile.file, where, f"subtree file {shown(target)} does "
                                          "not exist"))
                     return node
                 try:
-                    st = files.get(key) or read_tree(target, shown(target))
+                    st = files.get(key) or cache.get(key) or read_tree(target, shown(target))
                 except LoadError as e:
                     probs.extend(e.problems)
                     return node
@@ -488,13 +575,28 @@ def rule_slots(n: Node, d: NodeDef | None, ctx: Context) -> list[Problem]:
 RULES = (rule_known, rule_group, rule_children, rule_args, rule_slots)
 
 
-def declared_variables(res: Resolved) -> set | None:
+def _import_entries(tf: TreeFile) -> list[tuple[str, str]]:
+    """(path, pointer) of each file ``tf`` imports variables from."""
+    v = tf.data.get("variables")
+    key, raw = (("/variables/imports", v.get("imports")) if isinstance(v, dict)
+                else ("/import", tf.data.get("import")))
+    return [(x, f"{key}/{i}") for i, x in enumerate(raw or []) if isinstance(x, str)] \
+        if isinstance(raw, list) else []
+
+
+def declared_variables(res: Resolved) -> tuple[set | None, list[Problem]]:
     """The variables a tree may use: its own, those of the files it imports (transitively) and
-    of its subtrees; None when it declares and imports none (then nothing is checked)."""
+    of its subtrees; None when it declares and imports none (then nothing is checked). With the
+    problems of the imports: an error for one outside the work folder (absolute, ``..``, or a
+    symlink leading out), a warning for a missing or unreadable one. Each file is read once,
+    however many entries name it."""
     names: set = set()
     any_decl = False
+    probs: list[Problem] = []
     seen: set = set()
+    places: dict = {}
     todo = [res.main, *[f for f in res.files.values() if f is not res.main]]
+    queued = {str(tf.path.resolve()) if tf.path else tf.file for tf in todo}
     while todo:
         tf = todo.pop()
         key = str(tf.path.resolve()) if tf.path else tf.file
@@ -504,22 +606,35 @@ def declared_variables(res: Resolved) -> set | None:
         if tf.locals or tf.imports:
             any_decl = True
         names.update(tf.locals)
-        for imp in tf.imports:
-            target = res.workdir / imp
-            if _inside(res.workdir, target) and target.is_file():
-                try:
-                    todo.append(read_tree(target))
-                except LoadError:
-                    pass
-    return names if any_decl else None
+        for imp, ptr in _import_entries(tf):
+            target, k, inside, is_file = _place(res.workdir, imp, places)
+            if not inside:
+                probs.append(Problem(tf.file, ptr, f"variable import {imp!r} must be a .json file "
+                                     f"inside the work folder {_shown(res.workdir)}: it is not read"))
+                continue
+            if k in queued:
+                continue
+            queued.add(k)
+            if not is_file:
+                probs.append(Problem(tf.file, ptr, f"variable import {_shown(target)} does not "
+                                     "exist: its variables are not declared", "warning"))
+                continue
+            try:
+                todo.append(read_tree(target, _shown(target)))
+            except LoadError as e:
+                probs.append(Problem(tf.file, ptr, f"variable import {_shown(target)} cannot be "
+                                     f"read ({e.problems[0].message if e.problems else e}): its "
+                                     "variables are not declared", "warning"))
+    return (names if any_decl else None), probs
 
 
 def check(res: Resolved, palette: Palette | None, check_expr: bool = False) -> list[Problem]:
     """Every problem of a resolved tree against the palette, in one pass (errors and warnings)."""
     groups = res.main.data.get("group")
+    variables, import_problems = declared_variables(res)
     ctx = Context(palette, set(groups) if isinstance(groups, list) and groups else None,
-                  declared_variables(res), check_expr)
-    out = list(res.problems) + list(res.warnings) + unknown_override_targets(res)
+                  variables, check_expr)
+    out = list(res.problems) + list(res.warnings) + import_problems + unknown_override_targets(res)
     for tf in res.files.values():
         out += tf.warnings
     for n in res.root.walk():

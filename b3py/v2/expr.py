@@ -13,7 +13,6 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
-OP_REGEX = re.compile(r"^(<<|>>>|>>|>=|<=|==|!=|>|<|&&|&|\|\||[-+*%!?/:.|^()\[\]])")
 NUMBER_REGEX = re.compile(r"^(\d+\.\d+|\d+)")
 WORD_REGEX = re.compile(r"^(\w+)", re.ASCII)
 _OP_START = re.compile(r"^[-+*%/()<>=?&|:^.!\[\]]")
@@ -41,32 +40,57 @@ class Token:
     value: Any
 
 
+#: deepest nesting of ``(`` and ``[`` an expression may use (the editors' evaluator has no
+#: bound; b3py's is far above any hand-written expression and keeps the work per token small)
+MAX_NESTING = 256
+_NUMBER_AT = re.compile(r"\d+\.\d+|\d+")
+_WORD_AT = re.compile(r"\w+", re.ASCII)
+_OP_AT = re.compile(r"<<|>>>|>>|>=|<=|==|!=|>|<|&&|&|\|\||[-+*%!?/:.|^()\[\]]")
+_SPACE_AT = re.compile(r"\s*")
+
+
 def tokenize(expr: str) -> list[str]:
-    source = expr
+    """The tokens of ``expr``, as 1.3.0 splits it (in one pass over the string: linear in its
+    length); ExprError for what does not tokenize or nests deeper than ``MAX_NESTING``."""
     tokens: list[str] = []
-    while expr:
-        ch = expr[0]
+    n = len(expr)
+    i = 0  # (leading blanks do not tokenize, as in 1.3.0)
+    depth = 0
+    while i < n:
+        ch = expr[i]
         if ch in "'\"":
-            end = 1
-            while end < len(expr) and expr[end] != ch:
-                end += 1
-            if end >= len(expr):
-                raise ExprError(f"invalid expression: {expr!r} in {source!r} (unclosed quote)")
-            tokens.append(expr[:end + 1])
-            expr = expr[end + 1:].lstrip()
-            continue
-        m = None
-        if ch.isdigit() and ch.isascii():
-            m = NUMBER_REGEX.match(expr)
-        elif WORD_REGEX.match(ch):
-            m = WORD_REGEX.match(expr)
-        elif _OP_START.match(ch):
-            m = OP_REGEX.match(expr)
-        if not m:
-            raise ExprError(f"invalid expression: {expr!r} in {source!r}")
-        tokens.append(m.group(1))
-        expr = expr[len(m.group(1)):].lstrip()
+            end = expr.find(ch, i + 1)
+            if end < 0:
+                raise ExprError(f"invalid expression: {_clip(expr[i:])} in {_clip(expr)} "
+                                "(unclosed quote)")
+            tok = expr[i:end + 1]
+        else:
+            m = None
+            if ch.isdigit() and ch.isascii():
+                m = _NUMBER_AT.match(expr, i)
+            elif WORD_REGEX.match(ch):
+                m = _WORD_AT.match(expr, i)
+            elif _OP_START.match(ch):
+                m = _OP_AT.match(expr, i)
+            if not m:
+                raise ExprError(f"invalid expression: {_clip(expr[i:])} in {_clip(expr)}")
+            tok = m.group(0)
+            if tok in ("(", "["):
+                depth += 1
+                if depth > MAX_NESTING:
+                    raise ExprError(f"the expression nests parentheses and brackets deeper than "
+                                    f"{MAX_NESTING} levels (at character {i + 1} of {n:,}); b3py "
+                                    "evaluates at most that")
+            elif tok in (")", "]"):
+                depth -= 1
+        tokens.append(tok)
+        i = _SPACE_AT.match(expr, i + len(tok)).end()
     return tokens
+
+
+def _clip(text: str, most: int = 80) -> str:
+    """``repr`` of a piece of an expression, at most ``most`` characters of it."""
+    return repr(text if len(text) <= most else text[:most] + "…")
 
 
 def make_token(symbol: str, last: str | None) -> Token:
@@ -217,8 +241,18 @@ def _strict_eq(a: Any, b: Any) -> bool:
     return a is b
 
 
-def _num_result(v: float) -> Any:
-    return v
+def double(v: Any) -> float:
+    """A number as an IEEE double (an integer too large for one is ±Infinity, as in JavaScript)."""
+    try:
+        return float(v)
+    except OverflowError:
+        return float("inf") if v > 0 else float("-inf")
+
+
+def js_number(r: float) -> Any:
+    """A double as b3py keeps numbers: integral values below 2^53 as ``int`` (so a count stays
+    an index), others (fractions, ±Infinity, NaN, huge values) as ``float``."""
+    return int(r) if r.is_integer() and -2 ** 53 < r < 2 ** 53 else r
 
 
 class _Undefined:
@@ -335,23 +369,23 @@ class Evaluator:
                     stack.append(x < y)
                 elif t == LE:
                     stack.append(x <= y)
-                elif t == ADD:
-                    stack.append(x + y)
+                elif t == ADD:  # IEEE doubles, as JavaScript: overflow is Infinity
+                    stack.append(js_number(double(x) + double(y)))
                 elif t == SUB:
-                    stack.append(x - y)
+                    stack.append(js_number(double(x) - double(y)))
                 elif t == MUL:
-                    stack.append(x * y)
+                    stack.append(js_number(double(x) * double(y)))
                 elif t == DIV:
+                    x, y = double(x), double(y)
                     if y == 0:
                         stack.append(math.nan if x == 0 or x != x else math.copysign(math.inf, x)
                                      * (math.copysign(1, y)))
                     else:
-                        r = x / y
-                        stack.append(int(r) if float(r).is_integer() and abs(r) < 2 ** 53 else r)
+                        stack.append(js_number(x / y))
                 elif t == MOD:
-                    stack.append(math.nan if y == 0 else (math.fmod(x, y) if isinstance(x, float)
-                                                          or isinstance(y, float) else
-                                                          int(math.fmod(x, y))))
+                    x, y = double(x), double(y)
+                    stack.append(math.nan if y == 0 or math.isinf(x) else
+                                 js_number(math.fmod(x, y)))
                 elif t == SHL:
                     stack.append(_int32(_int32(x) << (_int32(y) & 31)))
                 elif t == SHR:

@@ -27,6 +27,10 @@ SUCCESS, FAILURE, RUNNING, ERROR = "success", "failure", "running", "error"
 INTERRUPTED = "interrupted"
 PREFIX_PRIVATE = "__PRIVATE_VAR"
 PREFIX_TEMP = "__TEMP_VAR"
+#: Node executions one tick of a v2 tree may spend before it ends with ``error`` (``tick_budget=``,
+#: ``--tick-budget``): a fifth of the classic default, as a v2 node execution costs ~4 µs (every
+#: node runs the full driver), so a runaway loop ends in seconds
+DEFAULT_TICK_BUDGET = 1_000_000
 
 
 class V2Error(B3Error):
@@ -284,6 +288,10 @@ class V2Node:
     def tick(self, tree: Tree) -> str:
         """The driver (do not override): push, read inputs, run ``on_tick``, pop and write
         outputs when finished; an exception interrupts the tree."""
+        left = tree.budget_left - 1  # the tick's node-execution budget (Tree.tick_budget)
+        tree.budget_left = left
+        if left < 0:
+            return tree._exhaust(self)
         stack, bb = tree.stack, tree.blackboard
         nodes = stack.nodes
         if not nodes or nodes[-1] is not self:
@@ -405,6 +413,24 @@ class Tree:
         self.running_node: V2Node | None = None
         self.after_tick: list[Callable[[Tree], None]] = []  # b3py: run after every tick
         self.warnings: list = []
+        #: node executions one tick may spend before it ends with ``error`` (as classic trees'
+        #: ``tick_budget``): a ``Repeat`` with ``count: 1e15`` cannot hang the process
+        self.tick_budget: int = DEFAULT_TICK_BUDGET
+        self.budget_left = DEFAULT_TICK_BUDGET
+        self.exhausted: str | None = None  # why the last tick ended with ``error`` (budget)
+
+    def _exhaust(self, node: V2Node) -> str:
+        """The budget is used up at ``node``: interrupt the tree (every running node returns at
+        once, as after a thrown error); the tick ends with ``error``."""
+        if self.exhausted is None:
+            self.exhausted = (f"the tick used up its budget of {self.tick_budget:,} node "
+                              f"executions in tree {self.name!r} at "
+                              + " > ".join(f"{n.name}#{n.id}" for n in self.stack.nodes
+                                           + ([] if self.stack.top() is node else [node]))
+                              + ": the tick ends with error (raise Tree.tick_budget, or "
+                              "--tick-budget, if it is meant to run that long)")
+            self.interrupt()
+        return RUNNING
 
     def yield_(self, node: V2Node, value: Any = None) -> str:
         """Save ``node``'s resume state and return ``running``."""
@@ -420,6 +446,8 @@ class Tree:
             raise V2Error(f"tree '{self.name}' already ticking: "
                           f"{top.name if top else None}#{top.id if top else None}")
         self.ticking = True
+        self.budget_left = self.tick_budget
+        self.exhausted = None
         status = FAILURE
         ctx = self.context
         try:
@@ -447,6 +475,8 @@ class Tree:
                 self.status = RUNNING
             if self.interrupted:
                 self._do_interrupt()
+                if self.exhausted is not None:
+                    self.status = ERROR
             for hook in self.after_tick:  # learning nodes collect their rewards here
                 hook(self)
         finally:

@@ -1,0 +1,302 @@
+"""Round 3 of the held-out checks (issue 20): no hang, no traceback, v2 files as users have
+them. Each test failed before its fix. Time limits here are guards against hangs (generous, and
+in CPU seconds where a command's own work is what is bounded), never measures."""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from helpers import DATA
+
+import b3py
+from b3py import v2
+from b3py.v2 import expr
+
+B3PY = str(Path(sys.executable).parent / "b3py")
+V2 = DATA / "behavior3-v2-samples"
+ZF = V2 / "zhongfq-behavior3-ts@f905669" / "example"
+
+
+def run(*args: str, timeout: float = 120, cwd: Path | None = None
+        ) -> subprocess.CompletedProcess:
+    """The real command; its CPU time (user + system of the child) as ``p.cpu``."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    p = subprocess.run([B3PY, *args], capture_output=True, text=True, timeout=timeout, cwd=cwd,
+                       env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    p.cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)  # type: ignore[attr-defined]
+    assert "Traceback" not in p.stderr + p.stdout, p.stderr
+    return p
+
+
+def write(path: Path, data: object) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data), encoding="utf-8")
+    return path
+
+
+# ---- hangs and unbounded work -----------------------------------------------------------------
+def _cyclic(tmp_path: Path, kind: str) -> Path:
+    if kind == "self":
+        nodes = {"a": {"id": "a", "name": "Inverter", "title": "A", "child": "a"}}
+    else:
+        nodes = {"a": {"id": "a", "name": "Sequence", "title": "A", "children": ["b"]},
+                 "b": {"id": "b", "name": "Inverter", "title": "B", "child": "c"},
+                 "c": {"id": "c", "name": "Priority", "title": "C", "children": ["a"]}}
+    return write(tmp_path / "cycle.json", {"version": "0.3.0", "scope": "tree", "id": "t",
+                                           "title": "t", "root": "a", "properties": {},
+                                           "nodes": nodes})
+
+
+@pytest.mark.parametrize("kind", ["ring", "self"])
+@pytest.mark.parametrize("cmd", [["validate"], ["show"], ["tick", "--ticks", "1"],
+                                 ["trials", "--scenario", "fire-2", "--trials", "1", "--no-plot"]])
+def test_a_cyclic_tree_is_an_error_naming_the_cycle_in_every_command(tmp_path, cmd, kind):
+    f = _cyclic(tmp_path, kind)
+    extra = ["--out", str(tmp_path / "o")] if cmd[0] == "trials" else []
+    p = run(*cmd, str(f), *extra, timeout=60)
+    assert p.returncode == 2, p.stdout + p.stderr
+    out = p.stdout + p.stderr
+    if kind == "ring":
+        assert f"{f}:/nodes/c/children/0: cycle: node 'a' is its own ancestor " \
+               "('a' → 'b' → 'c' → 'a')" in out
+    else:
+        assert f"{f}:/nodes/a/child: cycle: node 'a' is its own ancestor ('a' → 'a')" in out
+    assert p.cpu < 10  # (it never ended before)
+
+
+def test_a_cyclic_tree_from_python_is_a_load_error(tmp_path):
+    f = _cyclic(tmp_path, "ring")
+    errors, _, _ = b3py.loader.validate(str(f))
+    assert [e.pointer for e in errors] == ["/nodes/c/children/0"]
+    with pytest.raises(b3py.LoadError, match="cycle"):
+        b3py.load(f)
+
+
+def _v2(tmp_path: Path, root: dict, name: str = "t", **top) -> Path:
+    return write(tmp_path / f"{name}.json", {"name": name, "root": root, **top})
+
+
+def test_v2_tick_has_the_classic_tick_budget(tmp_path):
+    f = _v2(tmp_path, {"id": 1, "name": "Repeat", "args": {"count": 1e15}, "children": [
+        {"id": 2, "name": "Check", "args": {"value": "true"}}]}, "rep")
+    tree = v2.load(f, tick_budget=10_000)
+    assert tree.tick() == "error"
+    assert tree.exhausted == ("the tick used up its budget of 10,000 node executions in tree "
+                              "'rep' at Repeat#1 > Check#2: the tick ends with error (raise "
+                              "Tree.tick_budget, or --tick-budget, if it is meant to run that long)")
+    assert len(tree.stack) == 0
+    # the budget is per tick: a tree that stays under it ticks on as before
+    tree.tick_budget = 10 ** 9
+    f2 = _v2(tmp_path, {"id": 1, "name": "Repeat", "args": {"count": 500}, "children": [
+        {"id": 2, "name": "Check", "args": {"value": "true"}}]}, "ok")
+    ok = v2.load(f2, tick_budget=501)  # Repeat and 500 Checks
+    assert ok.tick() == "success" and ok.exhausted is None
+    assert v2.load(f2, tick_budget=500).tick() == "error"
+    p = run("tick", str(f), "--ticks", "2", "--tick-budget", "5000")
+    assert p.returncode == 0 and [ln.split()[:3] for ln in p.stdout.splitlines()] == [
+        ["tick", "1:", "error"], ["tick", "2:", "error"]]
+    assert "tick 1: the tick used up its budget of 5,000 node executions in tree 'rep' at " \
+           "Repeat#1 > Check#2" in p.stderr
+    p = run("tick", str(f), "--ticks", "1")  # the default budget ends it too
+    assert p.returncode == 0 and "budget of 1,000,000 node executions" in p.stderr
+
+
+def _exponential_v2(tmp_path: Path, files: int) -> Path:
+    for k in range(files):
+        if k == files - 1:
+            root: dict = {"id": 1, "name": "Log", "args": {"message": "x"}}
+        else:
+            root = {"id": 1, "name": "Sequence", "children": [
+                {"id": 2, "name": "Sequence", "path": f"t{k + 1}.json"},
+                {"id": 3, "name": "Sequence", "path": f"t{k + 1}.json"}]}
+        _v2(tmp_path, root, f"t{k}")
+    return tmp_path / "t0.json"
+
+
+@pytest.mark.parametrize("cmd", ["validate", "show", "tick"])
+def test_v2_subtrees_expanding_past_the_limit_are_refused(tmp_path, cmd):
+    f = _exponential_v2(tmp_path, 30)
+    p = run(cmd, str(f), timeout=60)
+    assert p.returncode == 2 if cmd != "show" else p.returncode in (0, 2)
+    out = p.stdout + p.stderr
+    assert f"{f}:/root/children/0/path: with its subtrees expanded the tree would have " \
+           "1,073,741,823 nodes, over the limit of 1,000,000" in out
+    assert p.cpu < 20
+
+
+def test_v2_max_nodes_is_an_option_and_a_parameter(tmp_path):
+    f = _exponential_v2(tmp_path, 6)  # 63 nodes expanded
+    assert run("validate", str(f)).returncode == 0
+    p = run("validate", str(f), "--max-nodes", "50")
+    assert p.returncode == 2 and "would have 63 nodes, over the limit of 50" in p.stdout
+    with pytest.raises(b3py.LoadError, match="over the limit of 50"):
+        v2.load(f, max_nodes=50)
+    assert v2.load(f, max_nodes=63).tick() == "success"
+
+
+def test_v2_imports_are_read_once_and_checked(tmp_path):
+    wd = tmp_path / "wd"
+    big = {"name": "big", "version": "2.1.0", "variables": {"imports": [], "locals": [
+        {"name": f"v{i}", "desc": "x" * 80} for i in range(15000)]},
+        "root": {"id": "1", "name": "Log", "args": {"message": "x"}}}
+    write(wd / "big.json", big)
+    write(tmp_path / "outside.json", {"name": "o", "root": {"id": "1", "name": "Log"}})
+    (wd / "link.json").symlink_to(tmp_path / "outside.json")
+    main = _v2(wd, {"id": "1", "name": "Log", "args": {"message": "x"}}, "main",
+               version="2.1.0", variables={"imports": ["big.json"] * 2000 + [
+                   "../outside.json", str(tmp_path / "outside.json"), "missing.json",
+                   "link.json"], "locals": []})
+    p = run("validate", str(main), timeout=60)
+    out = p.stdout
+    assert p.returncode == 2
+    assert f"{main}:/variables/imports/2000: variable import '../outside.json' must be a .json " \
+           f"file inside the work folder" in out
+    assert f"{main}:/variables/imports/2001: variable import '{tmp_path / 'outside.json'}'" in out
+    assert f"{main}:/variables/imports/2003: variable import 'link.json' must be" in out
+    assert f"{main}:/variables/imports/2002: warning: variable import " in out
+    assert "missing.json does not exist: its variables are not declared" in out
+    assert "3 errors, 2 warnings" in out
+    assert p.cpu < 20  # (2,000 reads of 1.7 MB before)
+
+
+def test_v2_expressions_are_ieee_doubles():
+    sq = expr.Evaluator("x * x")
+    v = {"x": 2}
+    for _ in range(40):  # 2^(2^40): Python integers never finish; doubles reach Infinity
+        v["x"] = sq.evaluate(v)
+    assert v["x"] == float("inf")
+    assert expr.Evaluator("x - 1").evaluate({"x": 10 ** 400}) == float("inf")
+    assert expr.Evaluator("7 / 2").evaluate({}) == 3.5
+    assert expr.Evaluator("6 / 2").evaluate({}) == 3 and type(expr.Evaluator("6/2").evaluate({})) is int
+    got = expr.Evaluator("x * 2").evaluate({"x": 2 ** 60})
+    assert got == 2.0 ** 61 and isinstance(got, float)  # past 2^53 a double, as JavaScript
+
+
+def test_v2_expression_tokenizer_is_linear_and_nesting_is_bounded():
+    terms = "+".join(["a"] * 100_000)
+    assert len(expr.tokenize(terms)) == 199_999
+    assert expr.Evaluator(terms).evaluate({"a": 1}) == 100_000
+    with pytest.raises(expr.ExprError, match="nests parentheses and brackets deeper than 256 "
+                                             "levels"):
+        expr.tokenize("(" * 50_000 + "1" + ")" * 50_000)
+    assert expr.Evaluator("(" * 256 + "1" + ")" * 256).evaluate({}) == 1
+    with pytest.raises(expr.ExprError, match="unclosed quote"):
+        expr.tokenize("'abc")
+    with pytest.raises(expr.ExprError):
+        expr.tokenize(" a")  # (as 1.3.0: leading blanks do not tokenize)
+
+
+def _sweep_file(tmp_path: Path, **changes: str) -> Path:
+    text = (Path(b3py.__file__).parent.parent / "trees" / "fire-2-sweep.yaml").read_text()
+    text = text.replace("tree: fire-scenario-2.json", "tree: fire-scenario-2.json\n"
+                        + "".join(f"{k}: {v}\n" for k, v in changes.items() if k != "space"))
+    if "space" in changes:
+        text = text[:text.index("space:")] + changes["space"]
+    f = tmp_path / "in" / "s.yaml"
+    f.parent.mkdir(parents=True, exist_ok=True)
+    f.write_text(text)
+    return f
+
+
+def test_a_huge_sweep_grid_is_refused_before_optuna_sees_it(tmp_path):
+    space = "space:\n  Choose a behaviour:\n" + "".join(
+        f"    {k}: {{low: 0.001, high: 0.1, step: 0.001}}\n" for k in ("alpha", "epsilon")) + \
+        "  Use extinguisher:\n" + "".join(
+            f"    {k}: {{low: 0.001, high: 0.1, step: 0.001}}\n" for k in ("alpha", "epsilon"))
+    f = _sweep_file(tmp_path, sampler="grid", space=space)
+    f.write_text(f.read_text().replace("sampler: tpe\n", ""))
+    p = run("sweep", str(f), "--out", str(tmp_path / "o"))
+    assert p.returncode == 2
+    assert f"{f}:/space: the grid has 100,000,000 points (100 × 100 × 100 × 100), over the " \
+           "limit of 1,000,000" in p.stderr
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("kind", ["sweep", "experiment"])
+def test_an_out_a_data_file_names_stays_inside_its_folder(tmp_path, kind):
+    if kind == "sweep":
+        f = _sweep_file(tmp_path, out="../x")
+        cmd = ["sweep", str(f)]
+    else:
+        f = tmp_path / "in" / "e.yaml"
+        f.parent.mkdir()
+        f.write_text("scenario: fire-2\ntrials: 1\niterations: 5\nout: ../x\n")
+        cmd = ["trials", str(f), "--no-plot"]
+    for args in (cmd, ["validate", str(f)]):
+        p = run(*args)
+        assert p.returncode == 2, p.stdout + p.stderr
+        assert f"{f}:/out: out: '../x' leads outside the {kind} file's folder" in p.stdout + p.stderr
+    assert not (tmp_path / "x").exists()
+    if kind == "experiment":  # inside the folder, and --out on the command line, are free
+        f.write_text("scenario: fire-2\ntrials: 1\niterations: 5\nout: here\n")
+        assert run("trials", str(f), "--no-plot", "--quiet").returncode == 0
+        assert (f.parent / "here" / "report.json").is_file()
+        f.write_text("scenario: fire-2\ntrials: 1\niterations: 5\n")
+        assert run("trials", str(f), "--no-plot", "--quiet", "--out",
+                   str(tmp_path / "x")).returncode == 0
+
+
+# ---- v2 files as users have them ------------------------------------------------------------
+def test_a_v2_tree_with_export_false_loads_validates_and_ticks(tmp_path):
+    wd = tmp_path / "example"
+    shutil.copytree(ZF, wd)
+    f = wd / "test-parallel.json"
+    data = json.loads(f.read_text())
+    data["export"] = False
+    f.write_text(json.dumps(data))
+    tree = v2.load(f)
+    assert tree.tick() == "running"
+    assert run("validate", str(f)).returncode == 0
+    p = run("tick", str(f), "--ticks", "2")
+    assert p.returncode == 0 and p.stdout.splitlines()[-1].startswith("tick 2: running")
+    p = run("build", str(f), "-o", str(tmp_path / "out"))
+    assert p.returncode == 0
+    assert f"skip: {f} (export: false)" in p.stdout
+    assert 'the tree has "export": false (a tree in progress, which the editors\' build skips): ' \
+           "nothing written" in p.stderr
+    assert not list((tmp_path / "out").rglob("*.json"))
+
+
+MOVE = '''
+from b3py.v2.runtime import V2Node
+
+class WalkTo(V2Node):
+    name, type, children = "WalkTo", "Action", 0
+    palette = {"desc": "walk", "input": ["target"], "args": [{"name": "speed", "type": "float"}]}
+
+    def on_tick(self, tree, status):
+        return "success"
+
+NODES = {"WalkTo": WalkTo}
+'''
+
+
+@pytest.mark.parametrize("with_palette", [False, True])
+def test_node_classes_given_in_python_are_palette_entries(tmp_path, with_palette):
+    (tmp_path / "mynodes.py").write_text(MOVE)
+    if with_palette:  # a palette file that does not name the class
+        shutil.copy(ZF / "node-config.b3-setting", tmp_path / "node-config.b3-setting")
+    f = _v2(tmp_path, {"id": 1, "name": "Sequence", "children": [
+        {"id": 2, "name": "WalkTo", "args": {"speed": 2.0}, "input": ["target"]}]}, "walk")
+    ns: dict = {}
+    exec(MOVE, ns)
+    tree = v2.load(f, nodes=ns["NODES"])
+    assert tree.tick() == "success"
+    for cmd in (["validate"], ["tick", "--ticks", "1"], ["show"]):
+        p = run(*cmd, str(f), "--nodes", "mynodes:NODES", cwd=tmp_path)
+        assert p.returncode == 0, p.stdout + p.stderr
+        assert "WalkTo" not in p.stderr  # no "unknown node" about it
+    # the class's declared argument types are checked as a palette's are
+    bad = _v2(tmp_path, {"id": 1, "name": "WalkTo", "args": {"speed": "fast"}}, "bad")
+    with pytest.raises(b3py.LoadError, match="speed"):
+        v2.load(bad, nodes=ns["NODES"])
+    p = run("validate", str(f), cwd=tmp_path)  # without the classes: still an error
+    assert p.returncode == 2 and "WalkTo" in p.stdout
