@@ -16,6 +16,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from .errors import WriteError
+
 _PID = re.compile(r"(\d+)-[A-Za-z0-9_]+$")
 
 
@@ -65,8 +67,11 @@ def write_text(path: str | os.PathLike, text: str) -> None:
         old = os.stat(path)
     except FileNotFoundError:
         old = None
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.b3py-tmp-{os.getpid()}-", suffix="",
-                               dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.b3py-tmp-{os.getpid()}-", suffix="",
+                                   dir=path.parent)
+    except OSError as e:
+        raise WriteError(path, e) from None
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
             fh.write(text)
@@ -81,11 +86,13 @@ def write_text(path: str | os.PathLike, text: str) -> None:
                 os.chmod(tmp, 0o666 & ~_umask())
             os.fsync(fh.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         try:
             os.unlink(tmp)
         except OSError:
             pass
+        if isinstance(e, OSError) and not isinstance(e, WriteError):
+            raise WriteError(path, e) from None  # (a full disk: name the file, one line)
         raise
     try:  # make the rename itself durable
         dfd = os.open(path.parent, os.O_RDONLY)

@@ -177,6 +177,25 @@ class ConfigError(B3Error):
     exit_code = 2
 
 
+class WriteError(B3Error, OSError):
+    """A file b3py writes could not be written (a full disk, no permission, a quota): the
+    message names the file and the reason; nothing was half-written (writes are atomic). An
+    ``OSError`` too, for callers that catch those."""
+
+    exit_code = 1
+
+    def __init__(self, path: Any, err: OSError, stream: bool = False):
+        OSError.__init__(self, err.errno, err.strerror or str(err), str(path))
+        self.path = str(path)
+        self.reason = err.strerror or str(err)
+        self.stream = stream  # a file written as it goes (a trace): what was written stays
+
+    def __str__(self) -> str:
+        return (f"{self.path}: cannot write: {self.reason} " +
+                ("(the lines written before it are kept)" if self.stream else
+                 "(nothing was written; an earlier file of that name is as it was)"))
+
+
 class ScenarioError(B3Error):
     """An unknown scenario name or a scenario that cannot run the given tree."""
 

@@ -36,6 +36,7 @@ class Tracer:
         self.updates: list[dict] = []
         self.last_updates: list[dict] = []
         self.dropped = 0
+        self.logs: list[dict] = []  # (v2 trees) the context's log lines this tick
 
     def decision(self, node_id: str, info: dict) -> None:
         if len(self.decisions) >= self.max_events:
@@ -176,6 +177,11 @@ def _default(v: Any) -> Any:
     return jsonable(v)
 
 
+def _is_v2(tree: Any) -> bool:
+    from .v2.runtime import Tree as V2Tree
+    return isinstance(tree, V2Tree)
+
+
 class record:
     """Record a tree's ticks to a trace file: ``with b3py.record(tree, "run.jsonl") as rec:``
     then ``rec.tick(target)`` in the game loop (one blackboard per recorder, or pass yours).
@@ -195,15 +201,83 @@ class record:
         self._previous = self.tree.tracer
         self.tree.trace(self.tracer)
         self.fh = open(self.path, "w", encoding="utf-8")  # noqa: SIM115
-        self.writer = TraceWriter(self.fh, self.tree, self.blackboard, self.file)
+        if _is_v2(self.tree):
+            from .v2.tracing import V2TraceWriter
+            self.writer: Any = V2TraceWriter(self.fh, self.tree, self.file)
+        else:
+            self.writer = TraceWriter(self.fh, self.tree, self.blackboard, self.file)
         return self
 
     def tick(self, target: Any = None) -> Any:
+        """One tick, written to the trace. A Behavior3 v2 tree ticks with no target (its
+        blackboard is its own); advance its context's time between ticks as usual."""
         self.n += 1
-        s = self.tree.tick(target, self.blackboard)
+        s = self.tree.tick() if _is_v2(self.tree) else self.tree.tick(target, self.blackboard)
         self.writer.write(self.n, s, self.tracer)
         return s
 
     def __exit__(self, *exc: object) -> None:
         self.fh.close()
         self.tree.trace(self._previous)
+
+
+class TraceLines:
+    """A trace file read for showing: its complete, checked lines (the header first), and a
+    warning when the last line was cut short (a run killed while writing)."""
+
+    def __init__(self, lines: list[str], warning: str | None, error: str | None = None):
+        self.lines = lines
+        self.warning = warning
+        self.error = error  # (strict=False) the first bad line's problem; lines stop before it
+
+
+def check_lines(text: str, file: str, start: int = 1, header: bool = True,
+                strict: bool = True) -> TraceLines:
+    """Every line of a trace's ``text`` checked against ``schemas/trace.schema.json`` (line
+    ``start`` on; ``header``: the first must be the header): ConfigError naming the first bad
+    line by number and what is wrong in it. A last line without its newline that does not parse
+    is a cut-off write: dropped, with a warning. ``strict=False``: no exception; the lines stop
+    before the first bad one, whose problem is ``.error``."""
+    from .errors import ConfigError
+    raw = text.split("\n")
+    cut = raw.pop() if raw else ""  # after the last newline: "" when the file ends with one
+    warning = None
+    if cut.strip():
+        try:
+            json.loads(cut)
+            raw.append(cut)  # complete, only missing its newline
+        except ValueError:
+            warning = (f"{file} line {start + len(raw)}: the last line is cut short (a run "
+                       f"stopped while writing it?): showing the {max(0, len(raw) - 1):,} "
+                       "complete ticks before it")
+    good: list[str] = []
+    for i, ln in enumerate(raw, start):
+        if not ln.strip():
+            continue
+        why = _line_problem(ln, f"{file} line {i}", header and not good)
+        if why is not None:
+            if strict:
+                raise ConfigError(why)
+            return TraceLines(good, warning, why)
+        good.append(ln)
+    return TraceLines(good, warning)
+
+
+def _line_problem(ln: str, where: str, first: bool) -> str | None:
+    from . import schemas
+    try:
+        rec = json.loads(ln)
+    except ValueError as e:
+        return f"{where}: not JSON ({e})"
+    is_head = isinstance(rec, dict) and rec.get("format") == "b3py-trace"
+    if first and not is_head:
+        return (f"{where}: not a b3py trace (a trace starts with its header, {{\"format\": "
+                "\"b3py-trace\", ...}: write one with b3py tick --trace, b3py trials "
+                "--trace-trial N or b3py.record)")
+    if is_head and not first:
+        return f"{where}: a second trace header: one trace per file"
+    probs = list(schemas.check(rec, "trace.schema.json", where))
+    if probs:
+        return f"{probs[0]}" + (f" (and {len(probs) - 1} more problem(s) on this line)"
+                                if len(probs) > 1 else "")
+    return None

@@ -174,6 +174,11 @@ class Compiler:
                     checks.append(lambda v, subs=subs: any(p(v) for p in subs))
         if "allOf" in s:
             checks += [self.compile(x, base) for x in s["allOf"]]
+        if "if" in s:
+            cond = self.compile(s["if"], base)
+            then = self.compile(s.get("then", {}), base)
+            other = self.compile(s.get("else", {}), base)
+            checks.append(lambda v: then(v) if cond(v) else other(v))
         return _all(checks)
 
     def _numbers(self, s: dict) -> list[Pred]:
@@ -258,7 +263,7 @@ _KEYWORDS = frozenset(("$ref", "type", "const", "enum", "minimum", "maximum", "e
                        "exclusiveMaximum", "minLength", "pattern", "prefixItems", "items",
                        "minItems", "maxItems", "uniqueItems", "required", "minProperties",
                        "properties", "patternProperties", "additionalProperties", "oneOf",
-                       "anyOf", "allOf"))
+                       "anyOf", "allOf", "if", "then", "else"))
 
 
 def _all(checks: list[Pred]) -> Pred:

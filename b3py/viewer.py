@@ -7,17 +7,18 @@ Content-Security-Policy forbids every request). Opens from ``file://`` in any cu
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 from .errors import ConfigError
+from .trace import TraceLines, check_lines
 
 TEMPLATE = Path(__file__).resolve().parent / "viewer.html"
 
 
-def read_trace(path: str | Path) -> str:
-    """The trace's text, after checking it starts with a b3py trace header."""
+def read_trace(path: str | Path) -> TraceLines:
+    """The trace's lines, every one checked (``trace.check_lines``): ConfigError naming the
+    first bad line; a cut-off last line is dropped with a warning (``.warning``)."""
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
@@ -25,67 +26,133 @@ def read_trace(path: str | Path) -> str:
         raise ConfigError(f"{path}: no such file") from None
     except (OSError, UnicodeDecodeError) as e:
         raise ConfigError(f"{path}: cannot read: {e}") from None
-    first = text.split("\n", 1)[0]
-    try:
-        head = json.loads(first)
-    except ValueError:
-        head = None
-    if not (isinstance(head, dict) and head.get("format") == "b3py-trace"):
-        raise ConfigError(f"{path} line 1: not a b3py trace (a trace starts with its header, "
-                          "{\"format\": \"b3py-trace\", ...}: write one with b3py tick --trace, "
-                          "b3py trials --trace-trial N or b3py.record)")
-    return text
+    return check_lines(text, str(path))
+
+
+def _embed(lines: list[str]) -> str:
+    """JSON lines as the text of a ``<script type="text/plain">``: "</" and "<!--" can only
+    occur inside JSON strings, where the escaped forms are the same strings, so no line can end
+    the element early."""
+    return "\n".join(lines).replace("</", "<\\/").replace("<!--", "<\\u0021--")
+
+
+def _csp_hash(text: str) -> str:
+    import base64
+    import hashlib
+    return "'sha256-" + base64.b64encode(hashlib.sha256(text.encode("utf-8")).digest()).decode() + "'"
+
+
+def page(lines: list[str], live: bool = False) -> str:
+    """The viewer page for checked trace lines. Its Content-Security-Policy allows only the
+    page's own script and style (by hash: nothing a trace holds can run), no request but to
+    the serving origin when ``live``, no form target, no base URL."""
+    import re
+    html = TEMPLATE.read_text(encoding="utf-8")
+    html = html.replace("__LIVE__", "true" if live else "false", 1)
+    script = re.search(r"<script>(.*?)</script>", html, re.S).group(1)  # type: ignore[union-attr]
+    style = re.search(r"<style>(.*?)</style>", html, re.S).group(1)  # type: ignore[union-attr]
+    connect = "'self'" if live else "'none'"
+    csp = (f"default-src 'none'; script-src {_csp_hash(script)}; style-src {_csp_hash(style)}; "
+           f"img-src data:; connect-src {connect}; form-action 'none'; base-uri 'none'")
+    html = html.replace("__CSP__", csp, 1)
+    return html.replace("__TRACE__", _embed(lines), 1)
 
 
 def render(path: str | Path, live: bool = False) -> str:
     """The viewer page for the trace at ``path`` (``live``: it polls its server for more)."""
-    text = read_trace(path)
-    # the JSON lines go in as they are: "</" can only occur inside a JSON string, where "<\/"
-    # is the same string, so no line can end the script element early
-    data = text.replace("</", "<\\/").replace("<!--", "<\\u0021--")
-    page = TEMPLATE.read_text(encoding="utf-8")
-    page = page.replace("__CONNECT__", "'self'" if live else "'none'", 1)
-    page = page.replace("__LIVE__", "true" if live else "false", 1)
-    return page.replace("__TRACE__", data, 1)
+    return page(read_trace(path).lines, live)
+
+
+#: most requests ``serve`` handles at once (each its own thread); past it a connection waits
+#: in the listen queue, so a flood of connections cannot start unbounded threads
+MAX_CONNECTIONS = 8
+#: seconds a connection may stay idle before the server drops it
+CONNECTION_TIMEOUT = 10
 
 
 def serve(path: str | Path, port: int = 8765, ready: Any = None) -> None:
     """Serve the page on 127.0.0.1:``port`` and the lines the trace gains while it is written
-    (``GET /lines?from=N``: complete lines from line N on). Runs until interrupted."""
+    (``GET /lines?from=N``: the complete, checked lines from line N on). Only requests whose
+    ``Host`` is this server (``127.0.0.1:PORT`` or ``localhost:PORT``) are answered: a web page
+    elsewhere cannot read the trace by rebinding a name of its own to 127.0.0.1. Runs until
+    interrupted."""
     import http.server
+    import socketserver
+    import threading
     import urllib.parse
     read_trace(path)  # a clear error before listening
     p = Path(path)
+    slots = threading.BoundedSemaphore(MAX_CONNECTIONS)
 
     class Handler(http.server.BaseHTTPRequestHandler):
+        timeout = CONNECTION_TIMEOUT  # (the socket's: a silent client is dropped)
+
         def log_message(self, *args: Any) -> None:  # quiet
             pass
 
-        def _send(self, body: bytes, ctype: str) -> None:
-            self.send_response(200)
+        def _send(self, body: bytes, ctype: str, code: int = 200) -> None:
+            self.send_response(code)
             self.send_header("Content-Type", ctype)
             self.send_header("Cache-Control", "no-store")
+            self.send_header("X-Content-Type-Options", "nosniff")
             self.send_header("Content-Length", str(len(body)))
             self.end_headers()
             self.wfile.write(body)
 
+        def _refuse(self, code: int, why: str) -> None:
+            self._send(why.encode("utf-8"), "text/plain; charset=utf-8", code)
+
         def do_GET(self) -> None:  # noqa: N802
+            port_now = self.server.server_address[1]
+            if self.headers.get("Host", "") not in (f"127.0.0.1:{port_now}",
+                                                     f"localhost:{port_now}"):
+                return self._refuse(403, "this server answers only requests for "
+                                    f"127.0.0.1:{port_now} or localhost:{port_now}\n")
             url = urllib.parse.urlparse(self.path)
             if url.path in ("/", "/index.html"):
-                self._send(render(p, live=True).encode("utf-8"), "text/html; charset=utf-8")
+                try:
+                    body = render(p, live=True)
+                except ConfigError as e:
+                    return self._refuse(500, f"{e}\n")
+                self._send(body.encode("utf-8"), "text/html; charset=utf-8")
             elif url.path == "/lines":
-                start = int((urllib.parse.parse_qs(url.query).get("from") or ["0"])[0])
-                text = p.read_text(encoding="utf-8")
+                raw = (urllib.parse.parse_qs(url.query).get("from") or ["0"])[0]
+                if not raw.isdigit() or len(raw) > 12:
+                    return self._refuse(400, f"from={raw!r}: expected a line number (0, 1, ...)\n")
+                start = int(raw)
+                try:
+                    text = p.read_text(encoding="utf-8")
+                except (OSError, UnicodeDecodeError) as e:
+                    return self._refuse(500, f"{p}: cannot read: {e}\n")
                 complete = text[: text.rfind("\n") + 1]  # a line still being written waits
-                lines = complete.splitlines()[start:]
-                self._send("\n".join(lines).encode("utf-8"), "text/plain; charset=utf-8")
+                lines = complete.split("\n")[start:]
+                got = check_lines("\n".join(lines) + "\n" if lines else "", str(p), start + 1,
+                                  header=start == 0, strict=False)  # stops at a bad line
+                self._send("\n".join(got.lines).encode("utf-8"), "text/plain; charset=utf-8")
             elif url.path == "/favicon.ico":  # browsers ask; there is none
                 self.send_response(204)
                 self.end_headers()
             else:
-                self.send_error(404)
+                self._refuse(404, "not found\n")
 
-    server = http.server.ThreadingHTTPServer(("127.0.0.1", port), Handler)
+    class Server(socketserver.ThreadingMixIn, http.server.HTTPServer):
+        daemon_threads = True
+
+        def process_request(self, request: Any, client_address: Any) -> None:
+            slots.acquire()  # at most MAX_CONNECTIONS threads; the rest wait their turn
+            try:
+                super().process_request(request, client_address)
+            except BaseException:
+                slots.release()
+                raise
+
+        def process_request_thread(self, request: Any, client_address: Any) -> None:
+            try:
+                super().process_request_thread(request, client_address)
+            finally:
+                slots.release()
+
+    server = Server(("127.0.0.1", port), Handler)
     if ready is not None:
         ready(server.server_address[1])
     try:

@@ -94,6 +94,11 @@ class Group(click.Group):
         except BrokenPipeError:
             _quiet_stdout()
             raise click.exceptions.Exit(0) from None
+        except OSError as e:  # a full disk, a vanished folder: one line naming the file
+            from b3py.errors import WriteError
+            where = f"{e.filename}: " if e.filename else ""
+            raise B3ClickError(WriteError(e.filename, e) if e.filename else
+                               B3Error(f"{where}{e.strerror or e}")) from None
         finally:
             AUDIENCE.reset(token)
 
@@ -375,7 +380,7 @@ def view(trace: str, out: str | None, serve: bool, port: int) -> None:
     Example: b3py tick --scenario fire-2 -n 200 --trace run.jsonl && b3py view run.jsonl
     """
     from b3py.atomic import write_text
-    from b3py.viewer import render
+    from b3py.viewer import page, read_trace
     if serve:
         from b3py.viewer import serve as run_server
         try:
@@ -387,7 +392,10 @@ def view(trace: str, out: str | None, serve: bool, port: int) -> None:
         return
     target = Path(out) if out else Path(trace).with_suffix(".html")
     _writable_file(str(target), "--output")
-    write_text(target, render(trace))
+    lines = read_trace(trace)
+    if lines.warning:
+        click.echo(f"warning: {lines.warning}", err=True)
+    write_text(target, page(lines.lines))
     click.echo(f"wrote {target}")
 
 
@@ -542,11 +550,10 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
       b3py tick v2-tree.json --ticks 10 --dt 0.5   (a Behavior3 v2 tree: v2 semantics)
 
     A Behavior3 v2 tree takes --ticks, --blackboard, --dt, --palette, --seed, --qtables, --nodes,
-    --declared, --tick-budget and --max-nodes; the other options are for classic trees (given
+    --declared, --trace, --tick-budget and --max-nodes; the other options are for classic trees (given
     with a v2 tree: an error).
     """
-    from b3py.status import status_name
-    from b3py.trace import Tracer, TraceWriter
+    from b3py.trace import Tracer
     if scenario and target_file:
         raise click.UsageError("give --scenario or --target, not both")
     if trace_path:
@@ -580,10 +587,9 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
                          declared=declared, seed=seed, qtables=qtables, warn=False,
                          **_limit(max_nodes))
     except b3py.loader.V2TreeFile as e:  # v2 semantics, from the same parse
-        _refuse_for_v2(("scenario", "target_file", "trace_path", "clock_step",
-                        "tree_name", "compat"), file)
+        _refuse_for_v2(("scenario", "target_file", "clock_step", "tree_name", "compat"), file)
         _tick_v2(file, ticks, dt, seed, bb_file, nodes, palette, declared, e.data, qtables,
-                 tick_budget, max_nodes)
+                 tick_budget, max_nodes, trace_path)
         return
     _warnings(tree)
     if tick_budget is not None:
@@ -598,6 +604,23 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
         fh = open(trace_path, "w", encoding="utf-8") if trace_path else None  # noqa: SIM115
     except OSError as e:
         raise ConfigError(f"--trace {trace_path}: cannot write: {e.strerror or e}") from None
+    try:
+        _tick_classic(tree, ticks, target, bb, world, fh, tracer, file, clock_step, now)
+    except BrokenPipeError:
+        raise
+    except OSError as e:  # (node code's own errors are TreeErrors): the trace file's
+        if not trace_path:
+            raise
+        from b3py.errors import WriteError
+        raise WriteError(trace_path, e, stream=True) from None
+    for p in b3py.qtable.save_all(tree, qtables):
+        click.echo(f"saved Q-tables to {p}")
+
+
+def _tick_classic(tree: Any, ticks: int, target: Any, bb: Any, world: Any, fh: Any,
+                  tracer: Any, file: str, clock_step: int | None, now: list) -> None:
+    from b3py.status import status_name
+    from b3py.trace import TraceWriter
     try:
         writer = TraceWriter(fh, tree, bb, file) if fh else None
         for i in range(1, ticks + 1):
@@ -623,8 +646,6 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
     finally:
         if fh:
             fh.close()
-    for p in b3py.qtable.save_all(tree, qtables):
-        click.echo(f"saved Q-tables to {p}")
 
 
 def _refuse_for_v2(names: tuple[str, ...], file: str) -> None:
@@ -645,7 +666,8 @@ def _refuse_for_v2(names: tuple[str, ...], file: str) -> None:
 def _tick_v2(file: str, ticks: int, dt: float, seed: int, bb_file: str | None,
              nodes: tuple[str, ...], palette: str | None, declared: bool = False,
              data: Any = None, qtables: str | None = None,
-             tick_budget: int | None = None, max_nodes: int | None = None) -> None:
+             tick_budget: int | None = None, max_nodes: int | None = None,
+             trace_path: str | None = None) -> None:
     """Tick a v2 tree with v2's semantics: one line per tick (status, running node, stack).
     ``qtables``: the learning nodes' file, loaded if it exists and saved after the last tick."""
     from b3py import v2
@@ -660,8 +682,32 @@ def _tick_v2(file: str, ticks: int, dt: float, seed: int, bb_file: str | None,
             tree.blackboard.set(k, v)
     if qtables and Path(qtables).exists():
         b3py.qtable.load(tree, qtables)
+    recorder = None
+    if trace_path:
+        recorder = b3py.record(tree, trace_path, file=file)
+        try:
+            recorder.__enter__()
+        except OSError as e:
+            raise ConfigError(f"--trace {trace_path}: cannot write: {e.strerror or e}") from None
+    try:
+        _v2_ticks(tree, ticks, dt, recorder)
+    finally:
+        if recorder is not None:
+            recorder.__exit__(None, None, None)
+    if qtables:
+        b3py.qtable.save(tree, qtables)
+        click.echo(f"saved Q-tables to {qtables}")
+
+
+def _v2_ticks(tree: Any, ticks: int, dt: float, recorder: Any) -> None:
+    from b3py.errors import WriteError
     for i in range(1, ticks + 1):
-        st = tree.tick()
+        try:
+            st = recorder.tick() if recorder is not None else tree.tick()
+        except OSError as e:
+            if recorder is None or isinstance(e, BrokenPipeError):
+                raise
+            raise WriteError(recorder.path, e, stream=True) from None
         node = tree.running_node
         click.echo(f"tick {i}: {st}" + (f"  running {node.name}#{node.id}" if node and
                                          st == "running" else "") +
@@ -669,9 +715,6 @@ def _tick_v2(file: str, ticks: int, dt: float, seed: int, bb_file: str | None,
         if tree.exhausted:
             click.echo(f"tick {i}: {tree.exhausted}", err=True)
         tree.context.update(dt)
-    if qtables:
-        b3py.qtable.save(tree, qtables)
-        click.echo(f"saved Q-tables to {qtables}")
 
 
 # ---- trials -------------------------------------------------------------------------------
@@ -731,6 +774,8 @@ class _Progress:
         if not self.quiet and self.tty:
             self.bar = click.progressbar(length=self.total, label="trials", file=sys.stderr)
             self.bar.__enter__()
+        elif not self.quiet:  # (a log, and a script waiting for the run to start, see it)
+            click.echo(f"trials: 0/{self.total} started", err=True)
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -839,6 +884,10 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
         total = settings.trials * (2 if settings.baseline else 1)
         with _Progress(total, quiet) as progress:
             result = tr.run(settings, progress, prepared, pool)
+        if result["interrupted"] and not any(r["arm"] == "learning" for r in result["results"]):
+            click.echo(f"interrupted before the first trial finished: nothing written ({out_dir} "
+                       "is as it was)", err=True)
+            sys.exit(130)
         with _DeferInterrupt() as late:  # the report is written as a unit
             rep, written = report.write(result, out_dir, plots=not no_plot)
             if trace_trial is not None and not result["interrupted"]:

@@ -197,7 +197,9 @@ def test_ctrl_c_stops_cleanly_and_keeps_finished_trials(tmp_path, jobs):
     p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True, env={**os.environ}, cwd=tmp_path,
                          start_new_session=True)
-    time.sleep(2.5)
+    ready = p.stderr.readline()  # the run has started (not Python's start-up)
+    assert ready.startswith("trials: 0/"), ready
+    time.sleep(1.0)  # trials take milliseconds: some finish, even on a busy machine
     os.killpg(p.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
     stdout, stderr = p.communicate(timeout=60)
     assert p.returncode == 130, stderr

@@ -300,3 +300,67 @@ def test_node_classes_given_in_python_are_palette_entries(tmp_path, with_palette
         v2.load(bad, nodes=ns["NODES"])
     p = run("validate", str(f), cwd=tmp_path)  # without the classes: still an error
     assert p.returncode == 2 and "WalkTo" in p.stdout
+
+
+# ---- errors, not tracebacks ---------------------------------------------------------------
+def test_ctrl_c_before_the_first_trial_finishes_leaves_the_folder_as_it_was(tmp_path):
+    import signal
+    out = tmp_path / "o"
+    assert run("trials", "--scenario", "fire-2", "--trials", "2", "--iterations", "20",
+               "--no-plot", "-q", "--out", str(out)).returncode == 0
+    before = {p.name: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    proc = subprocess.Popen([B3PY, "trials", "--scenario", "fire-2", "--trials", "1",
+                             "--iterations", "50000000", "--no-plot", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    ready = proc.stderr.readline()  # the readiness line: the run has started
+    assert ready == "trials: 0/1 started\n", ready
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "KeyError" not in err
+    assert f"interrupted before the first trial finished: nothing written ({out} is as it " \
+           "was)" in err
+    assert {p.name: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+
+
+def _small_disk(tmp_path: Path, size: str = "48k") -> Path:
+    """A real full disk: a small tmpfs (as root); else a file-size limit, which fails writes
+    the same way (EFBIG instead of ENOSPC) in the child processes."""
+    d = tmp_path / "disk"
+    d.mkdir()
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(d)],
+                       capture_output=True)
+    if r.returncode != 0:
+        pytest.fail("mounting a small tmpfs needs root: " + r.stderr.decode())
+    return d
+
+
+@pytest.fixture
+def disk(tmp_path):
+    d = _small_disk(tmp_path)
+    yield d
+    subprocess.run(["umount", str(d)], check=True)
+
+
+@pytest.mark.parametrize("cmd, written", [
+    (["tick", "--scenario", "fire-2", "--ticks", "400", "--trace", "{d}/t.jsonl"], "{d}/t.jsonl"),
+    (["trials", "--scenario", "fire-2", "--trials", "4", "--iterations", "60", "--no-plot",
+      "-q", "--out", "{d}/o"], "{d}/o/"),
+    (["view", "{big}", "-o", "{d}/v.html"], "{d}/v.html"),
+    (["build", str(V2 / "zhandouxiaojiji-behavior3editor@9d0261f" / "sample"), "-o",
+      "{d}/b"], "{d}/b/"),
+])
+def test_a_full_disk_is_one_line_naming_the_file(tmp_path, disk, cmd, written):
+    big = tmp_path / "big.jsonl"
+    if "{big}" in cmd:
+        assert run("tick", "--scenario", "fire-2", "--ticks", "300", "--trace",
+                   str(big)).returncode == 0
+    if cmd[0] == "build":  # fill the disk first, leaving less than the build needs
+        (disk / "filler").write_bytes(b"x" * (44 * 1024))
+    args = [a.format(d=disk, big=big) for a in cmd]
+    p = run(*args)
+    assert p.returncode == 1, p.stdout + p.stderr
+    last = p.stderr.strip().splitlines()[-1]
+    assert last.startswith("error: " + written.format(d=disk)), p.stderr
+    assert "No space left on device" in last
+    assert not [f for f in disk.rglob(".*b3py-tmp-*")]  # no temp file left behind

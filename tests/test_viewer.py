@@ -27,10 +27,12 @@ def page_of():
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
 
-        def open_(html: Path | str):
+        def open_(html: Path | str, bypass_csp: bool = True):
             # bypass_csp: Playwright evaluates its own expressions in the page (the page itself
-            # makes no request either way: the requests are counted)
-            page = browser.new_page(viewport={"width": 1400, "height": 820}, bypass_csp=True)
+            # makes no request either way: the requests are counted); the CSP tests open the
+            # page under its own policy
+            page = browser.new_page(viewport={"width": 1400, "height": 820},
+                                    bypass_csp=bypass_csp)
             requests, errors = [], []
             page.on("request", lambda r: requests.append(r.url))
             page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
@@ -191,3 +193,219 @@ def test_hostile_titles_stay_text(tmp_path, page_of):
     assert page.locator("#title").text_content() == evil
     page.evaluate(f"b3pyViewer.select({json.dumps(tree.root.children[0].id)})")
     assert evil in page.locator("#selected").text_content()
+
+
+# ---- the viewer is a security boundary (issue 20) --------------------------------------------
+EVIL = '<img src=x onerror="window.pwned=1">'
+
+
+def _evil_trace(tmp_path: Path) -> Path:
+    """A crafted trace: every string a field may hold is markup that runs if parsed as HTML."""
+    head = {"format": "b3py-trace", "version": 2, "b3py": "0.1.0", "file": None,
+            "tree": {"id": "t", "title": EVIL, "root": "a", "nodes": [
+                {"id": "a", "name": EVIL, "title": EVIL, "category": "composite",
+                 "children": ["b"], "properties": {EVIL: EVIL}, "learning": True,
+                 "choices": ["b"]},
+                {"id": "b", "name": "Succeeder", "title": EVIL, "category": "action",
+                 "children": [], "properties": {}}]}}
+    ticks = [{"tick": t, "status": "SUCCESS", "events": [["tick", "b", "SUCCESS"],
+                                                          ["tick", "a", "SUCCESS"]],
+              "open": ["a"], "blackboard": [{"scope": "node", "node": "a", "key": EVIL,
+                                             "value": EVIL}],
+              "decisions": [{"node": "a", "state": [EVIL], "choice": "b", "q": [0.5],
+                             "explored": True}],
+              "updates": [{"node": "a", "state": [EVIL], "choice": "b", "target": 1.0,
+                           "old": 0.0, "new": 0.5}],
+              "logs": [{"level": EVIL, "line": EVIL}], "error": EVIL} for t in (1, 2)]
+    f = tmp_path / "evil.jsonl"
+    f.write_text("".join(json.dumps(x) + "\n" for x in [head, *ticks]))
+    return f
+
+
+@pytest.mark.parametrize("own_csp", [True, False])
+def test_nothing_in_a_crafted_trace_runs(tmp_path, page_of, own_csp):
+    html = tmp_path / "evil.html"
+    r = CliRunner().invoke(cli, ["view", str(_evil_trace(tmp_path)), "-o", str(html)])
+    assert r.exit_code == 0, r.output
+    # (without its CSP too: the page builds its DOM from text, the CSP is a second wall)
+    page, requests, errors = page_of(html, bypass_csp=not own_csp)
+    page.evaluate("b3pyViewer.select('a')")
+    page.evaluate("b3pyViewer.show(2)")
+    page.wait_for_timeout(200)
+    assert page.evaluate("window.pwned === undefined")
+    assert page.locator("img").count() == 0  # no element was made from the data
+    for panel in ("#learning", "#blackboard", "#events", "#selected", "#status"):
+        assert EVIL in page.locator(panel).text_content(), panel
+    assert not errors, errors
+    assert [u for u in requests if not u.startswith("file://")] == []
+
+
+def test_the_page_runs_under_a_strict_csp(tmp_path, page_of):
+    trace, lines = trace_of_trial(tmp_path)
+    html = tmp_path / "v.html"
+    assert CliRunner().invoke(cli, ["view", str(trace), "-o", str(html)]).exit_code == 0
+    text = html.read_text()
+    csp = text.split('http-equiv="Content-Security-Policy" content="', 1)[1].split('"', 1)[0]
+    parts = dict(p.strip().split(" ", 1) for p in csp.split(";"))
+    assert parts["default-src"] == "'none'" and parts["connect-src"] == "'none'"
+    assert parts["form-action"] == "'none'" and parts["base-uri"] == "'none'"
+    assert parts["script-src"].startswith("'sha256-") and " " not in parts["script-src"]
+    assert "unsafe" not in csp and " on" not in text.split("<script>")[0].lower().replace(
+        " one", "")  # no inline handlers in the markup
+    page, requests, errors = page_of(html, bypass_csp=False)  # its own script runs by hash
+    page.locator("body").press("ArrowRight")
+    assert page.evaluate("b3pyViewer.tick") == 2
+    assert not errors, errors
+    # an injected inline script is refused by that policy
+    page.evaluate("() => { const s = document.createElement('script'); "
+                  "s.textContent = 'window.injected = 1'; document.body.append(s); }")
+    assert page.evaluate("window.injected === undefined")
+
+
+def _lines(tmp_path: Path) -> list[str]:
+    trace, _ = trace_of_trial(tmp_path)
+    return trace.read_text().splitlines()
+
+
+@pytest.mark.parametrize("where, change, message", [
+    (3, lambda r: r["decisions"].insert(0, {"node": "x", "state": [], "choice": "c", "q": [1],
+                                         "explored": EVIL}) or r,
+     "line 3:/decisions/0/explored:"),
+    (5, lambda r: {**r, "status": EVIL}, "line 5:/status:"),
+    (4, lambda r: {**r, "events": [["tick", "a", EVIL]]}, "line 4:/events/0/2:"),
+    (6, lambda r: "{not json", "line 6: not JSON"),
+])
+def test_view_checks_every_line_and_names_the_first_bad_one(tmp_path, where, change, message):
+    lines = _lines(tmp_path)
+    rec = json.loads(lines[where - 1])
+    rec.setdefault("decisions", [])
+    new = change(rec)
+    lines[where - 1] = new if isinstance(new, str) else json.dumps(new)
+    if where != 6:
+        lines[where] = lines[where][:-3]  # a later bad line is not the one reported
+    f = tmp_path / "bad.jsonl"
+    f.write_text("\n".join(lines) + "\n")
+    r = CliRunner().invoke(cli, ["view", str(f), "-o", str(tmp_path / "bad.html")])
+    assert r.exit_code == 2, r.output
+    assert f"{f} {message}" in r.output
+    assert not (tmp_path / "bad.html").exists()
+
+
+def test_a_cut_off_last_line_is_a_warning_and_the_page_opens(tmp_path, page_of):
+    lines = _lines(tmp_path)
+    f = tmp_path / "killed.jsonl"
+    f.write_text("\n".join(lines[:41]) + "\n" + lines[41][:25])  # killed while writing
+    html = tmp_path / "killed.html"
+    r = CliRunner().invoke(cli, ["view", str(f), "-o", str(html)])
+    assert r.exit_code == 0, r.output
+    assert f"warning: {f} line 42: the last line is cut short" in r.output
+    assert "showing the 40 complete ticks before it" in r.output
+    page, _, errors = page_of(html)
+    assert page.evaluate("b3pyViewer.ticks") == 40
+    page.locator("body").press("End")
+    assert page.evaluate("b3pyViewer.tick") == 40
+    assert not errors, errors
+
+
+def test_serve_answers_only_its_own_host_and_bad_queries_get_400(tmp_path):
+    import http.client
+    import threading
+
+    from b3py import viewer
+    trace, _ = trace_of_trial(tmp_path)
+    ports: list[int] = []
+    ready = threading.Event()
+    t = threading.Thread(target=viewer.serve, args=(trace, 0, lambda p: (ports.append(p),
+                                                                          ready.set())),
+                         daemon=True)
+    t.start()
+    assert ready.wait(30)
+    port = ports[0]
+
+    def get(path: str, host: str) -> tuple[int, bytes, dict]:
+        c = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
+        c.putrequest("GET", path, skip_host=True)
+        c.putheader("Host", host)
+        c.endheaders()
+        res = c.getresponse()
+        out = res.status, res.read(), dict(res.getheaders())
+        c.close()
+        return out
+
+    for host in (f"127.0.0.1:{port}", f"localhost:{port}"):
+        code, body, headers = get("/", host)
+        assert code == 200 and b"b3py" in body and "connect-src 'self'" in body.decode()
+    for host in (f"evil.example:{port}", "127.0.0.1", f"127.0.0.1:{port + 1}", ""):
+        code, body, _ = get("/", host)  # a rebound name, or no Host: refused
+        assert code == 403 and b"answers only requests for" in body
+        assert get("/lines?from=0", host)[0] == 403
+    code, body, _ = get("/lines?from=abc", f"127.0.0.1:{port}")
+    assert code == 400 and b"from='abc': expected a line number" in body
+    code, body, _ = get("/lines?from=1", f"127.0.0.1:{port}")
+    assert code == 200 and body.decode().splitlines() == trace.read_text().splitlines()[1:]
+    assert get("/nothing", f"127.0.0.1:{port}")[0] == 404
+    assert viewer.MAX_CONNECTIONS == 8 and viewer.CONNECTION_TIMEOUT == 10
+    # an idle connection is dropped after the timeout, not kept forever
+    import socket
+    import time
+    s = socket.create_connection(("127.0.0.1", port))
+    t0 = time.monotonic()
+    s.settimeout(60)
+    assert s.recv(10) == b""  # the server closed it
+    assert time.monotonic() - t0 >= viewer.CONNECTION_TIMEOUT - 1
+    s.close()
+
+
+# ---- v2 traces ---------------------------------------------------------------------------
+V2_SAMPLE = ROOT / "tests" / "data" / "behavior3-v2-samples" / "zhongfq-behavior3-ts@f905669" / \
+    "example" / "test-parallel.json"
+
+
+def test_a_v2_tree_is_traced_and_replayed(tmp_path, page_of):
+    trace = tmp_path / "v2.jsonl"
+    r = CliRunner().invoke(cli, ["tick", str(V2_SAMPLE), "--ticks", "6", "--trace", str(trace)])
+    assert r.exit_code == 0, r.output
+    lines = [json.loads(x) for x in trace.read_text().splitlines()]
+    head = lines[0]
+    assert head["semantics"] == "v2" and len(lines) == 7
+    assert head["tree"]["root"] == "1"
+    assert [x["status"] for x in lines[1:]] == ["RUNNING"] * 4 + ["SUCCESS", "RUNNING"]
+    assert lines[1]["open"] == ["1", "3"] and lines[5]["open"] == []  # the stack
+    assert {"scope": "tree", "key": "wait1", "value": True} in lines[3]["blackboard"]
+    assert any("run parallel!!!" in g["line"] for g in lines[1]["logs"])
+    assert CliRunner().invoke(cli, ["validate", str(trace)]).exit_code == 0
+    html = tmp_path / "v2.html"
+    assert CliRunner().invoke(cli, ["view", str(trace), "-o", str(html)]).exit_code == 0
+    page, requests, errors = page_of(html, bypass_csp=False)
+    assert page.locator("g.node").count() == len(head["tree"]["nodes"])
+    page.evaluate("b3pyViewer.show(3)")
+    want = statuses(lines[3])
+    for nid, st in want.items():
+        assert page.locator(f'g.node[data-id="{nid}"]').get_attribute("data-status") == st
+    assert "wait 1s" in page.locator("#events").text_content()
+    assert not errors, errors
+
+
+def test_record_traces_a_v2_tree_with_its_learning_decisions(tmp_path):
+    import b3py
+    from b3py import v2
+    f = tmp_path / "learn.json"
+    f.write_text(json.dumps({"name": "learn", "root": {"id": 1, "name": "LearningComposite",
+                                                       "input": ["r"], "args": {"epsilon": 0.5},
+                                                       "children": [
+        {"id": 2, "name": "Log", "args": {"message": "left"}},
+        {"id": 3, "name": "Log", "args": {"message": "right"}}]}}))
+    tree = v2.load(f, seed=3)
+    trace = tmp_path / "learn.jsonl"
+    with b3py.record(tree, str(trace)) as rec:
+        for _ in range(5):
+            rec.tick()
+            tree.context.update(1)
+    lines = [json.loads(x) for x in trace.read_text().splitlines()]
+    assert len(lines) == 6 and lines[0]["tree"]["nodes"][0]["learning"] is True
+    decisions = [d for x in lines[1:] for d in x.get("decisions", [])]
+    assert len(decisions) == 5 and {d["choice"] for d in decisions} <= {"2", "3"}
+    assert all(len(d["q"]) == 2 for d in decisions)
+    updates = [u for x in lines[1:] for u in x.get("updates", [])]
+    assert len(updates) == 5
+    assert tree.tracer is None  # detached after the block

@@ -37,7 +37,10 @@ _SKIP = {"state", "reward", "qtable"}
 
 
 class _Shim:
-    tracer = None  # decide() reports to a classic tracer; v2 trees have none
+    tracer = None  # decide() reports to the tick's tracer: an untraced v2 tree has none
+
+
+_SHIM = _Shim()
 
 
 class _Choice:
@@ -93,7 +96,7 @@ class _V2Learner(_Learner):
             self._hooked.add(tree.id)
         self.take_reward(tree)  # rule 4: what was written before the choice belongs to none
         s = self.observe_v2(tree)
-        a = self.decide(_Shim(), s)  # type: ignore[arg-type]
+        a = self.decide(tree if tree.tracer is not None else _SHIM, s)  # type: ignore[arg-type]
         self._choices_by_tree[tree.id] = _Choice(s, a)
         return a
 

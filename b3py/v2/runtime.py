@@ -323,6 +323,9 @@ class V2Node:
         elif bb.get(self.yield_key) is None:
             bb.set(self.yield_key, True)
         tree.last_status = status
+        tracer = tree.tracer
+        if tracer is not None:  # (b3py: a trace of the tick, ``Tree.trace``)
+            tracer.events.append(["tick", self.id, status.upper()])
         if self.debug_flag or tree.debug:
             import json
             shown = "".join(f"{k}:{_js_str(v)}, " for k, v in bb.values.items()
@@ -418,6 +421,38 @@ class Tree:
         self.tick_budget: int = DEFAULT_TICK_BUDGET
         self.budget_left = DEFAULT_TICK_BUDGET
         self.exhausted: str | None = None  # why the last tick ended with ``error`` (budget)
+        self.tracer: Any = None  # a b3py.Tracer while one is attached (``trace``)
+        self._log: Any = None
+
+    def nodes(self) -> list[V2Node]:
+        """Every node of the tree, depth first in child order."""
+        out, todo = [], [self.root]
+        while todo:
+            n = todo.pop()
+            out.append(n)
+            todo.extend(reversed(n.children_nodes))
+        return out
+
+    def trace(self, tracer: Any) -> None:
+        """Attach a ``b3py.Tracer`` (None detaches): each node's finished tick is a
+        ``["tick", id, STATUS]`` event, learning decisions and updates go to it, and the
+        context's log lines are kept in ``tracer.logs`` (and still logged)."""
+        from .learning import _V2Learner
+        ctx = self.context
+        if self._log is not None:
+            ctx.log, self._log = self._log, None
+        self.tracer = tracer
+        for n in self.nodes():
+            if isinstance(n, _V2Learner):
+                n._tracer = tracer
+        if tracer is not None:
+            original = self._log = ctx.log
+            logs = tracer.logs = []
+
+            def log(level: str, line: str) -> None:
+                logs.append({"level": level, "line": line})
+                original(level, line)
+            ctx.log = log
 
     def _exhaust(self, node: V2Node) -> str:
         """The budget is used up at ``node``: interrupt the tree (every running node returns at
