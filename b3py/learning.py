@@ -185,6 +185,8 @@ TRUE, FALSE = (_BOOL, 1), (_BOOL, 0)
 
 
 def _scalar(v: Any) -> Any:
+    if type(v) is tuple and len(v) == 2 and type(v[0]) is _Mark:
+        return v  # already a typed key (a subclass returning its parent's observe())
     if v is True:
         return TRUE
     if v is False:
@@ -276,6 +278,19 @@ class _Learner:
     qtable: str
 
     _tracer: Any = None  # the tree's Tracer while one is attached (updates go to the trace)
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        own = cls.__dict__.get("observe")
+        if own is not None and not getattr(own, "_typed", False):
+            # a subclass's state goes through the same typing as one from the sources: (True,)
+            # and (1,) are two states, as true and 1 are two JSON values
+            def observe(self: Any, tick: Tick, _own: Any = own) -> tuple:
+                return state_key(_own(self, tick))
+            observe.__doc__, observe.__name__ = own.__doc__, "observe"
+            observe.__wrapped__ = own  # type: ignore[attr-defined]
+            observe._typed = True  # type: ignore[attr-defined]
+            cls.observe = observe  # type: ignore[method-assign]
 
     def _init_learning(self) -> None:
         self.q: dict[tuple, list[float]] = {}

@@ -56,13 +56,26 @@ def build(run: dict) -> dict:
         "paper_differences": differs,
         "mean": tables,
         "per_trial": [{"trial": r["trial"], "arm": r["arm"], "accuracy": r["accuracy"],
-                       "expected_ticks": r["counts"], "policy_ok": r["policy_ok"]} for r in res],
+                       "expected_ticks": r["counts"], "policy_ok": r["policy_ok"],
+                       **({"measures": r["measures"]} if r.get("measures") else {})}
+                      for r in res],
         "policies": [{"trial": r["trial"], "nodes": r["policies"]} for r in learning],
-        "policies_ok": sum(all(r["policy_ok"].values()) for r in learning),
+        # None: the scenario has no expert policy to compare with (policy_ok gives nothing)
+        "policies_ok": (sum(all(r["policy_ok"].values()) for r in learning)
+                        if any(r["policy_ok"] for r in learning) else None),
+        "measures": {a: _mean_measures(res, a) for a in arms
+                     if any(r.get("measures") for r in res if r["arm"] == a)},
         "curves": {a: {t: {"mean": v, "moving_mean": moving_mean(v, WINDOW),
                            "band": _band(res, a, t)}
                        for t, v in c.items()} for a, c in curves.items()},
     })
+
+
+def _mean_measures(results: list[dict], arm: str) -> dict[str, float]:
+    """The mean over an arm's trials of each of the scenario's own measures."""
+    rows = [r.get("measures") or {} for r in results if r["arm"] == arm]
+    names = list(dict.fromkeys(k for m in rows for k in m))
+    return {k: float(np.mean([m[k] for m in rows if k in m])) for k in names}
 
 
 def _band(results: list[dict], arm: str, title: str) -> dict[str, list[float]]:
@@ -127,8 +140,16 @@ def markdown(rep: dict, plot_file: str | None = None) -> str:
     if differs and differs != ["the scenario has no published results"]:
         lines += ["", "The paper's row is not shown: this is not the paper's experiment ("
                   + "; ".join(differs) + ")."]
-    lines += ["", f"Greedy policies equal to the expert's in {rep['policies_ok']} of "
-              f"{rep['trials_done']} trials.", "", "Learning-node accuracy (moving mean of "
+    if rep.get("policies_ok") is None:
+        lines += ["", f"No expert policy to compare with: the {s['scenario']} scenario's "
+                  "policy_ok gives none."]
+    else:
+        lines += ["", f"Greedy policies equal to the expert's in {rep['policies_ok']} of "
+                  f"{rep['trials_done']} trials."]
+    for arm, ms in (rep.get("measures") or {}).items():
+        lines += ["", f"The scenario's own measures ({arm}, mean over the trials): "
+                  + ", ".join(f"{md(k)} {v:.3f}" for k, v in ms.items()) + "."]
+    lines += ["", "Learning-node accuracy (moving mean of "
               f"{WINDOW} iterations) at iterations 20, 50, 100 and the last:", ""]
     for arm, curves in rep["curves"].items():
         for title, c in curves.items():

@@ -226,11 +226,19 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
     out = {"trial": index, "arm": arm, "accuracy": acc, "counts": expected_count,
            "curves": curves, "policy_ok": scn.policy_ok(tree, world),
            "policies": _policies(tree), "exhausted_ticks": exhausted,
-           "exhausted": why}
+           "exhausted": why, "measures": _measures(scn, world)}
     if keep_tree:
         from .qtable import to_document
         out["qtable"] = to_document(tree)
     return out
+
+
+def _measures(scn: Any, world: Any) -> dict[str, float]:
+    got = scn.measures(world) or {}
+    if not isinstance(got, dict) or not all(isinstance(k, str) and isinstance(v, (int, float))
+                                            and not isinstance(v, bool) for k, v in got.items()):
+        raise TreeError(f"{scn.name}.measures() must return {{name: number}}, got {got!r}")
+    return {k: float(v) for k, v in got.items()}
 
 
 def _iterate(tree: Any, world: Any, bb: Blackboard, iterations: int, tick_no: list,
@@ -252,7 +260,9 @@ def _iterate(tree: Any, world: Any, bb: Blackboard, iterations: int, tick_no: li
             why = why or tree.exhausted
         if writer is not None:
             writer.write(i + 1, status, tracer)
-        e = world.expected
+        e = getattr(world, "expected", None)
+        if e is None or e not in expected_count:  # no expert's behaviour for this tick
+            continue
         expected_count[e] += 1
         if world.first == e:
             correct[e] += 1
@@ -347,7 +357,47 @@ def prepare(settings: Settings) -> tuple[Any, list]:
     limit = {} if settings.max_nodes is None else {"max_nodes": settings.max_nodes}
     tree = load(data, reg, tree=settings.tree_name, file=doc.file, declared=settings.declared,
                 warn=False, qtables=False, **limit)  # errors now, not in trial 1
+    _check_performers(tree, scn, str(doc.file or settings.tree), settings.experiment
+                      if settings.overrides else None)
     return data, list(tree.warnings)
+
+
+def _check_performers(tree: Any, scn: Any, file: str, experiment: str | None) -> None:
+    """Every ``perform: target.method`` of a LearningAction names a method of the scenario's
+    world that takes the action (one argument): a LoadError before the first trial, not a
+    TypeError at the iteration the node first acts."""
+    import inspect
+
+    from .errors import LoadError, Problem
+    from .learning import LearningAction
+    world = None
+    probs = []
+    for n in tree.nodes():
+        src = getattr(n, "_perform_src", None)
+        if not isinstance(n, LearningAction) or not src or src[0] != "target":
+            continue
+        if world is None:
+            world = scn.reset(seed=0)
+        where = (getattr(n, "_source_ptr", "") or "") + "/properties/perform"
+        f = world.get(src[1]) if isinstance(world, dict) else getattr(world, src[1], None)
+        label = f"{type(n).name} {n.display_title()!r}"
+        also = f" (the tree as {experiment}'s overrides change it)" if experiment else ""
+        if not callable(f):
+            probs.append(Problem(file, where, f"{label}: perform {n.perform!r}: the "
+                                 f"{scn.name} world ({type(world).__name__}) has no method "
+                                 f"{src[1]!r}{also}"))
+            continue
+        try:
+            inspect.signature(f).bind(n.actions[0])
+        except TypeError as e:
+            params = ", ".join(str(q) for q in inspect.signature(f).parameters.values())
+            probs.append(Problem(file, where, f"{label}: perform {n.perform!r}: "
+                                 f"{type(world).__name__}.{src[1]}({params}) cannot take the "
+                                 f"action as its one argument ({e}){also}"))
+        except ValueError:  # (a builtin without a signature: it is called as it is)
+            pass
+    if probs:
+        raise LoadError(probs)
 
 
 def _cpu() -> float:

@@ -7,7 +7,7 @@ trials: 30
 iterations: 400
 seed: 0
 baseline: random
-out: ../out/experiment-fire-2  # relative to this file
+out: out/experiment-fire-2    # relative to this file, and inside its folder
 overrides:
   Use extinguisher:
     epsilon: 0.005

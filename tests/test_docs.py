@@ -2,8 +2,14 @@
 
 from __future__ import annotations
 
+import os
 import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
 
+import pytest
 from helpers import ROOT
 
 import b3py
@@ -35,3 +41,65 @@ def test_readme_scenario_example_runs(tmp_path, monkeypatch):
     block = next(b for b in python_blocks("README.md") if "FireScenario" in b)
     exec(block, {})
     assert (tmp_path / "qtables.json").exists()
+
+
+# ---- every block meant to run runs, as a newcomer on a fresh clone would run it ---------------
+
+DOCS = ["README.md", *sorted(str(p.relative_to(ROOT)) for p in (ROOT / "docs").glob("*.md"))]
+SKIP = "<!-- docs-test: not run ("
+
+
+def blocks(path: str) -> list[tuple[str, str, str | None]]:
+    """(language, code, why not run) of every python and bash block, in order."""
+    text = (ROOT / path).read_text()
+    out = []
+    for m in re.finditer(r"```(python|bash)\n(.*?)```", text, flags=re.S):
+        before = text[:m.start()].rstrip("\n").rsplit("\n", 1)[-1]
+        why = before[len(SKIP):].rstrip(") ->") if before.startswith(SKIP) else None
+        out.append((m.group(1), m.group(2), why))
+    return out
+
+
+@pytest.fixture(scope="module")
+def clone(tmp_path_factory):
+    """The repository's files (what a clone has: tracked and not ignored), with the venv."""
+    dest = tmp_path_factory.mktemp("clone") / "b3py-clone"
+    files = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard"],
+                           cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
+    for f in files:
+        src = ROOT / f
+        if src.is_file():
+            (dest / f).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / f)
+    (dest / ".venv").symlink_to(Path(sys.prefix))
+    return dest
+
+
+def test_every_skipped_block_says_why():
+    for path in DOCS:
+        for _lang, code, why in blocks(path):
+            assert why is None or len(why) > 10, (path, code[:60])
+
+
+@pytest.mark.parametrize("path", DOCS)
+def test_the_code_blocks_of_the_docs_run(path, clone):
+    env = {**os.environ, "PATH": f"{Path(sys.prefix) / 'bin'}:{os.environ['PATH']}",
+           "PYTHONPATH": ""}
+    ran = 0
+    for lang, code, why in blocks(path):
+        if why is not None:
+            continue
+        if lang == "python":
+            cmd = [str(Path(sys.prefix) / "bin" / "python"), "-c", code]
+        else:
+            cmd = ["bash", "-e", "-o", "pipefail", "-c", code]
+        p = subprocess.run(cmd, cwd=clone, env=env, capture_output=True, text=True, timeout=900)
+        assert p.returncode == 0, f"{path}: this {lang} block failed:\n{code}\n{p.stdout}\n{p.stderr}"
+        assert "Traceback" not in p.stderr, (path, code, p.stderr)
+        ran += 1
+    assert ran == sum(why is None for _, _, why in blocks(path))
+
+
+def test_the_readme_says_what_a_folder_named_b3py_beside_a_script_does():
+    text = (ROOT / "README.md").read_text()
+    assert "module 'b3py' has no attribute" in text

@@ -30,11 +30,15 @@ def _cap() -> None:
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY, MEMORY))
 
 
-def run(*args: str, timeout: float = 20, cwd: Path | None = None) -> subprocess.CompletedProcess:
-    t0 = time.monotonic()
+def run(*args: str, timeout: float = 300, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    """The real command. ``timeout`` only guards against a hang (generous: a busy machine is
+    slow); ``p.seconds`` is the CPU time the command used, a measure of its own work that a
+    loaded machine does not inflate."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     p = subprocess.run([B3PY, *args], capture_output=True, text=True, timeout=timeout,
                        preexec_fn=_cap, cwd=cwd, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
-    p.seconds = time.monotonic() - t0  # type: ignore[attr-defined]
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    p.seconds = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)  # type: ignore[attr-defined]
     assert "Traceback" not in p.stderr + p.stdout, p.stderr
     return p
 
@@ -74,12 +78,12 @@ def test_yaml_alias_bomb_is_refused_before_use(tmp_path):
 
 
 def test_runaway_loop_ends_the_tick_with_error(tmp_path):
-    p = run("tick", h("repeater-forever-1e308.json"), "-n", "2", timeout=30)
+    p = run("tick", h("repeater-forever-1e308.json"), "-n", "2", timeout=300)
     assert p.returncode == 0 and p.stdout.splitlines() == ["tick 1: ERROR", "tick 2: ERROR"]
     assert ("used up its budget of 5,000,000 node executions in Repeater 'Forever' (/nodes/a) "
             "with maxLoop 1e+308") in p.stderr
     trace = tmp_path / "t.jsonl"
-    p = run("tick", h("repeater-forever-1e308.json"), "--trace", str(trace), timeout=30)
+    p = run("tick", h("repeater-forever-1e308.json"), "--trace", str(trace), timeout=300)
     assert p.returncode == 0 and trace.stat().st_size < 20_000_000
     head, line = (json.loads(x) for x in trace.read_text().splitlines()[:2])
     assert head["format"] == "b3py-trace"
@@ -156,11 +160,11 @@ def test_qtable_paths_in_files_stay_in_the_tree_folder(tmp_path):
     p = run("tick", str(root / "t.json"), "--qtables", str(tmp_path / "mine.json"))
     assert p.returncode == 0
     # a device or a pipe is never read
-    p = run("tick", "--scenario", "fire-1", "--qtables", "/dev/zero", timeout=10)
+    p = run("tick", "--scenario", "fire-1", "--qtables", "/dev/zero", timeout=120)
     assert p.returncode == 2 and "not a regular file" in p.stderr
     fifo = tmp_path / "fifo.json"
     os.mkfifo(fifo)
-    p = run("validate", str(fifo), timeout=10)
+    p = run("validate", str(fifo), timeout=120)
     assert p.returncode == 2 and "not a regular file" in p.stdout
 
 
@@ -320,7 +324,7 @@ def test_ctrl_c_during_start_up_is_quiet():
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         time.sleep(delay)
         proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=20)
+        _, err = proc.communicate(timeout=120)
         frames = [x for x in err.splitlines() if x.strip().startswith('File "')]
         ours = [f for f in frames if "/b3py/" in f or "/cli/" in f]
         if frames and not ours:  # the interpreter itself was still starting (site, .pth files):

@@ -364,3 +364,105 @@ def test_a_full_disk_is_one_line_naming_the_file(tmp_path, disk, cmd, written):
     assert last.startswith("error: " + written.format(d=disk)), p.stderr
     assert "No space left on device" in last
     assert not [f for f in disk.rglob(".*b3py-tmp-*")]  # no temp file left behind
+
+
+@pytest.mark.parametrize("perform, why", [
+    ("target.change_room", "FireWorld.change_room() cannot take the action as its one argument"),
+    ("target.no_such_method", "the fire-2 world (FireWorld) has no method 'no_such_method'"),
+])
+def test_a_perform_method_that_cannot_take_the_action_fails_before_the_first_trial(
+        tmp_path, perform, why):
+    f = tmp_path / "e.yaml"
+    f.write_text(f"scenario: fire-2\ntrials: 2\niterations: 50\nout: o\noverrides:\n"
+                 f"  Use extinguisher:\n    perform: {perform}\n")
+    p = run("trials", str(f), "--no-plot", "-q")
+    assert p.returncode == 2, p.stdout + p.stderr
+    assert f"/properties/perform: LearningAction 'Use extinguisher': perform {perform!r}: " \
+           in p.stderr and why in p.stderr
+    assert "TypeError" not in p.stderr and not (tmp_path / "o" / "report.json").exists()
+
+
+def test_a_state_from_a_subclass_observe_is_typed_like_one_from_the_sources():
+    from b3py.learning import LearningComposite
+
+    class Flip(LearningComposite):
+        def observe(self, tick):
+            return (True,) if tick.target["k"] % 2 else (1,)
+
+    node = Flip([b3py.Succeeder(id="a"), b3py.Failer(id="b")], id="lc", reward="target.r",
+                epsilon=0.2)
+    tree = b3py.BehaviorTree(node)
+    bb = b3py.Blackboard()
+    for k in range(10):
+        tree.tick({"k": k, "r": 1.0}, bb)
+    assert len(node.q) == 2  # true and 1 are two states (Python's True == 1 merged them)
+    shown = sorted(str(b3py.learning.plain(s)) for s in node.q)
+    assert shown == ["[1]", "[True]"]
+    path = Path(os.environ.get("TMPDIR", "/tmp")) / f"q-{os.getpid()}.json"
+    try:  # and they stay apart in the Q-table file
+        b3py.qtable.save(tree, path)
+        states = [s["state"] for s in json.loads(path.read_text())["nodes"]["lc"]["states"]]
+        assert sorted(map(str, states)) == ["[1]", "[True]"]
+    finally:
+        path.unlink(missing_ok=True)
+
+
+COIN = '''
+from b3py.scenarios import Scenario
+
+
+class World:
+    def __init__(self, rng):
+        self.rng, self.expected, self.first = rng, None, None
+        self.returns, self.wins, self.reward = [], 0, 0.0
+
+    def begin_tick(self):
+        self.reward = 0.0
+
+    def flip(self, side):
+        win = (side == "heads") == (self.rng.random() < 0.8)
+        self.reward = 1.0 if win else 0.0
+        self.returns.append(self.reward)
+        self.wins += win
+        return True
+
+
+class Coin(Scenario):
+    """A biased coin; no expert policy (policy_ok as docs/scenarios.md's template)."""
+    name = "coin"
+    behaviours = ("flip",)
+
+    def make_world(self, rng):
+        return World(rng)
+
+    def policy_ok(self, tree, world):
+        return {}
+
+    def measures(self, world):
+        return {"mean return": sum(world.returns) / len(world.returns),
+                "success rate": world.wins / len(world.returns)}
+'''
+
+
+def test_a_scenario_without_an_expert_says_so_and_reports_its_own_measures(tmp_path):
+    (tmp_path / "coin.py").write_text(COIN)
+    tree = b3py.BehaviorTree(b3py.LearningAction(id="la", title="Call", actions=["heads", "tails"],
+                                                 perform="target.flip", reward="target.reward",
+                                                 epsilon=0.1, alpha=0.2))
+    b3py.save(tree, tmp_path / "coin.json")
+    p = run("trials", "coin.json", "--scenario", "coin:Coin", "--trials", "5", "--iterations",
+            "200", "--no-plot", "-q", "--out", "o", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert "Greedy policies equal to the expert's" not in p.stdout
+    assert "No expert policy to compare with: the coin:Coin scenario's policy_ok gives none." \
+        in p.stdout
+    rep = json.loads((tmp_path / "o" / "report.json").read_text())
+    assert rep["policies_ok"] is None
+    ms = rep["measures"]["learning"]
+    want = [t["measures"] for t in rep["per_trial"]]
+    assert ms["mean return"] == pytest.approx(sum(m["mean return"] for m in want) / 5)
+    assert 0.6 < ms["success rate"] < 0.9  # it learns heads (0.8) from 0.5
+    assert f"success rate {ms['success rate']:.3f}" in p.stdout
+    assert rep["mean"]["learning"]["flip"] is None  # no expert's behaviour: no accuracy of 1.000
+    assert "| b3py | – |" in p.stdout
+    assert run("validate", "o/report.json", cwd=tmp_path).returncode == 0

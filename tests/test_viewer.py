@@ -160,11 +160,11 @@ def test_serve_follows_a_trace_being_written(tmp_path, page_of):
         with live.open("a") as fh:  # the writer goes on; half a line waits for its end
             fh.write("".join(text[21:60]) + text[60][:10])
             fh.flush()
-            page.wait_for_function("b3pyViewer.ticks === 59", timeout=10000)
+            page.wait_for_function("b3pyViewer.ticks === 59", timeout=120000)
             time.sleep(1.2)  # two more polls: the half line is not taken
             assert page.evaluate("b3pyViewer.ticks") == 59
             fh.write(text[60][10:])
-        page.wait_for_function("b3pyViewer.ticks === 60", timeout=10000)
+        page.wait_for_function("b3pyViewer.ticks === 60", timeout=120000)
         assert page.evaluate("b3pyViewer.tick") == 60  # it follows the newest tick
         want = statuses(lines[60])
         for nid, st in want.items():
@@ -173,7 +173,7 @@ def test_serve_follows_a_trace_being_written(tmp_path, page_of):
         assert all(u.startswith(url) for u in requests), requests  # 127.0.0.1 only
     finally:
         proc.terminate()
-        proc.wait(timeout=10)
+        proc.wait(timeout=120)
 
 
 def test_hostile_titles_stay_text(tmp_path, page_of):

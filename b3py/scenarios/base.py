@@ -51,6 +51,13 @@ class Scenario:
         greedy policy equal the expert's?"""
         return {}
 
+    def measures(self, world: Any) -> dict[str, float]:
+        """The trial's own measures, by name, read from the world at the trial's end (say
+        ``{"mean return": ..., "success rate": ...}``): the report gives their mean over the
+        trials. Most useful where there is no expert to compare with (``policy_ok`` gives
+        nothing)."""
+        return {}
+
     def tree_path(self) -> Path | None:
         if self.default_tree is None:
             return None
