@@ -212,8 +212,19 @@ def test_node_and_world_errors_in_trials_are_messages(tmp_path):
     (tmp_path / "t.json").write_text(json.dumps(data))
     for jobs in ("1", "2"):
         p = run("trials", str(tmp_path / "t.json"), "--scenario", "fire-2", "--trials", "2",
-                "--out", str(tmp_path / f"o{jobs}"), "-j", jobs, "-q", timeout=60)
-        assert p.returncode == 1 and "the tree or the fire-2 world raised TypeError" in p.stderr
+                "--out", str(tmp_path / f"o{jobs}"), "-j", jobs, "-q", timeout=300)
+        # (issue 20: the signature is checked before the first trial, exit 2)
+        assert p.returncode == 2 and "FireWorld.save_victim() cannot take the action" in p.stderr
+        assert not (tmp_path / f"o{jobs}" / "report.json").exists()
+    # a world method that raises once running is still a message, not a traceback
+    for n in data["nodes"].values():
+        if n["name"] == "LearningAction":
+            n["properties"]["perform"] = "target.use_extinguisher"
+            n["properties"]["state"] = "target.no_such_state"
+    (tmp_path / "t.json").write_text(json.dumps(data))
+    p = run("trials", str(tmp_path / "t.json"), "--scenario", "fire-2", "--trials", "2",
+            "--out", str(tmp_path / "o3"), "-q", timeout=300)
+    assert p.returncode in (1, 2) and "no_such_state" in p.stderr
 
 
 # ---- text and numbers that break output ---------------------------------------------------

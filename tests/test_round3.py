@@ -466,3 +466,47 @@ def test_a_scenario_without_an_expert_says_so_and_reports_its_own_measures(tmp_p
     assert rep["mean"]["learning"]["flip"] is None  # no expert's behaviour: no accuracy of 1.000
     assert "| b3py | – |" in p.stdout
     assert run("validate", "o/report.json", cwd=tmp_path).returncode == 0
+
+
+def _data_tree(tmp_path: Path, root: dict) -> object:
+    return v2.load(_v2(tmp_path, root, "data"))
+
+
+@pytest.mark.parametrize("value, runs", [("abc", 3), ({"a": 1, "b": 2}, 0), (7, 0),
+                                         ([1, 2], 2)])
+def test_v2_foreach_coerces_as_javascript(tmp_path, value, runs):
+    tree = _data_tree(tmp_path, {"id": 1, "name": "ForEach", "input": ["xs"],
+                                 "output": ["x", "i"], "children": [
+                                     {"id": 2, "name": "Check", "args": {"value": "true"}}]})
+    tracer = b3py.Tracer()
+    tree.trace(tracer)
+    tree.blackboard.set("xs", value)
+    assert tree.tick() == "success"
+    assert sum(e[1] == "2" for e in tracer.events) == runs
+
+
+@pytest.mark.parametrize("value, want", [([-3], 3), ("", 0), (" 12 ", 12), (True, 1),
+                                         ("0x10", 16), ("abc", None), ({"a": 1}, None)])
+def test_v2_math_converts_inputs_with_javascripts_number(tmp_path, value, want):
+    tree = _data_tree(tmp_path, {"id": 1, "name": "Math", "args": {"op": "abs"},
+                                 "input": ["v"], "output": ["out"]})
+    logs: list = []
+    tree.context.log = lambda level, line: logs.append(line)
+    tree.blackboard.set("v", value)
+    st = tree.tick()
+    if want is None:
+        assert st == "failure" and any("result is NaN: NaN" in line for line in logs), logs
+    else:
+        assert st == "success" and tree.blackboard.get("out") == want
+
+
+def test_v2_math_overflow_and_infinity_as_javascript(tmp_path):
+    tree = _data_tree(tmp_path, {"id": 1, "name": "Math", "args": {"op": "pow"},
+                                 "input": ["a", "b"], "output": ["out"]})
+    tree.blackboard.set("a", 10)
+    tree.blackboard.set("b", 400)
+    assert tree.tick() == "success" and tree.blackboard.get("out") == float("inf")
+    floor = _data_tree(tmp_path, {"id": 1, "name": "Math", "args": {"op": "floor"},
+                                  "input": ["a"], "output": ["out"]})
+    floor.blackboard.set("a", "Infinity")
+    assert floor.tick() == "success" and floor.blackboard.get("out") == float("inf")

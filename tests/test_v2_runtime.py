@@ -319,10 +319,11 @@ def test_tick_options_a_v2_tree_has_no_use_for_are_refused_by_name(tmp_path):
     from click.testing import CliRunner
     f = SAMPLES / "zhongfq-behavior3-ts@f905669/example/test-parallel.json"
     (tmp_path / "w.json").write_text("{}")
-    r = CliRunner().invoke(cli, ["tick", str(f), "--trace", str(tmp_path / "t.jsonl"),
-                                 "--clock-step", "5", "--target", str(tmp_path / "w.json")])
+    # (issue 20: --trace applies to v2 trees now, and is no longer refused)
+    r = CliRunner().invoke(cli, ["tick", str(f), "--clock-step", "5",
+                                 "--target", str(tmp_path / "w.json")])
     assert r.exit_code == 2, r.output
-    assert "is a Behavior3 v2 tree: --target, --trace, --clock-step do not apply" in r.output
+    assert "is a Behavior3 v2 tree: --target, --clock-step do not apply" in r.output
     assert "--dt" in r.output and "Traceback" not in r.output
     assert sorted(p.name for p in tmp_path.iterdir()) == ["w.json"]  # nothing written
     r = CliRunner().invoke(cli, ["tick", str(f), "--compat", "behavior3js"])

@@ -249,7 +249,7 @@ def double(v: Any) -> float:
         return float("inf") if v > 0 else float("-inf")
 
 
-def js_number(r: float) -> Any:
+def js_number_of_double(r: float) -> Any:
     """A double as b3py keeps numbers: integral values below 2^53 as ``int`` (so a count stays
     an index), others (fractions, ±Infinity, NaN, huge values) as ``float``."""
     return int(r) if r.is_integer() and -2 ** 53 < r < 2 ** 53 else r
@@ -370,22 +370,22 @@ class Evaluator:
                 elif t == LE:
                     stack.append(x <= y)
                 elif t == ADD:  # IEEE doubles, as JavaScript: overflow is Infinity
-                    stack.append(js_number(double(x) + double(y)))
+                    stack.append(js_number_of_double(double(x) + double(y)))
                 elif t == SUB:
-                    stack.append(js_number(double(x) - double(y)))
+                    stack.append(js_number_of_double(double(x) - double(y)))
                 elif t == MUL:
-                    stack.append(js_number(double(x) * double(y)))
+                    stack.append(js_number_of_double(double(x) * double(y)))
                 elif t == DIV:
                     x, y = double(x), double(y)
                     if y == 0:
                         stack.append(math.nan if x == 0 or x != x else math.copysign(math.inf, x)
                                      * (math.copysign(1, y)))
                     else:
-                        stack.append(js_number(x / y))
+                        stack.append(js_number_of_double(x / y))
                 elif t == MOD:
                     x, y = double(x), double(y)
                     stack.append(math.nan if y == 0 or math.isinf(x) else
-                                 js_number(math.fmod(x, y)))
+                                 js_number_of_double(math.fmod(x, y)))
                 elif t == SHL:
                     stack.append(_int32(_int32(x) << (_int32(y) & 31)))
                 elif t == SHR:
@@ -402,16 +402,57 @@ class Evaluator:
         return None if out is UNDEFINED else out
 
 
-def _to_number(v: Any) -> float:
+_JS_DECIMAL = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+_JS_SPACE = " \t\n\v\f\r\u00a0\u1680\u2000\u2001\u2002\u2003\u2004\u2005\u2006\u2007" \
+    "\u2008\u2009\u200a\u2028\u2029\u202f\u205f\u3000\ufeff"
+
+
+def js_number(v: Any) -> Any:
+    """JavaScript's ``Number(v)``: null (None) and "" are 0, booleans 0 and 1, strings parsed as
+    JavaScript parses them ("0x1f", "Infinity", " 12 "; "abc" and "1_0" are NaN), ``[x]`` is
+    ``Number(String(x))``, ``[]`` 0, other arrays and objects NaN. Integral results as ``int``."""
     import math
     if v is None:
-        return math.nan
+        return 0
     if isinstance(v, bool):
-        return float(v)
-    try:
-        return float(v)
-    except (TypeError, ValueError):
+        return int(v)
+    if isinstance(v, int):
+        return v
+    if isinstance(v, float):
+        return v
+    if isinstance(v, list):
+        if not v:
+            return 0
+        if len(v) == 1 and not isinstance(v[0], (dict, list)):
+            from .runtime import _js_str
+            return js_number("" if v[0] is None else _js_str(v[0]))
+        if len(v) == 1 and isinstance(v[0], list):
+            return js_number(v[0])
         return math.nan
+    if isinstance(v, str):
+        t = v.strip(_JS_SPACE)
+        if not t:
+            return 0
+        if t in ("Infinity", "+Infinity"):
+            return math.inf
+        if t == "-Infinity":
+            return -math.inf
+        low = t[:2].lower()
+        if low in ("0x", "0o", "0b") and len(t) > 2:
+            try:
+                return int(t[2:], {"0x": 16, "0o": 8, "0b": 2}[low])
+            except ValueError:
+                return math.nan
+        if not _JS_DECIMAL.fullmatch(t):
+            return math.nan
+        f = double(float(t))
+        return js_number_of_double(f)
+    return math.nan
+
+
+def _to_number(v: Any) -> float:
+    """``Number(v)`` as a float (the unary minus of an expression)."""
+    return float(js_number(v)) if v is not None else float("nan")
 
 
 def _index(obj: Any, key: Any) -> Any:

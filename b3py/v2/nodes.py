@@ -464,9 +464,11 @@ class ForEach(V2Node):
             i += 1
         else:
             i = 0
-        if not isinstance(arr, list):
+        if arr is None:
             raise TypeError(f"Cannot read properties of {_js_str(arr)} (reading 'length')")
-        while i < len(arr):
+        if not isinstance(arr, (list, str)):  # (JavaScript: no length, `i < undefined`: done)
+            arr = []
+        while i < len(arr):  # a string: its characters, as JavaScript indexes it
             tree.blackboard.set(var, arr[i])
             if idx:
                 tree.blackboard.set(idx, i)
@@ -752,11 +754,15 @@ class RandomIndex(V2Node):
 
 class MathNode(V2Node):
     name, children = "Math", 0
-    ONE = {"abs": abs, "ceil": math.ceil, "floor": math.floor, "sin": math.sin,
-           "cos": math.cos, "tan": math.tan, "sqrt": math.sqrt, "log": math.log,
-           "round": lambda x: math.floor(x + 0.5),
+    # as JavaScript's Math: ±Infinity passes through ceil/floor/round, log(0) is -Infinity,
+    # an overflowing pow is Infinity (NaN comes from what Python refuses: sqrt(-1), log(-1))
+    ONE = {"abs": abs, "ceil": lambda x: math.ceil(x) if math.isfinite(x) else x,
+           "floor": lambda x: math.floor(x) if math.isfinite(x) else x,
+           "sin": math.sin, "cos": math.cos, "tan": math.tan, "sqrt": math.sqrt,
+           "log": lambda x: -math.inf if x == 0 else (math.inf if x == math.inf else math.log(x)),
+           "round": lambda x: math.floor(x + 0.5) if math.isfinite(x) else x,
            "sign": lambda x: (x > 0) - (x < 0) if x == x else x}
-    TWO = {"pow": math.pow, "atan2": math.atan2}
+    TWO = {"pow": lambda x, y: _pow(x, y), "atan2": math.atan2}
     OPS = {*ONE, *TWO, "min", "max", "random", "randInt", "randFloat", "sum", "average",
            "product"}
 
@@ -766,9 +772,9 @@ class MathNode(V2Node):
             raise ValueError(f"unknown op: {self.args.get('op')}")
 
     def on_tick(self, tree: Tree, status: str) -> str:
-        from .expr import _to_number
+        from .expr import js_number
         op = self.args["op"]
-        given = [_to_number(v) for v in self.input if v is not None]
+        given = [js_number(v) for v in self.input if v is not None]  # (JavaScript's Number)
         values: list[float] = []
         if self.args.get("value1") is not None:
             values.append(self.args["value1"])
@@ -820,10 +826,19 @@ class MathNode(V2Node):
         except (ValueError, OverflowError):
             result = math.nan
         if isinstance(result, float) and math.isnan(result):
-            self.error(f"result is NaN: {result}")
+            self.error(f"result is NaN: {_js_str(result)}")
             return ERROR
         self.output.append(result)
         return SUCCESS
+
+
+def _pow(x: float, y: float) -> float:
+    try:
+        return math.pow(x, y)
+    except OverflowError:  # JavaScript: ±Infinity
+        return -math.inf if x < 0 and float(y).is_integer() and int(y) % 2 else math.inf
+    except ValueError:
+        return math.nan
 
 
 # ---- conditions ---------------------------------------------------------------------------
