@@ -329,6 +329,8 @@ def run(settings: Settings, progress: Callable[[int], None] | None = None,
     t0 = _cpu()
     w0 = time.perf_counter()
     try:
+        if progress:
+            progress(0)  # the run has started (a Ctrl-C from here on keeps what finished)
         import contextlib
         with contextlib.nullcontext(pool) if pool else \
                 Pool.open(settings.jobs, settings.cluster) as where:

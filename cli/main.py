@@ -774,8 +774,6 @@ class _Progress:
         if not self.quiet and self.tty:
             self.bar = click.progressbar(length=self.total, label="trials", file=sys.stderr)
             self.bar.__enter__()
-        elif not self.quiet:  # (a log, and a script waiting for the run to start, see it)
-            click.echo(f"trials: 0/{self.total} started", err=True)
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -786,6 +784,10 @@ class _Progress:
         import time
         self.done += n
         if self.quiet:
+            return
+        if n == 0:  # the run started: a log, and a script waiting for it, see it
+            if self.bar is None:
+                click.echo(f"trials: 0/{self.total} started", err=True)
             return
         if self.bar is not None:
             self.bar.update(n)

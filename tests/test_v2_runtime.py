@@ -55,7 +55,7 @@ def run_ours(case: dict) -> dict:
             ctx.dispatch(ev)
         ticks.append({"status": status, "running": tree.running_node.id if tree.running_node
                       else None, "stack": [n.id for n in tree.stack.nodes],
-                      "vars": dict(sorted(tree.blackboard.user_values().items())),
+                      "vars": _as_json(dict(sorted(tree.blackboard.user_values().items()))),
                       "lines": lines})
         ctx.update(case["dt"])
     for t in ticks:  # a tree's id counts the trees the process made: not comparable
@@ -63,10 +63,26 @@ def run_ours(case: dict) -> dict:
     return {"ok": True, "ticks": ticks}
 
 
+def _as_json(v):
+    """A value as JSON.stringify writes it, as the oracle's output reads it back: NaN and
+    ±Infinity are null."""
+    import math
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, int) and not isinstance(v, bool) and abs(v) >= 2 ** 53:
+        return float(v)  # (JSON writes 3.3e20 as 333333333333333300000: read back an int)
+    if isinstance(v, dict):
+        return {k: _as_json(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_as_json(x) for x in v]
+    return v
+
+
 def run_theirs(cases: list[dict]) -> list[dict]:
     out = run_v2_oracle("run_v2.mjs", cases)
     for r in out:
         for t in r.get("ticks", []):
+            t["vars"] = _as_json(t["vars"])
             t["lines"] = [re.sub(r"tree_id:\d+", "tree_id:*", x) for x in t["lines"]]
     return out
 
@@ -169,6 +185,95 @@ def test_random_trees_tick_as_behavior3_1_3_0_does():
     assert sum(t["status"] == "running" for t in flat) > 500
     assert any(t["status"] == "interrupted" for t in flat)  # a Check on a missing variable
     assert sum(bool(t["lines"]) for t in flat) > 200 and sum(bool(t["vars"]) for t in flat) > 1000
+
+
+DATA_VALUES = [[-3], "", " 12 ", "abc", [1, 2, 3], {"a": 1, "b": "x"}, 0, 2.5, True, False, "3",
+               [], {}, "0x10", [[2]], ["a", "b"], -7, 1e21, "1e3", [None], "Infinity"]
+ONE_ARG = ("abs", "ceil", "floor", "sqrt", "round", "sign")
+
+
+class DataGen:
+    """Random trees of the data nodes over values of every JSON type (strings that JavaScript's
+    Number() reads and does not, arrays, objects, booleans, huge numbers): Let nodes set four
+    variables, then data nodes each under AlwaysSuccess, then a Log of their outputs. Math's
+    log and atan2 (and the trigonometric ops) are not made: V8's fdlibm and the C library differ
+    in the last bit of some results."""
+
+    def __init__(self, seed: int):
+        self.rng = random.Random(seed)
+        self.next = 0
+
+    def node(self, name, children=(), args=None, input=(), output=()):
+        self.next += 1
+        return {"id": str(self.next), "name": name, "args": args or {}, "input": list(input),
+                "output": list(output), "children": list(children)}
+
+    def var(self) -> str:
+        return self.rng.choice(["v0", "v1", "v2", "v3"])
+
+    def data(self) -> dict:
+        pick, v = self.rng.choice, self.var
+        r = pick(["Math", "ForEach", "Filter", "GetField", "Index", "Concat", "Includes",
+                  "IsNull", "NotNull", "Push", "SetField", "Calculate"])
+        if r == "Math":
+            op = pick([*ONE_ARG, "min", "max", "sum", "average", "product", "pow"])
+            n = 2 if op == "pow" else 1 if op in ONE_ARG else self.rng.randint(1, 3)
+            return self.node("Math", args={"op": op}, input=[v() for _ in range(n)],
+                             output=["m"])
+        if r == "ForEach":
+            each = self.node("Log", args={"message": "each", "level": "info"}, input=["x"])
+            return self.node("ForEach", [each], input=[v()], output=["x", "i"])
+        if r == "Filter":
+            return self.node("Filter", [self.node("NotNull", input=["x"])], input=[v()],
+                             output=["x", "f"])
+        if r == "GetField":
+            return self.node("GetField", args={"field": pick(["a", "b", "length", "0"])},
+                             input=[v(), ""], output=["g"])
+        if r == "Index":
+            return self.node("Index", args={"index": pick([0, 1, 5])}, input=[v(), ""],
+                             output=["ix"])
+        if r == "Concat":
+            return self.node("Concat", input=[v(), v()], output=["c"])
+        if r == "Includes":
+            return self.node("Includes", input=[v(), v()])
+        if r in ("IsNull", "NotNull"):
+            return self.node(r, input=[v()])
+        if r == "Push":  # (the element from its own variable: no array pushed into itself)
+            return self.node("Push", input=[v(), "e"])
+        if r == "SetField":
+            return self.node("SetField", args={"field": "a", "value": pick([1, "z"])},
+                             input=[v(), "", ""])
+        return self.node("Calculate", args={"value": pick(["v0 + 1", "v1 * 2", "-v2", "v3 / 2"])},
+                         output=["calc"])
+
+
+def data_cases(n: int, seed: int = 0) -> list[dict]:
+    out = []
+    for i in range(n):
+        g = DataGen(seed * 100_000 + i)
+        kids = [g.node("Let", args={"value": g.rng.choice(DATA_VALUES)}, input=[""],
+                       output=[f"v{k}"]) for k in range(4)]
+        kids.append(g.node("Let", args={"value": g.rng.choice([1, "s", True, 2.5])}, input=[""],
+                           output=["e"]))
+        kids += [g.node("AlwaysSuccess", [g.data()]) for _ in range(g.rng.randint(1, 4))]
+        kids.append(g.node("Log", args={"message": "vars", "level": "info"},
+                           input=["m", "g", "ix", "c", "calc"]))
+        out.append({"tree": {"name": "t", "root": g.node("Sequence", kids)}, "ticks": 2,
+                    "dt": 0.5, "events": {}})
+    return out
+
+
+def test_random_data_node_trees_tick_as_behavior3_1_3_0_does():
+    """ForEach, Filter, Math, GetField, SetField, Index, Concat, Push, Includes, IsNull,
+    NotNull and Calculate coerce their inputs as 1.3.0 (JavaScript) does."""
+    cases = data_cases(1200)
+    theirs = run_theirs(cases)
+    bad = _compare(cases, theirs)
+    assert not bad, f"{len(bad)} of {len(cases)} trees differ; first:\n" + "\n".join(bad[:3])
+    lines = [x for r in theirs for t in r.get("ticks", []) for x in t["lines"]]
+    assert sum("result is NaN: NaN" in x for x in lines) > 20  # the coercions are exercised
+    assert sum("invalid" in x for x in lines) > 100
+    assert sum(x.startswith("behavior3 -> info: each") for x in lines) > 100
 
 
 SAMPLE_RUNS = {

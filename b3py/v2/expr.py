@@ -328,7 +328,8 @@ class Evaluator:
                 stack.append(val(stack.pop(), args, False))
             elif t == NEGATION:
                 v = val(stack.pop(), args, False)
-                stack.append(-v if _is_num(v) else -_to_number(v))
+                stack.append(js_number_of_double(-double(v)) if _is_num(v) else
+                             js_number_of_double(-_to_number(v)))
             elif t == NOT:
                 stack.append(not _truthy(val(stack.pop(), args, False)))
             else:

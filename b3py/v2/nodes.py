@@ -678,7 +678,7 @@ class SetField(V2Node):
 
     def on_tick(self, tree: Tree, status: str) -> str:
         obj = self.input[0] if self.input else None
-        if not isinstance(obj, dict):
+        if not isinstance(obj, (dict, list)):  # (JavaScript: typeof "object", not null)
             self.error(f"invalid object: {_js_str(obj)}")
             return ERROR
         field = self.one_of(1, self.args.get("field"), NO_DEFAULT)
@@ -687,6 +687,17 @@ class SetField(V2Node):
             self.error(f"invalid field: {_js_str(field)}")
             return ERROR
         key = field if isinstance(field, str) else _js_str(field)
+        if isinstance(obj, list):  # an array: an index sets an element; another name sets a
+            if not (key.isdigit() and (key == "0" or key[0] != "0")):  # property JSON never
+                return SUCCESS  # shows, and b3py keeps none
+            i = int(key)
+            if value is None:  # (delete arr[i]: a hole, read back as undefined)
+                if i < len(obj):
+                    obj[i] = None
+            else:
+                obj.extend([None] * (i + 1 - len(obj)))
+                obj[i] = value
+            return SUCCESS
         if value is None:
             obj.pop(key, None)
         else:
@@ -800,10 +811,9 @@ class MathNode(V2Node):
                     self.error(f"{op} operation requires exactly two parameters")
                     return FAILURE
                 result = self.TWO[op](values[0], values[1])
-            elif op == "min":
-                result = min(values)
-            elif op == "max":
-                result = max(values)
+            elif op in ("min", "max"):  # (JavaScript: any NaN makes the result NaN)
+                result = math.nan if any(v != v for v in values) else \
+                    (min(values) if op == "min" else max(values))
             elif op == "sum":
                 result = sum(values)
             elif op == "average":
@@ -828,11 +838,16 @@ class MathNode(V2Node):
         if isinstance(result, float) and math.isnan(result):
             self.error(f"result is NaN: {_js_str(result)}")
             return ERROR
-        self.output.append(result)
+        from .expr import double, js_number_of_double
+        self.output.append(js_number_of_double(double(result)))  # (a double, as in JavaScript)
         return SUCCESS
 
 
 def _pow(x: float, y: float) -> float:
+    """JavaScript's Math.pow (where it differs from C's: a NaN exponent, and ±1 to an infinite
+    power, are NaN)."""
+    if y != y or (abs(x) == 1 and math.isinf(y)):
+        return math.nan
     try:
         return math.pow(x, y)
     except OverflowError:  # JavaScript: ±Infinity

@@ -384,14 +384,39 @@ def _js_str(v: Any) -> str:
             return "NaN"
         if v in (float("inf"), float("-inf")):
             return "Infinity" if v > 0 else "-Infinity"
-        if v.is_integer() and abs(v) < 1e21:
-            return str(int(v))
-        return repr(v)
+        return _js_float(v)
+    if isinstance(v, int) and abs(v) >= 2 ** 53:  # (JavaScript has doubles only)
+        return _js_float(float(v))
     if isinstance(v, list):
         return ",".join("" if x is None else _js_str(x) for x in v)
     if isinstance(v, dict):
         return "[object Object]"
     return str(v)
+
+
+def _js_float(v: float) -> str:
+    """A finite double as JavaScript's Number.prototype.toString writes it: the shortest digits
+    that read back the same (as Python's repr), in plain notation from 1e-7 to 1e21, else as
+    ``d.ddde+n``."""
+    if v == 0:
+        return "0"
+    sign = "-" if v < 0 else ""
+    mant, _, exp = repr(abs(v)).partition("e")
+    whole, _, frac = mant.partition(".")
+    digits = (whole + frac).lstrip("0")
+    lead = len(whole.lstrip("0")) if whole.strip("0") else -(len(frac) - len(frac.lstrip("0")))
+    n = lead + (int(exp) if exp else 0)  # the decimal point's place after the first digit
+    digits = digits.rstrip("0") or "0"
+    k = len(digits)
+    if k <= n <= 21:
+        return sign + digits + "0" * (n - k)
+    if 0 < n <= 21:
+        return sign + digits[:n] + "." + digits[n:]
+    if -6 < n <= 0:
+        return sign + "0." + "0" * -n + digits
+    e = n - 1
+    return sign + digits[0] + ("." + digits[1:] if k > 1 else "") + ("e+" if e > 0 else "e-") \
+        + str(abs(e))
 
 
 class Tree:
