@@ -1,0 +1,135 @@
+"""``qtable show|diff|reset``: Q-table files."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import click
+
+import b3py
+from b3py.errors import B3Error, ConfigError
+
+from .common import (
+    _OWN_KINDS,
+    _own_kind,
+)
+
+
+@click.group()
+def qtable() -> None:
+    """Inspect, compare and reset Q-table files."""
+
+def _read_qtable(file: str) -> dict:
+    """A Q-table file, or a clear word on what else the file is."""
+    from b3py import qtable as qt
+    kind = _own_kind(file)
+    if kind is not None and kind != "b3py-qtable":
+        what, use = _OWN_KINDS[kind]
+        raise ConfigError(f"{file}: this is {what}, not a Q-table. Use: {use}")
+    if kind is None:
+        try:
+            data, _ = b3py.loader.read_source(file)
+        except B3Error:
+            data = None
+        if data is not None and b3py.loader.detect(data) is not None:
+            raise ConfigError(f"{file}: this is a Behavior3 tree ({b3py.loader.detect(data)}), not "
+                              "a Q-table; `b3py show FILE` draws it, and Q-tables are written by "
+                              "`b3py tick --qtables` and `b3py trials` (qtables/)")
+    return qt.read(file)
+
+@qtable.command("show")
+@click.argument("file", type=click.Path(dir_okay=False))
+def qtable_show(file: str) -> None:
+    """Print each node's table: state × action, the greedy choice marked *.
+
+    Nodes are labelled by title, actions by child title, states by their variables.
+
+    Example: b3py qtable show out/fire-2/qtables/trial-000.json
+    """
+    from b3py import qtable as qt
+    from b3py.display import terminal_safe
+    data = _read_qtable(file)
+    for nid, entry in data["nodes"].items():
+        acts = entry["actions"]
+        labels = [terminal_safe(a if len(a) <= 16 else a[:15] + "…")
+                  for a in entry.get("labels") or acts]
+        n = len(entry["states"])
+        click.echo(terminal_safe(qt.node_label(nid, entry)) + f"  {n:,} state{'s' if n != 1 else ''}")
+        rows = [(terminal_safe(qt.state_label(entry, st)), best, q) for st, best, q in qt.greedy(entry)]
+        width = max([len(r[0]) for r in rows] + [5])
+        click.echo("  " + "state".ljust(width) + "".join(f"{a:>17}" for a in labels))
+        for label, best, q in rows:
+            cells = "".join(f"{_q(v):>16}{'*' if acts[i] == best else ' '}" for i, v in enumerate(q))
+            click.echo("  " + label.ljust(width) + cells)
+        if not entry["states"]:
+            click.echo("  (empty)")
+
+def _q(v: float) -> str:
+    return f"{v:.3f}" if abs(v) < 1e12 else f"{v:.3e}"
+
+@qtable.command("diff")
+@click.argument("a", type=click.Path(dir_okay=False))
+@click.argument("b", type=click.Path(dir_okay=False))
+@click.option("--tolerance", type=float, default=1e-9, show_default=True)
+def qtable_diff(a: str, b: str, tolerance: float) -> None:
+    """Show where two Q-tables differ (values and greedy choices). Exit 1 when they differ.
+
+    Example: b3py qtable diff run1.json run2.json
+    """
+    from b3py import qtable as qt
+    from b3py.display import terminal_safe
+    da, db = _read_qtable(a), _read_qtable(b)
+    differ = False
+
+    def out(text: str) -> None:
+        click.echo(terminal_safe(text))
+
+    for nid in sorted(set(da["nodes"]) | set(db["nodes"])):
+        ea, eb = da["nodes"].get(nid), db["nodes"].get(nid)
+        label = qt.node_label(nid, ea or eb)
+        if ea is None or eb is None:
+            out(f"{label}: only in {a if eb is None else b}")
+            differ = True
+            continue
+        if ea["actions"] != eb["actions"]:
+            out(f"{label}: actions differ: {ea['actions']} vs {eb['actions']}")
+            differ = True
+            continue
+        names = dict(zip(ea["actions"], ea.get("labels") or ea["actions"]))
+        sa = {json.dumps(s["state"]): s for s in ea["states"]}
+        sb = {json.dumps(s["state"]): s for s in eb["states"]}
+        for st in sorted(set(sa) | set(sb)):
+            xa, xb = sa.get(st), sb.get(st)
+            slabel = qt.state_label(ea, (xa or xb)["state"])
+            if xa is None or xb is None:
+                out(f"{label} [{slabel}]: only in {a if xb is None else b}")
+                differ = True
+                continue
+            qa, qb = xa["q"], xb["q"]
+            if any(abs(x - y) > tolerance for x, y in zip(qa, qb)):
+                ga, gb = ea["actions"][qa.index(max(qa))], eb["actions"][qb.index(max(qb))]
+                vals = ", ".join(f"{names[act]} {_q(x)} → {_q(y)}" for act, x, y
+                                 in zip(ea["actions"], qa, qb) if abs(x - y) > tolerance)
+                out(f"{label} [{slabel}]: {vals}" +
+                    (f"  greedy {names[ga]} → {names[gb]}" if ga != gb else ""))
+                differ = True
+    if not differ:
+        click.echo("same")
+    sys.exit(1 if differ else 0)
+
+@qtable.command("reset")
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--node", "node_id", metavar="ID|PREFIX|TITLE",
+              help="Reset only this node's table (its id, an id prefix or its title).")
+def qtable_reset(file: str, node_id: str | None) -> None:
+    """Empty the tables of a Q-table file (atomic; the tree fingerprint and the file's mode are
+    kept).
+
+    Example: b3py qtable reset qtables.json --node "Use extinguisher"
+    """
+    from b3py import qtable as qt
+    data = _read_qtable(file)
+    ids = qt.reset(file, node_id)
+    click.echo(f"reset {len(ids)} node(s): " + ", ".join(
+        f"{data['nodes'][i].get('title') or i} ({i})" for i in ids))
