@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 
 import b3py
-from b3py.errors import B3Error
+from b3py.base.errors import B3Error
 
 from .common import (
     palette_option,
@@ -32,9 +32,9 @@ def build(source: str, out: str, palette: str | None) -> None:
     Example: b3py build sample/workspace.b3-workspace -o build/
     """
     from b3py import v2
-    from b3py.atomic import write_text
-    from b3py.errors import count_line, summarize
-    from b3py.outdir import writable_dir
+    from b3py.base.atomic import write_text
+    from b3py.base.errors import count_line, summarize
+    from b3py.runs.outdir import writable_dir
     from b3py.v2 import build as vb
     from b3py.v2.palette import find_workdir
     src = Path(source)

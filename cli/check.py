@@ -10,7 +10,7 @@ from typing import Any
 import click
 
 import b3py
-from b3py.errors import B3Error, ConfigError
+from b3py.base.errors import B3Error, ConfigError
 
 from .common import (
     _limit,
@@ -63,7 +63,7 @@ def validate(files: tuple[str, ...], nodes: tuple[str, ...], declared: bool, com
         rows.append({"file": f, "format": kind, "errors": [e.to_json() for e in errors],
                      "warnings": [w.to_json() for w in warnings]})
         if fmt == "text":
-            from b3py.errors import summarize
+            from b3py.base.errors import summarize
             for line in summarize([*errors, *warnings]):
                 click.echo(line)
             if not errors:
@@ -71,7 +71,7 @@ def validate(files: tuple[str, ...], nodes: tuple[str, ...], declared: bool, com
     if fmt == "json":
         click.echo(json.dumps(rows, indent=2, ensure_ascii=False))
     elif len(files) > 1 or all_errors or all_warnings:
-        from b3py.errors import count_line
+        from b3py.base.errors import count_line
         click.echo(count_line(len(all_errors), len(all_warnings), len(files)))
     if all_errors:
         sys.exit(2)
@@ -81,7 +81,7 @@ def validate(files: tuple[str, ...], nodes: tuple[str, ...], declared: bool, com
 def _v2_side_file(path: str) -> tuple[list, list, str] | None:
     """A Behavior3 v2 node palette (*.b3-setting) or workspace (*.b3-workspace), checked
     against its schema; None for anything else."""
-    from b3py.errors import LoadError
+    from b3py.base.errors import LoadError
     from b3py.v2 import palette as vp
     try:
         if path.endswith(".b3-setting"):
@@ -97,8 +97,9 @@ def _v2_side_file(path: str) -> tuple[list, list, str] | None:
 def _b3py_file(path: str) -> tuple[list, list, str] | None:
     """b3py's own formats (traces, Q-tables, reports, experiment YAML), each checked as the
     command that reads it checks it; None for anything else (an editor file)."""
-    from b3py import qtable, schemas
-    from b3py.errors import Problem
+    from b3py.base import schemas
+    from b3py.base.errors import Problem
+    from b3py.learning import qtable
     own = _own_file(path)
     if own is None:
         return None
@@ -106,11 +107,11 @@ def _b3py_file(path: str) -> tuple[list, list, str] | None:
     if kind == "b3py-trace":
         return _trace_problems(path), [], "b3py trace"
     if kind == "sweep-file":
-        from b3py import sweep
+        from b3py.runs import sweep
         _, _, warnings, probs = sweep.check_file(path)
         return probs, warnings, "sweep file"
     if kind == "experiment":
-        from b3py import experiment
+        from b3py.runs import experiment
         try:
             data, warnings = experiment.read(path)
         except ConfigError as e:
@@ -127,8 +128,8 @@ def _b3py_file(path: str) -> tuple[list, list, str] | None:
 
 def _trace_problems(path: str) -> list:
     """Every line of a trace against the trace schema; the first must be its header."""
-    from b3py import schemas
-    from b3py.errors import LoadError, Problem
+    from b3py.base import schemas
+    from b3py.base.errors import LoadError, Problem
     probs: list = []
     try:
         fh = open(path, encoding="utf-8")  # noqa: SIM115
@@ -152,16 +153,16 @@ def _trace_problems(path: str) -> list:
 
 def _experiment_problems(cfg: dict, path: Path) -> list:
     """An experiment file against what it names: the scenario, the tree, the overrides."""
-    from b3py import scenarios
-    from b3py import trials as tr
-    from b3py.errors import LoadError, Problem
+    from b3py.base.errors import LoadError, Problem
+    from b3py.runs import scenarios
+    from b3py.runs import trials as tr
     try:
         scn = scenarios.make(cfg["scenario"], allow_import=False)
     except B3Error as e:
         return [Problem(str(path), "/scenario", str(e))]
-    from b3py.experiment import out_problem
+    from b3py.runs.experiment import out_problem
     out = [p for p in [out_problem(path, cfg.get("out"))] if p]
-    tree = b3py.trees.resolve_tree(cfg.get("tree"), path.resolve().parent, cfg["scenario"])
+    tree = b3py.scenarios.resolve_tree(cfg.get("tree"), path.resolve().parent, cfg["scenario"])
     try:
         doc = b3py.loader.read_document(tree, lenient=True)
     except LoadError as e:
@@ -185,7 +186,7 @@ def show(file: str, tree_name: str | None, nodes: tuple[str, ...], fmt: str,
 
     Example: b3py show trees/fire-scenario-2.json
     """
-    from b3py.display import dot, render
+    from b3py.classic.display import dot, render
     _not_b3py_file(file, "show")
     try:
         tree = b3py.load(file, _registry(nodes), tree=tree_name, declared=True, draw=True,
@@ -199,7 +200,7 @@ def show(file: str, tree_name: str | None, nodes: tuple[str, ...], fmt: str,
 def _show_v2(file: str, palette: str | None, fmt: str, ascii_only: bool, data: Any,
              nodes: tuple[str, ...] = ()) -> None:
     from b3py import v2
-    from b3py.errors import summarize
+    from b3py.base.errors import summarize
     from b3py.v2.display import render as render_v2
     if fmt == "dot":
         raise click.UsageError("--format dot draws classic trees; a v2 tree is drawn as text")
@@ -220,8 +221,8 @@ def upgrade(file: str, out: str | None) -> None:
 
     Example: b3py upgrade old-tree.json -o tree.json
     """
-    from b3py.atomic import write_json
-    from b3py.upgrade import upgrade as up
+    from b3py.base.atomic import write_json
+    from b3py.classic.upgrade import upgrade as up
     if out:
         _writable_file(out, "--output")
     data, notes = up(file)
@@ -251,7 +252,7 @@ def nodes_cmd(name: str | None, nodes: tuple[str, ...], fmt: str, include_builti
     if fmt == "v2":
         _nodes_v2(nodes)
         return
-    from b3py.writer import EDITOR_BUILTINS, custom_node_entry
+    from b3py.classic.writer import EDITOR_BUILTINS, custom_node_entry
     reg = _registry(nodes)
     if name is not None:
         cls = reg.get(name)

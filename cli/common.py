@@ -11,7 +11,7 @@ from typing import Any
 import click
 
 import b3py
-from b3py.errors import B3Error, ConfigError
+from b3py.base.errors import B3Error, ConfigError
 
 SEEDS = "Same seed, same result, whatever --jobs is."
 
@@ -57,7 +57,7 @@ def _limit(max_nodes: int | None) -> dict:
 
 def _warnings(tree: Any) -> None:
     """Print a loaded tree's warnings (grouped) to stderr: every command shows them."""
-    from b3py.errors import summarize
+    from b3py.base.errors import summarize
     ws = getattr(tree, "warnings", None) or []
     for line in summarize(ws):
         click.echo(line, err=True)
@@ -68,7 +68,7 @@ def _writable_file(path: str, what: str) -> Path:
     p = Path(path)
     if p.is_dir():
         raise ConfigError(f"{what} {path}: is a directory, expected a file path")
-    from b3py.outdir import writable_dir
+    from b3py.runs.outdir import writable_dir
     writable_dir(p.parent if str(p.parent) else Path("."), what, path)
     return p
 
@@ -84,7 +84,7 @@ class B3ClickError(click.ClickException):
 
 class Group(click.Group):
     def invoke(self, ctx: click.Context) -> Any:
-        from b3py.errors import AUDIENCE
+        from b3py.base.errors import AUDIENCE
         token = AUDIENCE.set("cli")  # hints name options, not Python arguments
         try:
             return super().invoke(ctx)
@@ -94,7 +94,7 @@ class Group(click.Group):
             _quiet_stdout()
             raise click.exceptions.Exit(0) from None
         except OSError as e:  # a full disk, a vanished folder: one line naming the file
-            from b3py.errors import WriteError
+            from b3py.base.errors import WriteError
             where = f"{e.filename}: " if e.filename else ""
             raise B3ClickError(WriteError(e.filename, e) if e.filename else
                                B3Error(f"{where}{e.strerror or e}")) from None
@@ -134,7 +134,7 @@ def _own_file(path: str) -> tuple[str, Any] | None:
     if path.endswith(".jsonl"):
         return "b3py-trace", None
     if path.endswith((".yaml", ".yml")):
-        from b3py import experiment
+        from b3py.runs import experiment
         try:
             data, _ = experiment.read(path)
         except B3Error:

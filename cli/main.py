@@ -12,7 +12,7 @@ import sys
 import click
 
 import b3py
-from b3py.errors import B3Error
+from b3py.base.errors import B3Error
 
 from . import building, check, qtables, running, sweeping, ticking, view
 from .common import Group, _quiet_stdout

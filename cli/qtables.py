@@ -8,7 +8,7 @@ import sys
 import click
 
 import b3py
-from b3py.errors import B3Error, ConfigError
+from b3py.base.errors import B3Error, ConfigError
 
 from .common import (
     _OWN_KINDS,
@@ -22,7 +22,7 @@ def qtable() -> None:
 
 def _read_qtable(file: str) -> dict:
     """A Q-table file, or a clear word on what else the file is."""
-    from b3py import qtable as qt
+    from b3py.learning import qtable as qt
     kind = _own_kind(file)
     if kind is not None and kind != "b3py-qtable":
         what, use = _OWN_KINDS[kind]
@@ -47,8 +47,8 @@ def qtable_show(file: str) -> None:
 
     Example: b3py qtable show out/fire-2/qtables/trial-000.json
     """
-    from b3py import qtable as qt
-    from b3py.display import terminal_safe
+    from b3py.classic.display import terminal_safe
+    from b3py.learning import qtable as qt
     data = _read_qtable(file)
     for nid, entry in data["nodes"].items():
         acts = entry["actions"]
@@ -77,8 +77,8 @@ def qtable_diff(a: str, b: str, tolerance: float) -> None:
 
     Example: b3py qtable diff run1.json run2.json
     """
-    from b3py import qtable as qt
-    from b3py.display import terminal_safe
+    from b3py.classic.display import terminal_safe
+    from b3py.learning import qtable as qt
     da, db = _read_qtable(a), _read_qtable(b)
     differ = False
 
@@ -128,7 +128,7 @@ def qtable_reset(file: str, node_id: str | None) -> None:
 
     Example: b3py qtable reset qtables.json --node "Use extinguisher"
     """
-    from b3py import qtable as qt
+    from b3py.learning import qtable as qt
     data = _read_qtable(file)
     ids = qt.reset(file, node_id)
     click.echo(f"reset {len(ids)} node(s): " + ", ".join(

@@ -10,7 +10,7 @@ from typing import Any
 import click
 
 import b3py
-from b3py.errors import B3Error, ConfigError
+from b3py.base.errors import B3Error, ConfigError
 
 from .common import (
     SEEDS,
@@ -25,7 +25,8 @@ from .common import (
 
 
 def _experiment(path: Path) -> dict:
-    from b3py import experiment, schemas
+    from b3py.base import schemas
+    from b3py.runs import experiment
     data, warnings = experiment.read(path)
     for w in warnings:
         click.echo(str(w), err=True)
@@ -36,7 +37,7 @@ def _experiment(path: Path) -> dict:
                           f"`b3py sweep {path}`")
     probs = list(schemas.check(data, "experiment.schema.json", str(path)))
     if not probs:
-        from b3py.experiment import out_problem
+        from b3py.runs.experiment import out_problem
         probs = [p for p in [out_problem(path, data.get("out"))] if p]
     if probs:
         raise ConfigError("\n".join(str(p) for p in probs))
@@ -125,9 +126,9 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
 
       b3py trials trees/experiment-fire-2.yaml
     """
-    from b3py import report, scenarios
-    from b3py import trials as tr
-    from b3py.outdir import OutputDir
+    from b3py.runs import report, scenarios
+    from b3py.runs import trials as tr
+    from b3py.runs.outdir import OutputDir
     cfg: dict[str, Any] = {}
     base = Path.cwd()
     tree = source
@@ -148,7 +149,7 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
     except B3Error as e:
         raise ConfigError(f"{source}:/scenario: {e}" if from_file else str(e)) from None
     settings = tr.Settings(
-        tree=b3py.trees.resolve_tree(tree, base, scenario), scenario=scenario,
+        tree=b3py.scenarios.resolve_tree(tree, base, scenario), scenario=scenario,
         trials=trials or cfg.get("trials", 30), iterations=iterations or cfg.get("iterations", 400),
         seed=seed if seed is not None else cfg.get("seed", 0), jobs=jobs or cfg.get("jobs", 1),
         baseline=baseline or cfg.get("baseline"), overrides=cfg.get("overrides") or {},
@@ -161,10 +162,10 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
                                  f"{settings.trials - 1})", param_hint="--trace-trial")
     prepared = tr.prepare(settings)  # every check before the first trial, once
     warnings = prepared[1]
-    from b3py.errors import summarize
+    from b3py.base.errors import summarize
     for line in summarize(warnings):
         click.echo(line, err=True)
-    from b3py.pool import Pool
+    from b3py.runs.pool import Pool
     with Pool.open(settings.jobs, settings.cluster) as pool, OutputDir(out_dir, force) as od:
         total = settings.trials * (2 if settings.baseline else 1)
         with _Progress(total, quiet) as progress:

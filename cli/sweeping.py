@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-from b3py.errors import ConfigError
+from b3py.base.errors import ConfigError
 
 from .common import (
     _DeferInterrupt,
@@ -87,15 +87,15 @@ def sweep(file: str | None, out: str | None, jobs: int, cluster: str | None,
 
       b3py sweep --report out/fire-2-sweep
     """
-    from b3py import sweep as sw
-    from b3py import sweep_report
-    from b3py.outdir import OutputDir
-    from b3py.pool import Pool
+    from b3py.runs import sweep as sw
+    from b3py.runs import sweep_report
+    from b3py.runs.outdir import OutputDir
+    from b3py.runs.pool import Pool
     given = [x for x in (file, resume, report_only) if x]
     if len(given) != 1:
         raise click.UsageError("give a sweep file, or --resume DIR, or --report DIR (one of them)")
     if file:
-        from b3py.trees import tree_path
+        from b3py.runs.trees import tree_path
         if not Path(file).exists() and tree_path(Path(file).name).is_file():
             file = str(tree_path(Path(file).name))  # a sweep file shipped with b3py, by name
         if file.endswith(".json"):

@@ -8,7 +8,7 @@ from typing import Any
 import click
 
 import b3py
-from b3py.errors import B3Error, ConfigError
+from b3py.base.errors import B3Error, ConfigError
 
 from .common import (
     _limit,
@@ -28,7 +28,7 @@ from .common import (
 
 
 def _json_object(path: str, what: str) -> dict:
-    from b3py.errors import LoadError
+    from b3py.base.errors import LoadError
     try:
         data, _ = b3py.loader.read_source(Path(path))
     except LoadError as e:
@@ -88,7 +88,7 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
     --declared, --trace, --tick-budget and --max-nodes; the other options are for classic trees (given
     with a v2 tree: an error).
     """
-    from b3py.trace import Tracer
+    from b3py.traces.trace import Tracer
     if scenario and target_file:
         raise click.UsageError("give --scenario or --target, not both")
     if trace_path:
@@ -98,7 +98,7 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
     reg = _registry(nodes)
     world = None
     if scenario:
-        from b3py import scenarios
+        from b3py.runs import scenarios
         scn = scenarios.make(scenario)
         reg.add_from(scn.nodes())
         if file is None:
@@ -146,15 +146,15 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
     except OSError as e:  # (node code's own errors are TreeErrors): the trace file's
         if not trace_path:
             raise
-        from b3py.errors import WriteError
+        from b3py.base.errors import WriteError
         raise WriteError(trace_path, e, stream=True) from None
     for p in b3py.qtable.save_all(tree, qtables):
         click.echo(f"saved Q-tables to {p}")
 
 def _tick_classic(tree: Any, ticks: int, target: Any, bb: Any, world: Any, fh: Any,
                   tracer: Any, file: str, clock_step: int | None, now: list) -> None:
-    from b3py.status import status_name
-    from b3py.trace import TraceWriter
+    from b3py.core.status import status_name
+    from b3py.traces.trace import TraceWriter
     try:
         writer = TraceWriter(fh, tree, bb, file) if fh else None
         for i in range(1, ticks + 1):
@@ -203,7 +203,7 @@ def _tick_v2(file: str, ticks: int, dt: float, seed: int, bb_file: str | None,
     """Tick a v2 tree with v2's semantics: one line per tick (status, running node, stack).
     ``qtables``: the learning nodes' file, loaded if it exists and saved after the last tick."""
     from b3py import v2
-    from b3py.errors import summarize
+    from b3py.base.errors import summarize
     classes = _v2_classes(nodes)
     tree = v2.load(file, palette=palette, nodes=classes or None, seed=seed, declared=declared,
                    data=data, tick_budget=tick_budget, max_nodes=max_nodes)
@@ -231,7 +231,7 @@ def _tick_v2(file: str, ticks: int, dt: float, seed: int, bb_file: str | None,
         click.echo(f"saved Q-tables to {qtables}")
 
 def _v2_ticks(tree: Any, ticks: int, dt: float, recorder: Any) -> None:
-    from b3py.errors import WriteError
+    from b3py.base.errors import WriteError
     for i in range(1, ticks + 1):
         try:
             st = recorder.tick() if recorder is not None else tree.tick()

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from b3py.errors import ConfigError
+from b3py.base.errors import ConfigError
 
 from .common import (
     _writable_file,
@@ -28,10 +28,10 @@ def view(trace: str, out: str | None, serve: bool, port: int) -> None:
 
     Example: b3py tick --scenario fire-2 -n 200 --trace run.jsonl && b3py view run.jsonl
     """
-    from b3py.atomic import write_text
-    from b3py.viewer import page, read_trace
+    from b3py.base.atomic import write_text
+    from b3py.traces.viewer import page, read_trace
     if serve:
-        from b3py.viewer import serve as run_server
+        from b3py.traces.viewer import serve as run_server
         try:
             run_server(trace, port, lambda p: click.echo(f"serving http://127.0.0.1:{p}/ "
                                                           "(Ctrl-C stops)", err=True))

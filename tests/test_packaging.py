@@ -18,7 +18,6 @@ def test_editable_install_runs_the_source_tree():
     # trees must all come from this checkout
     assert Path(b3py.__file__).resolve().parent == ROOT / "b3py"
     import b3py.cli.main as climain
-
     from b3py.schemas import schema_dir
     from b3py.trees import tree_dir
     assert Path(climain.__file__).resolve() == ROOT / "cli" / "main.py"
@@ -39,7 +38,7 @@ def test_wheel_puts_cli_schemas_and_trees_inside_the_package(tmp_path):
     names = zipfile.ZipFile(whl).namelist()
     assert "b3py/cli/main.py" in names and "b3py/schemas/experiment.schema.json" in names
     assert "b3py/trees/fire-scenario-2.json" in names
-    assert "b3py/viewer.html" in names and "b3py/py.typed" in names
+    assert "b3py/traces/viewer.html" in names and "b3py/py.typed" in names  # (issue 21: moved)
     tops = {n.split("/")[0] for n in names}
     assert tops == {"b3py", f"{whl.name.split('-py3')[0]}.dist-info"}, tops
     unpacked = tmp_path / "site"

@@ -16,9 +16,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..errors import LoadError, Problem
-from .document import FORMAT, Resolved, check, is_v2, parse_tree, read_tree, resolve
-from .palette import Palette, Workspace, find_workdir, read_palette, read_workspace
+from b3py.base.errors import LoadError, Problem
+from b3py.v2.document import FORMAT, Resolved, check, is_v2, parse_tree, read_tree, resolve
+from b3py.v2.palette import Palette, Workspace, find_workdir, read_palette, read_workspace
+
+from . import learning as _learning  # noqa: F401  (registers the learning nodes)
+from . import nodes as _nodes  # noqa: F401  (registers behavior3 1.3.0's built-in nodes)
 
 __all__ = ["FORMAT", "Project", "is_v2", "load", "open_tree", "parse_tree", "read_palette",
            "read_tree", "resolve", "check"]
@@ -77,7 +80,7 @@ def open_tree(path: str | Path, palette: str | Path | None = None,
         pal = _with_classes(pal, nodes)
     probs += check(res, pal, check_expr)
     if pal is None and pal_path is None:
-        from .palette import builtin_palette
+        from b3py.v2.palette import builtin_palette
         pal = _with_classes(builtin_palette(), nodes or {})
         probs = [p for p in probs if p.group != "unknown node name"] + \
             [p for p in check(res, pal, check_expr) if p not in probs]
@@ -94,7 +97,7 @@ def _with_classes(pal: Palette, nodes: dict) -> Palette:
     """``pal`` with an entry for each given node class it does not define (the class's
     ``descriptor()``, as ``b3py nodes --format v2`` writes it): a class the user gives is a
     palette entry, so a tree using it checks without a palette file naming it."""
-    from .palette import parse_palette
+    from b3py.v2.palette import parse_palette
     extra = [cls.descriptor() for name, cls in nodes.items()
              if name not in pal.defs and hasattr(cls, "descriptor")]
     if not extra:
@@ -115,10 +118,9 @@ def load(source: str | Path, context: Any = None, *, palette: str | Path | None 
     ``max_nodes``: most nodes the tree may have with its subtrees inlined (default 1,000,000,
     counted before inlining). ``tick_budget``: node executions one tick may spend (default
     1,000,000) before it ends with ``error`` naming the node (``tree.exhausted``)."""
-    from ..registry import Registry
-    from .build import build_tree
-    from .runtime import Context, Tree, V2Error
-    if isinstance(nodes, Registry):
+    from b3py.v2.build import build_tree
+    from b3py.v2.runtime import Context, Tree, V2Error
+    if hasattr(nodes, "v2_classes"):  # a b3py.Registry: its v2 node classes
         nodes = nodes.v2_classes()
     proj = open_tree(source, palette, data=data, max_nodes=max_nodes, nodes=nodes)
     if proj.errors:
@@ -128,7 +130,7 @@ def load(source: str | Path, context: Any = None, *, palette: str | Path | None 
     if nodes and context is not None:
         ctx.node_classes.update(nodes)
     if declared and proj.palette is not None:
-        from .nodes import stand_in
+        from b3py.v2.nodes import stand_in
         for name, d in proj.palette.defs.items():
             if name not in ctx.node_classes:
                 ctx.node_classes[name] = stand_in(name, d.type)
@@ -136,14 +138,14 @@ def load(source: str | Path, context: Any = None, *, palette: str | Path | None 
     missing = _without_class(proj.tree.root, ctx.node_classes)
     if missing:
         raise LoadError(missing)
-    from ..tree import room_for
+    from b3py.base.limits import room_for
     room_for(_depth(data["root"]))  # creating and ticking recurse once per level
     try:
         root = ctx.create(data["root"], name)
     except (V2Error, ValueError) as e:
         msg = str(e)
         if "is not registered" in msg:
-            from ..errors import hint
+            from b3py.base.errors import hint
             msg += "; " + hint("give its class with nodes={name: YourV2Node}, or declared=True "
                                "for stand-ins", "give its class with --nodes module:attr, or "
                                "--declared for stand-ins")
@@ -166,7 +168,7 @@ def _depth(root: dict) -> int:
 
 def _without_class(root: Any, classes: dict) -> list[Problem]:
     """Every node the runtime would build that has no class, where it is written."""
-    from ..errors import hint
+    from b3py.base.errors import hint
     out = []
     stack = [root]
     while stack:

@@ -19,8 +19,9 @@ import json
 from pathlib import Path
 from typing import Any
 
-from .document import Node, Resolved
-from .palette import NO_DEFAULT, Palette
+from b3py.v2.document import Node, Resolved
+from b3py.v2.expr import _js_numbers  # noqa: F401  (its old place)
+from b3py.v2.palette import NO_DEFAULT, Palette
 
 NODE_KEYS = ("id", "name", "desc", "args", "input", "output", "debug", "disabled", "path")
 DROPPED = ("uuid", "overrides")
@@ -95,17 +96,6 @@ def build_tree(res: Resolved, palette: Palette | None, *, to_run: bool = False) 
         out["name"] = name
     out["root"] = node_data(res.root, palette, [1], prefix)
     return out
-
-
-def _js_numbers(v: Any) -> Any:
-    """Integral floats as integers, as JavaScript prints them."""
-    if isinstance(v, float) and v.is_integer() and abs(v) < 1e21:
-        return int(v)
-    if isinstance(v, dict):
-        return {k: _js_numbers(x) for k, x in v.items()}
-    if isinstance(v, list):
-        return [_js_numbers(x) for x in v]
-    return v
 
 
 def dumps(tree: dict) -> str:

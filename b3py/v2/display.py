@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 
-from .document import Node
+from b3py.v2.document import Node
 
 
 def _line(n: Node) -> str:

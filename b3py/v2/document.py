@@ -20,10 +20,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import LoadError, Problem, pointer, short_json
-from ..loader import MAX_DEPTH
-from . import expr as _expr
-from .palette import NO_DEFAULT, ArgDef, NodeDef, Palette, valid_variable_name
+from b3py.base.errors import LoadError, Problem, pointer, short_json
+from b3py.base.limits import MAX_DEPTH
+from b3py.v2 import expr as _expr
+from b3py.v2.palette import NO_DEFAULT, ArgDef, NodeDef, Palette, valid_variable_name
 
 FORMAT = "behavior3 v2 tree"
 SCHEMAS = {"pre-1.8": "behavior3-v2-tree-1.8.schema.json",
@@ -109,7 +109,7 @@ def parse_tree(data: Any, file: str, path: Path | None = None) -> TreeFile:
 def _schema_problems(data: dict, gen: str, file: str) -> list[Problem]:
     """The file against its generation's schema, one node at a time (iteratively, so a deeply
     nested file cannot exhaust the stack; each node shape is validated once)."""
-    from .. import schemas
+    from b3py.base import schemas
     name = SCHEMAS[gen]
     shallow = dict(data)
     shallow["root"] = {"name": "-"}
@@ -135,7 +135,7 @@ def _schema_problems(data: dict, gen: str, file: str) -> list[Problem]:
 def read_tree(path: str | Path, shown: str | None = None, data: Any = None,
               parse_warnings: list | None = None) -> TreeFile:
     """A v2 tree file; ``data``: its parse when the caller has it already (not read again)."""
-    from ..loader import read_source
+    from b3py.base.jsonfile import read_source
     warnings: list = list(parse_warnings or [])
     name = str(path)
     if data is None:
@@ -270,7 +270,7 @@ def resolve(tf: TreeFile, workdir: Path, max_nodes: int | None = None) -> Resolv
     targets) are collected, not raised. A tree whose subtrees would expand past ``max_nodes``
     (default: the classic limit, 1,000,000) is an error, counted before anything is inlined;
     its subtrees are then left out."""
-    from ..loader import DEFAULT_MAX_NODES
+    from b3py.base.limits import DEFAULT_MAX_NODES
     probs: list[Problem] = []
     warns: list[Problem] = []
     files: dict[str, TreeFile] = {tf.file: tf}
@@ -343,7 +343,7 @@ def resolve(tf: TreeFile, workdir: Path, max_nodes: int | None = None) -> Resolv
 
         return visit(tfile.data["root"], "/root", True, start)
 
-    from ..tree import room_for
+    from b3py.base.limits import room_for
     room_for(MAX_DEPTH)  # visit and load recurse once per level (2,000 at most)
     root = load(tf, (str(tf.path.resolve()) if tf.path else tf.file,))
     return Resolved(tf, root, workdir, files, probs, warns)

@@ -191,7 +191,7 @@ def dry_run(expr: str) -> str | None:
 
 def variables(expr: str) -> list[str]:
     """The variable names an expression reads, as the editors find them (a lexical split)."""
-    from .palette import valid_variable_name
+    from b3py.v2.palette import valid_variable_name
     out = []
     for part in re.split(r"[^a-zA-Z0-9_.]", expr):
         name = part.split(".")[0]
@@ -425,7 +425,6 @@ def js_number(v: Any) -> Any:
         if not v:
             return 0
         if len(v) == 1 and not isinstance(v[0], (dict, list)):
-            from .runtime import _js_str
             return js_number("" if v[0] is None else _js_str(v[0]))
         if len(v) == 1 and isinstance(v[0], list):
             return js_number(v[0])
@@ -480,3 +479,61 @@ def _js_key(k: Any) -> str:
     if _is_num(k) and float(k).is_integer():
         return str(int(k))
     return str(k)
+
+
+# ---- values as JavaScript prints them ----------------------------------------------------
+def _js_str(v: Any) -> str:
+    """A value as JavaScript's String() shows it (numbers without a trailing .0)."""
+    if v is None:
+        return "undefined"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        if v != v:
+            return "NaN"
+        if v in (float("inf"), float("-inf")):
+            return "Infinity" if v > 0 else "-Infinity"
+        return _js_float(v)
+    if isinstance(v, int) and abs(v) >= 2 ** 53:  # (JavaScript has doubles only)
+        return _js_float(float(v))
+    if isinstance(v, list):
+        return ",".join("" if x is None else _js_str(x) for x in v)
+    if isinstance(v, dict):
+        return "[object Object]"
+    return str(v)
+
+
+def _js_float(v: float) -> str:
+    """A finite double as JavaScript's Number.prototype.toString writes it: the shortest digits
+    that read back the same (as Python's repr), in plain notation from 1e-7 to 1e21, else as
+    ``d.ddde+n``."""
+    if v == 0:
+        return "0"
+    sign = "-" if v < 0 else ""
+    mant, _, exp = repr(abs(v)).partition("e")
+    whole, _, frac = mant.partition(".")
+    digits = (whole + frac).lstrip("0")
+    lead = len(whole.lstrip("0")) if whole.strip("0") else -(len(frac) - len(frac.lstrip("0")))
+    n = lead + (int(exp) if exp else 0)  # the decimal point's place after the first digit
+    digits = digits.rstrip("0") or "0"
+    k = len(digits)
+    if k <= n <= 21:
+        return sign + digits + "0" * (n - k)
+    if 0 < n <= 21:
+        return sign + digits[:n] + "." + digits[n:]
+    if -6 < n <= 0:
+        return sign + "0." + "0" * -n + digits
+    e = n - 1
+    return sign + digits[0] + ("." + digits[1:] if k > 1 else "") + ("e+" if e > 0 else "e-") \
+        + str(abs(e))
+
+
+def _js_numbers(v: Any) -> Any:
+    """Integral floats as integers, as JavaScript prints them."""
+    if isinstance(v, float) and v.is_integer() and abs(v) < 1e21:
+        return int(v)
+    if isinstance(v, dict):
+        return {k: _js_numbers(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_js_numbers(x) for x in v]
+    return v

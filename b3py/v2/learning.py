@@ -26,9 +26,10 @@ from typing import Any
 
 import numpy as np
 
-from ..learning import _COMMON_PROPS, _Learner, _scalar
-from ..properties import Names
-from .runtime import RUNNING, Tree, V2Error, V2Node
+from b3py.core.properties import Names
+from b3py.learning.nodes import _COMMON_PROPS, _Learner, _scalar
+from b3py.v2.palette import EXTRA_ENTRIES
+from b3py.v2.runtime import NODE_CLASSES, RUNNING, Tree, V2Error, V2Node
 
 _ARG_TYPES = {"Number": "float", "Boolean": "bool", "Choice": "string", "String": "string",
               "Int": "int", "Names": "string[]"}
@@ -221,3 +222,6 @@ def palette_entries() -> list[dict]:
                     "output": ["action?"] if cls is LearningAction else [],
                     "args": args})
     return out
+
+NODE_CLASSES.update(LEARNING)  # every context knows them (b3py.v2 imports this module)
+EXTRA_ENTRIES.append(palette_entries)  # and the built-in palette lists them

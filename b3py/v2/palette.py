@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import LoadError, Problem, short_json
+from b3py.base.errors import LoadError, Problem, short_json
 
 PALETTE_NAME = "node-config.b3-setting"
 ARG_TYPE = re.compile(r"^(bool|boolean|int|float|string|json|expr|code|enum)(\[\])?(\?)?$")
@@ -125,7 +125,7 @@ def parse_palette(data: Any, file: str) -> Palette:
     if not isinstance(data, list):
         raise LoadError([Problem(file, "", "expected a node palette: an array of node "
                                  f"definitions (or {{nodes: [...]}}), got {short_json(data)}")])
-    from .. import schemas
+    from b3py.base import schemas
     probs = [Problem(p.file, base + p.pointer, p.message)
              for p in schemas.check(data, "behavior3-v2-palette.schema.json", file)]
     defs: dict[str, NodeDef] = {}
@@ -152,7 +152,7 @@ def parse_palette(data: Any, file: str) -> Palette:
 
 
 def read_palette(path: str | Path) -> Palette:
-    from ..loader import read_source
+    from b3py.base.jsonfile import read_source
     data, name = read_source(str(path))
     return parse_palette(data, name)
 
@@ -165,8 +165,8 @@ class Workspace:
 
 
 def read_workspace(path: str | Path) -> Workspace:
-    from .. import schemas
-    from ..loader import read_source
+    from b3py.base import schemas
+    from b3py.base.jsonfile import read_source
     data, name = read_source(str(path))
     probs = list(schemas.check(data, "behavior3-v2-workspace.schema.json", name))
     if probs:
@@ -198,5 +198,10 @@ def builtin_palette() -> Palette:
     import json
     here = Path(__file__).resolve().parent
     data = json.loads((here / "builtins.b3-setting").read_text(encoding="utf-8"))
-    from .learning import palette_entries
-    return parse_palette(data + palette_entries(), "<b3py built-in palette>")
+    return parse_palette(data + [e for f in EXTRA_ENTRIES for e in f()],
+                         "<b3py built-in palette>")
+
+
+#: Functions giving more entries of the built-in palette: ``b3py.v2.learning`` adds the learning
+#: nodes' (``b3py.v2`` imports it, so the palette always has them).
+EXTRA_ENTRIES: list = []

@@ -21,7 +21,15 @@ import copy
 from collections.abc import Callable
 from typing import Any
 
-from ..errors import B3Error
+from b3py.base.errors import B3Error
+from b3py.v2.expr import (  # noqa: F401  (_js_str, _js_float: the nodes use them from here)
+    EvalError,
+    Evaluator,
+    ExprError,
+    _js_float,
+    _js_numbers,
+    _js_str,
+)
 
 SUCCESS, FAILURE, RUNNING, ERROR = "success", "failure", "running", "error"
 INTERRUPTED = "interrupted"
@@ -124,6 +132,12 @@ class Stack(StackSlice):
         self.pop_to(0)
 
 
+#: The node classes every context knows (name → class): behavior3 1.3.0's built-ins and b3py's
+#: learning nodes, which ``b3py.v2.nodes`` and ``b3py.v2.learning`` add when they are imported
+#: (``b3py.v2`` imports both, so every context has them).
+NODE_CLASSES: dict[str, type[V2Node]] = {}
+
+
 class Context:
     """What trees share: logical time, timers, events, compiled expressions, the node classes,
     and where log lines go (``log(level, line)``; default: print)."""
@@ -132,9 +146,7 @@ class Context:
                  log: Callable[[str, str], None] | None = None, seed: Any = None):
         import numpy as np
 
-        from .learning import LEARNING
-        from .nodes import BUILTINS
-        self.node_classes: dict[str, type[V2Node]] = {**BUILTINS, **LEARNING, **(nodes or {})}
+        self.node_classes: dict[str, type[V2Node]] = {**NODE_CLASSES, **(nodes or {})}
         self.time = 0.0
         self._timers: list[list] = []  # [expired, callback, tag]
         self._listeners: dict[str, list[list]] = {}  # event -> [[target, callback, tag]]
@@ -192,7 +204,6 @@ class Context:
     def compile(self, code: str) -> Any:
         ev = self._evaluators.get(code)
         if ev is None:
-            from .expr import Evaluator, ExprError
             try:
                 ev = Evaluator(code)
             except ExprError as e:
@@ -310,7 +321,6 @@ class V2Node:
         try:
             status = self.on_tick(tree, tree.last_status)
         except Exception as e:  # noqa: BLE001 (a node's code is the user's: report, interrupt)
-            from .expr import EvalError
             self.error(str(e) if isinstance(e, (V2Error, EvalError)) else
                        f"{type(e).__name__}: {e}")
             tree.interrupt()
@@ -331,7 +341,6 @@ class V2Node:
             shown = "".join(f"{k}:{_js_str(v)}, " for k, v in bb.values.items()
                             if not k.startswith((PREFIX_TEMP, PREFIX_PRIVATE)))
             indent = " " * len(stack) if tree.debug else ""
-            from .build import _js_numbers
             args = json.dumps(_js_numbers(self.cfg.get("args") or {}), ensure_ascii=False,
                               separators=(",", ":"))
             self.context.log("info", f"[DEBUG] behavior3 -> {indent}{self.name}: "
@@ -371,52 +380,6 @@ class V2Node:
 
 
 NO_DEFAULT = object()
-
-
-def _js_str(v: Any) -> str:
-    """A value as JavaScript's String() shows it (numbers without a trailing .0)."""
-    if v is None:
-        return "undefined"
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        if v != v:
-            return "NaN"
-        if v in (float("inf"), float("-inf")):
-            return "Infinity" if v > 0 else "-Infinity"
-        return _js_float(v)
-    if isinstance(v, int) and abs(v) >= 2 ** 53:  # (JavaScript has doubles only)
-        return _js_float(float(v))
-    if isinstance(v, list):
-        return ",".join("" if x is None else _js_str(x) for x in v)
-    if isinstance(v, dict):
-        return "[object Object]"
-    return str(v)
-
-
-def _js_float(v: float) -> str:
-    """A finite double as JavaScript's Number.prototype.toString writes it: the shortest digits
-    that read back the same (as Python's repr), in plain notation from 1e-7 to 1e21, else as
-    ``d.ddde+n``."""
-    if v == 0:
-        return "0"
-    sign = "-" if v < 0 else ""
-    mant, _, exp = repr(abs(v)).partition("e")
-    whole, _, frac = mant.partition(".")
-    digits = (whole + frac).lstrip("0")
-    lead = len(whole.lstrip("0")) if whole.strip("0") else -(len(frac) - len(frac.lstrip("0")))
-    n = lead + (int(exp) if exp else 0)  # the decimal point's place after the first digit
-    digits = digits.rstrip("0") or "0"
-    k = len(digits)
-    if k <= n <= 21:
-        return sign + digits + "0" * (n - k)
-    if 0 < n <= 21:
-        return sign + digits[:n] + "." + digits[n:]
-    if -6 < n <= 0:
-        return sign + "0." + "0" * -n + digits
-    e = n - 1
-    return sign + digits[0] + ("." + digits[1:] if k > 1 else "") + ("e+" if e > 0 else "e-") \
-        + str(abs(e))
 
 
 class Tree:
@@ -462,13 +425,12 @@ class Tree:
         """Attach a ``b3py.Tracer`` (None detaches): each node's finished tick is a
         ``["tick", id, STATUS]`` event, learning decisions and updates go to it, and the
         context's log lines are kept in ``tracer.logs`` (and still logged)."""
-        from .learning import _V2Learner
         ctx = self.context
         if self._log is not None:
             ctx.log, self._log = self._log, None
         self.tracer = tracer
         for n in self.nodes():
-            if isinstance(n, _V2Learner):
+            if hasattr(n, "_choices_by_tree"):  # a learning node: its updates go to the trace
                 n._tracer = tracer
         if tracer is not None:
             original = self._log = ctx.log

@@ -1,0 +1,294 @@
+"""The checks of a classic tree file before anything is built, every problem reported in one
+pass with its pointer: each node's class (unknown names with "did you mean", declarations that
+disagree with the registered class or that a built-in shadows), ids, children against the
+category, dangling and shared references, the root, cycles, orphans, and 0.1.x parameters in
+compat mode. ``_Checker.check_tree`` runs them tree by tree (``TreeInfo`` holds what they
+found)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from b3py.base.errors import (
+    _Collector,
+    hint,
+    pointer,
+)
+from b3py.base.jsonfile import (  # noqa: F401  (their old place: b3py.loader.read_source, ...)
+    MAX_FILE_BYTES,
+    _lone_surrogate,
+    _printable_ptr,
+    parse_json,
+    read_source,
+    surrogate_problems,
+)
+from b3py.base.limits import DEFAULT_MAX_NODES, MAX_DEPTH, max_depth  # noqa: F401
+from b3py.classic.formats import Document, _clean_tree
+from b3py.classic.registry import Registry
+from b3py.core.status import CATEGORIES, COMPOSITE, DECORATOR
+
+
+def _a(word: str) -> str:
+    return ("an " if word[:1] in "aeiou" else "a ") + word
+
+
+# ---- checking one tree ------------------------------------------------------------------
+@dataclass
+class TreeInfo:
+    """What checking a tree found: resolved classes, structure and problems."""
+
+    spec: dict
+    ptr: str  # pointer of the tree object
+    classes: dict[str, Any] = field(default_factory=dict)  # key -> class or ("tree", id)
+    kids: dict[str, list[str]] = field(default_factory=dict)
+    reachable: list[str] = field(default_factory=list)
+    ok: bool = True
+    deepest: int = 0  # levels of the tree as reached from its root (subtrees not expanded)
+    refs: list[tuple[str, int]] = field(default_factory=list)  # (subtree id, level) of its blocks
+
+
+class _Checker:
+    def __init__(self, doc: Document, registry: Registry, compat: bool, declared: bool,
+                 draw: bool = False):
+        self.doc = doc
+        self.draw = draw  # unknown names become stand-ins shaped as the file says (show)
+        self.col = _Collector(doc.file)
+        self.col.warnings.extend(doc.warnings)
+        self.registry = registry
+        self.compat = compat
+        proj = doc.project if isinstance(doc.project, dict) else {}
+        if doc.format.endswith(("project", "file")):
+            raw = proj.get("trees") if isinstance(proj.get("trees"), list) else []
+            self.trees: list[dict] = [_clean_tree(t, not doc.problems) for t in raw]
+        else:
+            self.trees = [_clean_tree(proj, not doc.problems)]
+        self.tree_ptrs = ([f"{doc.base}/trees/{i}" for i in range(len(self.trees))]
+                          if doc.format.endswith(("project", "file")) else [""])
+        self.tree_ids = {t.get("id"): i for i, t in enumerate(self.trees) if t.get("id")}
+        custom = proj.get("custom_nodes") if isinstance(proj.get("custom_nodes"), list) else []
+        entries = [(f"{doc.base}/custom_nodes/{j}", d) for j, d in enumerate(custom)]
+        for t, tp in zip(self.trees, self.tree_ptrs):
+            raw_cn = t.get("custom_nodes") or []
+            entries += [(f"{tp}/custom_nodes/{j}", d) for j, d in enumerate(raw_cn)]
+        self.declared = {}
+        self.declared_ptr: dict[str, str] = {}
+        for dp, d in entries:
+            if isinstance(d, dict) and isinstance(d.get("name"), str):
+                self.declared[d["name"]] = d
+                self.declared_ptr.setdefault(d["name"], dp)
+        self._shadowed_declarations()
+        if declared or draw:
+            self.registry = registry.copy()
+            self.registry.add_stand_ins(self.declared.values())
+        self.infos: dict[int, TreeInfo] = {}
+
+    def _shadowed_declarations(self) -> None:
+        """A custom_nodes declaration whose name is a b3py built-in: the built-in runs. Silent
+        when the declaration is the built-in's own (same category, only its properties), as
+        ``b3py nodes --format editor`` writes for the editor."""
+        for name, d in self.declared.items():
+            if not self.registry.is_builtin(name):
+                continue
+            cls = self.registry.get(name)
+            dc = d.get("category") if isinstance(d.get("category"), str) else COMPOSITE
+            dprops = d.get("properties") if isinstance(d.get("properties"), dict) else {}
+            known = {p.key for p in cls.props}  # type: ignore[union-attr]
+            extra = [k for k in dprops if k not in known]
+            if dc == cls.category and not extra:  # type: ignore[union-attr]
+                continue
+            what = f"{_a(dc)}" + (f" with properties {', '.join(map(repr, extra))}" if extra else "")
+            has = ", ".join(p.key for p in cls.props) or "none"  # type: ignore[union-attr]
+            self.col.warn(f"{self.declared_ptr[name]}/name",
+                          f"custom_nodes declares {name!r} as {what}, but {name!r} is b3py's "
+                          f"built-in {cls.category} and the built-in runs (its properties: "  # type: ignore[union-attr]
+                          f"{has}); rename the custom node, or register your class for it "
+                          + hint("(names={" + repr(name) + ": YourClass})",
+                                 "(--nodes module:attr)"),
+                          "shadowed declaration", name)
+
+    def _node_class(self, key: str, ns: dict, name: str, at: Callable[[str], str]
+                    ) -> tuple[Any, Any]:
+        """The class (or ("tree", id)) and category of one node entry, each problem reported
+        at the entry; (None, None) when there is no class for it."""
+        cls: Any = self.registry.get(name)
+        if cls is None and name in self.tree_ids:
+            cls = ("tree", name)
+        if cls is None and self.draw and name:
+            from b3py.classic.registry import stand_in
+            shape = (COMPOSITE if ns.get("children") else
+                     DECORATOR if ns.get("child") else "action")
+            cls = stand_in(name, shape)
+            self.registry._custom[name] = cls
+            self.col.warn(f"{at(key)}/name", f"unknown node name {name!r} (neither registered "
+                          f"nor declared in custom_nodes): drawn as {_a(shape)}, as the file "
+                          "connects it", "unknown node name", name)
+        if cls is None:
+            hint_names = self.registry.suggest(name, [*self.declared, *self.tree_ids])
+            msg = f"unknown node name {name!r}"
+            if name in self.declared:
+                d = self.declared[name]
+                dc = d.get("category")
+                dc = dc if isinstance(dc, str) and dc in CATEGORIES else COMPOSITE
+                msg += (f": it is declared in custom_nodes as {_a(dc)} but no class is "
+                        "registered for it; " + hint(
+                            "pass names={" + repr(name) + ": YourClass}, or declared=True "
+                            "for stand-ins", "register it with --nodes module:attr (or "
+                            "--nodes ./file.py:attr), or use --declared stand-ins"))
+            elif hint_names:
+                msg += "; did you mean " + " or ".join(repr(h) for h in hint_names) + "?"
+            else:
+                msg += "; register a class for it " + hint(
+                    "(names={" + repr(name) + ": YourClass})", "(--nodes module:attr)")
+            self.col.error(f"{at(key)}/name", msg, "unknown node name", name)
+        category = None if cls is None else ("tree" if isinstance(cls, tuple) else cls.category)
+        d = self.declared.get(name)
+        if d is not None and cls is not None and not isinstance(cls, tuple) and not cls.builtin:
+            dc = d.get("category") or COMPOSITE
+            if isinstance(dc, str) and dc in CATEGORIES and dc != category:
+                self.col.error(f"{at(key)}/name", f"{name!r} is declared in custom_nodes as "
+                               f"{_a(dc)}, but the registered class {cls.__name__} is "
+                               f"{_a(category)}")
+        return cls, category
+
+    def _lost_parameters(self, key: str, ns: dict, name: str, params: dict,
+                         at: Callable[[str], str]) -> None:
+        lost = [k for k in params if k not in (ns.get("properties") or {})]
+        if lost:
+            self.col.warn(f"{at(key)}/parameters", "compat='behavior3js' ignores 0.1.x parameters "
+                          f"as behavior3js 0.2.2 does: {', '.join(map(repr, lost))} not read "
+                          "(the default mode reads them; `b3py upgrade` moves them to "
+                          "properties)", "ignored 0.1.x parameter", name)
+
+    def check_tree(self, i: int) -> TreeInfo:
+        if i in self.infos:
+            return self.infos[i]
+        spec = self.trees[i]
+        ptr = self.tree_ptrs[i]
+        info = TreeInfo(spec, ptr)
+        self.infos[i] = info
+        err, warn = self.col.error, self.col.warn
+        n_before = len(self.col.errors)
+        nodes: dict = spec.get("nodes") or {}
+        parents: dict[str, tuple[str, int]] = {}
+        def at(key: str) -> str:  # a node's pointer, made only for a message
+            return ptr + pointer("nodes", key)
+
+        def ref_at(ref: tuple[str, int]) -> str:  # (parent key, child index or -1 for child)
+            return f"{at(ref[0])}/child" if ref[1] < 0 else f"{at(ref[0])}/children/{ref[1]}"
+
+        known: dict[str, tuple[Any, Any]] = {}  # name -> (class, category), found cleanly
+        col = self.col
+        for key, ns in nodes.items():
+            name = ns["name"]
+            hit = known.get(name)
+            if hit is not None:
+                cls, category = hit
+                info.classes[key] = cls
+            else:
+                if ns.get("_bad"):  # its schema problem is reported; keep it for reachability
+                    info.kids[key] = ()
+                    continue
+                said = len(col.errors) + len(col.warnings)
+                cls, category = self._node_class(key, ns, name, at)
+                if cls is not None:
+                    info.classes[key] = cls
+                    if len(col.errors) + len(col.warnings) == said:
+                        known[name] = (cls, category)
+            if "id" in ns and ns["id"] != key:
+                err(f"{at(key)}/id", f"id {ns['id']!r} differs from its key {key!r} in /nodes; "
+                    "children and root refer to nodes by key")
+            children = ns.get("children") or ()
+            child = ns.get("child") or None  # behavior3js treats "" as no child
+            if not children and child is None:  # a leaf (most entries)
+                info.kids[key] = ()
+                params = ns.get("parameters")
+                if params and self.compat:
+                    self._lost_parameters(key, ns, name, params, at)
+                continue
+            if children and category not in (COMPOSITE, None):
+                err(f"{at(key)}/children", f"{name!r} is {_a(category)}: only composites have children"
+                    + ("; use child" if category == DECORATOR else ""))
+                children = []
+            if child is not None and category not in (DECORATOR, None):
+                err(f"{at(key)}/child", f"{name!r} is {_a(category)}: only decorators have a child"
+                    + ("; use children" if category == COMPOSITE else ""))
+                child = None
+            kid_keys = []
+            for j, c in enumerate(children if child is None else (*children, child)):
+                if child is not None and j == len(children):
+                    j = -1
+                if c not in nodes:
+                    err(ref_at((key, j)), f"no node with id {c!r} in {ptr}/nodes")
+                    continue
+                if c in parents:
+                    err(ref_at((key, j)), f"node {c!r} has two parents: {ref_at(parents[c])} and "
+                        f"{ref_at((key, j))}; a node has one parent (give the second use its own "
+                        "node)")
+                    continue
+                parents[c] = (key, j)
+                kid_keys.append(c)
+            info.kids[key] = kid_keys
+            params = ns.get("parameters")
+            if params and self.compat:
+                self._lost_parameters(key, ns, name, params, at)
+        root = spec.get("root") or None
+        if root is None:
+            if nodes:
+                warn(f"{ptr}/root", "the tree has no root (nothing is connected to the editor's "
+                     "Root block): ticking it returns ERROR")
+        elif root not in nodes:
+            err(f"{ptr}/root", f"no node with id {root!r} in {ptr}/nodes")
+            root = None
+        # reachability and cycles (iterative DFS keeps deep trees from exhausting the stack)
+        seen: set[str] = set()
+        order: list[str] = []
+        classes, refs = info.classes, info.refs
+        if root is not None:
+            on_path: set[str] = set()
+            stack: list[tuple[str, int]] = [(root, 0)]
+            on_path.add(root)
+            seen.add(root)
+            order.append(root)
+            deepest = 1
+            cls = classes.get(root)
+            if type(cls) is tuple:
+                refs.append((cls[1], 1))
+            while stack:
+                k, j = stack[-1]
+                kids = info.kids.get(k, [])
+                if j >= len(kids):
+                    stack.pop()
+                    on_path.discard(k)
+                    continue
+                stack[-1] = (k, j + 1)
+                c = kids[j]
+                if c in on_path:
+                    ring = [e for e, _ in stack]
+                    ring = ring[ring.index(c):] + [c]
+                    err(ref_at(parents[c]), f"cycle: node {c!r} is its own ancestor ("
+                        + " → ".join(repr(e) for e in ring) + ")")
+                    continue
+                if c in seen:
+                    continue
+                seen.add(c)
+                on_path.add(c)
+                order.append(c)
+                stack.append((c, 0))
+                level = len(stack)
+                if level > deepest:
+                    deepest = level
+                cls = classes.get(c)
+                if type(cls) is tuple:
+                    refs.append((cls[1], level))
+            info.deepest = deepest
+        info.reachable = order
+        orphans = [k for k in nodes if k not in seen]
+        for k in orphans:
+            t = nodes[k].get("title")
+            label = f"{nodes[k]['name']!r} node" + (f" {t!r}" if t and t != nodes[k]["name"] else "")
+            warn(ptr + pointer("nodes", k), f"{label} is not reachable from the root (an "
+                 "orphan): it is kept but never ticked", "orphan node", nodes[k]["name"])
+        info.ok = len(self.col.errors) == n_before
+        return info

@@ -1,0 +1,694 @@
+"""Learning nodes: Q-learning over primitive actions and over children (SMDP options).
+
+Implements ``learning-nodes.md``. Each node has its own state function, reward channel, Q-table
+and random generator. Everything is a node property, so trees made in the editor need no Python;
+subclasses can override ``observe``, ``reward``, ``perform`` and ``ready`` instead.
+
+Q-tables live on the node (shared by every agent that ticks the tree); the running choice, its
+start state, return and tick count live in the agent's node memory, so many agents can learn one
+policy together. Updates happen when the choice terminates (SMDP rule with ``γ^τ``) or when the
+node is closed while its choice still runs (interruption: partial return, never terminal).
+
+In ``compat="behavior3js"`` mode the reference's close defects (A, B) mean an abandoned node may
+never be closed: its interrupted choice is then neither updated nor forgotten, and it resumes on
+the next activation. Use the default mode for learning.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from b3py.base.errors import TreeError
+from b3py.core.node import Action, BaseNode, Composite
+from b3py.core.properties import Boolean, Choice, Names, Number, Prop, String
+from b3py.core.status import ERROR, FAILURE, RUNNING, SUCCESS
+
+if TYPE_CHECKING:
+    from b3py.core.tick import Tick
+
+SOURCE_KINDS = ("target", "blackboard", "tree")
+
+
+def parse_source(spec: str, allow_empty: bool = False) -> tuple[str, str] | None:
+    """``target.x`` / ``blackboard.x`` / ``tree.x`` → (kind, name); raises ValueError."""
+    if not spec:
+        if allow_empty:
+            return None
+        raise ValueError("expected target.<name>, blackboard.<name> or tree.<name>, got nothing")
+    kind, dot, name = spec.partition(".")
+    if not dot or kind not in SOURCE_KINDS or not name:
+        raise ValueError(f"expected target.<name>, blackboard.<name> or tree.<name>, got {spec!r}")
+    if kind == "target" and (name.startswith("_") or not name.isidentifier()):
+        # a file may name the world's attributes and methods, never its internals
+        # (target.__init__, target.__class__ ...)
+        raise ValueError(f"target.{name}: a target name must be a plain attribute or method name "
+                         "(letters, digits, _; not starting with _)")
+    return kind, name
+
+
+def _how(src: tuple[str, str], tt: type) -> tuple[str, Any]:
+    """How a source is read on targets of type ``tt``: a kind of read and what it needs (the
+    name, or a property's getter). A target is read as a key of a mapping or as an attribute
+    (a property's getter is called directly: a data descriptor no instance attribute can
+    shadow, unless the class defines ``__getattribute__``)."""
+    kind, name = src
+    if kind != "target":
+        return kind, name
+    if issubclass(tt, Mapping):
+        return "key", name
+    found = next((k.__dict__[name] for k in tt.__mro__ if name in k.__dict__), None)
+    if type(found) is property and found.fget is not None and \
+            tt.__getattribute__ is object.__getattribute__:
+        return "prop", found.fget
+    return "attr", name
+
+
+#: the read of each kind: ``{v}`` the value, ``{a}`` what it needs, ``{i}`` the source's place
+_READ = {
+    "blackboard": ["{v} = tick.blackboard.get({a})"],
+    "tree": ["{v} = tick.blackboard.get({a}, tick.tree.id)"],
+    "key": ["try:", "    {v} = t[{a}]", "except KeyError:", "    raise missing({i}, t) from None",
+            "if callable({v}):", "    {v} = {v}()"],
+    "prop": ["try:", "    {v} = {a}(t)", "except AttributeError:",
+             "    raise missing({i}, t) from None", "if callable({v}):", "    {v} = {v}()"],
+    "attr": ["try:", "    {v} = getattr(t, {a})", "except AttributeError:",
+             "    raise missing({i}, t) from None", "if callable({v}):", "    {v} = {v}()"],
+}
+_READERS: dict[tuple, Callable] = {}
+
+
+#: a reward read: a channel on the blackboard is reset to 0 once it read a value (rule 4)
+_RESET = {"blackboard": ["if v0:", "    tick.blackboard.set(a0, 0)"],
+          "tree": ["if v0:", "    tick.blackboard.set(a0, 0, tick.tree.id)"]}
+
+
+def reader(node: BaseNode, srcs: list[tuple[str, str]], tt: type,
+           mode: str) -> Callable[[Tick, Any], Any]:
+    """``read(tick, target)`` of the sources for ``node`` on targets of type ``tt``, made once
+    per node and target type (one code object per combination of kinds): the hot path makes
+    no decisions about the kind of source and calls no getter per source. ``mode`` "state":
+    the values as a state key (a tuple of JSON scalars); "reward": the one source's value as
+    a float (0.0 when false; a blackboard channel is reset); "value": the one source's value.
+    A callable value read from the target is called."""
+    hows = [_how(s, tt) for s in srcs]
+    kinds = tuple(h[0] for h in hows)
+    make = _READERS.get((kinds, mode))
+    if make is None:
+        body = []
+        for i, k in enumerate(kinds):
+            body += ["    " + ln.format(v=f"v{i}", a=f"a{i}", i=i) for ln in _READ[k]]
+            if mode == "state":  # a state value: ints and strings as they are, the rest as JSON
+                body += [f"    c = type(v{i})", "    if not (c is int or c is str):",
+                         f"        v{i} = TRUE if v{i} is True else FALSE if v{i} is False "
+                         f"else _scalar(v{i})"]
+        if mode == "reward":
+            body += ["    " + ln for ln in _RESET.get(kinds[0], ())]
+        out = {"state": "(" + "".join(f"v{i}, " for i in range(len(kinds))) + ")",
+               "reward": "float(v0) if v0 else 0.0", "value": "v0"}[mode]
+        args = "".join(f"a{i}, " for i in range(len(kinds)))
+        code = [f"def make({args}missing):", "    def read(tick, t):",
+                *("    " + ln for ln in body), f"        return {out}", "    return read"]
+        ns: dict[str, Any] = {"TRUE": TRUE, "FALSE": FALSE, "_scalar": _scalar}
+        exec(compile("\n".join(code), f"<b3py source reader {kinds} {mode}>",  # noqa: S102
+                     "exec"), ns)
+        make = _READERS[kinds, mode] = ns["make"]
+
+    def missing(i: int, t: Any) -> TreeError:
+        return TreeError(f"{node!r}: the target ({type(t).__name__}) has no {srcs[i][1]!r} "
+                         f"(read as target.{srcs[i][1]})")
+    return make(*(h[1] for h in hows), missing)
+
+
+def performer(node: BaseNode, src: tuple[str, str]) -> Callable[[Tick, str], Any]:
+    """A function carrying a chosen action out on ``src`` (``perform``), built once at load."""
+    kind, name = src
+    if kind == "target":
+        methods: dict[type, bool] = {}  # target type -> is it a Mapping
+
+        def call(tick: Tick, action: str) -> Any:
+            t = tick.target
+            m = methods.get(type(t))
+            if m is None:
+                m = methods[type(t)] = isinstance(t, Mapping)
+            f = t.get(name) if m else getattr(t, name, None)
+            if not callable(f):
+                raise TreeError(f"{node!r}: target.{name} is not a method of the target")
+            s = f(action)
+            if s is True or s is None:
+                return SUCCESS
+            if s is False:
+                return FAILURE
+            return s
+        return call
+    if kind == "blackboard":
+        def put(tick: Tick, action: str) -> Any:
+            tick.blackboard.set(name, action)
+            return SUCCESS
+        return put
+
+    def put_tree(tick: Tick, action: str) -> Any:
+        tick.blackboard.set(name, action, tick.tree.id)
+        return SUCCESS
+    return put_tree
+
+
+class _Mark:
+    """Tags JSON types in state keys; no JSON value can produce one."""
+
+    __slots__ = ("name",)
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    def __repr__(self) -> str:
+        return self.name
+
+    def __reduce__(self) -> Any:  # worker processes get the same singletons
+        return (_mark, (self.name,))
+
+
+_BOOL, _FLOAT = _Mark("bool"), _Mark("float")
+
+
+def _mark(name: str) -> _Mark:
+    return _BOOL if name == "bool" else _FLOAT
+
+
+# ``true`` and ``false`` in a state: keys apart from the numbers 1 and 0 (Python's True == 1
+# would merge them); a tuple with a marker hashes and compares in C
+TRUE, FALSE = (_BOOL, 1), (_BOOL, 0)
+
+
+def _scalar(v: Any) -> Any:
+    if type(v) is tuple and len(v) == 2 and type(v[0]) is _Mark:
+        return v  # already a typed key (a subclass returning its parent's observe())
+    if v is True:
+        return TRUE
+    if v is False:
+        return FALSE
+    t = type(v)
+    if t is int or t is str or v is None:
+        return v
+    if isinstance(v, np.generic):
+        return _scalar(v.item())
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            raise TreeError(f"state values must be finite, got {v!r}")
+        # an integral float (1.0) is a key apart from the integer 1, as in JSON
+        return (_FLOAT, float(v)) if v.is_integer() else float(v)
+    if isinstance(v, int):
+        return int(v)
+    if isinstance(v, (list, tuple)):
+        return tuple(_scalar(x) for x in v)
+    raise TreeError(f"state values must be JSON scalars (bool, number, string, null), got {v!r}")
+
+
+def state_key(values: Any) -> tuple:
+    """The Q-table key of a state given as plain values (a list or tuple): JSON types stay
+    apart, so ``true``, ``1`` and ``1.0`` are three states, as they are three JSON values."""
+    return tuple(_scalar(v) for v in values)
+
+
+def plain(v: Any) -> Any:
+    """A state key (or one of its values) back as plain JSON-ready values."""
+    if type(v) is tuple:
+        if len(v) == 2 and type(v[0]) is _Mark:
+            return bool(v[1]) if v[0] is _BOOL else float(v[1])
+        return [plain(x) for x in v]
+    return v
+
+
+_COMMON_PROPS = (
+    Prop("state", Names(), "", "state sources, comma-separated: target.<name>, blackboard.<name> "
+         "or tree.<name>; empty = a single state"),
+    Prop("reward", String(), "blackboard.reward", "reward channel: target.<attribute or method>, "
+         "blackboard.<key> or tree.<key> (a blackboard key is reset to 0 once read)"),
+    Prop("alpha", Number(), 0.3, "learning rate (the first value of its schedule)", min=0, max=1),
+    Prop("alphaSchedule", Choice("constant", "visits"), "constant",
+         "constant, or visits: max(alphaMin, 1/n(s,o))"),
+    Prop("alphaMin", Number(), 0.01, "floor of the visits schedule", min=0, max=1),
+    Prop("gamma", Number(), 0.9, "discount per tick", min=0, max=1),
+    Prop("epsilon", Number(), 0.1, "exploration rate (first value of its schedule)", min=0, max=1),
+    Prop("epsilonSchedule", Choice("constant", "linear", "exponential"), "constant",
+         "linear: epsilon - epsilonDecay·n; exponential: epsilon·epsilonDecay^n (n decisions)"),
+    Prop("epsilonDecay", Number(), 0.0, "decay per decision", min=0),
+    Prop("epsilonMin", Number(), 0.0, "floor of the epsilon schedule", min=0, max=1),
+    Prop("intraOption", Boolean(), False, "intra-option updates after every tick (only valid "
+         "when the state captures the option's progress)"),
+    Prop("frozen", Boolean(), False, "evaluation mode: greedy choices, no updates"),
+    Prop("q0", Number(), 0.0, "initial Q-value"),
+    Prop("qtable", String(), "", "this node's own Q-table file (relative to the tree file); "
+         "empty: the tree's file (its qtable property)"),
+)
+
+
+def _started(mem: dict, a: int, s: tuple) -> None:
+    """A choice starts: the node's memory for the agent holds it until it terminates."""
+    mem["choice"] = a
+    mem["s"] = s
+    mem["sk"] = s  # (intra-option learning: the state before the latest tick)
+    mem["R"] = 0.0
+    mem["k"] = 0
+
+
+class _Learner:
+    """The Q-learning machinery shared by both learning nodes (a mixin over BaseNode)."""
+
+    id: str
+    title: str
+    state: tuple[str, ...]
+    reward: str  # type: ignore[assignment]
+    alpha: float
+    alphaSchedule: str
+    alphaMin: float
+    gamma: float
+    epsilon: float
+    epsilonSchedule: str
+    epsilonDecay: float
+    epsilonMin: float
+    episodic: bool
+    intraOption: bool
+    frozen: bool
+    q0: float
+    qtable: str
+
+    _tracer: Any = None  # the tree's Tracer while one is attached (updates go to the trace)
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        own = cls.__dict__.get("observe")
+        if own is not None and not getattr(own, "_typed", False):
+            # a subclass's state goes through the same typing as one from the sources: (True,)
+            # and (1,) are two states, as true and 1 are two JSON values
+            def observe(self: Any, tick: Tick, _own: Any = own) -> tuple:
+                return state_key(_own(self, tick))
+            observe.__doc__, observe.__name__ = own.__doc__, "observe"
+            observe.__wrapped__ = own  # type: ignore[attr-defined]
+            observe._typed = True  # type: ignore[attr-defined]
+            cls.observe = observe  # type: ignore[method-assign]
+
+    def _init_learning(self) -> None:
+        self.q: dict[tuple, list[float]] = {}
+        self.n: dict[tuple, list[int]] = {}
+        self._shown: dict[tuple, list] = {}  # state key -> plain(state) (listeners get a copy)
+        self.decisions = 0
+        self.rng = np.random.default_rng()
+        self.listeners: list[Callable[[BaseNode, dict], None]] = []
+        self.random_policy = False  # the random baseline: uniform choices, no learning
+        self._getters: dict[type, tuple] = {}  # target type -> the sources' getters for it
+        self._bound_to: type | None = None
+
+    def _learning_check(self) -> list[tuple[str, str]]:
+        errs = []
+        try:
+            self._state_src = [parse_source(s) for s in self.state]
+        except ValueError as e:
+            errs.append(("state", str(e)))
+        try:
+            self._reward_src = parse_source(self.reward)
+        except ValueError as e:
+            errs.append(("reward", str(e)))
+        self._getters.clear()  # (made from the sources just parsed, when first needed)
+        self._bound_to = None  # the target type the getters below were made for
+        return errs
+
+    def _bind(self, tt: type) -> None:
+        """Make the sources' getters for targets of type ``tt`` (kept per type)."""
+        got = self._getters.get(tt)
+        if got is None:
+            ready = getattr(self, "_ready_src", None)
+            got = self._getters[tt] = (
+                reader(self, self._state_src, tt, "state"),  # type: ignore[arg-type]
+                reader(self, [self._reward_src], tt, "reward"),  # type: ignore[list-item]
+                None if ready is None else reader(self, [ready], tt, "value"))
+        self._state_get, self._reward_get, self._ready_get = got
+        self._bound_to = tt
+
+    # ---- hooks a subclass may override ---------------------------------------------------
+    def observe(self, tick: Tick) -> tuple:
+        """The node's discrete state: a tuple of JSON scalars."""
+        target = tick.target
+        if type(target) is not self._bound_to:
+            self._bind(type(target))
+        return self._state_get(tick, target)
+
+    def reward_of(self, tick: Tick) -> float:
+        """The reward on the node's channel for this tick (read after the choice ran)."""
+        t = tick.target
+        if type(t) is not self._bound_to:
+            self._bind(type(t))
+        return self._reward_get(tick, t)  # (a blackboard channel is reset by the read)
+
+    # ---- the learning rules ----------------------------------------------------------
+    @property
+    def choices(self) -> tuple[str, ...]:
+        raise NotImplementedError
+
+    def values(self, s: tuple) -> list[float]:
+        row = self.q.get(s)
+        if row is None:
+            row = self.q[s] = [float(self.q0)] * len(self.choices)
+            self.n[s] = [0] * len(self.choices)
+        return row
+
+    def current_epsilon(self) -> float:
+        if self.frozen:
+            return 0.0
+        e = self.epsilon
+        schedule = self.epsilonSchedule
+        if schedule != "constant":
+            if schedule == "linear":
+                e = e - self.epsilonDecay * self.decisions
+            else:
+                e = e * (self.epsilonDecay ** self.decisions)
+        floor = self.epsilonMin
+        return e if e > floor else floor  # max(floor, e), without the call
+
+    def decide(self, tick: Tick, s: tuple) -> int:
+        """ε-greedy with uniform random tie-breaking among the maximal Q-values."""
+        q = self.q.get(s) or self.values(s)
+        rng = self.rng
+        eps = 1.0 if self.random_policy else self.current_epsilon()
+        explored = eps > 0 and rng.random() < eps
+        if explored:
+            a = int(rng.integers(len(q)))
+        else:
+            best = max(q)
+            if q.count(best) == 1:
+                a = q.index(best)
+            else:
+                ties = [i for i, v in enumerate(q) if v == best]
+                a = ties[int(rng.integers(len(ties)))]
+        self.decisions += 1
+        if self.listeners or tick.tracer is not None:
+            shown = self._shown.get(s)  # a state's plain form, made once per state
+            if shown is None:
+                shown = self._shown[s] = plain(s)
+            info = {"state": list(shown), "choice": self.choices[a], "q": list(q),
+                    "explored": explored}
+            if tick.tracer is not None:
+                tick.tracer.decision(self.id, info)
+            for f in self.listeners:
+                f(self, info)  # type: ignore[arg-type]
+        return a
+
+    def _alpha(self, s: tuple, a: int) -> float:
+        cnt = self.n.get(s)
+        if cnt is None:
+            cnt = self.n[s] = [0] * len(self.choices)
+        cnt[a] += 1
+        if self.alphaSchedule == "visits":
+            return max(self.alphaMin, 1.0 / cnt[a])
+        return self.alpha
+
+    def update(self, s: tuple, a: int, ret: float, k: int, s_next: tuple | None) -> None:
+        """Q(s,a) ← Q(s,a) + α[R + γ^k max Q(s',·) − Q(s,a)]; no bootstrap when s' is None."""
+        if self.frozen or self.random_policy:
+            return
+        q = self.q.get(s) or self.values(s)
+        target = ret if s_next is None else \
+            ret + (self.gamma ** k) * max(self.q.get(s_next) or self.values(s_next))
+        old = q[a]
+        q[a] += self._alpha(s, a) * (target - q[a])
+        if self._tracer is not None:
+            self._tracer.update(self.id, {"state": plain(s), "choice": self.choices[a],
+                                          "target": target, "old": old, "new": q[a]})
+
+    def _begin(self, tick: Tick, mem: dict) -> int:
+        # rule 4: a reward written while the node held no running choice belongs to no choice
+        # of this node; read the channel once and drop it (a blackboard key is reset to 0)
+        self.reward_of(tick)
+        s = self.observe(tick)
+        a = self.decide(tick, s)
+        _started(mem, a, s)
+        return a
+
+    def _after_tick(self, tick: Tick, mem: dict, status: Any) -> None:
+        r = self.reward_of(tick)
+        k = mem["k"]
+        if r:  # (adding γ^k·0 changes nothing)
+            mem["R"] += (self.gamma ** k) * r
+        mem["k"] = k + 1
+        done = status != RUNNING
+        if self.intraOption:
+            s_next = self.observe(tick)
+            a = mem["choice"]
+            if not (self.frozen or self.random_policy):
+                q = self.values(mem["sk"])
+                if done and self.episodic:
+                    u = 0.0
+                else:
+                    u = max(self.values(s_next)) if done else self.values(s_next)[a]
+                old = q[a]
+                q[a] += self._alpha(mem["sk"], a) * (r + self.gamma * u - q[a])
+                if self._tracer is not None:
+                    self._tracer.update(self.id, {"state": plain(mem["sk"]),
+                                                  "choice": self.choices[a],
+                                                  "target": r + self.gamma * u, "old": old,
+                                                  "new": q[a]})
+            mem["sk"] = s_next
+            if done:
+                mem["choice"] = None
+            return
+        if done:
+            s_next = None if self.episodic else self.observe(tick)
+            self.update(mem["s"], mem["choice"], mem["R"], mem["k"], s_next)
+            mem["choice"] = None
+
+    def close(self, tick: Tick) -> None:
+        """Interrupted while its choice runs: update with the partial return, then forget it."""
+        mem = tick.memory(self)
+        if mem.get("choice") is None:
+            return
+        if mem["k"] > 0 and not self.intraOption:
+            self.update(mem["s"], mem["choice"], mem["R"], mem["k"], self.observe(tick))
+        mem["choice"] = None
+
+    # ---- persistence support ---------------------------------------------------------
+    def hyperparameters(self) -> dict:
+        return {p.key: getattr(self, p.key) for p in type(self).props  # type: ignore[attr-defined]
+                if p.key in ("alpha", "alphaSchedule", "alphaMin", "gamma", "epsilon",
+                             "epsilonSchedule", "epsilonDecay", "epsilonMin", "episodic",
+                             "intraOption", "q0")}
+
+    def reset(self) -> None:
+        """Forget everything learned (Q-values, visit counts, decision count)."""
+        self.q.clear()
+        self.n.clear()
+        self.decisions = 0
+
+    def seed(self, seed: int | np.random.SeedSequence | None) -> None:
+        """Derive this node's generator from a tree/run seed and the node's id."""
+        if isinstance(seed, np.random.SeedSequence):
+            ss = seed
+        else:
+            ss = np.random.SeedSequence(seed)
+        child = np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key,
+                                                               zlib.crc32(self.id.encode())))
+        self.rng = np.random.default_rng(child)
+
+
+class _Classic(_Learner):
+    """A learning node of classic trees, ticked by its driver (v2 trees run their own)."""
+
+    _composite = False  # its choices are its children (else primitive actions)
+    #: the hooks ``tick`` runs the code of inline: a subclass that overrides one of them is
+    #: ticked by the hooks (``_tick_by_hooks``)
+    _inline_hooks = ("observe", "reward_of", "_begin", "_after_tick", "_tick_by_hooks",
+                     "is_ready", "do")
+
+    def _init_learning(self) -> None:
+        super()._init_learning()
+        cls = type(self)
+        base = LearningComposite if self._composite else LearningAction
+        self._by_hooks = any(getattr(cls, h, None) is not getattr(base, h, None)
+                             for h in self._inline_hooks)
+
+    def tick(self, tick: Tick) -> Any:
+        """Decide when no choice runs (rule 1), run the choice, credit its reward (rule 2),
+        update when it terminates (rule 3). This is ``_tick_by_hooks`` with the code of
+        ``_begin``, ``_after_tick``, ``observe``, ``reward_of`` (and a learning action's
+        ``is_ready`` and ``do``) inline: the same reads, writes and draws, a few calls less on
+        the hot path. Traced ticks, intra-option learning and subclasses that override one of
+        these go through the hooks."""
+        if self._by_hooks or self.intraOption or tick.tracer is not None:
+            return self._tick_by_hooks(tick)
+        composite = self._composite
+        if composite and not self._execs:  # type: ignore[attr-defined]
+            return ERROR
+        mem = tick._mem.node(self.id)
+        a = mem.get("choice")
+        t = tick.target
+        if type(t) is not self._bound_to:
+            self._bind(type(t))
+        if a is None:
+            ready = self._ready_get
+            if ready is not None and not ready(tick, t):
+                return FAILURE  # (a learning action's precondition)
+            self._reward_get(tick, t)  # rule 4: dropped (a blackboard channel is reset)
+            s = self._state_get(tick, t)
+            a = self.decide(tick, s)
+            _started(mem, a, s)
+        if composite:
+            status = self._execs[a](tick)  # type: ignore[attr-defined]
+        else:
+            status = self._do(tick, self.actions[a])  # type: ignore[attr-defined]
+        r = self._reward_get(tick, t)
+        k = mem["k"]
+        if r:
+            mem["R"] += (self.gamma ** k) * r
+        mem["k"] = k = k + 1
+        if status != RUNNING:
+            self.update(mem["s"], a, mem["R"], k,
+                        None if self.episodic else self._state_get(tick, t))
+            mem["choice"] = None
+        return status
+
+    def _tick_by_hooks(self, tick: Tick) -> Any:
+        raise NotImplementedError
+
+
+class LearningAction(_Classic, Action):
+    """Learns which primitive action to perform in each state (an option over actions).
+
+    ``perform`` carries the chosen action out: ``target.<method>`` is called with the action's
+    name and returns a status (or a bool); ``blackboard.<key>`` / ``tree.<key>`` is set to the
+    action's name and the node succeeds. With ``ready`` set, the node returns FAILURE without
+    deciding (and learns nothing) whenever that source reads false.
+    """
+
+    builtin = True
+    title = "Learn <actions>"
+    props = (
+        Prop("actions", Names(min_items=1), "A,B", "the primitive actions (comma-separated)"),
+        Prop("perform", String(), "blackboard.action", "how a chosen action is carried out: "
+             "target.<method>(action) returns a status; blackboard.<key> is set to it"),
+        Prop("ready", String(), "", "optional precondition: target.<name>, blackboard.<name> or "
+             "tree.<name>; when false, FAILURE without a decision"),
+        *_COMMON_PROPS,
+        Prop("episodic", Boolean(), True, "one activation is one episode: no bootstrap on "
+             "termination"),
+    )
+    actions: tuple[str, ...]
+    perform: str  # type: ignore[assignment]
+    ready: str  # type: ignore[assignment]
+
+    def __init__(self, **kw: Any) -> None:
+        super().__init__(**kw)
+        self._init_learning()
+
+    @property
+    def choices(self) -> tuple[str, ...]:
+        return self.actions
+
+    def check(self, compat: bool) -> list[tuple[str, str]]:
+        errs = self._learning_check()
+        try:
+            self._perform_src = parse_source(self.perform)
+            self._do = performer(self, self._perform_src)  # type: ignore[arg-type]
+        except ValueError as e:
+            errs.append(("perform", str(e)))
+        try:
+            self._ready_src = parse_source(self.ready, allow_empty=True)
+        except ValueError as e:
+            errs.append(("ready", str(e)))
+        return errs
+
+    def is_ready(self, tick: Tick) -> bool:
+        if self._ready_src is None:
+            return True
+        t = tick.target
+        if type(t) is not self._bound_to:
+            self._bind(type(t))
+        return bool(self._ready_get(tick, t))
+
+    def do(self, tick: Tick, action: str) -> Any:
+        """Carry out ``action``; return its status."""
+        return self._do(tick, action)
+
+    def _tick_by_hooks(self, tick: Tick) -> Any:
+        mem = tick.memory(self)
+        a = mem.get("choice")
+        if a is None:
+            if not self.is_ready(tick):
+                return FAILURE
+            a = self._begin(tick, mem)
+        status = self.do(tick, self.actions[a])
+        self._after_tick(tick, mem, status)
+        return status
+
+
+class LearningComposite(_Classic, Composite):
+    """Learns which child to tick in each state; the chosen child runs until it finishes."""
+
+    builtin = True
+    _composite = True
+    _one_open = True  # its choice is its only open child (tree._one_path)
+    title = "Learn a child"
+    props = (*_COMMON_PROPS,
+             Prop("episodic", Boolean(), False, "no bootstrap when a choice terminates"))
+
+    def __init__(self, children: Any = (), **kw: Any) -> None:
+        super().__init__(children, **kw)
+        self._init_learning()
+        self._choices: tuple[str, ...] = ()
+        self._choices_of: tuple | None = None
+
+    @property
+    def choices(self) -> tuple[str, ...]:
+        # the children's ids, made once per wiring (the tree rewires when its nodes change)
+        execs = self._execs
+        if self._choices_of is not execs or not execs:
+            self._choices = tuple(c.id for c in self.children)
+            self._choices_of = execs
+        return self._choices
+
+    def check(self, compat: bool) -> list[tuple[str, str]]:
+        return self._learning_check()
+
+    def _tick_by_hooks(self, tick: Tick) -> Any:
+        execs = self._execs
+        if not execs:
+            return ERROR
+        mem = tick.memory(self)
+        a = mem.get("choice")
+        if a is None:
+            a = self._begin(tick, mem)
+        status = execs[a](tick)
+        self._after_tick(tick, mem, status)
+        return status
+
+
+# ``close`` does nothing when these nodes' own ``tick`` finishes (it ended the choice and forgot
+# it), so the untraced driver does not call it then (a subclass that overrides either does get
+# the call); the tree's closing of an abandoned node (``_closer``) and the traced driver still do
+_Classic._idle_close = (_Learner.close, _Classic.tick)  # type: ignore[attr-defined]
+
+
+def labels(nodes: list[Any]) -> list[str]:
+    """Report labels of learning nodes: the title, with the id's start added when two nodes
+    share a title (a report keyed by title alone would drop one of them)."""
+    titles = [n.title or n.id for n in nodes]
+    dup = {t for t in titles if titles.count(t) > 1}
+    return [f"{t} [{n.id[:8]}]" if t in dup else t for t, n in zip(titles, nodes)]
+
+
+def learning_nodes(tree: Any) -> list[_Learner]:
+    """The learning nodes of a tree, in tree order."""
+    return [n for n in tree.nodes() if isinstance(n, _Learner)]
+
+
+def seed_tree(tree: Any, seed: int | np.random.SeedSequence | None) -> None:
+    """Seed every learning node of ``tree`` from one seed (SeedSequence, keyed by node id)."""
+    ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+    for n in learning_nodes(tree):
+        n.seed(ss)
+
+
+__all__ = ["LearningAction", "LearningComposite", "labels", "learning_nodes", "plain", "seed_tree",
+           "state_key"]

@@ -1,0 +1,268 @@
+"""The paper's fire-control world (Pereira & Engel), scenarios 1 and 2 (``fire-1``, ``fire-2``).
+
+Description
+    An agent moves from room to room. A new room holds a victim with probability 0.5 and a fire
+    with probability 0.5, of type 1, 2 or 3 (uniform); in scenario 2 a fire also has an intensity
+    1, 2 or 3. Each trial draws, once, a hidden bijection from fire types to extinguishers
+    A, B, C. The expert order is: room lost → change room; victim → save victim; fire → use an
+    extinguisher; otherwise → change room.
+
+Observations (target attributes read by conditions and learning-node states)
+    ``has_victim``, ``has_fire`` (both false once the room is lost), ``fire_type`` (0 without a
+    fire), ``intensity``.
+
+Actions (target methods called by the tree's nodes)
+    ``save_victim()``: FAILURE without a victim; scenario 1 SUCCESS at once, scenario 2 after
+    ``max(1, intensity)`` ticks (RUNNING before). ``extinguisher_ready()``: the precondition of
+    using one (a fire, no victim, room not lost). ``use_extinguisher(x)``: the wrong x loses the
+    room (FAILURE); the right one puts the fire out (scenario 2: lowers the intensity by one per
+    tick, RUNNING until 0). ``change_room()``: always SUCCESS, draws a new room.
+
+Rewards (one channel per learning node, read with ``reward_extinguisher()`` and
+``reward_composite()``)
+    Extinguisher: +10 when put out (scenario 2: ``10/intensity`` per right tick), −10 when wrong.
+    Composite (scenario 2): save victim −10 without a victim, −1 per RUNNING tick, +10 saved; use
+    extinguisher −10 when not ready, −1 per RUNNING tick, +10 put out, 0 when the inner node
+    chose wrong; change room +10 at the right moment (nothing left or room lost), else −10.
+
+Episode end
+    A trial is a fixed number of ticks (400 in the paper's setting); there is no terminal state.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from b3py.core.node import Action, Condition
+from b3py.core.status import FAILURE, RUNNING, SUCCESS
+from b3py.runs.scenarios.base import Scenario
+
+SAVE, EXTINGUISH, CHANGE = "save victim", "use extinguisher", "change room"
+EXTINGUISHERS = ("A", "B", "C")
+
+
+class FireWorld:
+    """One trial's world. Attributes are the perceptions; methods are the actions."""
+
+    def __init__(self, variant: int, rng: np.random.Generator):
+        self.variant = variant
+        self.rng = rng
+        perm = rng.permutation(3)
+        self.right = {t + 1: EXTINGUISHERS[int(perm[t])] for t in range(3)}
+        self.r_ext = 0.0
+        self.r_comp = 0.0
+        self.first: str | None = None
+        self.expected: str | None = None
+        self._new_room()
+
+    def _new_room(self) -> None:
+        rng = self.rng
+        self.victim = bool(rng.random() < 0.5)
+        self.fire = bool(rng.random() < 0.5)
+        self.type = int(rng.integers(1, 4)) if self.fire else 0
+        self.heat = (int(rng.integers(1, 4)) if self.variant == 2 else 1) if self.fire else 0
+        self.lost = False
+        self.saving = 0
+
+    # ---- perceptions ------------------------------------------------------------------
+    @property
+    def has_victim(self) -> bool:
+        return self.victim and not self.lost
+
+    @property
+    def has_fire(self) -> bool:
+        return self.fire and not self.lost
+
+    @property
+    def fire_type(self) -> int:
+        return self.type if self.has_fire else 0
+
+    @property
+    def intensity(self) -> int:
+        return self.heat if self.has_fire else 0
+
+    # ---- the trial loop ---------------------------------------------------------------
+    def begin_tick(self) -> None:
+        self.first = None
+        if self.lost:
+            self.expected = CHANGE
+        elif self.victim:
+            self.expected = SAVE
+        elif self.fire:
+            self.expected = EXTINGUISH
+        else:
+            self.expected = CHANGE
+
+    def _mark(self, b: str) -> None:
+        if self.first is None:
+            self.first = b
+
+    # ---- actions ----------------------------------------------------------------------
+    def save_victim(self) -> Any:
+        self._mark(SAVE)
+        if not self.has_victim:
+            self.r_comp -= 10
+            return FAILURE
+        self.saving += 1
+        if self.saving < max(1, self.intensity):  # scenario 1 fires have intensity 1: instant
+            self.r_comp -= 1
+            return RUNNING
+        self.victim = False
+        self.saving = 0
+        self.r_comp += 10
+        return SUCCESS
+
+    def _can_extinguish(self) -> bool:
+        """A fire, no victim, room not lost; a failed attempt costs the composite 10."""
+        ok = self.has_fire and not self.victim
+        if not ok:
+            self.r_comp -= 10
+        return ok
+
+    def extinguisher_ready(self) -> bool:
+        self._mark(EXTINGUISH)
+        return self._can_extinguish()
+
+    def use_extinguisher(self, x: str) -> Any:
+        self._mark(EXTINGUISH)
+        if not self._can_extinguish():
+            return FAILURE
+        if x != self.right[self.type]:
+            self.lost = True
+            self.r_ext -= 10
+            return FAILURE  # the composite's channel gets 0: the mistake is the inner node's
+        # one tick per intensity level (scenario 1 fires have intensity 1): 10/intensity each
+        self.r_ext += 10 / self.heat
+        self.heat -= 1
+        if self.heat > 0:
+            self.r_comp -= 1
+            return RUNNING
+        self.fire = False
+        self.type = 0
+        self.r_comp += 10
+        return SUCCESS
+
+    def change_room(self) -> Any:
+        self._mark(CHANGE)
+        right = self.lost or (not self.victim and not self.fire)
+        self.r_comp += 10 if right else -10
+        self._new_room()
+        return SUCCESS
+
+    # ---- reward channels --------------------------------------------------------------
+    def reward_extinguisher(self) -> float:
+        r, self.r_ext = self.r_ext, 0.0
+        return r
+
+    def reward_composite(self) -> float:
+        r, self.r_comp = self.r_comp, 0.0
+        return r
+
+
+class HasVictim(Condition):
+    """SUCCESS when the room has a victim (and is not lost)."""
+
+    title = "Has victim?"
+
+    def tick(self, tick: Any) -> Any:
+        return SUCCESS if tick.target.has_victim else FAILURE
+
+
+class HasFire(Condition):
+    """SUCCESS when the room is on fire (and is not lost)."""
+
+    title = "Has fire?"
+
+    def tick(self, tick: Any) -> Any:
+        return SUCCESS if tick.target.has_fire else FAILURE
+
+
+class SaveVictim(Action):
+    """Carries the victim out (scenario 2: over several ticks)."""
+
+    title = "Save victim"
+
+    def tick(self, tick: Any) -> Any:
+        return tick.target.save_victim()
+
+
+class ChangeRoom(Action):
+    """Moves to a new room."""
+
+    title = "Change room"
+
+    def tick(self, tick: Any) -> Any:
+        return tick.target.change_room()
+
+
+class FireScenario(Scenario):
+    """Scenario 1 (only the extinguisher learns) or 2 (a learning composite over behaviours)."""
+
+    behaviours = (SAVE, EXTINGUISH, CHANGE)
+
+    def __init__(self, variant: int):
+        self.variant = variant
+        self.name = f"fire-{variant}"
+        self.default_tree = f"fire-scenario-{variant}.json"
+        self._behaviours: dict[Any, dict[str, str | None]] = {}  # node -> choice -> behaviour
+        self.paper_table = ({SAVE: 1.0, EXTINGUISH: 1.0, CHANGE: 1.0} if variant == 1 else
+                            {SAVE: 0.974, EXTINGUISH: 0.991, CHANGE: 0.991})
+
+    def nodes(self) -> list[type]:
+        return [HasVictim, HasFire, SaveVictim, ChangeRoom]
+
+    def make_world(self, rng: np.random.Generator) -> FireWorld:
+        return FireWorld(self.variant, rng)
+
+    @staticmethod
+    def behaviour_of(node: Any) -> str | None:
+        name = type(node).name
+        if name == "SaveVictim":
+            return SAVE
+        if name == "ChangeRoom":
+            return CHANGE
+        if name == "LearningAction" and "target.use_extinguisher" == getattr(node, "perform", ""):
+            return EXTINGUISH
+        return None
+
+    def score(self, world: FireWorld, node: Any, info: dict) -> bool | None:
+        kind = type(node).name
+        if kind == "LearningAction":
+            st = info["state"]
+            return info["choice"] == world.right.get(st[0] if st else 0)
+        if kind == "LearningComposite":
+            # the behaviour each choice stands for, looked up once per node and choice
+            per = self._behaviours.get(node)
+            if per is None:
+                per = self._behaviours[node] = {}
+            choice = info["choice"]
+            if choice not in per:
+                per[choice] = self.behaviour_of(node.children[node.choices.index(choice)])
+            return per[choice] == world.expected
+        return None
+
+    def policy_ok(self, tree: Any, world: FireWorld) -> dict[str, bool]:
+        from b3py.learning.nodes import labels, learning_nodes
+        out = {}
+        nodes = learning_nodes(tree)
+        for n, label in zip(nodes, labels(nodes)):
+            if type(n).name == "LearningAction":
+                out[label] = all(_greedy(n, (t,)) == world.right[t] for t in (1, 2, 3))
+            else:
+                expert = {(True, True): SAVE, (True, False): SAVE, (False, True): EXTINGUISH,
+                          (False, False): CHANGE}
+                out[label] = all(
+                    g is not None and self.behaviour_of(n.children[n.choices.index(g)]) == b
+                    for s, b in expert.items() for g in [_greedy(n, s)])
+        return out
+
+
+def _greedy(node: Any, s: tuple) -> str | None:
+    """The greedy choice in ``s``, or None when several choices tie (nothing learned)."""
+    from b3py.learning.nodes import state_key
+    q = node.values(state_key(s))
+    best = max(q)
+    ties = [i for i, v in enumerate(q) if v == best]
+    return node.choices[ties[0]] if len(ties) == 1 else None
