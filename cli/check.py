@@ -81,6 +81,8 @@ def validate(files: tuple[str, ...], nodes: tuple[str, ...], declared: bool, com
 def _v2_side_file(path: str) -> tuple[list, list, str] | None:
     """A Behavior3 v2 node palette (*.b3-setting) or workspace (*.b3-workspace), checked
     against its schema; None for anything else."""
+    if not path.endswith((".b3-setting", ".b3-workspace")):
+        return None  # (the v2 line is not imported for a classic file)
     from b3py.base.errors import LoadError
     from b3py.v2 import palette as vp
     try:
@@ -93,6 +95,7 @@ def _v2_side_file(path: str) -> tuple[list, list, str] | None:
     except LoadError as e:
         return e.problems, [], "Behavior3 v2 file"
     return None
+
 
 def _b3py_file(path: str) -> tuple[list, list, str] | None:
     """b3py's own formats (traces, Q-tables, reports, experiment YAML), each checked as the

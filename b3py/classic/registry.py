@@ -172,8 +172,11 @@ class Registry:
 
 
 def _is_v2_class(c: type) -> bool:
-    from b3py.v2.runtime import V2Node
-    return issubclass(c, V2Node)
+    """Is ``c`` a Behavior3 v2 node class? Without importing the v2 line for a classic tree:
+    a class can only subclass V2Node once ``b3py.v2.runtime`` has been imported."""
+    import sys
+    runtime = sys.modules.get("b3py.v2.runtime")
+    return runtime is not None and issubclass(c, runtime.V2Node)
 
 
 def import_user_module(mod: str) -> Any:
