@@ -90,21 +90,27 @@ def test_v2_tick_has_the_classic_tick_budget(tmp_path):
     tree = v2.load(f, tick_budget=10_000)
     assert tree.tick() == "error"
     assert tree.exhausted == ("the tick used up its budget of 10,000 node executions in tree "
-                              "'rep' at Repeat#1 > Check#2: the tick ends with error (raise "
+                              "'rep' at Repeat#1: the tick ends with error (raise "
                               "Tree.tick_budget, or --tick-budget, if it is meant to run that long)")
     assert len(tree.stack) == 0
     # the budget is per tick: a tree that stays under it ticks on as before
     tree.tick_budget = 10 ** 9
     f2 = _v2(tmp_path, {"id": 1, "name": "Repeat", "args": {"count": 500}, "children": [
         {"id": 2, "name": "Check", "args": {"value": "true"}}]}, "ok")
-    ok = v2.load(f2, tick_budget=501)  # Repeat and 500 Checks
+    ok = v2.load(f2, tick_budget=500)  # 500 iterations of a 1-node child
     assert ok.tick() == "success" and ok.exhausted is None
-    assert v2.load(f2, tick_budget=500).tick() == "error"
+    assert v2.load(f2, tick_budget=499).tick() == "error"
+    # a loop inside a loop pays for its whole subtree on each outer iteration
+    f3 = _v2(tmp_path, {"id": 1, "name": "Repeat", "args": {"count": 1e15}, "children": [
+        {"id": 2, "name": "Repeat", "args": {"count": 1000}, "children": [
+            {"id": 3, "name": "Check", "args": {"value": "true"}}]}]}, "nested")
+    nested = v2.load(f3, tick_budget=100_000)
+    assert nested.tick() == "error" and "at Repeat#1 > Repeat#2" in nested.exhausted
     p = run("tick", str(f), "--ticks", "2", "--tick-budget", "5000")
     assert p.returncode == 0 and [ln.split()[:3] for ln in p.stdout.splitlines()] == [
         ["tick", "1:", "error"], ["tick", "2:", "error"]]
     assert "tick 1: the tick used up its budget of 5,000 node executions in tree 'rep' at " \
-           "Repeat#1 > Check#2" in p.stderr
+           "Repeat#1:" in p.stderr
     p = run("tick", str(f), "--ticks", "1")  # the default budget ends it too
     assert p.returncode == 0 and "budget of 1,000,000 node executions" in p.stderr
 

@@ -11,15 +11,7 @@ from b3py.base.errors import (
     hint,
     pointer,
 )
-from b3py.base.jsonfile import (  # noqa: F401  (their old place: b3py.loader.read_source, ...)
-    MAX_FILE_BYTES,
-    _lone_surrogate,
-    _printable_ptr,
-    parse_json,
-    read_source,
-    surrogate_problems,
-)
-from b3py.base.limits import DEFAULT_MAX_NODES, MAX_DEPTH, max_depth  # noqa: F401
+from b3py.base.limits import max_depth
 from b3py.classic.checks import _Checker
 from b3py.core.node import BaseNode, SubTree
 from b3py.core.status import COMPOSITE, DECORATOR

@@ -1,9 +1,11 @@
-"""The checks of a classic tree file before anything is built, every problem reported in one
-pass with its pointer: each node's class (unknown names with "did you mean", declarations that
-disagree with the registered class or that a built-in shadows), ids, children against the
-category, dangling and shared references, the root, cycles, orphans, and 0.1.x parameters in
-compat mode. ``_Checker.check_tree`` runs them tree by tree (``TreeInfo`` holds what they
-found)."""
+"""The checks of a classic tree file before anything is built, as small named rules, every
+problem reported in one pass with its pointer. Node rules (``NODE_RULES``: the node's class,
+with "did you mean"; its id; its links against its category; dangling and shared references;
+0.1.x parameters in compat mode) run in one pass over the node entries; tree rules
+(``TREE_RULES``: the root, no cycle, no orphan) once a tree's entries are through.
+``_Checker`` holds the file-wide part (the trees of a project, the ``custom_nodes``
+declarations and those a built-in shadows) and runs the rules tree by tree (``check_tree``;
+``TreeInfo`` holds what they found, for the builder)."""
 
 from __future__ import annotations
 
@@ -16,15 +18,6 @@ from b3py.base.errors import (
     hint,
     pointer,
 )
-from b3py.base.jsonfile import (  # noqa: F401  (their old place: b3py.loader.read_source, ...)
-    MAX_FILE_BYTES,
-    _lone_surrogate,
-    _printable_ptr,
-    parse_json,
-    read_source,
-    surrogate_problems,
-)
-from b3py.base.limits import DEFAULT_MAX_NODES, MAX_DEPTH, max_depth  # noqa: F401
 from b3py.classic.formats import Document, _clean_tree
 from b3py.classic.registry import Registry
 from b3py.core.status import CATEGORIES, COMPOSITE, DECORATOR
@@ -162,25 +155,16 @@ class _Checker:
                           "properties)", "ignored 0.1.x parameter", name)
 
     def check_tree(self, i: int) -> TreeInfo:
+        """Run the rules on tree ``i`` (once: the result is kept): the node rules on every node
+        entry in one pass, then the tree rules (``NODE_RULES``, ``TREE_RULES``)."""
         if i in self.infos:
             return self.infos[i]
-        spec = self.trees[i]
-        ptr = self.tree_ptrs[i]
-        info = TreeInfo(spec, ptr)
-        self.infos[i] = info
-        err, warn = self.col.error, self.col.warn
+        t = _TreeCheck(self, i)
+        self.infos[i] = t.info
         n_before = len(self.col.errors)
-        nodes: dict = spec.get("nodes") or {}
-        parents: dict[str, tuple[str, int]] = {}
-        def at(key: str) -> str:  # a node's pointer, made only for a message
-            return ptr + pointer("nodes", key)
-
-        def ref_at(ref: tuple[str, int]) -> str:  # (parent key, child index or -1 for child)
-            return f"{at(ref[0])}/child" if ref[1] < 0 else f"{at(ref[0])}/children/{ref[1]}"
-
         known: dict[str, tuple[Any, Any]] = {}  # name -> (class, category), found cleanly
-        col = self.col
-        for key, ns in nodes.items():
+        col, info, compat = self.col, t.info, self.compat
+        for key, ns in t.nodes.items():
             name = ns["name"]
             hit = known.get(name)
             if hit is not None:
@@ -191,104 +175,181 @@ class _Checker:
                     info.kids[key] = ()
                     continue
                 said = len(col.errors) + len(col.warnings)
-                cls, category = self._node_class(key, ns, name, at)
+                cls, category = rule_node_class(t, key, ns, name)
                 if cls is not None:
                     info.classes[key] = cls
                     if len(col.errors) + len(col.warnings) == said:
                         known[name] = (cls, category)
             if "id" in ns and ns["id"] != key:
-                err(f"{at(key)}/id", f"id {ns['id']!r} differs from its key {key!r} in /nodes; "
-                    "children and root refer to nodes by key")
+                rule_id_is_its_key(t, key, ns)
             children = ns.get("children") or ()
             child = ns.get("child") or None  # behavior3js treats "" as no child
-            if not children and child is None:  # a leaf (most entries)
+            if children or child is not None:  # (most entries are leaves: nothing to check)
+                children, child = rule_links_fit_category(t, key, name, category, children,
+                                                          child)
+                info.kids[key] = rule_links_resolve(t, key, children, child)
+            else:
                 info.kids[key] = ()
-                params = ns.get("parameters")
-                if params and self.compat:
-                    self._lost_parameters(key, ns, name, params, at)
-                continue
-            if children and category not in (COMPOSITE, None):
-                err(f"{at(key)}/children", f"{name!r} is {_a(category)}: only composites have children"
-                    + ("; use child" if category == DECORATOR else ""))
-                children = []
-            if child is not None and category not in (DECORATOR, None):
-                err(f"{at(key)}/child", f"{name!r} is {_a(category)}: only decorators have a child"
-                    + ("; use children" if category == COMPOSITE else ""))
-                child = None
-            kid_keys = []
-            for j, c in enumerate(children if child is None else (*children, child)):
-                if child is not None and j == len(children):
-                    j = -1
-                if c not in nodes:
-                    err(ref_at((key, j)), f"no node with id {c!r} in {ptr}/nodes")
-                    continue
-                if c in parents:
-                    err(ref_at((key, j)), f"node {c!r} has two parents: {ref_at(parents[c])} and "
-                        f"{ref_at((key, j))}; a node has one parent (give the second use its own "
-                        "node)")
-                    continue
-                parents[c] = (key, j)
-                kid_keys.append(c)
-            info.kids[key] = kid_keys
-            params = ns.get("parameters")
-            if params and self.compat:
-                self._lost_parameters(key, ns, name, params, at)
-        root = spec.get("root") or None
-        if root is None:
-            if nodes:
-                warn(f"{ptr}/root", "the tree has no root (nothing is connected to the editor's "
-                     "Root block): ticking it returns ERROR")
-        elif root not in nodes:
-            err(f"{ptr}/root", f"no node with id {root!r} in {ptr}/nodes")
-            root = None
-        # reachability and cycles (iterative DFS keeps deep trees from exhausting the stack)
-        seen: set[str] = set()
-        order: list[str] = []
-        classes, refs = info.classes, info.refs
-        if root is not None:
-            on_path: set[str] = set()
-            stack: list[tuple[str, int]] = [(root, 0)]
-            on_path.add(root)
-            seen.add(root)
-            order.append(root)
-            deepest = 1
-            cls = classes.get(root)
-            if type(cls) is tuple:
-                refs.append((cls[1], 1))
-            while stack:
-                k, j = stack[-1]
-                kids = info.kids.get(k, [])
-                if j >= len(kids):
-                    stack.pop()
-                    on_path.discard(k)
-                    continue
-                stack[-1] = (k, j + 1)
-                c = kids[j]
-                if c in on_path:
-                    ring = [e for e, _ in stack]
-                    ring = ring[ring.index(c):] + [c]
-                    err(ref_at(parents[c]), f"cycle: node {c!r} is its own ancestor ("
-                        + " → ".join(repr(e) for e in ring) + ")")
-                    continue
-                if c in seen:
-                    continue
-                seen.add(c)
-                on_path.add(c)
-                order.append(c)
-                stack.append((c, 0))
-                level = len(stack)
-                if level > deepest:
-                    deepest = level
-                cls = classes.get(c)
-                if type(cls) is tuple:
-                    refs.append((cls[1], level))
-            info.deepest = deepest
-        info.reachable = order
-        orphans = [k for k in nodes if k not in seen]
-        for k in orphans:
-            t = nodes[k].get("title")
-            label = f"{nodes[k]['name']!r} node" + (f" {t!r}" if t and t != nodes[k]["name"] else "")
-            warn(ptr + pointer("nodes", k), f"{label} is not reachable from the root (an "
-                 "orphan): it is kept but never ticked", "orphan node", nodes[k]["name"])
+            if compat and ns.get("parameters"):
+                rule_compat_ignores_parameters(t, key, ns, name)
+        for rule in TREE_RULES:
+            rule(t)
         info.ok = len(self.col.errors) == n_before
         return info
+
+
+class _TreeCheck:
+    """One tree being checked: where it is, its node entries, what the rules have found."""
+
+    def __init__(self, checker: _Checker, i: int):
+        self.c = checker
+        self.col = checker.col
+        self.spec = checker.trees[i]
+        self.ptr = checker.tree_ptrs[i]
+        self.info = TreeInfo(self.spec, self.ptr)
+        self.nodes: dict = self.spec.get("nodes") or {}
+        self.parents: dict[str, tuple[str, int]] = {}
+        self.root: str | None = None
+
+    def at(self, key: str) -> str:  # a node's pointer, made only for a message
+        return self.ptr + pointer("nodes", key)
+
+    def ref_at(self, ref: tuple[str, int]) -> str:  # (parent key, child index or -1: child)
+        return f"{self.at(ref[0])}/child" if ref[1] < 0 else f"{self.at(ref[0])}/children/{ref[1]}"
+
+
+# ---- the rules -----------------------------------------------------------------------------
+# Node rules run on one node entry (the checker's single pass calls each where it applies);
+# tree rules run once a tree's entries are through. Each reports its problems with their
+# pointers and returns what the next rules need.
+def rule_node_class(t: _TreeCheck, key: str, ns: dict, name: str) -> tuple[Any, Any]:
+    """The node's name is a registered class, a declared custom node with a class, or a tree
+    of the project (a subtree block); "did you mean" otherwise. (class, category)."""
+    return t.c._node_class(key, ns, name, t.at)
+
+
+def rule_id_is_its_key(t: _TreeCheck, key: str, ns: dict) -> None:
+    """A node's ``id`` equals its key in ``nodes`` (children and root refer to keys)."""
+    t.col.error(f"{t.at(key)}/id", f"id {ns['id']!r} differs from its key {key!r} in /nodes; "
+                "children and root refer to nodes by key")
+
+
+def rule_links_fit_category(t: _TreeCheck, key: str, name: str, category: Any,
+                            children: Any, child: Any) -> tuple[Any, Any]:
+    """Only composites have ``children``, only decorators a ``child``: (children, child) with
+    what does not fit left out."""
+    if children and category not in (COMPOSITE, None):
+        t.col.error(f"{t.at(key)}/children", f"{name!r} is {_a(category)}: only composites have "
+                    "children" + ("; use child" if category == DECORATOR else ""))
+        children = []
+    if child is not None and category not in (DECORATOR, None):
+        t.col.error(f"{t.at(key)}/child", f"{name!r} is {_a(category)}: only decorators have a "
+                    "child" + ("; use children" if category == COMPOSITE else ""))
+        child = None
+    return children, child
+
+
+def rule_links_resolve(t: _TreeCheck, key: str, children: Any, child: Any) -> list[str]:
+    """Each child names a node of the tree, and no node has two parents: the keys linked."""
+    kid_keys = []
+    nodes, parents, err = t.nodes, t.parents, t.col.error
+    for j, c in enumerate(children if child is None else (*children, child)):
+        if child is not None and j == len(children):
+            j = -1
+        if c not in nodes:
+            err(t.ref_at((key, j)), f"no node with id {c!r} in {t.ptr}/nodes")
+            continue
+        if c in parents:
+            err(t.ref_at((key, j)), f"node {c!r} has two parents: {t.ref_at(parents[c])} and "
+                f"{t.ref_at((key, j))}; a node has one parent (give the second use its own node)")
+            continue
+        parents[c] = (key, j)
+        kid_keys.append(c)
+    return kid_keys
+
+
+def rule_compat_ignores_parameters(t: _TreeCheck, key: str, ns: dict, name: str) -> None:
+    """In compat mode, editor 0.1.x ``parameters`` are not read (as behavior3js 0.2.2)."""
+    t.c._lost_parameters(key, ns, name, ns["parameters"], t.at)
+
+
+def rule_root(t: _TreeCheck) -> None:
+    """The root names a node of the tree; a tree without one is a warning (it ticks ERROR)."""
+    root = t.spec.get("root") or None
+    if root is None:
+        if t.nodes:
+            t.col.warn(f"{t.ptr}/root", "the tree has no root (nothing is connected to the "
+                       "editor's Root block): ticking it returns ERROR")
+    elif root not in t.nodes:
+        t.col.error(f"{t.ptr}/root", f"no node with id {root!r} in {t.ptr}/nodes")
+        root = None
+    t.root = root
+
+
+def rule_no_cycle(t: _TreeCheck) -> None:
+    """No node is its own ancestor (the cycle is named); walks the tree from the root once,
+    iteratively (a deep tree cannot exhaust the stack), and notes what the builder needs: the
+    nodes in walk order, the deepest level, the subtree blocks and their levels."""
+    info, err = t.info, t.col.error
+    seen: set[str] = set()
+    order: list[str] = []
+    classes, refs = info.classes, info.refs
+    root = t.root
+    if root is not None:
+        on_path: set[str] = {root}
+        stack: list[tuple[str, int]] = [(root, 0)]
+        seen.add(root)
+        order.append(root)
+        deepest = 1
+        cls = classes.get(root)
+        if type(cls) is tuple:
+            refs.append((cls[1], 1))
+        kids_of = info.kids
+        while stack:
+            k, j = stack[-1]
+            kids = kids_of.get(k, [])
+            if j >= len(kids):
+                stack.pop()
+                on_path.discard(k)
+                continue
+            stack[-1] = (k, j + 1)
+            c = kids[j]
+            if c in on_path:
+                ring = [e for e, _ in stack]
+                ring = ring[ring.index(c):] + [c]
+                err(t.ref_at(t.parents[c]), f"cycle: node {c!r} is its own ancestor ("
+                    + " → ".join(repr(e) for e in ring) + ")")
+                continue
+            if c in seen:
+                continue
+            seen.add(c)
+            on_path.add(c)
+            order.append(c)
+            stack.append((c, 0))
+            level = len(stack)
+            if level > deepest:
+                deepest = level
+            cls = classes.get(c)
+            if type(cls) is tuple:
+                refs.append((cls[1], level))
+        info.deepest = deepest
+    info.reachable = order
+
+
+def rule_no_orphan(t: _TreeCheck) -> None:
+    """A node the root does not reach is a warning (kept, never ticked)."""
+    if len(t.info.reachable) == len(t.nodes):
+        return
+    seen = set(t.info.reachable)
+    for k, ns in t.nodes.items():
+        if k in seen:
+            continue
+        title = ns.get("title")
+        label = f"{ns['name']!r} node" + (f" {title!r}" if title and title != ns["name"] else "")
+        t.col.warn(t.ptr + pointer("nodes", k), f"{label} is not reachable from the root (an "
+                   "orphan): it is kept but never ticked", "orphan node", ns["name"])
+
+
+NODE_RULES = (rule_node_class, rule_id_is_its_key, rule_links_fit_category, rule_links_resolve,
+              rule_compat_ignores_parameters)
+TREE_RULES = (rule_root, rule_no_cycle, rule_no_orphan)

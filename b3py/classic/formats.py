@@ -14,15 +14,10 @@ from b3py.base.errors import (
     Problem,
     short_json,
 )
-from b3py.base.jsonfile import (  # noqa: F401  (their old place: b3py.loader.read_source, ...)
-    MAX_FILE_BYTES,
-    _lone_surrogate,
-    _printable_ptr,
-    parse_json,
+from b3py.base.jsonfile import (
     read_source,
     surrogate_problems,
 )
-from b3py.base.limits import DEFAULT_MAX_NODES, MAX_DEPTH, max_depth  # noqa: F401
 
 
 @dataclass

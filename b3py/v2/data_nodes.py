@@ -43,6 +43,8 @@ class Filter(V2Node):
             new = []
         i = 0  # 1.3.0 restarts its scan after a running child (docs/v2.md)
         while i < len(arr):
+            if tree.charge(self, self.kids[0].cost):
+                return RUNNING  # (the budget is spent: the tree is interrupted)
             tree.blackboard.set(self.out_names[0] if self.out_names else "", arr[i])
             status = self.kids[0].tick(tree)
             if status == RUNNING:
@@ -79,6 +81,8 @@ class ForEach(V2Node):
         if not isinstance(arr, (list, str)):  # (JavaScript: no length, `i < undefined`: done)
             arr = []
         while i < len(arr):  # a string: its characters, as JavaScript indexes it
+            if tree.charge(self, self.kids[0].cost):
+                return RUNNING  # (the budget is spent: the tree is interrupted)
             tree.blackboard.set(var, arr[i])
             if idx:
                 tree.blackboard.set(idx, i)

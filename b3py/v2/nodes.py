@@ -342,8 +342,11 @@ class Repeat(V2Node):
             i += 1
         else:
             i = 0
+        child = self.kids[0]
         while i < count:
-            status = self.kids[0].tick(tree)
+            if tree.charge(self, child.cost):
+                return RUNNING  # (the budget is spent: the tree is interrupted)
+            status = child.tick(tree)
             if status == RUNNING:
                 return tree.yield_(self, i)
             if status in (FAILURE, ERROR):

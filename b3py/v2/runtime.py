@@ -35,9 +35,9 @@ SUCCESS, FAILURE, RUNNING, ERROR = "success", "failure", "running", "error"
 INTERRUPTED = "interrupted"
 PREFIX_PRIVATE = "__PRIVATE_VAR"
 PREFIX_TEMP = "__TEMP_VAR"
-#: Node executions one tick of a v2 tree may spend before it ends with ``error`` (``tick_budget=``,
-#: ``--tick-budget``): a fifth of the classic default, as a v2 node execution costs ~4 µs (every
-#: node runs the full driver), so a runaway loop ends in seconds
+#: Node executions the looping nodes of one v2 tick may spend before it ends with ``error``
+#: (``tick_budget=``, ``--tick-budget``): a fifth of the classic default, as a v2 node execution
+#: costs more (every node runs the full driver), so a runaway loop ends in seconds
 DEFAULT_TICK_BUDGET = 1_000_000
 
 
@@ -276,6 +276,9 @@ class V2Node:
                 child.parent = self
                 kids.append(child)
         self.children_nodes: list[V2Node] = kids
+        #: node executions one run of this subtree costs at most: what a looping node charges
+        #: the tick's budget per iteration (``Tree.charge``)
+        self.cost: int = 1 + sum(k.cost for k in kids)
 
     @property
     def kids(self) -> list[V2Node]:
@@ -299,10 +302,6 @@ class V2Node:
     def tick(self, tree: Tree) -> str:
         """The driver (do not override): push, read inputs, run ``on_tick``, pop and write
         outputs when finished; an exception interrupts the tree."""
-        left = tree.budget_left - 1  # the tick's node-execution budget (Tree.tick_budget)
-        tree.budget_left = left
-        if left < 0:
-            return tree._exhaust(self)
         stack, bb = tree.stack, tree.blackboard
         nodes = stack.nodes
         if not nodes or nodes[-1] is not self:
@@ -404,8 +403,9 @@ class Tree:
         self.running_node: V2Node | None = None
         self.after_tick: list[Callable[[Tree], None]] = []  # b3py: run after every tick
         self.warnings: list = []
-        #: node executions one tick may spend before it ends with ``error`` (as classic trees'
-        #: ``tick_budget``): a ``Repeat`` with ``count: 1e15`` cannot hang the process
+        #: node executions the looping nodes of one tick may spend before it ends with
+        #: ``error`` (as classic trees' ``tick_budget``: each iteration costs its child's subtree
+        #: size): a ``Repeat`` with ``count: 1e15`` cannot hang the process
         self.tick_budget: int = DEFAULT_TICK_BUDGET
         self.budget_left = DEFAULT_TICK_BUDGET
         self.exhausted: str | None = None  # why the last tick ended with ``error`` (budget)
@@ -440,6 +440,17 @@ class Tree:
                 logs.append({"level": level, "line": line})
                 original(level, line)
             ctx.log = log
+
+    def charge(self, node: V2Node, cost: int) -> bool:
+        """A looping node (``Repeat``, ``ForEach``, ``Filter``) pays ``cost`` node executions of
+        the tick's budget before it runs its child again; True when the budget is spent (the
+        tree is then interrupted: the loop returns at once)."""
+        left = self.budget_left - cost
+        self.budget_left = left
+        if left < 0:
+            self._exhaust(node)
+            return True
+        return False
 
     def _exhaust(self, node: V2Node) -> str:
         """The budget is used up at ``node``: interrupt the tree (every running node returns at
