@@ -86,16 +86,16 @@ def random_tree(rng: np.random.Generator, max_depth: int = 5) -> dict:
                     [1, 2, 3, 4], size=n, p=[0.36, 0.3, 0.3, 0.04])]
             else:
                 spec["name"] = str(rng.choice(LEAVES))
-                if spec["name"] == "Wait":
-                    spec["properties"]["milliseconds"] = int(rng.choice([0, 10, 25]))
+                if spec["name"] == "Wait":  # (20 and 30: the clock's 10 ms steps land on them)
+                    spec["properties"]["milliseconds"] = int(rng.choice([0, 10, 20, 25, 30]))
         elif r < 0.7:
             spec["name"] = str(rng.choice(COMPOSITES))
             spec["children"] = [make(depth + 1) for _ in range(int(rng.integers(0, 4)))]
         else:
             name = str(rng.choice(DECORATORS))
             spec["name"] = name
-            if name == "MaxTime":
-                spec["properties"]["maxTime"] = int(rng.choice([5, 15, 25]))
+            if name == "MaxTime":  # limits the 10 ms clock steps land on, and ones between
+                spec["properties"]["maxTime"] = int(rng.choice([5, 10, 15, 20, 25, 30]))
             elif name != "Inverter":
                 spec["properties"]["maxLoop"] = int(rng.choice([1, 2, 3]))
             if rng.random() < 0.95:

@@ -89,3 +89,48 @@ def test_the_two_modes_really_differ_on_some_trees(cases):
     fixed = run_oracle(cases[:200], "fixed")
     differ = sum(a != b for a, b in zip(compat, fixed))
     assert differ > 10
+
+
+def _timed_tree(rng: np.random.Generator) -> dict:
+    """A MaxTime or Wait whose limit the clock's steps land on exactly, inside a random tree."""
+    tree = random_tree(rng, max_depth=3)
+    nid = f"t{len(tree['nodes'])}"
+    limit = int(rng.choice([10, 20, 30, 40]))
+    if rng.random() < 0.5:
+        kid = f"k{len(tree['nodes'])}"
+        tree["nodes"][kid] = {"id": kid, "name": "Runner", "properties": {}}
+        if rng.random() < 0.5:
+            tree["nodes"][kid] = {"id": kid, "name": "Wait",
+                                  "properties": {"milliseconds": int(rng.choice([10, 20, 30, 50]))}}
+        tree["nodes"][nid] = {"id": nid, "name": "MaxTime", "properties": {"maxTime": limit},
+                              "child": kid}
+    else:
+        tree["nodes"][nid] = {"id": nid, "name": "Wait", "properties": {"milliseconds": limit}}
+    root = f"r{len(tree['nodes'])}"
+    tree["nodes"][root] = {"id": root, "name": str(rng.choice(["Sequence", "MemSequence",
+                                                                "Priority"])),
+                           "properties": {}, "children": [nid, tree["root"]]}
+    tree["root"] = root
+    return tree
+
+
+@pytest.mark.parametrize("compat,mode", [("behavior3js", "compat"), (None, "fixed")])
+def test_time_limits_at_their_exact_boundary_as_behavior3js(compat, mode):
+    """MaxTime and Wait with clocks whose steps land exactly on their limits (a `>` changed to
+    `>=`, one step early or late, differs from behavior3js on these)."""
+    rng = np.random.default_rng(7)
+    cases = [{"tree": _timed_tree(rng), "ticks": 8, "start": 1000, "step": int(step)}
+             for step in rng.choice([5, 10, 20], size=150)]
+    expected = run_oracle(cases, mode)
+    bad = []
+    for i, (case, want) in enumerate(zip(cases, expected)):
+        clock = FakeClock(case["start"])
+        tree = b3py.load(case["tree"], {"Script": Script}, compat=compat, clock=clock)
+        got = trace_run(tree, case["ticks"], clock, case["step"])
+        if [t["status"] for t in got] != [t["status"] for t in want] or got != want:
+            bad.append((i, draw(tree.root), [t["status"] for t in got],
+                        [t["status"] for t in want]))
+    assert not bad, f"{len(bad)}/{len(cases)} differ; first: {bad[0]}"
+    # the boundary is really met: some MaxTime fails and some Wait succeeds at exactly its limit
+    flat = [e for r in expected for t in r for e in t["events"]]
+    assert any(e[0] == "tick" and e[2] == "FAILURE" and e[1].startswith("t") for e in flat)

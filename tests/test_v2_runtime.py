@@ -508,3 +508,47 @@ def test_v2_classes_go_in_the_same_registry(tmp_path, monkeypatch):
         json.loads(r.output)
     r = CliRunner().invoke(cli, ["tick", str(f), "--nodes", "mynodes:NODES", "--ticks", "1"])
     assert r.exit_code == 0 and "tick 1: success" in r.output, r.output
+
+
+def _timed_cases() -> list[dict]:
+    """Timeout, Wait and Delay with limits the context's steps land on exactly."""
+    out = []
+    g = Gen(99)
+    for limit in (0.5, 1.0, 1.5, 2.0):
+        for dt in (0.25, 0.5, 1.0):
+            for inner in (limit - dt, limit, limit + dt, 10.0):
+                if inner < 0:
+                    continue
+                wait = g.node("Wait", args={"time": inner})
+                timeout = g.node("Timeout", [wait], args={"time": limit})
+                log = g.node("Log", args={"message": "after", "level": "info"})
+                out.append({"tree": {"name": "t", "root": g.node("Sequence", [timeout, log])},
+                            "ticks": 10, "dt": dt, "events": {}})
+            delayed = g.node("Log", args={"message": "fired", "level": "info"})
+            root = g.node("Sequence", [g.node("Delay", [delayed], args={"delay": limit}),
+                                       g.node("Wait", args={"time": limit})])
+            out.append({"tree": {"name": "t", "root": root}, "ticks": 10, "dt": dt,
+                        "events": {}})
+    return out
+
+
+def test_time_nodes_at_their_exact_boundary_as_behavior3_1_3_0_does():
+    """A Timeout expiring, a Wait ending and a Delay firing on the very step their time is
+    reached, compared tick for tick with 1.3.0 until the first time the tree is not running
+    (after an expired Timeout, 1.3.0 keeps the dropped child's stale state: b3py's defect 1)."""
+    cases = _timed_cases()
+    theirs = run_theirs(cases)
+    bad = []
+    for i, (c, t) in enumerate(zip(cases, theirs)):
+        o = run_ours(c)
+        assert o["ok"] and t["ok"], (o, t)
+        for k, (a, b) in enumerate(zip(o["ticks"], t["ticks"])):
+            if a != b:
+                bad.append(f"case {i}, tick {k + 1}: b3py {a} / 1.3.0 {b}")
+                break
+            if b["status"] != "running":
+                break
+    assert not bad, "\n".join(bad[:3])
+    finished = [next(k for k, x in enumerate(r["ticks"]) if x["status"] != "running")
+                for r in theirs if any(x["status"] != "running" for x in r["ticks"])]
+    assert len(finished) > 30 and len(set(finished)) > 3  # the limits fall on several ticks
