@@ -115,9 +115,12 @@ def test_generation_2_1_with_uuid_variables_and_overrides(tmp_path):
     assert proj.problems == [], "\n".join(map(str, proj.problems))
     out = build_tree(proj.tree, proj.palette)
     assert out["name"] == "main" and "overrides" not in out and out["variables"]["imports"]
-    # the VS Code editor's build model: these keys in this order
-    assert list(out) == ["version", "name", "desc", "prefix", "export", "group", "variables",
-                         "custom", "root"]
+    # the VS Code editor's build model: these keys (written sorted); its version; no empty
+    # desc; export because the file has a boolean there (issue 24 changed this assertion: the
+    # editors' own build, run on the same files, decides)
+    assert sorted(out) == ["custom", "export", "group", "name", "prefix", "root", "variables",
+                           "version"]
+    assert out["version"] == "2.2.0" and out["export"] is True
     nodes = list(_walk(out["root"]))
     assert [n["id"] for n in nodes] == ["M1", "M2", "M3", "M4", "M5"]
     assert all("uuid" not in n and "$status" not in n for n in nodes)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import copy
 import difflib
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -555,8 +556,14 @@ def _slots(n: Node, d: NodeDef, kind: str, ctx: Context) -> list[Problem]:
                                  f"{short_json(v)}"))
             continue
         if v and not valid_variable_name(v):
-            probs.append(Problem(n.file, f"{where}/{i}", f"{v!r} is not a valid variable name "
-                                 "(a letter, _ or $, then letters, digits, _ or $; no keyword)"))
+            keyword = bool(re.fullmatch(r"[a-zA-Z_$][a-zA-Z_$0-9]*", v))
+            # (a JavaScript keyword such as `in`: both editors build the tree, and a blackboard
+            # key of that name works; an expression cannot read it, so it is worth a warning)
+            probs.append(Problem(n.file, f"{where}/{i}", f"{v!r} is a JavaScript keyword: an "
+                                 "expression cannot name this variable (the editors build it)",
+                                 "warning") if keyword else
+                         Problem(n.file, f"{where}/{i}", f"{v!r} is not a valid variable name "
+                                 "(a letter, _ or $, then letters, digits, _ or $)"))
         elif v and ctx.variables is not None and v not in ctx.variables:
             probs.append(Problem(n.file, f"{where}/{i}", f"{kind} variable {v!r} is not declared "
                                  "(vars/variables or an import)"))
