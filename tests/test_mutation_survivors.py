@@ -39,3 +39,63 @@ def test_wait_refuses_a_negative_time():
                                                 "properties": {"milliseconds": -5}}}})
     b3py.load({"root": "w", "nodes": {"w": {"id": "w", "name": "Wait",
                                             "properties": {"milliseconds": 0}}}})
+
+
+# ---- v2 data nodes (b3py/v2/data_nodes.py) ---------------------------------------------------
+def _math(tmp_path, op, values, seed=0):
+    import json
+
+    from b3py import v2
+    f = tmp_path / f"{op}.json"
+    f.write_text(json.dumps({"name": op, "root": {"id": 1, "name": "Math", "args": {"op": op},
+                                                  "input": ["a", "b"], "output": ["out"]}}))
+    tree = v2.load(f, seed=seed)
+    logs = []
+    tree.context.log = lambda level, line: logs.append(line)
+    for k, v in zip("ab", values):
+        tree.blackboard.set(k, v)
+    return tree, logs
+
+
+def test_v2_math_random_ints_and_floats_stay_in_their_range(tmp_path):
+    tree, _ = _math(tmp_path, "randInt", [3, 5])
+    seen = set()
+    for _ in range(200):
+        assert tree.tick() == "success"
+        seen.add(tree.blackboard.get("out"))
+    assert seen == {3, 4, 5}  # both ends, nothing outside
+    tree, _ = _math(tmp_path, "randFloat", [2.0, 2.5])
+    got = []
+    for _ in range(200):
+        assert tree.tick() == "success"
+        got.append(tree.blackboard.get("out"))
+    assert all(2.0 <= x < 2.5 for x in got) and max(got) - min(got) > 0.3
+
+
+@pytest.mark.parametrize("op", ["randInt", "randFloat"])
+def test_v2_math_random_refuses_a_minimum_over_the_maximum(tmp_path, op):
+    tree, logs = _math(tmp_path, op, [5, 3])
+    assert tree.tick() == "failure"
+    assert any("minimum value cannot be greater than maximum value" in line for line in logs)
+    tree, logs = _math(tmp_path, op, [4, 4])  # equal ends are a range of one
+    assert tree.tick() == "success" and tree.blackboard.get("out") == 4
+
+
+def test_v2_math_pow_overflows_to_a_signed_infinity(tmp_path):
+    for base, exp, want in ((-10, 401, float("-inf")), (-10, 400, float("inf")),
+                            (10, 401, float("inf")), (-0.5, 3, -0.125)):
+        tree, _ = _math(tmp_path, "pow", [base, exp])
+        assert tree.tick() == "success" and tree.blackboard.get("out") == want, (base, exp)
+
+
+def test_v2_setfield_past_an_arrays_end_fills_holes(tmp_path):
+    import json
+
+    from b3py import v2
+    f = tmp_path / "s.json"
+    f.write_text(json.dumps({"name": "s", "root": {"id": 1, "name": "SetField", "args": {
+        "field": "3", "value": "z"}, "input": ["arr", "", ""]}}))
+    tree = v2.load(f)
+    tree.blackboard.set("arr", ["a"])
+    assert tree.tick() == "success"
+    assert tree.blackboard.get("arr") == ["a", None, None, "z"]
