@@ -552,3 +552,26 @@ def test_time_nodes_at_their_exact_boundary_as_behavior3_1_3_0_does():
     finished = [next(k for k, x in enumerate(r["ticks"]) if x["status"] != "running")
                 for r in theirs if any(x["status"] != "running" for x in r["ticks"])]
     assert len(finished) > 30 and len(set(finished)) > 3  # the limits fall on several ticks
+
+
+def test_agents_of_one_loaded_tree_tick_as_trees_loaded_one_by_one():
+    """Tree.agent(): many NPCs from one load, each exactly as if loaded on its own."""
+    rel = "zhongfq-behavior3-ts@f905669/example/test-parallel.json"
+    lines: list = []
+    base = v2.load(SAMPLES / rel)
+    base.context.log = lambda level, line: lines.append(line)
+    agents = [base.agent() for _ in range(3)]
+    assert len({id(a.blackboard) for a in agents}) == 3 and all(a.root is base.root for a in agents)
+    alone = [v2.load(SAMPLES / rel) for _ in range(3)]
+    for t in alone:
+        t.context.log = lambda level, line: None
+    for k in range(12):
+        for i, (a, b) in enumerate(zip(agents, alone)):
+            if k < i:  # agents start on different ticks: their progress stays their own
+                continue
+            assert a.tick() == b.tick(), (k, i)
+            assert [n.id for n in a.stack.nodes] == [n.id for n in b.stack.nodes], (k, i)
+            assert a.blackboard.user_values() == b.blackboard.user_values(), (k, i)
+        base.context.update(0.5)
+        for t in alone:
+            t.context.update(0.5)

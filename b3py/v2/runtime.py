@@ -412,6 +412,17 @@ class Tree:
         self.tracer: Any = None  # a b3py.Tracer while one is attached (``trace``)
         self._log: Any = None
 
+    def agent(self) -> Tree:
+        """Another agent of this tree: a new Tree over the same node objects and context, with
+        its own stack, blackboard and status. The nodes keep no agent's state (a running node's
+        progress is in the agent's blackboard), so each agent ticks exactly as a tree loaded on
+        its own would, for a few microseconds instead of a load (``docs/v2.md``: many agents).
+        The agents share the context's time, timers and events, as trees of one context do."""
+        t = Tree(self.context, self.root, self.name)
+        t.tick_budget = self.tick_budget
+        t.warnings = self.warnings
+        return t
+
     def nodes(self) -> list[V2Node]:
         """Every node of the tree, depth first in child order."""
         out, todo = [], [self.root]
