@@ -83,7 +83,8 @@ def test_v2_math_random_refuses_a_minimum_over_the_maximum(tmp_path, op):
 
 def test_v2_math_pow_overflows_to_a_signed_infinity(tmp_path):
     for base, exp, want in ((-10, 401, float("-inf")), (-10, 400, float("inf")),
-                            (10, 401, float("inf")), (-0.5, 3, -0.125)):
+                            (10, 401, float("inf")), (0.5, -2001, float("inf")),
+                            (-0.5, 3, -0.125)):
         tree, _ = _math(tmp_path, "pow", [base, exp])
         assert tree.tick() == "success" and tree.blackboard.get("out") == want, (base, exp)
 
