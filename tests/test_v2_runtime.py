@@ -214,7 +214,11 @@ class DataGen:
     def data(self) -> dict:
         pick, v = self.rng.choice, self.var
         r = pick(["Math", "ForEach", "Filter", "GetField", "Index", "Concat", "Includes",
-                  "IsNull", "NotNull", "Push", "SetField", "Calculate"])
+                  "IsNull", "NotNull", "Push", "SetField", "Calculate", "Now", "RandomIndex"])
+        if r == "Now":
+            return self.node("Now", output=["now"])
+        if r == "RandomIndex":  # (over arrays of one value: the random pick cannot differ)
+            return self.node("RandomIndex", input=["same"], output=["r"])
         if r == "Math":
             op = pick([*ONE_ARG, "min", "max", "sum", "average", "product", "pow"])
             n = 2 if op == "pow" else 1 if op in ONE_ARG else self.rng.randint(1, 3)
@@ -255,9 +259,13 @@ def data_cases(n: int, seed: int = 0) -> list[dict]:
                        output=[f"v{k}"]) for k in range(4)]
         kids.append(g.node("Let", args={"value": g.rng.choice([1, "s", True, 2.5])}, input=[""],
                            output=["e"]))
-        kids += [g.node("AlwaysSuccess", [g.data()]) for _ in range(g.rng.randint(1, 4))]
+        kids.append(g.node("Let", args={"value": g.rng.choice([["x", "x"], [], {"a": 1}, 5])},
+                           input=[""], output=["same"]))
+        kids += [g.node("AlwaysSuccess", [g.data()]) if g.rng.random() < 0.85 else
+                 g.node("Assert", [g.data()], args={"message": "assert failed"})
+                 for _ in range(g.rng.randint(1, 4))]
         kids.append(g.node("Log", args={"message": "vars", "level": "info"},
-                           input=["m", "g", "ix", "c", "calc"]))
+                           input=["m", "g", "ix", "c", "calc", "now", "r"]))
         out.append({"tree": {"name": "t", "root": g.node("Sequence", kids)}, "ticks": 2,
                     "dt": 0.5, "events": {}})
     return out
@@ -265,7 +273,8 @@ def data_cases(n: int, seed: int = 0) -> list[dict]:
 
 def test_random_data_node_trees_tick_as_behavior3_1_3_0_does():
     """ForEach, Filter, Math, GetField, SetField, Index, Concat, Push, Includes, IsNull,
-    NotNull and Calculate coerce their inputs as 1.3.0 (JavaScript) does."""
+    NotNull, Calculate, Now, RandomIndex and Assert coerce their inputs as 1.3.0 (JavaScript)
+    does."""
     cases = data_cases(1200)
     theirs = run_theirs(cases)
     bad = _compare(cases, theirs)
@@ -274,6 +283,10 @@ def test_random_data_node_trees_tick_as_behavior3_1_3_0_does():
     assert sum("result is NaN: NaN" in x for x in lines) > 20  # the coercions are exercised
     assert sum("invalid" in x for x in lines) > 100
     assert sum(x.startswith("behavior3 -> info: each") for x in lines) > 100
+    ticks = [t for r in theirs for t in r.get("ticks", [])]
+    assert sum("assert failed" in x for x in lines) > 50  # Assert over failing children
+    assert sum("now" in t["vars"] for t in ticks) > 50 and sum(t["vars"].get("r") == "x"
+                                                                 for t in ticks) > 20
 
 
 SAMPLE_RUNS = {
