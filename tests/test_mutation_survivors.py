@@ -100,3 +100,27 @@ def test_v2_setfield_past_an_arrays_end_fills_holes(tmp_path):
     tree.blackboard.set("arr", ["a"])
     assert tree.tick() == "success"
     assert tree.blackboard.get("arr") == ["a", None, None, "z"]
+
+
+# ---- classic decorators (b3py/core/decorators.py) -------------------------------------------
+@pytest.mark.parametrize("loop, child_status", [("Repeater", b3py.SUCCESS),
+                                                ("RepeatUntilFailure", b3py.SUCCESS),
+                                                ("RepeatUntilSuccess", b3py.FAILURE)])
+@pytest.mark.parametrize("child_nodes", [1, 2])
+def test_a_loop_charges_its_childs_size_per_iteration_to_the_budget(loop, child_status,
+                                                                    child_nodes):
+    """maxLoop iterations of a child of n nodes cost maxLoop × n; the tick ends with ERROR when
+    the budget reaches 0, so it must exceed that cost by one."""
+    leaf = b3py.Succeeder if child_status == b3py.SUCCESS else b3py.Failer
+
+    def child():
+        return leaf() if child_nodes == 1 else b3py.Sequence([leaf(), leaf()]) \
+            if child_status == b3py.SUCCESS else b3py.Priority([leaf(), leaf()])
+    cls = getattr(b3py, loop)
+    cost = 4 * (1 if child_nodes == 1 else 3)  # (a composite of two leaves: three nodes)
+    for budget, want_error in ((cost + 1, False), (cost, True), (cost - 1, True)):
+        tree = b3py.BehaviorTree(cls(child(), maxLoop=4))
+        tree.tick_budget = budget
+        status = tree.tick(None, b3py.Blackboard())
+        assert (status == b3py.ERROR) is want_error, (budget, status)
+        assert (tree.exhausted is not None) is want_error
