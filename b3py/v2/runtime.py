@@ -417,7 +417,9 @@ class Tree:
         its own stack, blackboard and status. The nodes keep no agent's state (a running node's
         progress is in the agent's blackboard), so each agent ticks exactly as a tree loaded on
         its own would, for a few microseconds instead of a load (``docs/v2.md``: many agents).
-        The agents share the context's time, timers and events, as trees of one context do."""
+        The agents share the context's time, timers and events, as trees of one context do.
+        Trace one agent of a learning tree at a time: the learning nodes, shared, send their
+        Q-value updates to the tracer last attached."""
         t = Tree(self.context, self.root, self.name)
         t.tick_budget = self.tick_budget
         t.warnings = self.warnings
