@@ -124,3 +124,42 @@ def test_a_loop_charges_its_childs_size_per_iteration_to_the_budget(loop, child_
         status = tree.tick(None, b3py.Blackboard())
         assert (status == b3py.ERROR) is want_error, (budget, status)
         assert (tree.exhausted is not None) is want_error
+
+
+def _decorated(name, props, child, compat=None, names=None):
+    nodes = {"d": {"id": "d", "name": name, "properties": props, "child": "c"},
+             "c": {"id": "c", **child}}
+    return b3py.load({"root": "d", "nodes": nodes}, names, compat=compat)
+
+
+def test_maxtime_needs_its_time_and_a_negative_one_is_a_range_error():
+    leaf = {"name": "Succeeder"}
+    with pytest.raises(b3py.LoadError, match=r"maxTime parameter in MaxTime decorator is an "
+                                             r"obligatory parameter \(milliseconds > 0, got 0\)"):
+        _decorated("MaxTime", {}, leaf)
+    with pytest.raises(b3py.LoadError, match=r"MaxTime\.maxTime: must be > 0, got -5$"):
+        _decorated("MaxTime", {"maxTime": -5}, leaf)
+    _decorated("MaxTime", {"maxTime": -5}, leaf, compat="behavior3js")  # (as behavior3js: loads)
+
+
+def test_limiter_with_a_negative_count_in_compat_mode_never_ticks_its_child():
+    from helpers import Script
+    tree = _decorated("Limiter", {"maxLoop": -1}, {"name": "Script", "properties": {
+        "script": [1]}}, compat="behavior3js", names={"Script": Script})
+    bb = b3py.Blackboard()
+    assert [tree.tick(None, bb) for _ in range(3)] == [b3py.FAILURE] * 3
+    assert tree.root.child.k == 0
+
+
+def test_a_repeater_without_max_loop_repeats_until_its_child_runs():
+    from helpers import Script
+    tree = _decorated("Repeater", {}, {"name": "Script", "properties": {"script": [1, 1, 3]}},
+                      names={"Script": Script})
+    assert tree.tick(None, b3py.Blackboard()) == b3py.RUNNING
+    assert tree.root.child.k == 3  # SUCCESS, SUCCESS, then RUNNING ends the loop
+
+
+def test_a_limiter_counts_completions_from_zero():
+    tree = _decorated("Limiter", {"maxLoop": 2}, {"name": "Succeeder"})
+    bb = b3py.Blackboard()
+    assert [tree.tick(None, bb) for _ in range(3)] == [b3py.SUCCESS, b3py.SUCCESS, b3py.FAILURE]
