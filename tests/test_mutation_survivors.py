@@ -163,3 +163,30 @@ def test_a_limiter_counts_completions_from_zero():
     tree = _decorated("Limiter", {"maxLoop": 2}, {"name": "Succeeder"})
     bb = b3py.Blackboard()
     assert [tree.tick(None, bb) for _ in range(3)] == [b3py.SUCCESS, b3py.SUCCESS, b3py.FAILURE]
+
+
+def test_decorator_limits_at_their_edges():
+    leaf = {"name": "Succeeder"}
+    _decorated("MaxTime", {"maxTime": 1}, leaf)  # > 0 ms: 1 is allowed, and 0.5
+    _decorated("MaxTime", {"maxTime": 0.5}, leaf)
+    _decorated("Repeater", {"maxLoop": -1}, {"name": "Runner"})  # -1: forever
+    with pytest.raises(b3py.LoadError, match=r"Repeater\.maxLoop: must be ≥ -1, got -2"):
+        _decorated("Repeater", {"maxLoop": -2}, leaf)
+    with pytest.raises(b3py.LoadError, match="maxLoop parameter in Limiter decorator is an "
+                                             "obligatory parameter"):
+        _decorated("Limiter", {"maxLoop": False}, leaf)
+
+
+@pytest.mark.parametrize("inner, props, leaf", [
+    ("Inverter", {}, "Failer"), ("Limiter", {"maxLoop": 2}, "Succeeder"),
+    ("MaxTime", {"maxTime": 10}, "Succeeder"), ("Repeater", {"maxLoop": 2}, "Succeeder"),
+    ("RepeatUntilFailure", {"maxLoop": 2}, "Succeeder"),
+    ("RepeatUntilSuccess", {"maxLoop": 2}, "Failer")])
+def test_a_forever_loop_over_any_built_in_decorator_is_seen_at_load(inner, props, leaf):
+    """The loop analysis knows what each built-in decorator can return: a Repeater forever over
+    one that can only complete is refused at load (a class of the user's own could do anything)."""
+    nodes = {"r": {"id": "r", "name": "Repeater", "properties": {"maxLoop": -1}, "child": "d"},
+             "d": {"id": "d", "name": inner, "properties": props, "child": "l"},
+             "l": {"id": "l", "name": leaf}}
+    errors, _, _ = b3py.validate({"root": "r", "nodes": nodes})
+    assert any("would loop without end inside one tick" in e.message for e in errors), errors
