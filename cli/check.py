@@ -130,9 +130,10 @@ def _b3py_file(path: str) -> tuple[list, list, str] | None:
     return list(schemas.check(data, "report.schema.json", path)), [], "b3py report"
 
 def _trace_problems(path: str) -> list:
-    """Every line of a trace against the trace schema; the first must be its header."""
-    from b3py.base import schemas
-    from b3py.base.errors import LoadError, Problem
+    """Every line of a trace against the trace schema, as ``b3py view`` checks them (the first
+    must be its header); at most about 50 problems."""
+    from b3py.base.errors import Problem
+    from b3py.traces.trace import line_problems
     probs: list = []
     try:
         fh = open(path, encoding="utf-8")  # noqa: SIM115
@@ -140,19 +141,11 @@ def _trace_problems(path: str) -> list:
         return [Problem(path, "", f"cannot read: {e.strerror or e}")]
     with fh:
         for i, line in enumerate(fh, 1):
-            try:
-                rec = b3py.loader.parse_json(line, f"{path} line {i}")
-            except LoadError as e:
-                probs += e.problems
-                continue
-            if i == 1 and not (isinstance(rec, dict) and rec.get("format") == "b3py-trace"):
-                probs.append(Problem(f"{path} line 1", "", "a trace starts with its header "
-                                     "({\"format\": \"b3py-trace\", ...}); this is an older trace "
-                                     "or not a trace"))
-            probs += schemas.check(rec, "trace.schema.json", f"{path} line {i}")
+            probs += line_problems(line, f"{path} line {i}", i == 1)
             if len(probs) > 50:
                 break
     return probs
+
 
 def _experiment_problems(cfg: dict, path: Path) -> list:
     """An experiment file against what it names: the scenario, the tree, the overrides."""

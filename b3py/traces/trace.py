@@ -196,21 +196,31 @@ def check_lines(text: str, file: str, start: int = 1, header: bool = True,
     return TraceLines(good, warning)
 
 
-def _line_problem(ln: str, where: str, first: bool) -> str | None:
+def line_problems(ln: str, where: str, first: bool) -> list:
+    """Every problem of one trace line (``where``: "FILE line N"; ``first``: it must be the
+    header), as ``Problem``s: what ``b3py view`` stops at and ``b3py validate`` lists."""
     from b3py.base import schemas
+    from b3py.base.errors import LoadError, Problem
+    from b3py.base.jsonfile import parse_json
     try:
-        rec = json.loads(ln)
-    except ValueError as e:
-        return f"{where}: not JSON ({e})"
+        rec = parse_json(ln, where)
+    except LoadError as e:
+        return [Problem(p.file, p.pointer, f"not JSON ({p.message})" if not p.pointer
+                        else p.message) for p in e.problems]
     is_head = isinstance(rec, dict) and rec.get("format") == "b3py-trace"
     if first and not is_head:
-        return (f"{where}: not a b3py trace (a trace starts with its header, {{\"format\": "
-                "\"b3py-trace\", ...}: write one with b3py tick --trace, b3py trials "
-                "--trace-trial N or b3py.record)")
+        return [Problem(where, "", "a trace starts with its header ({\"format\": "
+                        "\"b3py-trace\", ...}): this is not a b3py trace, or an older one; write "
+                        "one with b3py tick --trace, b3py trials --trace-trial N or b3py.record")]
     if is_head and not first:
-        return f"{where}: a second trace header: one trace per file"
-    probs = list(schemas.check(rec, "trace.schema.json", where))
-    if probs:
-        return f"{probs[0]}" + (f" (and {len(probs) - 1} more problem(s) on this line)"
-                                if len(probs) > 1 else "")
-    return None
+        return [Problem(where, "", "a second trace header: one trace per file")]
+    return list(schemas.check(rec, "trace.schema.json", where))
+
+
+def _line_problem(ln: str, where: str, first: bool) -> str | None:
+    probs = line_problems(ln, where, first)
+    if not probs:
+        return None
+    p = probs[0]
+    return (f"{p.file}: {p.message}" if not p.pointer else f"{p}") + (f" (and {len(probs) - 1} more problem(s) on this line)"
+                            if len(probs) > 1 else "")
