@@ -222,5 +222,5 @@ def _line_problem(ln: str, where: str, first: bool) -> str | None:
     if not probs:
         return None
     p = probs[0]
-    return (f"{p.file}: {p.message}" if not p.pointer else f"{p}") + (f" (and {len(probs) - 1} more problem(s) on this line)"
-                            if len(probs) > 1 else "")
+    more = f" (and {len(probs) - 1} more problem(s) on this line)" if len(probs) > 1 else ""
+    return (f"{p.file}: {p.message}" if not p.pointer else f"{p}") + more
