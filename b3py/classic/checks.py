@@ -9,7 +9,6 @@ declarations and those a built-in shadows) and runs the rules tree by tree (``ch
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -101,59 +100,6 @@ class _Checker:
                                  "(--nodes module:attr)"),
                           "shadowed declaration", name)
 
-    def _node_class(self, key: str, ns: dict, name: str, at: Callable[[str], str]
-                    ) -> tuple[Any, Any]:
-        """The class (or ("tree", id)) and category of one node entry, each problem reported
-        at the entry; (None, None) when there is no class for it."""
-        cls: Any = self.registry.get(name)
-        if cls is None and name in self.tree_ids:
-            cls = ("tree", name)
-        if cls is None and self.draw and name:
-            from b3py.classic.registry import stand_in
-            shape = (COMPOSITE if ns.get("children") else
-                     DECORATOR if ns.get("child") else "action")
-            cls = stand_in(name, shape)
-            self.registry._custom[name] = cls
-            self.col.warn(f"{at(key)}/name", f"unknown node name {name!r} (neither registered "
-                          f"nor declared in custom_nodes): drawn as {_a(shape)}, as the file "
-                          "connects it", "unknown node name", name)
-        if cls is None:
-            hint_names = self.registry.suggest(name, [*self.declared, *self.tree_ids])
-            msg = f"unknown node name {name!r}"
-            if name in self.declared:
-                d = self.declared[name]
-                dc = d.get("category")
-                dc = dc if isinstance(dc, str) and dc in CATEGORIES else COMPOSITE
-                msg += (f": it is declared in custom_nodes as {_a(dc)} but no class is "
-                        "registered for it; " + hint(
-                            "pass names={" + repr(name) + ": YourClass}, or declared=True "
-                            "for stand-ins", "register it with --nodes module:attr (or "
-                            "--nodes ./file.py:attr), or use --declared stand-ins"))
-            elif hint_names:
-                msg += "; did you mean " + " or ".join(repr(h) for h in hint_names) + "?"
-            else:
-                msg += "; register a class for it " + hint(
-                    "(names={" + repr(name) + ": YourClass})", "(--nodes module:attr)")
-            self.col.error(f"{at(key)}/name", msg, "unknown node name", name)
-        category = None if cls is None else ("tree" if isinstance(cls, tuple) else cls.category)
-        d = self.declared.get(name)
-        if d is not None and cls is not None and not isinstance(cls, tuple) and not cls.builtin:
-            dc = d.get("category") or COMPOSITE
-            if isinstance(dc, str) and dc in CATEGORIES and dc != category:
-                self.col.error(f"{at(key)}/name", f"{name!r} is declared in custom_nodes as "
-                               f"{_a(dc)}, but the registered class {cls.__name__} is "
-                               f"{_a(category)}")
-        return cls, category
-
-    def _lost_parameters(self, key: str, ns: dict, name: str, params: dict,
-                         at: Callable[[str], str]) -> None:
-        lost = [k for k in params if k not in (ns.get("properties") or {})]
-        if lost:
-            self.col.warn(f"{at(key)}/parameters", "compat='behavior3js' ignores 0.1.x parameters "
-                          f"as behavior3js 0.2.2 does: {', '.join(map(repr, lost))} not read "
-                          "(the default mode reads them; `b3py upgrade` moves them to "
-                          "properties)", "ignored 0.1.x parameter", name)
-
     def check_tree(self, i: int) -> TreeInfo:
         """Run the rules on tree ``i`` (once: the result is kept): the node rules on every node
         entry in one pass, then the tree rules (``NODE_RULES``, ``TREE_RULES``)."""
@@ -224,8 +170,48 @@ class _TreeCheck:
 # pointers and returns what the next rules need.
 def rule_node_class(t: _TreeCheck, key: str, ns: dict, name: str) -> tuple[Any, Any]:
     """The node's name is a registered class, a declared custom node with a class, or a tree
-    of the project (a subtree block); "did you mean" otherwise. (class, category)."""
-    return t.c._node_class(key, ns, name, t.at)
+    of the project (a subtree block); "did you mean" otherwise. (class, category), or (None,
+    None) when there is no class for it; each problem is reported at the entry."""
+    c = t.c
+    cls: Any = c.registry.get(name)
+    if cls is None and name in c.tree_ids:
+        cls = ("tree", name)
+    if cls is None and c.draw and name:
+        from b3py.classic.registry import stand_in
+        shape = (COMPOSITE if ns.get("children") else
+                 DECORATOR if ns.get("child") else "action")
+        cls = stand_in(name, shape)
+        c.registry._custom[name] = cls
+        c.col.warn(f"{t.at(key)}/name", f"unknown node name {name!r} (neither registered "
+                   f"nor declared in custom_nodes): drawn as {_a(shape)}, as the file "
+                   "connects it", "unknown node name", name)
+    if cls is None:
+        hint_names = c.registry.suggest(name, [*c.declared, *c.tree_ids])
+        msg = f"unknown node name {name!r}"
+        if name in c.declared:
+            d = c.declared[name]
+            dc = d.get("category")
+            dc = dc if isinstance(dc, str) and dc in CATEGORIES else COMPOSITE
+            msg += (f": it is declared in custom_nodes as {_a(dc)} but no class is "
+                    "registered for it; " + hint(
+                        "pass names={" + repr(name) + ": YourClass}, or declared=True "
+                        "for stand-ins", "register it with --nodes module:attr (or "
+                        "--nodes ./file.py:attr), or use --declared stand-ins"))
+        elif hint_names:
+            msg += "; did you mean " + " or ".join(repr(h) for h in hint_names) + "?"
+        else:
+            msg += "; register a class for it " + hint(
+                "(names={" + repr(name) + ": YourClass})", "(--nodes module:attr)")
+        c.col.error(f"{t.at(key)}/name", msg, "unknown node name", name)
+    category = None if cls is None else ("tree" if isinstance(cls, tuple) else cls.category)
+    d = c.declared.get(name)
+    if d is not None and cls is not None and not isinstance(cls, tuple) and not cls.builtin:
+        dc = d.get("category") or COMPOSITE
+        if isinstance(dc, str) and dc in CATEGORIES and dc != category:
+            c.col.error(f"{t.at(key)}/name", f"{name!r} is declared in custom_nodes as "
+                        f"{_a(dc)}, but the registered class {cls.__name__} is "
+                        f"{_a(category)}")
+    return cls, category
 
 
 def rule_id_is_its_key(t: _TreeCheck, key: str, ns: dict) -> None:
@@ -270,7 +256,14 @@ def rule_links_resolve(t: _TreeCheck, key: str, children: Any, child: Any) -> li
 
 def rule_compat_ignores_parameters(t: _TreeCheck, key: str, ns: dict, name: str) -> None:
     """In compat mode, editor 0.1.x ``parameters`` are not read (as behavior3js 0.2.2)."""
-    t.c._lost_parameters(key, ns, name, ns["parameters"], t.at)
+    params = ns["parameters"]
+    c = t.c
+    lost = [k for k in params if k not in (ns.get("properties") or {})]
+    if lost:
+        c.col.warn(f"{t.at(key)}/parameters", "compat='behavior3js' ignores 0.1.x parameters "
+                   f"as behavior3js 0.2.2 does: {', '.join(map(repr, lost))} not read "
+                   "(the default mode reads them; `b3py upgrade` moves them to "
+                   "properties)", "ignored 0.1.x parameter", name)
 
 
 def rule_root(t: _TreeCheck) -> None:
