@@ -35,15 +35,8 @@ def _is_v2(tree: Any) -> bool:
 
 
 def _nodes(tree: Any) -> list:
-    """Every node, in tree order (a v2 tree's from its root, depth first)."""
-    if not _is_v2(tree):
-        return list(tree.nodes())
-    out, stack = [], [tree.root]
-    while stack:
-        n = stack.pop()
-        out.append(n)
-        stack.extend(reversed(n.kids))
-    return out
+    """Every node, in tree order (classic and v2 trees both list theirs, depth first)."""
+    return list(tree.nodes())
 
 
 def _kids(n: Any, v2: bool) -> list:
