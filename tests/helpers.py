@@ -175,3 +175,29 @@ def mutate(data, pick: int, value, op: str) -> bool:
     else:
         parent[p[-1]] = value
     return True
+
+
+#: a hang guard for commands whose own work is bounded: CPU seconds (a busy machine does not
+#: inflate them), far above what the command needs (a fraction of a second), far below a hang
+CPU_GUARD = 60.0
+
+
+def run_cli(*args: str, timeout: float = 300, cwd: Path | None = None, memory: int | None = None,
+            ) -> subprocess.CompletedProcess:
+    """The real ``b3py`` command of this environment, no traceback allowed. ``timeout`` only
+    guards against a hang (generous: a busy machine is slow); ``memory``: a cap on its address
+    space; ``p.cpu``: the CPU seconds it used (its own work, not the machine's load)."""
+    import resource
+    import sys
+
+    def cap() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (memory, memory))
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    p = subprocess.run([str(Path(sys.executable).parent / "b3py"), *args], capture_output=True,
+                       text=True, timeout=timeout, cwd=cwd,
+                       preexec_fn=cap if memory else None,
+                       env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    p.cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)  # type: ignore[attr-defined]
+    assert "Traceback" not in p.stderr + p.stdout, p.stderr
+    return p

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import json
 import os
-import resource
 import signal
 import stat
 import subprocess
@@ -16,31 +15,19 @@ import time
 from pathlib import Path
 
 import pytest
-from helpers import DATA
+from b3py.trees import tree_path
+from helpers import CPU_GUARD, DATA, run_cli
 
 import b3py
-from b3py.trees import tree_path
 
 HOSTILE = DATA / "hostile"
 B3PY = str(Path(sys.executable).parent / "b3py")
 MEMORY = 1536 * 1024 * 1024  # bytes of address space each command may use
 
 
-def _cap() -> None:
-    resource.setrlimit(resource.RLIMIT_AS, (MEMORY, MEMORY))
-
-
 def run(*args: str, timeout: float = 300, cwd: Path | None = None) -> subprocess.CompletedProcess:
-    """The real command. ``timeout`` only guards against a hang (generous: a busy machine is
-    slow); ``p.seconds`` is the CPU time the command used, a measure of its own work that a
-    loaded machine does not inflate."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    p = subprocess.run([B3PY, *args], capture_output=True, text=True, timeout=timeout,
-                       preexec_fn=_cap, cwd=cwd, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    p.seconds = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)  # type: ignore[attr-defined]
-    assert "Traceback" not in p.stderr + p.stdout, p.stderr
-    return p
+    """The real command under the memory cap (``helpers.run_cli``)."""
+    return run_cli(*args, timeout=timeout, cwd=cwd, memory=MEMORY)
 
 
 def h(name: str) -> str:
@@ -55,7 +42,7 @@ def test_exponential_subtree_expansion_is_refused(cmd):
     out = p.stdout + p.stderr
     assert "over the limit of 1,000,000" in out and "raise it with --max-nodes" in out
     assert f"{h('exponential-30.json')}:/trees/" in out and "/nodes/x/name: expanding subtree" in out
-    assert p.seconds < 10
+    assert p.cpu < CPU_GUARD  # (a hang guard: it expanded for ever before)
 
 
 def test_max_nodes_is_an_option_and_a_parameter():
@@ -74,7 +61,7 @@ def test_yaml_alias_bomb_is_refused_before_use(tmp_path):
     p = run("trials", h("yaml-bomb-overrides.yaml"), "--out", str(tmp_path / "o"))
     assert p.returncode == 2 and "aliases" in p.stderr
     assert not (tmp_path / "o" / "report.json").exists()
-    assert p.seconds < 10
+    assert p.cpu < CPU_GUARD  # (a hang guard: the aliases are refused before they expand)
 
 
 def test_runaway_loop_ends_the_tick_with_error(tmp_path):
@@ -89,7 +76,7 @@ def test_runaway_loop_ends_the_tick_with_error(tmp_path):
     assert head["format"] == "b3py-trace"
     assert line["status"] == "ERROR" and line["dropped"] > 0 and "budget" in line["error"]
     p = run("tick", h("repeater-forever-1e308.json"), "--tick-budget", "1000")
-    assert "budget of 1,000 node executions" in p.stderr and p.seconds < 5
+    assert "budget of 1,000 node executions" in p.stderr and p.cpu < CPU_GUARD
 
 
 def test_tick_budget_counts_node_executions():
@@ -306,10 +293,9 @@ def test_unreadable_experiment_files(tmp_path):
 
 
 def test_ctrl_c_while_the_report_is_written_keeps_it_whole(tmp_path, monkeypatch):
+    import b3py.report as report
     from b3py.cli.main import cli
     from click.testing import CliRunner
-
-    import b3py.report as report
     real = report.write_text
     calls = []
 

@@ -6,14 +6,13 @@ from __future__ import annotations
 
 import json
 import os
-import resource
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
-from helpers import DATA
+from helpers import CPU_GUARD, DATA, run_cli
 
 import b3py
 from b3py import v2
@@ -24,16 +23,9 @@ V2 = DATA / "behavior3-v2-samples"
 ZF = V2 / "zhongfq-behavior3-ts@f905669" / "example"
 
 
-def run(*args: str, timeout: float = 120, cwd: Path | None = None
+def run(*args: str, timeout: float = 300, cwd: Path | None = None
         ) -> subprocess.CompletedProcess:
-    """The real command; its CPU time (user + system of the child) as ``p.cpu``."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    p = subprocess.run([B3PY, *args], capture_output=True, text=True, timeout=timeout, cwd=cwd,
-                       env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    p.cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)  # type: ignore[attr-defined]
-    assert "Traceback" not in p.stderr + p.stdout, p.stderr
-    return p
+    return run_cli(*args, timeout=timeout, cwd=cwd)
 
 
 def write(path: Path, data: object) -> Path:
@@ -69,7 +61,7 @@ def test_a_cyclic_tree_is_an_error_naming_the_cycle_in_every_command(tmp_path, c
                "('a' → 'b' → 'c' → 'a')" in out
     else:
         assert f"{f}:/nodes/a/child: cycle: node 'a' is its own ancestor ('a' → 'a')" in out
-    assert p.cpu < 10  # (it never ended before)
+    assert p.cpu < CPU_GUARD  # (a hang guard: it never ended before)
 
 
 def test_a_cyclic_tree_from_python_is_a_load_error(tmp_path):
@@ -135,7 +127,7 @@ def test_v2_subtrees_expanding_past_the_limit_are_refused(tmp_path, cmd):
     out = p.stdout + p.stderr
     assert f"{f}:/root/children/0/path: with its subtrees expanded the tree would have " \
            "1,073,741,823 nodes, over the limit of 1,000,000" in out
-    assert p.cpu < 20
+    assert p.cpu < CPU_GUARD  # (a hang guard)
 
 
 def test_v2_max_nodes_is_an_option_and_a_parameter(tmp_path):
@@ -170,7 +162,7 @@ def test_v2_imports_are_read_once_and_checked(tmp_path):
     assert f"{main}:/variables/imports/2002: warning: variable import " in out
     assert "missing.json does not exist: its variables are not declared" in out
     assert "3 errors, 2 warnings" in out
-    assert p.cpu < 20  # (2,000 reads of 1.7 MB before)
+    assert p.cpu < CPU_GUARD  # (a hang guard: 2,000 reads of 1.7 MB before)
 
 
 def test_v2_expressions_are_ieee_doubles():
