@@ -332,20 +332,26 @@ class V2Node:
         elif bb.get(self.yield_key) is None:
             bb.set(self.yield_key, True)
         tree.last_status = status
+        if tree.watch or self.debug_flag:  # (one test on the path: tracing or debug logging)
+            self._watched(tree, status)
+        return status
+
+    def _watched(self, tree: Tree, status: str) -> None:
+        """A traced tree's tick event (``Tree.trace``), and 1.3.0's debug log line."""
         tracer = tree.tracer
-        if tracer is not None:  # (b3py: a trace of the tick, ``Tree.trace``)
+        if tracer is not None:
             tracer.events.append(["tick", self.id, status.upper()])
-        if self.debug_flag or tree.debug:
+        if self.debug_flag or tree._debug:
             import json
+            stack, bb = tree.stack, tree.blackboard
             shown = "".join(f"{k}:{_js_str(v)}, " for k, v in bb.values.items()
                             if not k.startswith((PREFIX_TEMP, PREFIX_PRIVATE)))
-            indent = " " * len(stack) if tree.debug else ""
+            indent = " " * len(stack) if tree._debug else ""
             args = json.dumps(_js_numbers(self.cfg.get("args") or {}), ensure_ascii=False,
                               separators=(",", ":"))
             self.context.log("info", f"[DEBUG] behavior3 -> {indent}{self.name}: "
                              f"tree:{self.tree_name} tree_id:{tree.id}, node:{self.id}, "
                              f"status:{status}, values:{{{shown}}} args:{args}")
-        return status
 
     # helpers ---------------------------------------------------------------------------
     def _where(self) -> str:
@@ -395,7 +401,10 @@ class Tree:
         self.name = name
         self.blackboard = Blackboard()
         self.stack = Stack(self)
-        self.debug = False
+        self.tracer: Any = None  # a b3py.Tracer while one is attached (``trace``)
+        self._debug = False
+        #: debug logging or a tracer is on: the one flag the driver reads for both
+        self.watch = False
         self.status = SUCCESS
         self.ticking = False
         self.interrupted = False
@@ -409,8 +418,17 @@ class Tree:
         self.tick_budget: int = DEFAULT_TICK_BUDGET
         self.budget_left = DEFAULT_TICK_BUDGET
         self.exhausted: str | None = None  # why the last tick ended with ``error`` (budget)
-        self.tracer: Any = None  # a b3py.Tracer while one is attached (``trace``)
         self._log: Any = None
+
+    @property
+    def debug(self) -> bool:
+        """Log every node's tick, as 1.3.0's ``tree.debug`` does."""
+        return self._debug
+
+    @debug.setter
+    def debug(self, on: bool) -> None:
+        self._debug = bool(on)
+        self.watch = self._debug or self.tracer is not None
 
     def agent(self) -> Tree:
         """Another agent of this tree: a new Tree over the same node objects and context, with
@@ -442,6 +460,7 @@ class Tree:
         if self._log is not None:
             ctx.log, self._log = self._log, None
         self.tracer = tracer
+        self.watch = self._debug or tracer is not None
         for n in self.nodes():
             if hasattr(n, "_choices_by_tree"):  # a learning node: its updates go to the trace
                 n._tracer = tracer
