@@ -67,32 +67,20 @@ class ForEach(V2Node):
         arr = self.input[0] if self.input else None
         names = self.out_names + ["", ""]
         var, idx = names[0], names[1]
-        i = tree.resume(self)
-        if i is not None:
-            if status == RUNNING:
-                self.throw("unexpected status error")
-            elif status in (FAILURE, ERROR):
-                return status
-            i += 1
-        else:
-            i = 0
+        i = self._resumed_index(tree, status)
+        if isinstance(i, str):
+            return i
         if arr is None:
             raise TypeError(f"Cannot read properties of {_js_str(arr)} (reading 'length')")
         if not isinstance(arr, (list, str)):  # (JavaScript: no length, `i < undefined`: done)
             arr = []
-        while i < len(arr):  # a string: its characters, as JavaScript indexes it
-            if tree.charge(self, self.kids[0].cost):
-                return RUNNING  # (the budget is spent: the tree is interrupted)
-            tree.blackboard.set(var, arr[i])
+        bb = tree.blackboard
+
+        def each(k: int) -> None:  # (a string: its characters, as JavaScript indexes it)
+            bb.set(var, arr[k])
             if idx:
-                tree.blackboard.set(idx, i)
-            status = self.kids[0].tick(tree)
-            if status == RUNNING:
-                return tree.yield_(self, i)
-            if status in (FAILURE, ERROR):
-                return status
-            i += 1
-        return SUCCESS
+                bb.set(idx, k)
+        return self._iterate(tree, i, len(arr), each)
 
 
 class Let(V2Node):

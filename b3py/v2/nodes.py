@@ -333,26 +333,8 @@ class Repeat(V2Node):
 
     def on_tick(self, tree: Tree, status: str) -> str:
         count = self.one_of(0, self.args.get("count"), MAX_SAFE_INTEGER)
-        i = tree.resume(self)
-        if i is not None:
-            if status == RUNNING:
-                self.throw("unexpected status error")
-            elif status in (FAILURE, ERROR):
-                return status
-            i += 1
-        else:
-            i = 0
-        child = self.kids[0]
-        while i < count:
-            if tree.charge(self, child.cost):
-                return RUNNING  # (the budget is spent: the tree is interrupted)
-            status = child.tick(tree)
-            if status == RUNNING:
-                return tree.yield_(self, i)
-            if status in (FAILURE, ERROR):
-                return status
-            i += 1
-        return SUCCESS
+        i = self._resumed_index(tree, status)
+        return i if isinstance(i, str) else self._iterate(tree, i, count)
 
 
 class _RetryUntil(V2Node):

@@ -354,6 +354,37 @@ class V2Node:
                              f"status:{status}, values:{{{shown}}} args:{args}")
 
     # helpers ---------------------------------------------------------------------------
+    def _resumed_index(self, tree: Tree, status: str) -> int | str:
+        """Where a looping decorator (Repeat, ForEach) goes on: 0 on a fresh run, the next
+        index after its running child finished (``status``), or the status that ends it."""
+        i = tree.resume(self)
+        if i is None:
+            return 0
+        if status == RUNNING:
+            self.throw("unexpected status error")
+        if status in (FAILURE, ERROR):
+            return status
+        return i + 1
+
+    def _iterate(self, tree: Tree, i: int, n: int,
+                 each: Callable[[int], None] | None = None) -> str:
+        """Run the only child for iterations ``i`` to ``n - 1`` (``each(i)`` before each), each
+        charged its subtree size to the tick's budget: ``running`` yields the index, a failure
+        or an error ends the loop with it."""
+        child = self.children_nodes[0]
+        while i < n:
+            if tree.charge(self, child.cost):
+                return RUNNING  # (the budget is spent: the tree is interrupted)
+            if each is not None:
+                each(i)
+            status = child.tick(tree)
+            if status == RUNNING:
+                return tree.yield_(self, i)
+            if status in (FAILURE, ERROR):
+                return status
+            i += 1
+        return SUCCESS
+
     def _where(self) -> str:
         return f"{self.tree_name}->{self.name}#{self.id}"
 
