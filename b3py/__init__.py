@@ -16,7 +16,7 @@ from ._version import __version__
 # starts at once and a Ctrl-C during start-up ends quietly. ``from b3py import X`` and
 # ``b3py.X`` work as with eager imports.
 _EXPORTS: dict[str, str | None] = {
-    "learning": None, "qtable": None, "scenarios": None,  # (modules)
+    "batch": None, "learning": None, "qtable": None, "scenarios": None,  # (modules)
     "Error": "core.actions", "Failer": "core.actions", "Runner": "core.actions",
     "Succeeder": "core.actions", "Wait": "core.actions",
     "Blackboard": "core.blackboard",

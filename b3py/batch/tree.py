@@ -1,0 +1,267 @@
+"""BatchTree: one loaded tree ticked for N agents in one call, each agent exactly as
+``BehaviorTree.tick`` would tick it with its own blackboard."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence as Seq
+from typing import Any
+
+import numpy as np
+
+from b3py.base.errors import TreeError
+from b3py.batch import nodes as _nodes
+from b3py.core.blackboard import Blackboard
+from b3py.core.node import BaseNode
+from b3py.core.status import ERROR
+from b3py.core.tick import Tick
+from b3py.core.tree import BehaviorTree
+
+
+class BatchTick:
+    """What a leaf's ``tick_batch(tick)`` (and its ``open_batch``... hooks) receives.
+
+    ``tick.agents``: the index array (ascending) of the agents that reach the leaf in this
+    tick; the leaf returns one status per entry. ``tick.target``: the object given to
+    ``BatchTree.tick``. ``tick.tree``: the BatchTree (``tick.tree.agents`` is N).
+    ``tick.now``: the tree clock, read once a tick. ``tick.memory(node)``: the node's own
+    dict, shared by all agents (keep length-N arrays in it, indexed by ``tick.agents``).
+    """
+
+    __slots__ = ("tree", "target", "agents", "now")
+
+    def __init__(self, tree: BatchTree) -> None:
+        self.tree = tree
+        self.target: Any = None
+        self.agents: np.ndarray = np.arange(0)
+        self.now: float = 0.0
+
+    def memory(self, node: BaseNode) -> dict[str, Any]:
+        return self.tree._memory.setdefault(node._idx, {})
+
+
+class AgentTick(Tick):
+    """The tick a leaf without ``tick_batch`` gets, agent by agent: a plain ``Tick`` for that
+    agent's own Blackboard (``tick.blackboard``, ``tick.memory(node)`` as in a scalar tick),
+    with ``tick.agent`` its index and ``tick.target`` its target (see ``BatchTree.tick``)."""
+
+    __slots__ = ("agent",)
+
+
+class BatchTree:
+    """``agents`` agents of one tree; ``tick()`` ticks them all and returns their statuses.
+
+    Every built-in node runs on arrays; a user's leaf runs through its ``tick_batch(tick)``
+    (all its agents at once) or, without one, its ``tick`` agent by agent. The agents' node
+    state (open flags, running children, counters, start times) is in arrays here, not in
+    blackboards. ``all_flags``: keep every node's open flag, as the scalar tick does (by
+    default only the nodes whose open or close does something keep one).
+    """
+
+    def __init__(self, tree: BehaviorTree, agents: int, *, all_flags: bool = False) -> None:
+        if tree.compat is not None:
+            raise TreeError("b3py.batch ticks trees in the default mode only: compat="
+                            f"{tree.compat!r} is not batched (tick that tree agent by agent)")
+        if not isinstance(agents, (int, np.integer)) or isinstance(agents, bool) or agents < 1:
+            raise TreeError(f"agents must be a whole number ≥ 1, got {agents!r}")
+        problems = []
+        for n in tree.nodes():
+            why = _nodes.unbatchable(n)
+            if why:
+                where = n._source_ptr
+                problems.append(f"{where + ': ' if where else ''}{n!r}: {why}")
+        if problems:
+            raise TreeError("this tree cannot be ticked as a batch:\n  " + "\n  ".join(problems))
+        self.tree = tree
+        self.agents = int(agents)
+        self.all_flags = all_flags
+        n = self.agents
+        nodes = list(tree.nodes())
+        size = [1] * len(nodes)
+        for node in reversed(nodes):
+            for c in node.children or ((node.child,) if node.child is not None else ()):
+                size[node._idx] += size[c._idx]
+        self._size = size
+        self._loops = any(isinstance(x, _nodes._LOOPS) for x in nodes)
+        self._flags: dict[int, np.ndarray] = {}
+        self._stamps: dict[int, np.ndarray] = {}
+        self._running: dict[int, np.ndarray] = {}
+        self._arrays: dict[tuple[int, str], np.ndarray] = {}
+        self._memory: dict[int, dict] = {}
+        self._closers: dict[int, Any] = {}
+        self._open: set[int] = set()  # the nodes some agent may have open
+        self._tick_no = 0
+        self._now: float = 0.0
+        self._budget = np.zeros(n, np.int64)
+        self._spent = np.full(n, -1, np.int64)  # the loop that used up the agent's budget
+        self._any_spent = False
+        self._all = np.arange(n)
+        self._target: Any = None
+        self._per_agent: Seq | None = None
+        self._boards: list[Blackboard | None] = [None] * n
+        self._tick = BatchTick(self)
+        self.exhausted = np.arange(0)
+        """The agents whose last tick used up its budget (``tree.tick_budget``, per agent)."""
+        self._run = (_nodes.build(self, tree.root) if tree.root is not None
+                     else lambda agents: np.full(len(agents), int(ERROR), np.int8))
+
+    # ---- state the executors keep ---------------------------------------------------------
+    def _flags_row(self, idx: int) -> np.ndarray:
+        row = self._flags.get(idx)
+        if row is None:
+            row = self._flags[idx] = np.zeros(self.agents, np.uint8)
+            self._stamps[idx] = np.zeros(self.agents, np.int64)
+            node = self.tree._nodes[idx]
+            hooks = _nodes._hooks(node) if not _nodes._builtin_class(type(node)) else {}
+            close = hooks.get("close")
+
+            def closer(agents: np.ndarray) -> None:
+                row[agents] = 0
+                if close is not None:
+                    _nodes._call(self, node, close, agents)
+            self._closers[idx] = closer
+        return row
+
+    def _stamp_row(self, idx: int) -> np.ndarray:
+        self._flags_row(idx)
+        return self._stamps[idx]
+
+    def _running_row(self, idx: int) -> np.ndarray:
+        row = self._running.get(idx)
+        if row is None:
+            row = self._running[idx] = np.zeros(self.agents, np.int64)
+        return row
+
+    def _array(self, node: BaseNode, key: str, dtype: Any) -> np.ndarray:
+        a = self._arrays.get((node._idx, key))
+        if a is None:
+            a = self._arrays[node._idx, key] = np.zeros(self.agents, dtype)
+        return a
+
+    def _tick_for(self, agents: np.ndarray) -> BatchTick:
+        t = self._tick
+        t.agents = agents
+        return t
+
+    def _agent_tick(self, a: int) -> AgentTick:
+        bb = self._boards[a]
+        if bb is None:
+            bb = self._boards[a] = Blackboard()
+        target = self._target if self._per_agent is None else self._per_agent[a]
+        t = AgentTick(self.tree, bb, target, self.tree.memory(bb))
+        t.agent = a
+        return t
+
+    def _exhaust(self, agents: np.ndarray, idx: int) -> None:
+        spent = self._spent
+        first = agents[spent[agents] < 0]
+        spent[first] = idx
+        self._any_spent = True
+
+    def _close_above(self, first: int, last: int, agents: np.ndarray) -> None:
+        """The scalar driver's close_above for ``agents``: the descendants (nodes ``first`` to
+        ``last``) they ran in this tick and left open are closed, deepest first."""
+        inside = [d for d in self._open if first <= d < last]
+        if not inside:
+            return
+        now = self._tick_no
+        for d in sorted(inside, reverse=True):
+            m = (self._flags[d][agents] != 0) & (self._stamps[d][agents] == now)
+            if m.any():
+                self._closers[d](agents[m])
+
+    def _bad_statuses(self, node: BaseNode, s: Any, agents: np.ndarray) -> TreeError:
+        shape = getattr(s, "shape", None)
+        got = f"shape {shape}" if shape is not None else type(s).__name__
+        return TreeError(f"{node!r}.tick_batch returned {got}: expected one status for each of "
+                         f"the {len(agents)} agents in tick.agents")
+
+    # ---- the public API ---------------------------------------------------------------------
+    def tick(self, target: Any = None, per_agent: Seq | None = None) -> np.ndarray:
+        """Tick every agent once; return their statuses (``int8``, ``b3py.SUCCESS``...).
+
+        ``target`` is ``tick.target`` for every ``tick_batch``; a leaf ticked agent by agent
+        gets ``per_agent[i]`` as its target when ``per_agent`` (one object per agent) is given,
+        else ``target``.
+        """
+        if per_agent is not None and len(per_agent) != self.agents:
+            raise TreeError(f"per_agent has {len(per_agent)} entries for {self.agents} agents")
+        self._tick_no += 1
+        self._now = self._tick.now = self.tree.clock()
+        self._target = self._tick.target = target
+        self._per_agent = per_agent
+        if self._any_spent:
+            self._spent.fill(-1)
+            self._any_spent = False
+        if self._loops:
+            self._budget.fill(self.tree.tick_budget)
+        status = self._run(self._all)
+        if self._any_spent:
+            self.exhausted = np.flatnonzero(self._spent >= 0)
+            status[self.exhausted] = int(ERROR)
+        elif len(self.exhausted):
+            self.exhausted = np.arange(0)
+        if self._open:  # what the agents left open last tick and did not reach: closed
+            now = self._tick_no
+            for d in sorted(self._open, reverse=True):
+                row = self._flags[d]
+                gone = np.flatnonzero((row != 0) & (self._stamps[d] != now))
+                if len(gone):
+                    self._closers[d](gone)
+                if not row.any():
+                    self._open.discard(d)
+        return status
+
+    def close(self, target: Any = None, per_agent: Seq | None = None) -> None:
+        """Close every node still open for every agent, deepest first (an episode's end)."""
+        self._target = self._tick.target = target
+        self._per_agent = per_agent
+        for d in sorted(self._open, reverse=True):
+            gone = np.flatnonzero(self._flags[d])
+            if len(gone):
+                self._closers[d](gone)
+        self._open.clear()
+
+    def is_open(self, node: str | BaseNode) -> np.ndarray:
+        """For each agent, is the node open? (Kept for the nodes whose open or close does
+        something; ``all_flags=True`` keeps every node's.)"""
+        n = self._node(node)
+        row = self._flags.get(n._idx)
+        if row is None:
+            if self.all_flags or _nodes._tracked(n):
+                return np.zeros(self.agents, bool)
+            raise TreeError(f"{n!r}: its open flag is not kept (its open and close do nothing); "
+                            "BatchTree(..., all_flags=True) keeps every node's")
+        return row != 0
+
+    def running_child(self, node: str | BaseNode) -> np.ndarray:
+        """For each agent, the running child of a Mem composite (-1 where it is not open)."""
+        n = self._node(node)
+        if n._idx not in self._running:
+            raise TreeError(f"{n!r} is not a MemSequence or MemPriority")
+        return np.where(self.is_open(n), self._running[n._idx], -1)
+
+    def exhausted_node(self, agent: int) -> BaseNode | None:
+        """The loop that used up the agent's tick budget in the last tick (the first to find
+        it spent, as the scalar tick's message names it), or None."""
+        i = int(self._spent[agent])
+        return self.tree._nodes[i] if i >= 0 else None
+
+    def blackboard(self, agent: int) -> Blackboard:
+        """The Blackboard of one agent: what its leaves ticked agent by agent keep."""
+        bb = self._boards[agent]
+        if bb is None:
+            bb = self._boards[agent] = Blackboard()
+        return bb
+
+    def _node(self, node: str | BaseNode) -> BaseNode:
+        if isinstance(node, BaseNode):
+            if node._tree is not self.tree:
+                raise TreeError(f"{node!r} is not a node of this tree")
+            return node
+        return self.tree.find(node)
+
+    def __len__(self) -> int:
+        return self.agents
+
+    def __repr__(self) -> str:
+        return f"<BatchTree {self.tree.title!r} nodes={len(self.tree)} agents={self.agents}>"
