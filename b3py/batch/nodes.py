@@ -222,7 +222,7 @@ def _builtin(bt: BatchTree, node: BaseNode, kids: list[Run]) -> Run:
         value = _CONSTANT[t]
         return lambda agents: np.full(len(agents), value, I8)
     if t in (Sequence, Priority):
-        return _chain(kids, S if t is Sequence else F)
+        return _chain(bt, kids, S if t is Sequence else F)
     if t in (MemSequence, MemPriority):
         return _mem_chain(bt, node, kids, S if t is MemSequence else F)
     if t is Parallel:
@@ -248,12 +248,14 @@ def _builtin(bt: BatchTree, node: BaseNode, kids: list[Run]) -> Run:
     raise AssertionError(t)  # (unbatchable() lets no other class through)
 
 
-def _chain(kids: list[Run], go_on: int) -> Run:
+def _chain(bt: BatchTree, kids: list[Run], go_on: int) -> Run:
     """Sequence (go on after SUCCESS) and Priority (after FAILURE). (Index arrays, not boolean
-    masks: ``np.flatnonzero`` and a take cost a third of a masked index on 10^5 agents.)"""
+    masks: ``np.flatnonzero`` and a take cost a third of a masked index on 10^5 agents; when the
+    node runs for every agent, the positions of its agents are their indices: no take.)"""
     if not kids:
         return lambda agents: np.full(len(agents), go_on, I8)
     head, rest = kids[0], kids[1:]
+    everyone = bt._all
 
     def run(agents: np.ndarray) -> np.ndarray:
         s = head(agents)
@@ -270,8 +272,9 @@ def _chain(kids: list[Run], go_on: int) -> Run:
         if not len(pos) or not rest_:
             return s
         out = s.copy()
+        whole = agents is everyone
         for child in rest_:
-            s = child(agents.take(pos))
+            s = child(pos if whole else agents.take(pos))
             out[pos] = s
             going = s == go_on
             if not going.all():

@@ -1,0 +1,173 @@
+"""Many agents of one tree: b3py.batch against the scalar tick and behavior3js, side by side.
+
+Run from the repository root after the README's set-up:  .venv/bin/python bench/bench_batch.py
+Options: --seconds S (per row, default 4), --agents N (the NPC rows, default 100,000),
+--skip-js.
+
+Rows (agent ticks per second, best of 4 rounds; the machine is shared):
+- npc-7: Priority(Sequence(IsEnemyVisible, Attack), Sequence(IsHungry, Eat), Wander) for N
+  agents, 30 % of them seeing an enemy and 30 % hungry. b3py.batch with vectorised leaves
+  (``tick_batch``); b3py's scalar tick agent by agent (one Blackboard each, leaves with
+  ``tick``); behavior3js 0.2.2 on Node.js agent by agent (bench/b3js_agents.js).
+- sequence-1101: a Sequence of 100 Sequences of 10 leaves of the user's own class, every node
+  visited, 10,000 agents: agent ticks/s and the cost of one node for one agent.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+import b3py
+import b3py.batch
+
+HERE = Path(__file__).resolve().parent
+ROUNDS = 4
+S, F, R = int(b3py.SUCCESS), int(b3py.FAILURE), int(b3py.RUNNING)
+
+
+class World:
+    """One flag per agent: the NPC tree's conditions read them."""
+
+    def __init__(self, n: int, seed: int = 1) -> None:
+        rng = np.random.default_rng(seed)
+        self.enemy = rng.random(n) < 0.3
+        self.hungry = rng.random(n) < 0.3
+
+
+class IsEnemyVisible(b3py.Condition):
+    def tick(self, tick):
+        return S if tick.target.enemy[tick.target.agent] else F
+
+    def tick_batch(self, tick):
+        return b3py.batch.status(tick.target.enemy[tick.agents])
+
+
+class IsHungry(b3py.Condition):
+    def tick(self, tick):
+        return S if tick.target.hungry[tick.target.agent] else F
+
+    def tick_batch(self, tick):
+        return b3py.batch.status(tick.target.hungry[tick.agents])
+
+
+def _constant(name: str, value: int) -> type:
+    def tick(self, tick):
+        return value
+
+    def tick_batch(self, tick):
+        return np.full(len(tick.agents), value, np.int8)
+
+    return type(name, (b3py.Action,), {"tick": tick, "tick_batch": tick_batch})
+
+
+Attack = _constant("Attack", S)
+Eat = _constant("Eat", R)
+Wander = _constant("Wander", R)
+Ok = _constant("Ok", S)
+
+
+def npc_tree() -> b3py.BehaviorTree:
+    return b3py.BehaviorTree(b3py.Priority([b3py.Sequence([IsEnemyVisible(), Attack()]),
+                                            b3py.Sequence([IsHungry(), Eat()]), Wander()]))
+
+
+def seq_tree() -> b3py.BehaviorTree:
+    return b3py.BehaviorTree(b3py.Sequence([b3py.Sequence([Ok() for _ in range(10)])
+                                            for _ in range(100)]))
+
+
+def best_rate(step, per_step: int, seconds: float) -> float:
+    """Best agent ticks/s over ROUNDS rounds of ``seconds / ROUNDS`` each."""
+    best = 0.0
+    for _ in range(ROUNDS):
+        done = 0
+        t0 = time.perf_counter()
+        while True:
+            step()
+            done += per_step
+            dt = time.perf_counter() - t0
+            if dt >= seconds / ROUNDS:
+                break
+        best = max(best, done / dt)
+    return best
+
+
+def batch_rate(make, n: int, world, seconds: float) -> float:
+    bt = b3py.batch.BatchTree(make(), n)
+    return best_rate(lambda: bt.tick(world), n, seconds)
+
+
+def scalar_rate(make, n: int, world, seconds: float) -> float:
+    tree = make()
+    boards = [b3py.Blackboard() for _ in range(n)]
+
+    class Agent:  # the scalar leaves read their agent's flags
+        __slots__ = ("enemy", "hungry", "agent")
+
+    targets = []
+    for a in range(n):
+        t = Agent()
+        t.enemy, t.hungry, t.agent = world.enemy, world.hungry, a
+        targets.append(t)
+    tick = tree.tick
+
+    def step():
+        for t, bb in zip(targets, boards):
+            tick(t, bb)
+    return best_rate(step, n, seconds)
+
+
+def js_rate(shape: str, n: int, seconds: float) -> float | None:
+    script = HERE / "b3js_agents.js"
+    if not shutil.which("node") or not (HERE.parent / "tests" / "oracle" / "node_modules" /
+                                        "behavior3js").is_dir():
+        return None
+    out = subprocess.run(["node", str(script), shape, str(n), str(seconds), str(ROUNDS)],
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout)["agent_ticks_per_s"]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seconds", type=float, default=4.0)
+    ap.add_argument("--agents", type=int, default=100_000)
+    ap.add_argument("--skip-js", action="store_true")
+    args = ap.parse_args()
+    print(f"b3py {b3py.__version__} · Python {platform.python_version()} · numpy "
+          f"{np.__version__} · {os.cpu_count()} cores · {args.seconds:g} s per row")
+    n = args.agents
+    world = World(n)
+    js = None if args.skip_js else js_rate("npc-7", n, args.seconds)
+    batch = batch_rate(npc_tree, n, world, args.seconds)
+    scalar = scalar_rate(npc_tree, min(n, 20_000), world, args.seconds)
+    print(f"\nnpc-7, {n:,} agents (agent ticks/s)")
+    print(f"  b3py.batch (tick_batch leaves)   {batch / 1e6:8.2f} M")
+    print(f"  b3py scalar, agent by agent      {scalar / 1e6:8.2f} M   batch / scalar "
+          f"{batch / scalar:6.1f}×")
+    if js:
+        print(f"  behavior3js 0.2.2, agent by agent {js / 1e6:7.2f} M   batch / behavior3js "
+              f"{batch / js:6.1f}×")
+    m = 10_000
+    js2 = None if args.skip_js else js_rate("sequence-1101", m, args.seconds)
+    b2 = batch_rate(seq_tree, m, None, args.seconds)
+    s2 = scalar_rate(seq_tree, 2_000, world, args.seconds)
+    print(f"\nsequence-1101 (own leaves), {m:,} agents (agent ticks/s; ns per node per agent)")
+    print(f"  b3py.batch                       {b2:10,.0f}   {1e9 / (b2 * 1101):6.2f} ns")
+    print(f"  b3py scalar, agent by agent      {s2:10,.0f}   {1e9 / (s2 * 1101):6.2f} ns   "
+          f"batch / scalar {b2 / s2:5.1f}×")
+    if js2:
+        print(f"  behavior3js 0.2.2, agent by agent {js2:9,.0f}   {1e9 / (js2 * 1101):6.2f} ns"
+              f"   batch / behavior3js {b2 / js2:5.1f}×")
+
+
+if __name__ == "__main__":
+    main()
