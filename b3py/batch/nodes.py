@@ -53,7 +53,7 @@ _BUILTINS = frozenset({Succeeder, Failer, Runner, Error, Wait, Sequence, Priorit
 
 def status(mask: Any, yes: int = S, no: int = F) -> np.ndarray:
     """``yes`` where ``mask`` is true, else ``no``, as an int8 status array: what a condition's
-    ``tick_batch`` returns (arithmetic, not ``np.where``: 15× faster on 10^5 random flags)."""
+    ``tick_batch`` returns (arithmetic, not ``np.where``: ~100× faster on 10^5 random flags)."""
     m = np.asarray(mask, dtype=bool).view(I8)
     if yes == S and no == F:
         return F - m
