@@ -1,0 +1,172 @@
+"""A tree as a policy in the user's own Gymnasium loop::
+
+    agent = b3py.gym.Agent(b3py.gym.load("trees/taxi-maxq.json"), env, seed=0)
+    obs, info = env.reset(seed=0)
+    agent.reset(obs)
+    while True:
+        obs, r, terminated, truncated, info = env.step(agent.act(obs))
+        agent.observe(r, terminated, truncated)
+        if terminated or truncated:
+            break
+
+In a tree, one tick is one environment step, and a learning node that performs an action reads
+its reward and the next state in the same tick. In the user's loop the reward and the next
+observation come after ``act`` has returned, so the tick is held at its step: ``act`` runs the
+tree up to the step and returns the action; the next ``act`` (with the next observation) or
+``observe`` at the episode's end lets that tick finish. The tree runs on a helper thread for
+this, one of the two threads running at a time: the same calls, in the same order, as
+``b3py trials`` makes.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+from b3py.base.errors import ConfigError, TreeError
+from b3py.core.blackboard import Blackboard
+from b3py.core.status import SUCCESS
+from b3py.learning.nodes import learning_nodes, seed_tree
+from b3py.runs.gym.envs import EnvSpec, Layout
+from b3py.runs.gym.world import GymWorld
+
+
+class _Held(GymWorld):
+    """The agent's target: ``step`` records the action and waits for the loop's outcome."""
+
+    def __init__(self, layout: Layout, agent: Agent) -> None:
+        super().__init__(layout, None)
+        self._agent = agent
+
+    def step(self, action: Any) -> Any:
+        if self.chosen is not None:
+            super().step(action)  # (the error: a second step in one tick)
+        self.chosen = self._layout.action(action)
+        self._agent._hand_over("action")
+        return SUCCESS
+
+
+class Agent:
+    """``tree`` (``b3py.gym.load``) acting in ``env`` (a Gymnasium environment or an id such
+    as ``"Taxi-v4"``; default: the tree's ``env`` property). ``frozen``: greedy, no learning.
+    ``seed``: seeds the learning nodes (as ``b3py.load(seed=...)``)."""
+
+    def __init__(self, tree: Any, env: Any = None, frozen: bool = False,
+                 seed: Any = None) -> None:
+        env = env if env is not None else tree.properties.get("env")
+        if env is None:
+            raise ConfigError("Agent needs the environment: Agent(tree, env) or the tree's "
+                              "env property")
+        spec = EnvSpec.parse(env) if isinstance(env, str) else EnvSpec(env.spec.id,
+                                                                       dict(env.spec.kwargs))
+        self.layout = Layout(spec, env if not isinstance(env, str) else spec.make())
+        self.tree = tree
+        self.world = _Held(self.layout, self)
+        self.blackboard = Blackboard()
+        if seed is not None:
+            seed_tree(tree, seed)
+        for n in learning_nodes(tree):
+            n.frozen = frozen or n.frozen
+        self._turn = threading.Condition()
+        self._who = "loop"  # whose turn it is: "loop" or "tree"
+        self._why = ""  # why the tree handed back: "action", "closed", "error"
+        self._error: BaseException | None = None
+        self._thread: threading.Thread | None = None
+        self._held = False  # a tick waits at its step
+        self._ending = False
+
+    # ---- the loop's side ----------------------------------------------------------------
+    def reset(self, observation: Any) -> None:
+        """A new episode starts at ``observation`` (the previous one is closed if it was not)."""
+        if self._held:
+            self._end()
+        w = self.world
+        w.terminated = w.truncated = False
+        w.steps = 0
+        w.episode_return = 0.0
+        w.show(observation)
+
+    def act(self, observation: Any) -> int:
+        """The tree's action (its index) at ``observation``."""
+        self.world.show(observation)
+        self._run_tree()
+        if self._why != "action":
+            raise TreeError("the tree ended without taking an action")
+        return self.world.chosen  # type: ignore[return-value]
+
+    def observe(self, reward: float, terminated: bool = False, truncated: bool = False) -> None:
+        """The outcome of the last action: its reward; at the episode's end, the tick finishes
+        (a terminated episode's state reads as terminal: every observation part None) and the
+        tree is closed."""
+        w = self.world
+        w.add_reward(float(reward))
+        w.steps += 1
+        w.episode_return += float(reward)
+        if terminated or truncated:
+            w.terminated, w.truncated = bool(terminated), bool(truncated)
+            if terminated:
+                w.show_terminal()
+            self._end()
+
+    def close(self) -> None:
+        """Close the tree and stop its thread (an episode left in the middle)."""
+        if self._held:
+            self._end()
+
+    # ---- the hand-over between the two threads ------------------------------------------
+    def _end(self) -> None:
+        self._ending = True
+        self._run_tree()
+        self._ending = False
+
+    def _run_tree(self) -> None:
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._tree_loop, daemon=True,
+                                            name="b3py gym agent")
+            self._who = "tree"
+            self._thread.start()
+        else:
+            with self._turn:
+                self._who = "tree"
+                self._turn.notify_all()
+        with self._turn:
+            while self._who != "loop":
+                self._turn.wait()
+        if self._why == "error":
+            err, self._error = self._error, None
+            self._thread = None
+            self._held = False
+            raise err  # type: ignore[misc]
+        self._held = self._why == "action"
+
+    def _hand_over(self, why: str) -> None:
+        """(The tree's thread) give the turn to the loop and wait for it back."""
+        with self._turn:
+            self._why = why
+            self._who = "loop"
+            self._turn.notify_all()
+            while self._who != "tree":
+                self._turn.wait()
+
+    def _tree_loop(self) -> None:
+        from b3py.runs.gym.training import IDLE_TICKS
+        w, tree, bb = self.world, self.tree, self.blackboard
+        idle = 0
+        try:
+            while True:
+                if self._ending:
+                    tree.close(w, bb)
+                    self._hand_over("closed")
+                    continue
+                w.begin_tick()
+                tree.tick(w, bb)
+                idle = idle + 1 if w.chosen is None else 0
+                if idle >= IDLE_TICKS:
+                    raise TreeError(f"the tree ticked {IDLE_TICKS} times in a row without "
+                                    "taking an action (no target.step)")
+        except BaseException as e:  # handed to the loop's thread, raised there
+            with self._turn:
+                self._error = e
+                self._why = "error"
+                self._who = "loop"
+                self._turn.notify_all()

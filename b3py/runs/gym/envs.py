@@ -1,0 +1,160 @@
+"""Gymnasium environments as b3py sees them: a spec (``Taxi-v4,is_rainy=true``), the names of
+an observation's parts and of the actions, and the environment's transition table.
+
+The toy_text environments get named parts and actions, so a tree says ``target.passenger`` and
+``action: pickup``; any other environment with a discrete action space gets ``obs`` (or
+``obs0``, ``obs1``... for a tuple observation) and actions named ``0``, ``1``...
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+from b3py.base.errors import ScenarioError
+
+#: the environments b3py knows by name: their actions and how an observation splits into parts
+FAMILIES: dict[str, dict[str, Any]] = {
+    "Taxi": {"actions": ("south", "north", "east", "west", "pickup", "dropoff"),
+             "parts": ("taxi_row", "taxi_col", "passenger", "destination")},
+    "FrozenLake": {"actions": ("left", "down", "right", "up"), "parts": ("row", "col")},
+    "CliffWalking": {"actions": ("up", "right", "down", "left"), "parts": ("row", "col")},
+    "Blackjack": {"actions": ("stick", "hit"),
+                  "parts": ("player_sum", "dealer_card", "usable_ace")},
+}
+#: Taxi's landmarks: the passenger's and destination's index names a place (4: in the taxi)
+TAXI_PLACES = ("R", "G", "Y", "B")
+#: the step cap of an environment registered without a time limit (CliffWalking): a bad policy
+#: would otherwise walk forever
+DEFAULT_MAX_STEPS = 1000
+
+
+def _need_gymnasium() -> Any:
+    try:
+        import gymnasium
+    except ImportError:
+        raise ScenarioError("the gym scenarios need Gymnasium: pip install 'b3py[gym]'") from None
+    return gymnasium
+
+
+@dataclass
+class EnvSpec:
+    """``ENV_ID`` with keyword arguments: ``FrozenLake-v1,is_slippery=false,map_name=8x8``."""
+
+    env_id: str
+    kwargs: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def parse(cls, text: str) -> EnvSpec:
+        env_id, *rest = [p.strip() for p in text.split(",")]
+        if not env_id:
+            raise ScenarioError(f"gym:{text}: give an environment id, e.g. gym:Taxi-v4")
+        kw: dict[str, Any] = {}
+        for item in rest:
+            key, eq, raw = item.partition("=")
+            if not eq or not key.isidentifier():
+                raise ScenarioError(f"gym:{text}: {item!r} is not key=value (e.g. "
+                                    "is_slippery=false)")
+            try:
+                kw[key] = json.loads(raw)
+            except ValueError:
+                kw[key] = raw  # a plain string (map_name=8x8)
+        return cls(env_id, kw)
+
+    def __str__(self) -> str:
+        return ",".join([self.env_id, *(f"{k}={json.dumps(v) if not isinstance(v, str) else v}"
+                                        for k, v in self.kwargs.items())])
+
+    @property
+    def family(self) -> str | None:
+        base = self.env_id.split("-")[0]
+        for name in FAMILIES:
+            if base.startswith(name):
+                return name
+        return None
+
+    def make(self) -> Any:
+        """The environment (Gymnasium's ``make``), with a clear error for a bad id or kwarg."""
+        gym = _need_gymnasium()
+        try:
+            env = gym.make(self.env_id, **self.kwargs)
+        except gym.error.Error as e:
+            known = [k for k in gym.envs.registry if "/" not in k]
+            close = difflib.get_close_matches(self.env_id, known, n=3, cutoff=0.6)
+            hint = f"; did you mean {' or '.join(map(repr, close))}?" if close else ""
+            raise ScenarioError(f"gym:{self}: {e}{hint}") from None
+        except TypeError as e:
+            raise ScenarioError(f"gym:{self}: {e}") from None
+        from gymnasium import spaces
+        if not isinstance(env.action_space, spaces.Discrete):
+            raise ScenarioError(f"gym:{self}: its action space is {env.action_space}: b3py's "
+                                "learning nodes choose among discrete actions")
+        return env
+
+
+class Layout:
+    """How one environment's observations and actions are named."""
+
+    def __init__(self, spec: EnvSpec, env: Any) -> None:
+        from gymnasium import spaces
+        self.spec = spec
+        fam = FAMILIES.get(spec.family or "")
+        n = int(env.action_space.n)
+        self.actions: tuple[str, ...] = fam["actions"] if fam else tuple(str(i) for i in range(n))
+        space = env.observation_space
+        if fam:
+            self.parts: tuple[str, ...] = fam["parts"]
+        elif isinstance(space, spaces.Tuple):
+            self.parts = tuple(f"obs{i}" for i in range(len(space.spaces)))
+        else:
+            self.parts = ("obs",)
+        self.index = {a: i for i, a in enumerate(self.actions)}
+        u = env.unwrapped
+        fam_name = spec.family
+        if fam_name == "Taxi":
+            self.decode = lambda s: tuple(int(x) for x in u.decode(int(s)))
+        elif fam_name in ("FrozenLake", "CliffWalking"):
+            ncol = int(u.ncol) if fam_name == "FrozenLake" else int(u.shape[1])
+            self.decode = lambda s: (int(s) // ncol, int(s) % ncol)
+        elif fam_name == "Blackjack" or isinstance(space, spaces.Tuple):
+            self.decode = lambda s: tuple(int(x) for x in s)
+        else:
+            self.decode = lambda s: (_plain(s),)
+        limit = env.spec.max_episode_steps if env.spec is not None else None
+        self.max_steps: int = int(limit) if limit else DEFAULT_MAX_STEPS
+
+    def action(self, name: Any) -> int:
+        i = self.index.get(str(name))
+        if i is None:
+            close = difflib.get_close_matches(str(name), self.actions, n=2, cutoff=0.5)
+            hint = f"; did you mean {' or '.join(map(repr, close))}?" if close else ""
+            raise ScenarioError(f"gym:{self.spec}: no action {name!r}{hint} (its actions: "
+                                f"{', '.join(self.actions)})")
+        return i
+
+
+def _plain(v: Any) -> Any:
+    try:
+        return v.item()
+    except AttributeError:
+        return v
+
+
+def transitions(env: Any) -> tuple[Any, ...] | None:
+    """The environment's own transition table ``env.unwrapped.P`` as flat arrays (state,
+    action, probability, next state, reward, terminal) and its start distribution; None when
+    it has none (Blackjack)."""
+    import numpy as np
+    u = env.unwrapped
+    P = getattr(u, "P", None)
+    isd = getattr(u, "initial_state_distrib", None)
+    if P is None or isd is None:
+        return None
+    rows = [(s, a, p, s2, r, t) for s, acts in P.items() for a, outs in acts.items()
+            for p, s2, r, t in outs]
+    arr = np.array(rows, dtype=float)
+    s, a = arr[:, 0].astype(np.int64), arr[:, 1].astype(np.int64)
+    return (s, a, arr[:, 2], arr[:, 3].astype(np.int64), arr[:, 4], arr[:, 5] > 0,
+            np.asarray(isd, dtype=float), len(P), int(env.action_space.n))

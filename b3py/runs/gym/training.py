@@ -1,0 +1,283 @@
+"""Trials of a tree in a Gymnasium environment, scored exactly, beside flat Q-learning.
+
+A trial trains the tree for ``episodes`` episodes (one tick is one environment step) and, every
+``eval_every`` episodes and at the end, scores the frozen greedy tree exactly (``exact``): in a
+deterministic environment by running it from every start state, in a stochastic one by reading
+its policy state by state and evaluating that policy on the transition table. Trial i's
+randomness comes from ``SeedSequence(seed, spawn_key=(i,))`` alone: the episode seeds (shared by
+the tree and the flat baseline), the tree's learning nodes and the baseline's generator.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from b3py.base.errors import ConfigError, TreeError
+from b3py.core.blackboard import Blackboard
+from b3py.learning.nodes import LearningAction, learning_nodes
+from b3py.runs.gym.envs import EnvSpec, Layout
+from b3py.runs.gym.exact import Table, as_table, greedy_policy
+from b3py.runs.gym.flatq import FlatQ
+from b3py.runs.gym.world import GymWorld
+
+#: ticks in a row without an environment step before a trial stops with an error
+IDLE_TICKS = 1000
+#: a tolerance for "exactly optimal" (the sums of a few hundred doubles)
+OPTIMAL_TOL = 1e-9
+
+
+def registry() -> Any:
+    """A Registry with the gym nodes (and b3py's built-ins)."""
+    from b3py.classic.registry import Registry
+    from b3py.runs.gym.nodes import NODES
+    return Registry(NODES)
+
+
+def load(source: Any, qtables: Any = False, seed: Any = None, **kw: Any) -> Any:
+    """A classic tree with the gym nodes registered (``b3py.load``'s arguments)."""
+    from b3py.classic.loader import load as load_tree
+    return load_tree(source, registry(), qtables=qtables, seed=seed, **kw)
+
+
+class _ModelEnv:
+    """The environment's transition table as an environment: starts where it is told, steps by
+    ``P`` (sampled with its own generator when a step has several outcomes)."""
+
+    def __init__(self, env: Any, horizon: int, rng: np.random.Generator | None = None) -> None:
+        self.P = env.unwrapped.P
+        self.horizon = horizon
+        self.rng = rng or np.random.default_rng(0)
+        self.s = 0
+        self.t = 0
+
+    def start(self, s: int) -> None:
+        self.s, self.t = int(s), 0
+
+    def reset(self, seed: Any = None) -> tuple:
+        return self.s, {}
+
+    def step(self, a: int) -> tuple:
+        outs = self.P[self.s][a]
+        i = 0 if len(outs) == 1 else int(self.rng.choice(len(outs), p=[o[0] for o in outs]))
+        _p, s2, r, term = outs[i]
+        self.s = int(s2)
+        self.t += 1
+        return self.s, float(r), bool(term), self.t >= self.horizon, {}
+
+
+@contextmanager
+def frozen(tree: Any):
+    """The tree's learning nodes greedy and not learning, their generators and decision counts
+    restored afterwards: scoring the policy changes nothing of the training run."""
+    nodes = learning_nodes(tree)
+    saved = [(n.frozen, n.rng.bit_generator.state, n.decisions, list(n.listeners)) for n in nodes]
+    try:
+        for n in nodes:
+            n.frozen = True
+            n.listeners.clear()
+        yield
+    finally:
+        for n, (f, st, d, ls) in zip(nodes, saved):
+            n.frozen = f
+            n.rng.bit_generator.state = st
+            n.decisions = d
+            n.listeners[:] = ls
+
+
+def run_episode(tree: Any, world: GymWorld, seed: int | None, bb: Blackboard | None = None,
+                stuck: list | None = None) -> float:
+    """One episode: reset, tick until the environment ends it, close the tree (interrupted
+    choices are updated). Returns the episode's return. A tree that takes no action for
+    IDLE_TICKS ticks in a row is an error, or with ``stuck`` (scoring a frozen tree: greedy,
+    it may loop without acting for ever) the episode ends there and ``stuck`` counts it."""
+    bb = bb if bb is not None else Blackboard()
+    world.reset(seed)
+    idle = 0
+    while not world.done:
+        world.begin_tick()
+        tree.tick(world, bb)
+        if world.chosen is None:
+            idle += 1
+            if idle >= IDLE_TICKS and stuck is not None:
+                stuck.append(world.observation)
+                break
+            if idle >= IDLE_TICKS:
+                raise TreeError(f"the tree ticked {IDLE_TICKS} times in a row without taking an "
+                                "action (no target.step): one tick should be one step")
+        else:
+            idle = 0
+    tree.close(world, bb)
+    return world.episode_return
+
+
+def probe_policy(tree: Any, layout: Layout, n_states: int) -> np.ndarray:
+    """The frozen tree's action in each state, read by ticking a fresh agent once there (more
+    ticks while it takes none); -1 where it takes none in IDLE_TICKS ticks."""
+    world = GymWorld(layout)
+    out = np.full(n_states, -1, np.int64)
+    for s in range(n_states):
+        world.show(s)
+        bb = Blackboard()
+        for _ in range(IDLE_TICKS):
+            world.begin_tick()
+            try:
+                tree.tick(world, bb)
+            except TreeError:
+                break
+            if world.chosen is not None:
+                out[s] = world.chosen
+                break
+        tree.close(world, bb)
+    return out
+
+
+def exact_return(tree: Any, env: Any, layout: Layout, table: Table) -> dict:
+    """The frozen greedy tree's expected return, exactly. Deterministic environment: the tree
+    runs from every start state (weighted by the start distribution). Stochastic: its policy
+    read state by state (``probe_policy``) evaluated on the table; ``markov`` says whether the
+    tree's actions in 5 sampled episodes were that policy's."""
+    horizon = layout.max_steps
+    with frozen(tree):
+        if table.deterministic:
+            model = _ModelEnv(env, horizon)
+            world = GymWorld(layout, model)
+            total = 0.0
+            stuck: list = []
+            for s in table.starts():
+                model.start(s)
+                total += table.isd[s] * run_episode(tree, world, None, stuck=stuck)
+            return {"return": total, "how": "every start state run", "markov": True,
+                    "stuck": len(stuck)}
+        pi = probe_policy(tree, layout, table.n_states)
+        value = table.evaluate(np.where(pi < 0, 0, pi), horizon) if (pi >= 0).any() else -math.inf
+        model = _ModelEnv(env, horizon, np.random.default_rng(12345))
+        world = GymWorld(layout, model)
+        markov = True
+        rng = np.random.default_rng(2)
+        for _ in range(5):
+            model.start(int(rng.choice(table.n_states, p=table.isd)))
+            world.reset(None)
+            bb = Blackboard()
+            while not world.done and markov:
+                s = world.observation
+                world.begin_tick()
+                tree.tick(world, bb)
+                if world.chosen is not None and world.chosen != pi[s]:
+                    markov = False
+            tree.close(world, bb)
+        return {"return": value, "how": "the policy read state by state, evaluated on P",
+                "markov": markov, "stuck": int((pi < 0).sum())}
+
+
+@dataclass
+class GymSettings:
+    env: str
+    tree: str
+    episodes: int = 1000
+    trials: int = 5
+    seed: int = 0
+    eval_every: int = 50
+    baseline: str | None = None  # "flat-q"
+
+    def check(self) -> None:
+        for key in ("episodes", "trials", "eval_every"):
+            if getattr(self, key) < 1:
+                raise ConfigError(f"{key} must be ≥ 1, got {getattr(self, key)}")
+        if self.baseline not in (None, "flat-q"):
+            raise ConfigError(f"baseline must be 'flat-q' or absent, got {self.baseline!r}")
+
+
+def _checkpoints(episodes: int, every: int) -> list[int]:
+    marks = list(range(every, episodes + 1, every))
+    if not marks or marks[-1] != episodes:
+        marks.append(episodes)
+    return marks
+
+
+def _first_optimal(curve: list[tuple[int, float]], optimum: float) -> int | None:
+    for ep, ret in curve:
+        if abs(ret - optimum) <= OPTIMAL_TOL * max(1.0, abs(optimum)):
+            return ep
+    return None
+
+
+def run_trial(settings: GymSettings, index: int, data: Any) -> dict:
+    spec = EnvSpec.parse(settings.env)
+    env = spec.make()
+    layout = Layout(spec, env)
+    table = as_table(env)
+    ss = np.random.SeedSequence(settings.seed, spawn_key=(index,))
+    ep_ss, tree_ss, flat_ss = ss.spawn(3)
+    seeds = [int(x) for x in ep_ss.generate_state(settings.episodes, np.uint32)]
+    tree = load(data, seed=tree_ss, file=settings.tree, warn=False)
+    world = GymWorld(layout, env)
+    bb = Blackboard()
+    marks = _checkpoints(settings.episodes, settings.eval_every)
+    optimum = table.optimum(layout.max_steps) if table is not None else None
+    out: dict[str, Any] = {"trial": index}
+    curve: list[tuple[int, float]] = []
+    returns = []
+    steps = 0
+    t0 = time.process_time()
+    for e, seed in enumerate(seeds, 1):
+        returns.append(run_episode(tree, world, seed, bb))
+        steps += world.steps
+        if table is not None and e in marks:
+            curve.append((e, exact_return(tree, env, layout, table)["return"]))
+    final = exact_return(tree, env, layout, table) if table is not None else None
+    out["tree"] = {"curve": curve, "returns": returns, "steps": steps, "illegal": world.illegal,
+                   "final": final["return"] if final else None,
+                   "markov": final["markov"] if final else None,
+                   "first_optimal": _first_optimal(curve, optimum) if optimum is not None
+                   else None, "cpu": time.process_time() - t0}
+    if settings.baseline == "flat-q":
+        out["flat"] = _flat_trial(tree, env, table, layout, seeds, marks, flat_ss, optimum)
+    out["optimum"] = optimum
+    return out
+
+
+def _flat_trial(tree: Any, env: Any, table: Table | None, layout: Layout, seeds: list[int],
+                marks: list[int], flat_ss: Any, optimum: float | None) -> dict:
+    nodes = learning_nodes(tree)
+    ref = next((n for n in nodes if isinstance(n, LearningAction)), nodes[0] if nodes else None)
+    if ref is None:
+        raise ConfigError("--baseline flat-q takes α, γ and ε from the tree's learning nodes: "
+                          "the tree has none")
+    n_states = table.n_states if table is not None else int(env.observation_space.n)
+    agent = FlatQ(n_states, int(env.action_space.n), ref.alpha, ref.gamma, ref.epsilon, flat_ss)
+    counter: dict[str, Any] = {"max_steps": layout.max_steps}
+    curve, returns = [], []
+    t0 = time.process_time()
+    for e, seed in enumerate(seeds, 1):
+        returns.append(agent.episode(env, seed, counter))
+        if table is not None and e in marks:
+            curve.append((e, table.evaluate(greedy_policy(agent.q), layout.max_steps)))
+    return {"curve": curve, "returns": returns, "steps": counter.get("steps", 0),
+            "illegal": counter.get("minus_ten", 0) if layout.spec.family == "Taxi" else 0,
+            "final": curve[-1][1] if curve else None,
+            "first_optimal": _first_optimal(curve, optimum) if optimum is not None else None,
+            "alpha": ref.alpha, "gamma": ref.gamma, "epsilon": ref.epsilon,
+            "cpu": time.process_time() - t0}
+
+
+def run(settings: GymSettings, progress: Any = None) -> dict:
+    """Every trial; the summary the report shows."""
+    settings.check()
+    from b3py.classic.loader import read_document
+    data = read_document(settings.tree).data
+    load(data, file=settings.tree)  # every problem of the tree before the first trial
+    spec = EnvSpec.parse(settings.env)
+    spec.make()
+    results = []
+    for i in range(settings.trials):
+        results.append(run_trial(settings, i, data))
+        if progress is not None:
+            progress(1)
+    return {"settings": settings.__dict__, "env": str(spec), "results": results,
+            "optimum": results[0]["optimum"] if results else None}

@@ -1,0 +1,118 @@
+"""The target a tree ticks against in a Gymnasium environment: the observation's parts as
+attributes, ``step(action)`` as the one thing that moves the environment, reward channels.
+
+One tick is one environment step: a tick that tries a second step is an error naming it. The
+step's reward goes to every reward channel: ``target.reward`` and any ``target.reward_<name>``
+(each read returns what came since that channel's last read, then resets it), so two learning
+nodes never take each other's reward.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from b3py.base.errors import TreeError
+from b3py.core.status import SUCCESS
+from b3py.runs.gym.envs import Layout
+
+
+class GymWorld:
+    """The target of one agent in one environment (``env`` None: the caller's own loop steps
+    the environment, ``b3py.gym.Agent``; ``step`` then only records the action)."""
+
+    def __init__(self, layout: Layout, env: Any = None) -> None:
+        self._layout = layout
+        self._env = env
+        self._chan: dict[str, float] = {}
+        self._box = [0.0]  # the ``reward`` channel
+        self.observation: Any = None
+        self.terminated = False
+        self.truncated = False
+        self.steps = 0  # in this episode
+        self.episode_return = 0.0
+        self.illegal = 0  # Taxi's -10 steps (an illegal pickup or dropoff) in this trial
+        self.chosen: int | None = None  # the action of this tick
+        self._probe = False
+
+    # ---- the loop's side ----------------------------------------------------------------
+    def show(self, observation: Any) -> None:
+        """Set the observation the tree sees (its parts become attributes)."""
+        self.observation = observation
+        for k, v in zip(self._layout.parts, self._layout.decode(observation)):
+            setattr(self, k, v)
+
+    def show_terminal(self) -> None:
+        """The episode terminated: every part reads None, a state no node decides in, so a
+        learning node's last update bootstraps from its initial value q0 (0: nothing)."""
+        for k in self._layout.parts:
+            setattr(self, k, None)
+
+    def reset(self, seed: int | None) -> Any:
+        obs, _info = self._env.reset(seed=seed)
+        self.terminated = self.truncated = False
+        self.steps = 0
+        self.episode_return = 0.0
+        self.show(obs)
+        return obs
+
+    def begin_tick(self) -> None:
+        self.chosen = None
+
+    @property
+    def done(self) -> bool:
+        return self.terminated or self.truncated
+
+    def add_reward(self, r: float) -> None:
+        chan = self._chan
+        for k in chan:
+            chan[k] += r
+        self._box[0] += r
+
+    # ---- the tree's side ----------------------------------------------------------------
+    def step(self, action: Any) -> Any:
+        """Carry ``action`` (a name) out: one environment step. SUCCESS."""
+        if self.chosen is not None:
+            raise TreeError(f"the tree tried a second environment step in one tick "
+                            f"({self._layout.actions[self.chosen]!r}, then {action!r}): one "
+                            "tick is one step")
+        a = self._layout.action(action)
+        self.chosen = a
+        if self._env is None or self._probe:
+            return SUCCESS
+        obs, r, term, trunc, _info = self._env.step(a)
+        r = float(r)
+        self.steps += 1
+        self.episode_return += r
+        if r == -10 and self._layout.spec.family == "Taxi":
+            self.illegal += 1
+        self.terminated, self.truncated = bool(term), bool(trunc)
+        if not term and not trunc and self.steps >= self._layout.max_steps:
+            self.truncated = True  # (an environment registered without a time limit)
+        self.add_reward(r)
+        self.observation = obs
+        if term:
+            self.show_terminal()
+        else:
+            self.show(obs)
+        return SUCCESS
+
+    def reward(self) -> float:
+        """The reward since the last read of this channel (then 0)."""
+        box = self._box
+        r, box[0] = box[0], 0.0
+        return r
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("reward_") and name[7:].isidentifier():
+            chan = self.__dict__["_chan"]
+            chan.setdefault(name, 0.0)
+
+            def read() -> float:
+                r, chan[name] = chan[name], 0.0
+                return r
+            self.__dict__[name] = read  # found directly from now on
+            return read
+        parts = self.__dict__.get("_layout")
+        known = ", ".join(parts.parts) if parts is not None else ""
+        raise AttributeError(f"the gym target has no {name!r} (its observation parts: {known};"
+                             " reward channels: reward, reward_<name>; action: step)")

@@ -1,0 +1,105 @@
+"""Writes the shipped Gymnasium trees (trees/taxi-maxq.json, frozenlake*.json,
+cliffwalking.json) as editor 0.3.0 files, node ids fixed (uuid5 of their place in the tree).
+
+Run from the repository's root: ``python tools/gym_trees.py``. The trees' learning settings are
+the ones chosen on the training seeds (docs/benchmarks.md); edit them here, not in the files.
+"""
+
+from __future__ import annotations
+
+import json
+import uuid
+from pathlib import Path
+
+import b3py
+from b3py.runs.gym.nodes import ObsIs, Step, TaxiAt
+
+ROOT = Path(__file__).resolve().parent.parent
+NS = uuid.UUID("6f1c1a52-9d0e-4c56-a3f1-3b0f0c2d7e11")
+
+
+def nid(*path: str) -> str:
+    return str(uuid.uuid5(NS, "/".join(path)))
+
+
+MOVES = "south,north,east,west"
+
+
+def taxi_tree(lc_alpha: float = 0.1, lc_gamma: float = 0.99, lc_epsilon: float = 0.1,
+              nav_alpha: float = 1.0, nav_epsilon: float = 0.1) -> b3py.BehaviorTree:
+    """The MAXQ hierarchy as a designer draws it: a learning composite choosing which landmark
+    to drive to next (its state: where the passenger is, 4 = in the taxi, and where they go),
+    each option a Navigate (a learning action over the four moves, ending at its landmark)
+    followed by the pickup or the dropoff, each guarded: the tree never makes an illegal one."""
+    def navigate(place: str) -> b3py.BaseNode:
+        learn = b3py.LearningAction(
+            id=nid(place, "moves"), title=f"Drive to {place}", actions=MOVES,
+            perform="target.step", state="target.taxi_row,target.taxi_col",
+            reward=f"target.reward_{place}", alpha=nav_alpha, gamma=1.0, epsilon=nav_epsilon,
+            episodic=False)
+        return b3py.Priority([TaxiAt(id=nid(place, "there"), place=place),
+                              b3py.Sequence([learn, b3py.Runner(id=nid(place, "on"))],
+                                            id=nid(place, "drive"))],
+                             id=nid(place, "navigate"), title=f"Navigate to {place}")
+
+    def option(place: str) -> b3py.BaseNode:
+        serve = b3py.Priority([
+            b3py.Sequence([TaxiAt(id=nid(place, "at passenger"), place="passenger"),
+                           Step(id=nid(place, "pickup"), action="pickup")],
+                          id=nid(place, "get"), title="Get"),
+            b3py.Sequence([ObsIs(id=nid(place, "carrying"), title="Passenger in the taxi?",
+                                 part="passenger", value=4),
+                           TaxiAt(id=nid(place, "at destination"), place="destination"),
+                           Step(id=nid(place, "dropoff"), action="dropoff")],
+                          id=nid(place, "put"), title="Put")], id=nid(place, "serve"),
+            title="Pick up or drop off here")
+        return b3py.Sequence([navigate(place), serve], id=nid(place, "option"),
+                             title=f"Go to {place}")
+
+    root = b3py.LearningComposite(
+        [option(p) for p in "RGYB"], id=nid("choose"), title="Where next?",
+        state="target.passenger,target.destination", reward="target.reward_where",
+        alpha=lc_alpha, gamma=lc_gamma, epsilon=lc_epsilon, episodic=False)
+    return b3py.BehaviorTree(root, title="Taxi: MAXQ as a behaviour tree",
+                             description="Get the passenger, then put them down: a learning "
+                             "composite chooses the landmark to drive to next, each Navigate "
+                             "is a learning action over the four moves ending at its "
+                             "landmark, shared by both phases; pickup and dropoff only where "
+                             "they are legal.", properties={"env": "Taxi-v4"}, id=nid("tree"))
+
+
+def grid_tree(env: str, title: str, alpha: float, gamma: float, epsilon: float,
+              name: str) -> b3py.BehaviorTree:
+    learn = b3py.LearningAction(
+        id=nid(name, "moves"), title="Move", actions=ACTIONS[env.split("-")[0]],
+        perform="target.step", state="target.row,target.col", reward="target.reward",
+        alpha=alpha, gamma=gamma, epsilon=epsilon, episodic=False)
+    return b3py.BehaviorTree(learn, title=title, description="One learning action over the "
+                             "moves, its state the cell (row, column); episodic false: an "
+                             "episode is many steps, each bootstrapped from the next cell.",
+                             properties={"env": env}, id=nid(name, "tree"))
+
+
+ACTIONS = {"FrozenLake": "left,down,right,up", "FrozenLake8x8": "left,down,right,up",
+           "CliffWalking": "up,right,down,left"}
+
+
+def main() -> None:
+    trees = {
+        "taxi-maxq.json": taxi_tree(),
+        "frozenlake.json": grid_tree("FrozenLake-v1", "FrozenLake 4×4 (slippery)", 0.05, 1.0,
+                                     0.1, "frozenlake"),
+        "frozenlake8x8.json": grid_tree("FrozenLake8x8-v1", "FrozenLake 8×8 (slippery)", 0.05,
+                                        1.0, 0.1, "frozenlake8x8"),
+        "cliffwalking.json": grid_tree("CliffWalking-v1", "CliffWalking", 1.0, 1.0, 0.1,
+                                       "cliffwalking"),
+    }
+    for name, tree in trees.items():
+        path = ROOT / "trees" / name
+        path.write_text(json.dumps(tree.dump(), indent=2, ensure_ascii=False) + "\n",
+                        encoding="utf-8")
+        print("wrote", path.relative_to(ROOT))
+
+
+if __name__ == "__main__":
+    main()
