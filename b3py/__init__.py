@@ -16,7 +16,7 @@ from ._version import __version__
 # starts at once and a Ctrl-C during start-up ends quietly. ``from b3py import X`` and
 # ``b3py.X`` work as with eager imports.
 _EXPORTS: dict[str, str | None] = {
-    "batch": None, "learning": None, "qtable": None, "scenarios": None,  # (modules)
+    "batch": None, "gym": None, "learning": None, "qtable": None, "scenarios": None,  # (modules)
     "Error": "core.actions", "Failer": "core.actions", "Runner": "core.actions",
     "Succeeder": "core.actions", "Wait": "core.actions",
     "Blackboard": "core.blackboard",
@@ -61,6 +61,7 @@ MOVED = {
                                                   "display")},
     "b3py.trace": "b3py.traces.trace", "b3py.viewer": "b3py.traces.viewer",
     "b3py.v2.tracing": "b3py.traces.v2",
+    "b3py.gym": "b3py.runs.gym",  # (not moved: its public name)
     "b3py.scenarios": "b3py.runs.scenarios", "b3py.scenarios.base": "b3py.runs.scenarios.base",
     "b3py.scenarios.fire": "b3py.runs.scenarios.fire",
     **{f"b3py.{m}": f"b3py.runs.{m}" for m in ("trials", "report", "sweep", "sweep_report", "pool",

@@ -84,14 +84,20 @@ class _Progress:
 
 @click.command()
 @click.argument("source", required=False, metavar="[TREE|EXPERIMENT.yaml]")
-@click.option("--scenario", help="fire-1, fire-2, or module:Class of your own.")
+@click.option("--scenario", help="fire-1, fire-2, gym:ENV_ID[,key=value...] (a Gymnasium "
+              "environment, b3py[gym]), or module:Class of your own.")
 @click.option("--trials", type=click.IntRange(min=1), help="[default: 30]")
 @click.option("--iterations", type=click.IntRange(min=1), help="Ticks per trial [default: 400].")
 @click.option("--seed", type=click.IntRange(min=0), help="[default: 0] " + SEEDS)
 @click.option("--out", type=click.Path(file_okay=False), help="Report folder [default: out/SCENARIO]; "
               "it holds exactly this run afterwards (b3py replaces only its own files).")
 @click.option("--force", is_flag=True, help="Write into a non-empty folder b3py did not write.")
-@click.option("--baseline", type=click.Choice(["random"]), help="Also run the random baseline.")
+@click.option("--baseline", type=click.Choice(["random", "flat-q"]),
+              help="Also run the random baseline (fire scenarios) or flat Q-learning (gym:).")
+@click.option("--episodes", type=click.IntRange(min=1), help="gym: episodes per trial "
+              "[default: 1000].")
+@click.option("--eval-every", type=click.IntRange(min=1), help="gym: score the greedy policy "
+              "exactly every N episodes [default: 50].")
 @click.option("--jobs", "-j", type=click.IntRange(min=1), help="Worker processes [default: 1].")
 @click.option("--cluster", metavar="ADDRESS", help="Run the trials on a Dask distributed "
               "scheduler (tcp://host:8786); needs b3py[sweep]. " + SEEDS)
@@ -108,7 +114,7 @@ class _Progress:
 @declared_option
 def trials(source: str | None, scenario: str | None, trials: int | None, iterations: int | None,
            seed: int | None, out: str | None, force: bool, baseline: str | None,
-           jobs: int | None, cluster: str | None, no_plot: bool, trace_trial: int | None,
+           episodes: int | None, eval_every: int | None, jobs: int | None, cluster: str | None, no_plot: bool, trace_trial: int | None,
            quiet: bool,
            tick_budget: int | None,
            max_nodes: int | None, tree_name: str | None, nodes: tuple[str, ...],
@@ -125,7 +131,21 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
       b3py trials trees/fire-scenario-2.json --scenario fire-2 --trials 30 --seed 0 --out out
 
       b3py trials trees/experiment-fire-2.yaml
+
+      b3py trials --scenario gym:Taxi-v4 --episodes 1500 --baseline flat-q
     """
+    if scenario and scenario.startswith("gym:"):
+        from .gym_trials import run_gym
+        run_gym(scenario[4:], source, trials, episodes, eval_every, seed, baseline, out, force,
+                no_plot, quiet, {"--iterations": iterations, "--jobs": jobs, "--cluster": cluster,
+                                 "--trace-trial": trace_trial is not None,
+                                 "--tick-budget": tick_budget, "--max-nodes": max_nodes,
+                                 "--tree": tree_name, "--nodes": nodes, "--declared": declared})
+        return
+    if episodes is not None or eval_every is not None:
+        raise click.UsageError("--episodes and --eval-every are for gym:ENV_ID scenarios")
+    if baseline == "flat-q":
+        raise click.UsageError("--baseline flat-q is for gym:ENV_ID scenarios (fire: random)")
     from b3py.runs import report, scenarios
     from b3py.runs import trials as tr
     from b3py.runs.outdir import OutputDir

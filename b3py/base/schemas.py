@@ -22,6 +22,7 @@ FORMAT_SCHEMAS = {
     "qtable": "qtable.schema.json",
     "experiment": "experiment.schema.json",
     "report": "report.schema.json",
+    "gym report": "gym-report.schema.json",
     "trace": "trace.schema.json",
     "sweep": "sweep.schema.json",
     "sweep result": "sweep-result.schema.json",

@@ -221,6 +221,9 @@ def run_trial(settings: GymSettings, index: int, data: Any) -> dict:
     marks = _checkpoints(settings.episodes, settings.eval_every)
     optimum = table.optimum(layout.max_steps) if table is not None else None
     out: dict[str, Any] = {"trial": index}
+    if table is not None:  # the best stationary policy (γ = 1), within the time limit
+        out["stationary"] = table.evaluate(greedy_policy(table.stationary_optimum()),
+                                           layout.max_steps)
     curve: list[tuple[int, float]] = []
     returns = []
     steps = 0

@@ -1,0 +1,157 @@
+"""The report of gym trials: the tree beside flat Q-learning, every score exact.
+
+``report.json`` (schemas/gym-report.schema.json), ``report.md`` (the table), ``curves.csv``
+(the exact greedy return at each checkpoint, per arm and trial) and, with the plot extra,
+``curves.png``/``curves.svg``.
+"""
+
+from __future__ import annotations
+
+import statistics
+from pathlib import Path
+from typing import Any
+
+from b3py.base.atomic import write_json, write_text
+
+FORMAT = "b3py-gym-report"
+VERSION = 1
+ARMS = (("tree", "the tree"), ("flat", "flat Q-learning"))
+
+
+def _f(v: Any) -> float | None:
+    return None if v is None else float(v)
+
+
+def _i(v: Any) -> int | None:
+    return None if v is None else int(v)
+
+
+def _arm(results: list[dict], key: str, optimum: float | None) -> dict | None:
+    rows = [{**r[key], "final": _f(r[key]["final"]), "first_optimal": _i(r[key]["first_optimal"]),
+             "steps": int(r[key]["steps"]), "illegal": int(r[key]["illegal"])}
+            for r in results if key in r]
+    if not rows:
+        return None
+    finals = [r["final"] for r in rows if r["final"] is not None]
+    firsts = [r["first_optimal"] for r in rows]
+    from b3py.runs.gym.training import OPTIMAL_TOL
+    optimal = [optimum is not None and f is not None and
+               abs(f - optimum) <= OPTIMAL_TOL * max(1.0, abs(optimum))
+               for f in (r["final"] for r in rows)]
+    reached = [f for f in firsts if f is not None]
+    return {
+        "final_mean": statistics.fmean(finals) if finals else None,
+        "final_min": min(finals) if finals else None,
+        "final_max": max(finals) if finals else None,
+        "optimal_at_end": sum(optimal),
+        "reached_optimal": len(reached),
+        "first_optimal_median": statistics.median(reached) if reached else None,
+        "first_optimal_max": max(reached) if reached else None,
+        "steps_mean": statistics.fmean(r["steps"] for r in rows),
+        "illegal_total": sum(r["illegal"] for r in rows),
+        "cpu_seconds": sum(r["cpu"] for r in rows),
+        "trials": [{"final": r["final"], "first_optimal": r["first_optimal"],
+                    "steps": r["steps"], "illegal": r["illegal"],
+                    "curve": [[int(e), float(v)] for e, v in r["curve"]],
+                    **({"markov": bool(r["markov"])} if r.get("markov") is not None else {})}
+                   for r in rows],
+    }
+
+
+def build(run: dict) -> dict:
+    res = run["results"]
+    opt = run["optimum"]
+    return {"format": FORMAT, "version": VERSION, "env": run["env"],
+            "settings": run["settings"], "optimum": _f(opt),
+            "best_stationary": _f(res[0].get("stationary")) if res else None,
+            "arms": {key: a for key, _ in ARMS
+                     for a in [_arm(res, key, opt)] if a is not None}}
+
+
+def _num(v: Any, fmt: str = ".4f") -> str:
+    return "–" if v is None else format(v, fmt)
+
+
+def markdown(rep: dict) -> str:
+    s = rep["settings"]
+    lines = [f"# {rep['env']}: {s['trials']} trials × {s['episodes']:,} episodes, seed {s['seed']}",
+             "",
+             f"Optimum (value iteration on the environment's transition table, "
+             f"{'within the time limit' if rep['optimum'] is not None else 'none: no table'}): "
+             f"**{_num(rep['optimum'])}**"
+             + (f"; best stationary policy {_num(rep['best_stationary'])}"
+                if rep.get("best_stationary") is not None else "") + ".",
+             "", "| | exact greedy return (mean, min–max) | optimal at the end | episodes until "
+             "optimal (median, max) | environment steps (mean) | illegal actions | CPU s |",
+             "|---|---|---|---|---|---|---|"]
+    for key, label in ARMS:
+        a = rep["arms"].get(key)
+        if a is None:
+            continue
+        n = len(a["trials"])
+        first = (f"{_num(a['first_optimal_median'], ',.0f')}, {_num(a['first_optimal_max'], ',.0f')}"
+                 f" ({a['reached_optimal']} of {n} reached it)")
+        lines.append(f"| {label} | {_num(a['final_mean'])} ({_num(a['final_min'])}–"
+                     f"{_num(a['final_max'])}) | {a['optimal_at_end']} of {n} | {first} | "
+                     f"{a['steps_mean']:,.0f} | {a['illegal_total']:,} | {a['cpu_seconds']:.1f} |")
+    every = s["eval_every"]
+    lines += ["", f"The greedy policy is scored exactly every {every} episodes and at the end "
+              "(`docs/gym.md`: how); \"episodes until optimal\" is the first such checkpoint "
+              "where it is optimal. Illegal actions: Taxi's −10 steps during learning.", ""]
+    return "\n".join(lines)
+
+
+def curves_csv(rep: dict) -> str:
+    out = ["arm,trial,episode,exact_return"]
+    for key, _ in ARMS:
+        a = rep["arms"].get(key)
+        if a is None:
+            continue
+        for i, t in enumerate(a["trials"]):
+            out += [f"{key},{i},{e},{v!r}" for e, v in t["curve"]]
+    return "\n".join(out) + "\n"
+
+
+def plot(rep: dict, out: Path) -> list[Path]:
+    """The mean exact greedy return at each checkpoint, per arm, and the optimum."""
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return []
+    import numpy as np
+
+    from b3py.runs.report import save_figure
+    with matplotlib.rc_context({"svg.hashsalt": "b3py", "svg.fonttype": "path"}):
+        fig, ax = plt.subplots(figsize=(8, 4.2), dpi=120)
+        for key, label in ARMS:
+            a = rep["arms"].get(key)
+            if a is None or not a["trials"] or not a["trials"][0]["curve"]:
+                continue
+            x = [e for e, _ in a["trials"][0]["curve"]]
+            y = np.mean([[v for _, v in t["curve"]] for t in a["trials"]], axis=0)
+            ax.plot(x, y, label=label, linestyle="-" if key == "tree" else "--")
+        if rep["optimum"] is not None:
+            ax.axhline(rep["optimum"], color="grey", linewidth=0.8, label="optimum")
+        ax.set_xlabel("episode")
+        ax.set_ylabel("exact greedy return (mean over trials)")
+        ax.set_title(f"{rep['env']}: {rep['settings']['trials']} trials, seed "
+                     f"{rep['settings']['seed']}", fontsize=10)
+        ax.legend(fontsize=8, frameon=False)
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        paths = save_figure(fig, out, "curves")
+        plt.close(fig)
+    return paths
+
+
+def write(run: dict, out: str | Path, plots: bool = True) -> tuple[dict, list[Path]]:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rep = build(run)
+    write_json(out / "report.json", rep)
+    drawn = plot(rep, out) if plots else []
+    write_text(out / "report.md", markdown(rep))
+    write_text(out / "curves.csv", curves_csv(rep))
+    return rep, [out / "report.json", *drawn, out / "report.md", out / "curves.csv"]

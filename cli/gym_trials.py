@@ -1,0 +1,63 @@
+"""``trials --scenario gym:ENV_ID``: trials of a tree in a Gymnasium environment (b3py[gym])."""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import click
+
+from b3py.base.errors import ConfigError
+
+#: the tree b3py ships for an environment (by its id, and map for FrozenLake)
+SHIPPED = {"Taxi": "taxi-maxq.json", "FrozenLake8x8": "frozenlake8x8.json",
+           "FrozenLake": "frozenlake.json", "CliffWalking": "cliffwalking.json"}
+
+
+def shipped_tree(env: str) -> str:
+    from b3py.runs.gym.envs import EnvSpec
+    from b3py.runs.trees import tree_path
+    spec = EnvSpec.parse(env)
+    base = spec.env_id.split("-")[0]
+    if base == "FrozenLake" and spec.kwargs.get("map_name") == "8x8":
+        base = "FrozenLake8x8"
+    name = SHIPPED.get(base)
+    if name is None:
+        raise ConfigError(f"b3py ships no tree for {spec.env_id}: give one (b3py trials TREE "
+                          f"--scenario gym:{env}); shipped: {', '.join(sorted(SHIPPED))}")
+    return str(tree_path(name))
+
+
+def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None,
+            eval_every: int | None, seed: int | None, baseline: str | None, out: str | None,
+            force: bool, no_plot: bool, quiet: bool, unsupported: dict) -> None:
+    from b3py.runs.gym import report
+    from b3py.runs.gym.training import GymSettings, run
+    from b3py.runs.outdir import OutputDir
+    given = [k for k, v in unsupported.items() if v]
+    if given:
+        raise click.UsageError(f"{', '.join(given)}: not available with a gym scenario (a gym "
+                               "trial is --episodes episodes, run here)")
+    if baseline == "random":
+        raise click.UsageError("--baseline random is for the fire scenarios; a gym scenario's "
+                               "baseline is flat-q")
+    settings = GymSettings(env=env, tree=tree or shipped_tree(env), episodes=episodes or 1000,
+                           trials=trials or 5, seed=seed or 0, eval_every=eval_every or 50,
+                           baseline=baseline)
+    out_dir = Path(os.path.normpath(out or Path("out") / ("gym-" + env.split(",")[0])))
+    t0 = time.process_time()
+    with OutputDir(out_dir, force) as od:
+        done = [0]
+
+        def progress(n: int) -> None:
+            done[0] += n
+            if not quiet:
+                click.echo(f"trials: {done[0]}/{settings.trials} done", err=True)
+        result = run(settings, progress)
+        rep, written = report.write(result, out_dir, plots=not no_plot)
+        od.finish(written)
+    click.echo(report.markdown(rep), nl=False)
+    plots = ", curves.png, curves.svg" if len(written) > 3 else ""
+    click.echo(f"\nwrote {out_dir}/report.json, report.md, curves.csv{plots}  ·  "
+               f"{time.process_time() - t0:.2f} s CPU")
