@@ -69,11 +69,11 @@ def taxi_tree(lc_alpha: float = 0.1, lc_gamma: float = 0.99, lc_epsilon: float =
 
 
 def grid_tree(env: str, title: str, alpha: float, gamma: float, epsilon: float,
-              name: str) -> b3py.BehaviorTree:
+              name: str, **more: object) -> b3py.BehaviorTree:
     learn = b3py.LearningAction(
         id=nid(name, "moves"), title="Move", actions=ACTIONS[env.split("-")[0]],
         perform="target.step", state="target.row,target.col", reward="target.reward",
-        alpha=alpha, gamma=gamma, epsilon=epsilon, episodic=False)
+        alpha=alpha, gamma=gamma, epsilon=epsilon, episodic=False, **more)
     return b3py.BehaviorTree(learn, title=title, description="One learning action over the "
                              "moves, its state the cell (row, column); episodic false: an "
                              "episode is many steps, each bootstrapped from the next cell.",

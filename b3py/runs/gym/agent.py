@@ -5,7 +5,7 @@
     agent.reset(obs)
     while True:
         obs, r, terminated, truncated, info = env.step(agent.act(obs))
-        agent.observe(r, terminated, truncated)
+        agent.observe(r, terminated, truncated, obs)
         if terminated or truncated:
             break
 
@@ -94,10 +94,12 @@ class Agent:
             raise TreeError("the tree ended without taking an action")
         return self.world.chosen  # type: ignore[return-value]
 
-    def observe(self, reward: float, terminated: bool = False, truncated: bool = False) -> None:
+    def observe(self, reward: float, terminated: bool = False, truncated: bool = False,
+                observation: Any = None) -> None:
         """The outcome of the last action: its reward; at the episode's end, the tick finishes
-        (a terminated episode's state reads as terminal: every observation part None) and the
-        tree is closed."""
+        and the tree is closed. A terminated episode's state reads as terminal (every
+        observation part None); give a truncated one's last ``observation``, which the
+        learning nodes bootstrap from (without it they see the state before the step)."""
         w = self.world
         w.add_reward(float(reward))
         w.steps += 1
@@ -106,6 +108,8 @@ class Agent:
             w.terminated, w.truncated = bool(terminated), bool(truncated)
             if terminated:
                 w.show_terminal()
+            elif observation is not None:
+                w.show(observation)
             self._end()
 
     def close(self) -> None:

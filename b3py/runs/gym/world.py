@@ -3,8 +3,8 @@ attributes, ``step(action)`` as the one thing that moves the environment, reward
 
 One tick is one environment step: a tick that tries a second step is an error naming it. The
 step's reward goes to every reward channel: ``target.reward`` and any ``target.reward_<name>``
-(each read returns what came since that channel's last read, then resets it), so two learning
-nodes never take each other's reward.
+(each read returns what came since that channel's last read, or since the world began at its
+first read, then resets it), so two learning nodes never take each other's reward.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ class GymWorld:
         self._env = env
         self._chan: dict[str, float] = {}
         self._box = [0.0]  # the ``reward`` channel
+        self._total = 0.0  # every reward so far: what a channel holds at its first read
         self.observation: Any = None
         self.terminated = False
         self.truncated = False
@@ -67,6 +68,7 @@ class GymWorld:
         for k in chan:
             chan[k] += r
         self._box[0] += r
+        self._total += r
 
     # ---- the tree's side ----------------------------------------------------------------
     def step(self, action: Any) -> Any:
@@ -105,7 +107,7 @@ class GymWorld:
     def __getattr__(self, name: str) -> Any:
         if name.startswith("reward_") and name[7:].isidentifier():
             chan = self.__dict__["_chan"]
-            chan.setdefault(name, 0.0)
+            chan.setdefault(name, self.__dict__["_total"])
 
             def read() -> float:
                 r, chan[name] = chan[name], 0.0

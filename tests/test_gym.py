@@ -1,0 +1,175 @@
+"""b3py.gym: trees in Gymnasium's environments, scored exactly, beside flat Q-learning."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from helpers import ROOT, run_cli
+
+import b3py
+import b3py.gym
+from b3py.base import schemas
+from b3py.core.blackboard import Blackboard
+from b3py.runs.gym.envs import EnvSpec, Layout
+from b3py.runs.gym.exact import as_table, greedy_policy
+from b3py.runs.gym.training import GymSettings, exact_return, run, run_episode
+from b3py.runs.gym.world import GymWorld
+
+TREES = ROOT / "trees"
+
+
+def layout_of(env_id: str, **kw):
+    spec = EnvSpec(env_id, kw)
+    env = spec.make()
+    return env, Layout(spec, env)
+
+
+def test_the_optimum_comes_from_the_environments_own_table():
+    env, lay = layout_of("Taxi-v4")
+    t = as_table(env)
+    assert t.deterministic and len(t.starts()) == 300
+    # 7.930 is the mean optimal return over Taxi-v4's 300 start states (the issue's figure,
+    # computed there independently); the stationary optimum's greedy policy reaches it
+    assert t.optimum(lay.max_steps) == pytest.approx(7.93, abs=1e-9)
+    assert t.evaluate(greedy_policy(t.stationary_optimum()), lay.max_steps) == \
+        pytest.approx(7.93, abs=1e-9)
+    env, lay = layout_of("CliffWalking-v1")
+    assert as_table(env).optimum(lay.max_steps) == -13
+    # FrozenLake 8×8 within its 200 steps: the best non-stationary policy beats every
+    # stationary one (0.913 against about 0.894)
+    env, lay = layout_of("FrozenLake8x8-v1")
+    t = as_table(env)
+    best, stat = t.optimum(200), t.evaluate(greedy_policy(t.stationary_optimum()), 200)
+    assert 0.90 < best < 0.92 and 0.88 < stat < best
+
+
+def test_observations_and_actions_have_names():
+    env, lay = layout_of("Taxi-v4")
+    assert lay.actions == ("south", "north", "east", "west", "pickup", "dropoff")
+    w = GymWorld(lay, env)
+    obs = w.reset(5)
+    assert (w.taxi_row, w.taxi_col, w.passenger, w.destination) == env.unwrapped.decode(obs)
+    env, lay = layout_of("FrozenLake-v1", map_name="8x8")
+    w = GymWorld(lay, env)
+    w.show(19)
+    assert (w.row, w.col) == (2, 3)
+    with pytest.raises(b3py.ScenarioError, match=r"no action 'pikup'; did you mean 'pickup'"):
+        layout_of("Taxi-v4")[1].action("pikup")
+
+
+def test_reward_channels_are_apart_and_one_tick_is_one_step():
+    env, lay = layout_of("CliffWalking-v1")
+    w = GymWorld(lay, env)
+    w.reset(0)
+    w.begin_tick()
+    w.step("up")
+    assert w.reward_a() == -1 and w.reward_a() == 0
+    w.begin_tick()
+    w.step("right")
+    # each channel holds what came since its last read (since the world began at its first)
+    assert w.reward_b() == -2 and w.reward_a() == -1 and w.reward() == -2 and w.reward() == 0
+    with pytest.raises(b3py.TreeError, match="second environment step in one tick"):
+        w.step("up")
+
+
+def test_the_taxi_tree_learns_the_optimum_without_an_illegal_move():
+    r = run(GymSettings(env="Taxi-v4", tree=str(TREES / "taxi-maxq.json"), episodes=1500,
+                        trials=1, seed=100, eval_every=100, baseline="flat-q"))
+    res = r["results"][0]
+    tree, flat = res["tree"], res["flat"]
+    assert tree["final"] == pytest.approx(7.93, abs=1e-9), tree["curve"]
+    assert tree["illegal"] == 0 and tree["markov"]
+    assert flat["illegal"] > 0 and flat["final"] < 7.93 - 1e-6  # the same episodes, flat
+
+
+def test_a_stochastic_environments_exact_score_matches_sampled_episodes():
+    """The exact score (the policy read state by state, evaluated on P) against 4,000
+    episodes of the frozen tree in the real environment."""
+    env, lay = layout_of("FrozenLake-v1")
+    tree = b3py.gym.load(TREES / "frozenlake.json", seed=3)
+    w = GymWorld(lay, env)
+    bb = Blackboard()
+    for s in range(1500):
+        run_episode(tree, w, s, bb)
+    exact = exact_return(tree, env, lay, as_table(env))
+    assert exact["markov"]
+    for n in b3py.learning.learning_nodes(tree):
+        n.frozen = True
+    wins = [run_episode(tree, w, 10_000 + s) for s in range(4000)]
+    sd = np.sqrt(exact["return"] * (1 - exact["return"]) / len(wins))
+    assert abs(np.mean(wins) - exact["return"]) < 4 * sd + 1e-9
+
+
+def test_agent_in_the_users_loop_learns_as_the_trials_do():
+    seeds = list(range(40))
+    env = gym.make("Taxi-v4")
+    lay = Layout(EnvSpec("Taxi-v4"), env)
+    t1 = b3py.gym.load(TREES / "taxi-maxq.json", seed=7)
+    w, bb = GymWorld(lay, env), Blackboard()
+    want = [run_episode(t1, w, s, bb) for s in seeds]
+    env2 = gym.make("Taxi-v4")
+    t2 = b3py.gym.load(TREES / "taxi-maxq.json")
+    agent = b3py.gym.Agent(t2, env2, seed=7)
+    got = []
+    for s in seeds:
+        obs, _ = env2.reset(seed=s)
+        agent.reset(obs)
+        total = 0.0
+        while True:
+            obs, r, term, trunc, _ = env2.step(agent.act(obs))
+            agent.observe(r, term, trunc, obs)
+            total += r
+            if term or trunc:
+                break
+        got.append(total)
+    assert got == want
+    from b3py.learning.qtable import to_document
+    assert to_document(t1)["nodes"] == to_document(t2)["nodes"]
+    frozen = b3py.gym.Agent(b3py.gym.load(TREES / "taxi-maxq.json"), "Taxi-v4", frozen=True)
+    obs, _ = env2.reset(seed=1)
+    frozen.reset(obs)
+    assert 0 <= frozen.act(obs) < 6
+    frozen.close()
+
+
+def test_trials_command_writes_the_report(tmp_path):
+    out = tmp_path / "out"
+    p = run_cli("trials", "--scenario", "gym:CliffWalking-v1", "--episodes", "60", "--trials",
+                "2", "--eval-every", "20", "--baseline", "flat-q", "--out", str(out), "-q")
+    assert p.returncode == 0, p.stderr
+    assert "Optimum" in p.stdout and "-13.0000" in p.stdout and "flat Q-learning" in p.stdout
+    rep = json.loads((out / "report.json").read_text())
+    assert list(schemas.check(rep, "gym-report.schema.json", "report.json")) == []
+    assert rep["optimum"] == -13 and len(rep["arms"]["tree"]["trials"]) == 2
+    csv = (out / "curves.csv").read_text().splitlines()
+    assert csv[0] == "arm,trial,episode,exact_return" and len(csv) == 1 + 2 * 2 * 3
+    again = tmp_path / "again"  # the same seed, the same report (but the CPU seconds)
+    assert run_cli("trials", "--scenario", "gym:CliffWalking-v1", "--episodes", "60",
+                   "--trials", "2", "--eval-every", "20", "--baseline", "flat-q", "--out",
+                   str(again), "-q").returncode == 0
+    rep2 = json.loads((again / "report.json").read_text())
+    for r in (rep, rep2):
+        for a in r["arms"].values():
+            a.pop("cpu_seconds")
+    assert rep == rep2
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--scenario", "gym:Taxi-v9"], "did you mean 'Taxi-v"),
+    (["--scenario", "gym:Taxi-v4,is_rainy"], "'is_rainy' is not key=value"),
+    (["--scenario", "gym:Pendulum-v1"], "b3py ships no tree for Pendulum-v1"),
+    (["--scenario", "gym:Taxi-v4", "--iterations", "5"], "--iterations: not available with a"),
+    (["--scenario", "fire-2", "--episodes", "5"], "--episodes and --eval-every are for gym"),
+])
+def test_bad_gym_arguments_are_one_clear_line(args, message, tmp_path):
+    p = run_cli("trials", *args, "--out", str(tmp_path / "o"))
+    assert p.returncode == 2, p.stdout + p.stderr
+    assert message in p.stderr and "Traceback" not in p.stderr
+
+
+def test_a_continuous_action_space_is_refused():
+    with pytest.raises(b3py.ScenarioError, match="discrete actions"):
+        EnvSpec.parse("Pendulum-v1").make()
