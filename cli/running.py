@@ -114,8 +114,8 @@ class _Progress:
 @declared_option
 def trials(source: str | None, scenario: str | None, trials: int | None, iterations: int | None,
            seed: int | None, out: str | None, force: bool, baseline: str | None,
-           episodes: int | None, eval_every: int | None, jobs: int | None, cluster: str | None, no_plot: bool, trace_trial: int | None,
-           quiet: bool,
+           episodes: int | None, eval_every: int | None, jobs: int | None,
+           cluster: str | None, no_plot: bool, trace_trial: int | None, quiet: bool,
            tick_budget: int | None,
            max_nodes: int | None, tree_name: str | None, nodes: tuple[str, ...],
            declared: bool) -> None:

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import json
 
+import b3py.gym
 import gymnasium as gym
 import numpy as np
 import pytest
 from helpers import ROOT, run_cli
 
 import b3py
-import b3py.gym
 from b3py.base import schemas
 from b3py.core.blackboard import Blackboard
 from b3py.runs.gym.envs import EnvSpec, Layout
