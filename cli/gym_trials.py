@@ -30,8 +30,9 @@ def shipped_tree(env: str) -> str:
 
 
 def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None,
-            eval_every: int | None, seed: int | None, baseline: str | None, out: str | None,
-            force: bool, no_plot: bool, quiet: bool, unsupported: dict) -> None:
+            eval_every: int | None, flat_episodes: int | None, seed: int | None,
+            baseline: str | None, out: str | None, force: bool, no_plot: bool, quiet: bool,
+            unsupported: dict) -> None:
     from b3py.runs.gym import report
     from b3py.runs.gym.training import GymSettings, run
     from b3py.runs.outdir import OutputDir
@@ -44,7 +45,9 @@ def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None
                                "baseline is flat-q")
     settings = GymSettings(env=env, tree=tree or shipped_tree(env), episodes=episodes or 1000,
                            trials=trials or 5, seed=seed or 0, eval_every=eval_every or 50,
-                           baseline=baseline)
+                           baseline=baseline, flat_episodes=flat_episodes)
+    if flat_episodes is not None and baseline != "flat-q":
+        raise click.UsageError("--flat-episodes goes with --baseline flat-q")
     out_dir = Path(os.path.normpath(out or Path("out") / ("gym-" + env.split(",")[0])))
     t0 = time.process_time()
     with OutputDir(out_dir, force) as od:

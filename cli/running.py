@@ -98,6 +98,8 @@ class _Progress:
               "[default: 1000].")
 @click.option("--eval-every", type=click.IntRange(min=1), help="gym: score the greedy policy "
               "exactly every N episodes [default: 50].")
+@click.option("--flat-episodes", type=click.IntRange(min=1), help="gym: the flat baseline's "
+              "episodes [default: --episodes].")
 @click.option("--jobs", "-j", type=click.IntRange(min=1), help="Worker processes [default: 1].")
 @click.option("--cluster", metavar="ADDRESS", help="Run the trials on a Dask distributed "
               "scheduler (tcp://host:8786); needs b3py[sweep]. " + SEEDS)
@@ -114,7 +116,8 @@ class _Progress:
 @declared_option
 def trials(source: str | None, scenario: str | None, trials: int | None, iterations: int | None,
            seed: int | None, out: str | None, force: bool, baseline: str | None,
-           episodes: int | None, eval_every: int | None, jobs: int | None,
+           episodes: int | None, eval_every: int | None, flat_episodes: int | None,
+           jobs: int | None,
            cluster: str | None, no_plot: bool, trace_trial: int | None, quiet: bool,
            tick_budget: int | None,
            max_nodes: int | None, tree_name: str | None, nodes: tuple[str, ...],
@@ -136,14 +139,16 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
     """
     if scenario and scenario.startswith("gym:"):
         from .gym_trials import run_gym
-        run_gym(scenario[4:], source, trials, episodes, eval_every, seed, baseline, out, force,
+        run_gym(scenario[4:], source, trials, episodes, eval_every, flat_episodes, seed,
+                baseline, out, force,
                 no_plot, quiet, {"--iterations": iterations, "--jobs": jobs, "--cluster": cluster,
                                  "--trace-trial": trace_trial is not None,
                                  "--tick-budget": tick_budget, "--max-nodes": max_nodes,
                                  "--tree": tree_name, "--nodes": nodes, "--declared": declared})
         return
-    if episodes is not None or eval_every is not None:
-        raise click.UsageError("--episodes and --eval-every are for gym:ENV_ID scenarios")
+    if episodes is not None or eval_every is not None or flat_episodes is not None:
+        raise click.UsageError("--episodes, --eval-every and --flat-episodes are for "
+                               "gym:ENV_ID scenarios")
     if baseline == "flat-q":
         raise click.UsageError("--baseline flat-q is for gym:ENV_ID scenarios (fire: random)")
     from b3py.runs import report, scenarios

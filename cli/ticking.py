@@ -40,8 +40,9 @@ def _json_object(path: str, what: str) -> dict:
 @click.command()
 @click.argument("file", required=False, type=click.Path(dir_okay=False))
 @click.option("--ticks", "-n", type=click.IntRange(min=1), default=1, show_default=True)
-@click.option("--scenario", help="Tick against a scenario's world (fire-1, fire-2, module:Class): "
-              "one episode step per tick. FILE defaults to the scenario's shipped tree.")
+@click.option("--scenario", help="Tick against a scenario's world (fire-1, fire-2, "
+              "gym:ENV_ID[,key=value...], module:Class): one episode step per tick. FILE "
+              "defaults to the scenario's shipped tree.")
 @click.option("--target", "target_file", type=click.Path(dir_okay=False), metavar="FILE.json",
               help="A JSON object given to the nodes as tick.target.")
 @click.option("--blackboard", "bb_file", type=click.Path(dir_okay=False), metavar="FILE.json",
@@ -97,7 +98,20 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
         _writable_file(qtables, "--qtables")
     reg = _registry(nodes)
     world = None
-    if scenario:
+    if scenario and scenario.startswith("gym:"):
+        from b3py.runs.gym.envs import EnvSpec, Layout
+        from b3py.runs.gym.nodes import NODES
+        from b3py.runs.gym.world import GymWorld
+
+        from .gym_trials import shipped_tree
+        spec = EnvSpec.parse(scenario[4:])
+        env = spec.make()
+        reg.add_from(NODES)
+        file = file or shipped_tree(scenario[4:])
+        world = GymWorld(Layout(spec, env), env)
+        world.reset(seed)
+        world.episodes = 0
+    elif scenario:
         from b3py.runs import scenarios
         scn = scenarios.make(scenario)
         reg.add_from(scn.nodes())
@@ -173,6 +187,10 @@ def _tick_classic(tree: Any, ticks: int, target: Any, bb: Any, world: Any, fh: A
                 raise b3py.TreeError(f"tick {i}: a node raised {type(e).__name__}: {e}{why}"
                                      ) from None
             click.echo(f"tick {i}: {status_name(s)}")
+            report = getattr(world, "after_tick", None)
+            if report is not None:  # a gym environment: the step, and the episode's end
+                for line in report(tree, bb):
+                    click.echo(line)
             if tree.exhausted:
                 click.echo(f"tick {i}: {tree.exhausted}", err=True)
             if writer and tracer:

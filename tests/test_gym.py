@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 
-import b3py.gym
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -162,7 +161,7 @@ def test_trials_command_writes_the_report(tmp_path):
     (["--scenario", "gym:Taxi-v4,is_rainy"], "'is_rainy' is not key=value"),
     (["--scenario", "gym:Pendulum-v1"], "b3py ships no tree for Pendulum-v1"),
     (["--scenario", "gym:Taxi-v4", "--iterations", "5"], "--iterations: not available with a"),
-    (["--scenario", "fire-2", "--episodes", "5"], "--episodes and --eval-every are for gym"),
+    (["--scenario", "fire-2", "--episodes", "5"], "--episodes, --eval-every and --flat-episodes are"),
 ])
 def test_bad_gym_arguments_are_one_clear_line(args, message, tmp_path):
     p = run_cli("trials", *args, "--out", str(tmp_path / "o"))
@@ -173,3 +172,12 @@ def test_bad_gym_arguments_are_one_clear_line(args, message, tmp_path):
 def test_a_continuous_action_space_is_refused():
     with pytest.raises(b3py.ScenarioError, match="discrete actions"):
         EnvSpec.parse("Pendulum-v1").make()
+
+
+def test_tick_shows_each_step_and_the_episodes_end():
+    p = run_cli("tick", "--scenario", "gym:CliffWalking-v1", "--ticks", "40", "--seed", "2")
+    assert p.returncode == 0, p.stderr
+    lines = p.stdout.splitlines()
+    assert lines[0] == "tick 1: SUCCESS" and " → " in lines[1] and "return so far -" in lines[1]
+    steps = [ln for ln in lines if " → " in ln]
+    assert len(steps) == 40  # one step a tick

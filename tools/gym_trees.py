@@ -87,10 +87,10 @@ ACTIONS = {"FrozenLake": "left,down,right,up", "FrozenLake8x8": "left,down,right
 def main() -> None:
     trees = {
         "taxi-maxq.json": taxi_tree(),
-        "frozenlake.json": grid_tree("FrozenLake-v1", "FrozenLake 4×4 (slippery)", 0.05, 1.0,
+        "frozenlake.json": grid_tree("FrozenLake-v1", "FrozenLake 4×4 (slippery)", 0.05, 0.99,
                                      0.1, "frozenlake"),
         "frozenlake8x8.json": grid_tree("FrozenLake8x8-v1", "FrozenLake 8×8 (slippery)", 0.05,
-                                        1.0, 0.1, "frozenlake8x8"),
+                                        0.999, 0.2, "frozenlake8x8"),
         "cliffwalking.json": grid_tree("CliffWalking-v1", "CliffWalking", 1.0, 1.0, 0.1,
                                        "cliffwalking"),
     }

@@ -117,7 +117,7 @@ class Layout:
             self.decode = lambda s: tuple(int(x) for x in u.decode(int(s)))
         elif fam_name in ("FrozenLake", "CliffWalking"):
             ncol = int(u.ncol) if fam_name == "FrozenLake" else int(u.shape[1])
-            self.decode = lambda s: (int(s) // ncol, int(s) % ncol)
+            self.decode = lambda s: divmod(int(s), ncol)
         elif fam_name == "Blackjack" or isinstance(space, spaces.Tuple):
             self.decode = lambda s: tuple(int(x) for x in s)
         else:

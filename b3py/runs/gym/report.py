@@ -74,7 +74,9 @@ def _num(v: Any, fmt: str = ".4f") -> str:
 
 def markdown(rep: dict) -> str:
     s = rep["settings"]
-    lines = [f"# {rep['env']}: {s['trials']} trials × {s['episodes']:,} episodes, seed {s['seed']}",
+    flat = s.get("flat_episodes")
+    lines = [f"# {rep['env']}: {s['trials']} trials × {s['episodes']:,} episodes"
+             + (f" (flat Q-learning: {flat:,})" if flat else "") + f", seed {s['seed']}",
              "",
              f"Optimum (value iteration on the environment's transition table, "
              f"{'within the time limit' if rep['optimum'] is not None else 'none: no table'}): "

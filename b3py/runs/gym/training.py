@@ -184,10 +184,11 @@ class GymSettings:
     seed: int = 0
     eval_every: int = 50
     baseline: str | None = None  # "flat-q"
+    flat_episodes: int | None = None  # the baseline's episodes (default: ``episodes``)
 
     def check(self) -> None:
-        for key in ("episodes", "trials", "eval_every"):
-            if getattr(self, key) < 1:
+        for key in ("episodes", "trials", "eval_every", "flat_episodes"):
+            if getattr(self, key) is not None and getattr(self, key) < 1:
                 raise ConfigError(f"{key} must be ≥ 1, got {getattr(self, key)}")
         if self.baseline not in (None, "flat-q"):
             raise ConfigError(f"baseline must be 'flat-q' or absent, got {self.baseline!r}")
@@ -214,7 +215,9 @@ def run_trial(settings: GymSettings, index: int, data: Any) -> dict:
     table = as_table(env)
     ss = np.random.SeedSequence(settings.seed, spawn_key=(index,))
     ep_ss, tree_ss, flat_ss = ss.spawn(3)
-    seeds = [int(x) for x in ep_ss.generate_state(settings.episodes, np.uint32)]
+    flat_n = settings.flat_episodes or settings.episodes
+    # the episode seeds, the same for both arms (the baseline may run more episodes)
+    seeds = [int(x) for x in ep_ss.generate_state(max(settings.episodes, flat_n), np.uint32)]
     tree = load(data, seed=tree_ss, file=settings.tree, warn=False)
     world = GymWorld(layout, env)
     bb = Blackboard()
@@ -228,7 +231,7 @@ def run_trial(settings: GymSettings, index: int, data: Any) -> dict:
     returns = []
     steps = 0
     t0 = time.process_time()
-    for e, seed in enumerate(seeds, 1):
+    for e, seed in enumerate(seeds[:settings.episodes], 1):
         returns.append(run_episode(tree, world, seed, bb))
         steps += world.steps
         if table is not None and e in marks:
@@ -240,7 +243,8 @@ def run_trial(settings: GymSettings, index: int, data: Any) -> dict:
                    "first_optimal": _first_optimal(curve, optimum) if optimum is not None
                    else None, "cpu": time.process_time() - t0}
     if settings.baseline == "flat-q":
-        out["flat"] = _flat_trial(tree, env, table, layout, seeds, marks, flat_ss, optimum)
+        out["flat"] = _flat_trial(tree, env, table, layout, seeds[:flat_n],
+                                  _checkpoints(flat_n, settings.eval_every), flat_ss, optimum)
     out["optimum"] = optimum
     return out
 

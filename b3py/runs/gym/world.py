@@ -34,13 +34,17 @@ class GymWorld:
         self.illegal = 0  # Taxi's -10 steps (an illegal pickup or dropoff) in this trial
         self.chosen: int | None = None  # the action of this tick
         self._probe = False
+        self._taxi = layout.spec.family == "Taxi"  # (its -10 steps are illegal actions)
+        self._parts = layout.parts
+        self._decode = layout.decode
 
     # ---- the loop's side ----------------------------------------------------------------
     def show(self, observation: Any) -> None:
         """Set the observation the tree sees (its parts become attributes)."""
         self.observation = observation
-        for k, v in zip(self._layout.parts, self._layout.decode(observation)):
-            setattr(self, k, v)
+        d = self.__dict__
+        for k, v in zip(self._parts, self._decode(observation)):
+            d[k] = v
 
     def show_terminal(self) -> None:
         """The episode terminated: every part reads None, a state no node decides in, so a
@@ -58,6 +62,22 @@ class GymWorld:
 
     def begin_tick(self) -> None:
         self.chosen = None
+
+    def after_tick(self, tree: Any, blackboard: Any) -> list[str]:
+        """What ``b3py tick`` shows after a tick: the step taken, and at an episode's end its
+        return (the tree is closed and the environment reset)."""
+        out = []
+        if self.chosen is not None:
+            out.append(f"  {self._layout.actions[self.chosen]} → {self.observation!r}, "
+                       f"return so far {self.episode_return:g}")
+        if self.done:
+            self.episodes = getattr(self, "episodes", 0) + 1
+            how = "terminated" if self.terminated else "truncated"
+            out.append(f"  episode {self.episodes} {how} after {self.steps} steps: return "
+                       f"{self.episode_return:g}")
+            tree.close(self, blackboard)
+            self.reset(None)
+        return out
 
     @property
     def done(self) -> bool:
@@ -85,7 +105,7 @@ class GymWorld:
         r = float(r)
         self.steps += 1
         self.episode_return += r
-        if r == -10 and self._layout.spec.family == "Taxi":
+        if r == -10 and self._taxi:
             self.illegal += 1
         self.terminated, self.truncated = bool(term), bool(trunc)
         if not term and not trunc and self.steps >= self._layout.max_steps:
