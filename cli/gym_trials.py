@@ -12,7 +12,8 @@ from b3py.base.errors import ConfigError
 
 #: the tree b3py ships for an environment (by its id, and map for FrozenLake)
 SHIPPED = {"Taxi": "taxi-maxq.json", "FrozenLake8x8": "frozenlake8x8.json",
-           "FrozenLake": "frozenlake.json", "CliffWalking": "cliffwalking.json"}
+           "FrozenLake": "frozenlake.json", "CliffWalking": "cliffwalking.json",
+           "Blackjack": "blackjack.json"}
 
 
 def shipped_tree(env: str) -> str:

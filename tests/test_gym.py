@@ -181,3 +181,54 @@ def test_tick_shows_each_step_and_the_episodes_end():
     assert lines[0] == "tick 1: SUCCESS" and " → " in lines[1] and "return so far -" in lines[1]
     steps = [ln for ln in lines if " → " in ln]
     assert len(steps) == 40  # one step a tick
+
+
+def test_the_shipped_trees_are_what_tools_gym_trees_writes():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("gym_trees", ROOT / "tools" / "gym_trees.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    made = {"taxi-maxq.json": mod.taxi_tree(), "blackjack.json": mod.blackjack_tree()}
+    for name, (env, a, g, e) in {"frozenlake.json": ("FrozenLake-v1", 0.05, 0.99, 0.1),
+                                 "frozenlake8x8.json": ("FrozenLake8x8-v1", 0.05, 0.999, 0.2),
+                                 "cliffwalking.json": ("CliffWalking-v1", 1.0, 1.0, 0.1)}.items():
+        shipped = json.loads((TREES / name).read_text())
+        la = next(n for n in shipped["nodes"].values() if n["name"] == "LearningAction")
+        assert (la["properties"]["alpha"], la["properties"]["gamma"],
+                la["properties"]["epsilon"], la["properties"]["episodic"]) == (a, g, e, False)
+        assert shipped["properties"]["env"] == env
+    for name, tree in made.items():
+        assert json.loads((TREES / name).read_text()) == tree.dump()
+    for name in ("taxi-maxq.json", "blackjack.json", "frozenlake.json", "frozenlake8x8.json",
+                 "cliffwalking.json"):
+        errors, _warnings, _fmt = b3py.validate(TREES / name, b3py.gym.training.registry())
+        assert errors == [], (name, errors)
+
+
+def test_blackjack_is_scored_exactly_from_its_rules():
+    """Blackjack has no transition table: its rules as probabilities give the optimum (about
+    -0.043 with Blackjack-v1's sab rules) and a policy's return, checked against 60,000 hands
+    of the real environment."""
+    from b3py.runs.gym import blackjack as bj
+    assert bj.optimum() == pytest.approx(-0.0431, abs=5e-4)
+    assert bj.optimum() > bj.evaluate(lambda o: 0 if o[0] >= 17 else 1)
+
+    def rule(o):
+        return 0 if o[0] >= 17 else 1
+
+    env = gym.make("Blackjack-v1")
+    n, total = 60_000, 0.0
+    for e in range(n):
+        o, _ = env.reset(seed=e)
+        while True:
+            o, r, term, trunc, _ = env.step(rule(o))
+            total += r
+            if term or trunc:
+                break
+    assert abs(total / n - bj.evaluate(rule)) < 4 * 0.95 / np.sqrt(n)
+    r = run(GymSettings(env="Blackjack-v1", tree=str(TREES / "blackjack.json"), episodes=3000,
+                        trials=1, seed=0, eval_every=1000, baseline="flat-q"))
+    res = r["results"][0]
+    assert r["optimum"] == pytest.approx(bj.optimum())
+    assert res["tree"]["markov"] and len(res["tree"]["curve"]) == 3
+    assert -1 < res["tree"]["final"] < r["optimum"] and -1 < res["flat"]["final"] < r["optimum"]

@@ -80,6 +80,19 @@ def grid_tree(env: str, title: str, alpha: float, gamma: float, epsilon: float,
                              properties={"env": env}, id=nid(name, "tree"))
 
 
+def blackjack_tree(alpha: float = 0.01, epsilon: float = 0.1, **more: object
+                   ) -> b3py.BehaviorTree:
+    learn = b3py.LearningAction(
+        id=nid("blackjack", "play"), title="Stick or hit", actions="stick,hit",
+        perform="target.step", state="target.player_sum,target.dealer_card,target.usable_ace",
+        reward="target.reward", alpha=alpha, gamma=1.0, epsilon=epsilon, episodic=False,
+        **more)
+    return b3py.BehaviorTree(learn, title="Blackjack", description="One learning action: "
+                             "stick or hit, its state what the player sees (sum, the dealer's "
+                             "card, a usable ace).", properties={"env": "Blackjack-v1"},
+                             id=nid("blackjack", "tree"))
+
+
 ACTIONS = {"FrozenLake": "left,down,right,up", "FrozenLake8x8": "left,down,right,up",
            "CliffWalking": "up,right,down,left"}
 
@@ -91,6 +104,7 @@ def main() -> None:
                                      0.1, "frozenlake"),
         "frozenlake8x8.json": grid_tree("FrozenLake8x8-v1", "FrozenLake 8×8 (slippery)", 0.05,
                                         0.999, 0.2, "frozenlake8x8"),
+        "blackjack.json": blackjack_tree(),
         "cliffwalking.json": grid_tree("CliffWalking-v1", "CliffWalking", 1.0, 1.0, 0.1,
                                        "cliffwalking"),
     }

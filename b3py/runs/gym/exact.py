@@ -68,7 +68,12 @@ def greedy_policy(q: np.ndarray) -> np.ndarray:
     return ties / ties.sum(axis=1, keepdims=True)
 
 
-def as_table(env: Any) -> Table | None:
+def as_table(env: Any) -> Any:
+    """The environment's exact scores: its transition table, Blackjack's rules
+    (``blackjack.Score``), or None."""
     from b3py.runs.gym.envs import transitions
     flat = transitions(env)
-    return None if flat is None else Table(flat)
+    if flat is not None:
+        return Table(flat)
+    from b3py.runs.gym.blackjack import score_for
+    return score_for(env)

@@ -12,7 +12,8 @@ class FlatQ:
     """Q[obs, action]; ε-greedy with uniform tie-breaking; one seeded Generator."""
 
     def __init__(self, n_states: int, n_actions: int, alpha: float, gamma: float,
-                 epsilon: float, seed: Any) -> None:
+                 epsilon: float, seed: Any, key: Any = int) -> None:
+        self.key = key  # observation -> row (Blackjack's tuples have one each)
         self.q = np.zeros((n_states, n_actions))
         self.alpha, self.gamma, self.epsilon = alpha, gamma, epsilon
         self.rng = np.random.default_rng(seed)
@@ -32,14 +33,16 @@ class FlatQ:
         self.q[s, a] += self.alpha * (target - self.q[s, a])
 
     def episode(self, env: Any, seed: int, counter: dict) -> float:
+        key = self.key
         s, _ = env.reset(seed=seed)
         total = 0.0
         steps = 0
         while True:
-            a = self.act(int(s))
+            row = key(s)
+            a = self.act(row)
             s2, r, term, trunc, _ = env.step(a)
             r = float(r)
-            self.update(int(s), a, r, int(s2), bool(term))
+            self.update(row, a, r, 0 if term else key(s2), bool(term))
             total += r
             steps += 1
             if r == -10:

@@ -10,7 +10,6 @@ the tree and the flat baseline), the tree's learning nodes and the baseline's ge
 
 from __future__ import annotations
 
-import math
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -116,20 +115,18 @@ def run_episode(tree: Any, world: GymWorld, seed: int | None, bb: Blackboard | N
     return world.episode_return
 
 
-def probe_policy(tree: Any, layout: Layout, n_states: int) -> np.ndarray:
-    """The frozen tree's action in each state, read by ticking a fresh agent once there (more
-    ticks while it takes none); -1 where it takes none in IDLE_TICKS ticks."""
+def probe_policy(tree: Any, layout: Layout, observations: Any) -> np.ndarray:
+    """The frozen tree's action at each observation, read by ticking a fresh agent once there
+    (more ticks while it takes none); -1 where it takes none in IDLE_TICKS ticks."""
     world = GymWorld(layout)
-    out = np.full(n_states, -1, np.int64)
-    for s in range(n_states):
-        world.show(s)
+    obs = list(observations)
+    out = np.full(len(obs), -1, np.int64)
+    for s, o in enumerate(obs):
+        world.show(o)
         bb = Blackboard()
         for _ in range(IDLE_TICKS):
             world.begin_tick()
-            try:
-                tree.tick(world, bb)
-            except TreeError:
-                break
+            tree.tick(world, bb)
             if world.chosen is not None:
                 out[s] = world.chosen
                 break
@@ -143,7 +140,26 @@ def exact_return(tree: Any, env: Any, layout: Layout, table: Table) -> dict:
     read state by state (``probe_policy``) evaluated on the table; ``markov`` says whether the
     tree's actions in 5 sampled episodes were that policy's."""
     horizon = layout.max_steps
+    from b3py.runs.gym.blackjack import Score
     with frozen(tree):
+        if isinstance(table, Score):  # Blackjack: its rules, as probabilities
+            pi = probe_policy(tree, layout, table.obs)
+            acts = {o: int(a) for o, a in zip(table.obs, pi) if a >= 0}
+            markov = True
+            world = GymWorld(layout, env)
+            for i in range(5):  # the real environment, on seeds apart from training's
+                world.reset(2 ** 31 + i)
+                bb = Blackboard()
+                while not world.done and markov:
+                    o = tuple(int(x) for x in world.observation)
+                    world.begin_tick()
+                    tree.tick(world, bb)
+                    if world.chosen is not None and world.chosen != acts.get(o):
+                        markov = False
+                tree.close(world, bb)
+            return {"return": table.evaluate_actions(acts), "how": "Blackjack's rules as "
+                    "probabilities, the policy read state by state", "markov": markov,
+                    "stuck": int((pi < 0).sum())}
         if table.deterministic:
             model = _ModelEnv(env, horizon)
             world = GymWorld(layout, model)
@@ -154,8 +170,11 @@ def exact_return(tree: Any, env: Any, layout: Layout, table: Table) -> dict:
                 total += table.isd[s] * run_episode(tree, world, None, stuck=stuck)
             return {"return": total, "how": "every start state run", "markov": True,
                     "stuck": len(stuck)}
-        pi = probe_policy(tree, layout, table.n_states)
-        value = table.evaluate(np.where(pi < 0, 0, pi), horizon) if (pi >= 0).any() else -math.inf
+        pi = probe_policy(tree, layout, range(table.n_states))
+        acts = np.zeros((table.n_states, table.n_actions))  # a state where it takes no action
+        moving = np.flatnonzero(pi >= 0)  # is a row of zeros: nothing more happens there
+        acts[moving, pi[moving]] = 1.0
+        value = table.evaluate(acts, horizon)
         model = _ModelEnv(env, horizon, np.random.default_rng(12345))
         world = GymWorld(layout, model)
         markov = True
@@ -224,7 +243,7 @@ def run_trial(settings: GymSettings, index: int, data: Any) -> dict:
     marks = _checkpoints(settings.episodes, settings.eval_every)
     optimum = table.optimum(layout.max_steps) if table is not None else None
     out: dict[str, Any] = {"trial": index}
-    if table is not None:  # the best stationary policy (γ = 1), within the time limit
+    if isinstance(table, Table):  # the best stationary policy (γ = 1), within the time limit
         out["stationary"] = table.evaluate(greedy_policy(table.stationary_optimum()),
                                            layout.max_steps)
     curve: list[tuple[int, float]] = []
@@ -256,15 +275,29 @@ def _flat_trial(tree: Any, env: Any, table: Table | None, layout: Layout, seeds:
     if ref is None:
         raise ConfigError("--baseline flat-q takes α, γ and ε from the tree's learning nodes: "
                           "the tree has none")
+    from gymnasium import spaces
+
+    from b3py.runs.gym.blackjack import Score
+    if table is None and not isinstance(env.observation_space, spaces.Discrete):
+        raise ConfigError(f"--baseline flat-q learns a table over the observation: "
+                          f"{env.observation_space} is not one discrete space")
     n_states = table.n_states if table is not None else int(env.observation_space.n)
-    agent = FlatQ(n_states, int(env.action_space.n), ref.alpha, ref.gamma, ref.epsilon, flat_ss)
+    key: Any = int
+    if isinstance(table, Score):
+        index = table.index
+
+        def key(o: Any) -> int:
+            return index[(int(o[0]), int(o[1]), int(o[2]))]
+    agent = FlatQ(n_states, int(env.action_space.n), ref.alpha, ref.gamma, ref.epsilon, flat_ss,
+                  key)
     counter: dict[str, Any] = {"max_steps": layout.max_steps}
     curve, returns = [], []
     t0 = time.process_time()
     for e, seed in enumerate(seeds, 1):
         returns.append(agent.episode(env, seed, counter))
         if table is not None and e in marks:
-            curve.append((e, table.evaluate(greedy_policy(agent.q), layout.max_steps)))
+            curve.append((e, table.evaluate_q(agent.q) if isinstance(table, Score) else
+                          table.evaluate(greedy_policy(agent.q), layout.max_steps)))
     return {"curve": curve, "returns": returns, "steps": counter.get("steps", 0),
             "illegal": counter.get("minus_ten", 0) if layout.spec.family == "Taxi" else 0,
             "final": curve[-1][1] if curve else None,

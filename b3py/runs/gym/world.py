@@ -33,7 +33,6 @@ class GymWorld:
         self.episode_return = 0.0
         self.illegal = 0  # Taxi's -10 steps (an illegal pickup or dropoff) in this trial
         self.chosen: int | None = None  # the action of this tick
-        self._probe = False
         self._taxi = layout.spec.family == "Taxi"  # (its -10 steps are illegal actions)
         self._parts = layout.parts
         self._decode = layout.decode
@@ -99,7 +98,7 @@ class GymWorld:
                             "tick is one step")
         a = self._layout.action(action)
         self.chosen = a
-        if self._env is None or self._probe:
+        if self._env is None:
             return SUCCESS
         obs, r, term, trunc, _info = self._env.step(a)
         r = float(r)
