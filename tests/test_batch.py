@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import json
 
+import helpers
 import numpy as np
 import pytest
-from helpers import FakeClock
+from helpers import DECORATORS, LEAVES, FakeClock
 
 import b3py
 import b3py.batch
@@ -89,10 +90,7 @@ class BatchHooked(Scripted):
 
 
 NAMES = {"Scripted": Scripted, "Hooked": Hooked, "BatchHooked": BatchHooked}
-COMPOSITES = ["Sequence", "Priority", "MemSequence", "MemPriority", "Parallel"]
-DECORATORS = ["Inverter", "Limiter", "MaxTime", "Repeater", "RepeatUntilFailure",
-              "RepeatUntilSuccess"]
-LEAVES = ["Succeeder", "Failer", "Runner", "Error", "Wait"]
+COMPOSITES = [*helpers.COMPOSITES, "Parallel"]  # (every classic built-in: Parallel too)
 
 
 def random_tree(rng: np.random.Generator, max_depth: int = 5) -> dict:
