@@ -10,30 +10,23 @@ import click
 
 from b3py.base.errors import ConfigError
 
-#: the tree b3py ships for an environment (by its id, and map for FrozenLake)
-SHIPPED = {"Taxi": "taxi-maxq.json", "FrozenLake8x8": "frozenlake8x8.json",
-           "FrozenLake": "frozenlake.json", "CliffWalking": "cliffwalking.json",
-           "Blackjack": "blackjack.json"}
-
 
 def shipped_tree(env: str) -> str:
     from b3py.runs.gym.envs import EnvSpec
-    from b3py.runs.trees import tree_path
-    spec = EnvSpec.parse(env)
-    base = spec.env_id.split("-")[0]
-    if base == "FrozenLake" and spec.kwargs.get("map_name") == "8x8":
-        base = "FrozenLake8x8"
-    name = SHIPPED.get(base)
-    if name is None:
-        raise ConfigError(f"b3py ships no tree for {spec.env_id}: give one (b3py trials TREE "
-                          f"--scenario gym:{env}); shipped: {', '.join(sorted(SHIPPED))}")
-    return str(tree_path(name))
+    from b3py.runs.gym.scenario import SHIPPED
+    from b3py.runs.gym.scenario import shipped_tree as find
+    p = find(env)
+    if p is None:
+        raise ConfigError(f"b3py ships no tree for {EnvSpec.parse(env).env_id}: give one (b3py "
+                          f"trials TREE --scenario gym:{env}); shipped: "
+                          f"{', '.join(sorted(SHIPPED))}")
+    return str(p)
 
 
 def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None,
             eval_every: int | None, flat_episodes: int | None, seed: int | None,
             baseline: str | None, out: str | None, force: bool, no_plot: bool, quiet: bool,
-            unsupported: dict) -> None:
+            unsupported: dict, overrides: dict | None = None) -> None:
     from b3py.runs.gym import report
     from b3py.runs.gym.training import GymSettings, run
     from b3py.runs.outdir import OutputDir
@@ -46,7 +39,8 @@ def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None
                                "baseline is flat-q")
     settings = GymSettings(env=env, tree=tree or shipped_tree(env), episodes=episodes or 1000,
                            trials=trials or 5, seed=seed or 0, eval_every=eval_every or 50,
-                           baseline=baseline, flat_episodes=flat_episodes)
+                           baseline=baseline, flat_episodes=flat_episodes,
+                           overrides=overrides or {})
     if flat_episodes is not None and baseline != "flat-q":
         raise click.UsageError("--flat-episodes goes with --baseline flat-q")
     out_dir = Path(os.path.normpath(out or Path("out") / ("gym-" + env.split(",")[0])))

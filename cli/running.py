@@ -137,15 +137,6 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
 
       b3py trials --scenario gym:Taxi-v4 --episodes 1500 --baseline flat-q
     """
-    if scenario and scenario.startswith("gym:"):
-        from .gym_trials import run_gym
-        run_gym(scenario[4:], source, trials, episodes, eval_every, flat_episodes, seed,
-                baseline, out, force,
-                no_plot, quiet, {"--iterations": iterations, "--jobs": jobs, "--cluster": cluster,
-                                 "--trace-trial": trace_trial is not None,
-                                 "--tick-budget": tick_budget, "--max-nodes": max_nodes,
-                                 "--tree": tree_name, "--nodes": nodes, "--declared": declared})
-        return
     if episodes is not None or eval_every is not None or flat_episodes is not None:
         raise click.UsageError("--episodes, --eval-every and --flat-episodes are for "
                                "gym:ENV_ID scenarios")
@@ -167,6 +158,29 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
         _not_b3py_file(source, "trials")
     from_file = not scenario and bool(cfg.get("scenario"))
     scenario = scenario or cfg.get("scenario")
+    if scenario and scenario.startswith("gym:"):
+        from .gym_trials import run_gym
+        if from_file:
+            try:
+                b3py.scenarios.make(scenario, allow_import=False)
+            except B3Error as e:
+                raise ConfigError(f"{source}:/scenario: {e}") from None
+        if cfg.get("iterations") is not None:
+            raise ConfigError(f"{source}:/iterations: a gym scenario's trial is episodes: "
+                              "write episodes")
+        gym_tree = b3py.scenarios.resolve_tree(tree, base, scenario) if tree else None
+        run_gym(scenario[4:], gym_tree, trials or cfg.get("trials"),
+                episodes or cfg.get("episodes"), eval_every or cfg.get("eval_every"),
+                flat_episodes or cfg.get("flat_episodes"),
+                seed if seed is not None else cfg.get("seed"), baseline or cfg.get("baseline"),
+                out or (str(base / cfg["out"]) if "out" in cfg else None), force, no_plot, quiet,
+                {"--iterations": iterations, "--jobs": jobs or cfg.get("jobs"),
+                 "--cluster": cluster, "--trace-trial": trace_trial is not None,
+                 "--tick-budget": tick_budget, "--max-nodes": max_nodes,
+                 "--tree": tree_name or cfg.get("tree_name"), "--nodes": nodes,
+                 "--declared": declared}, cfg.get("overrides") or {})
+        return
+
     if not scenario:
         raise click.UsageError("give --scenario (fire-1, fire-2, or module:Class)")
     try:

@@ -232,3 +232,37 @@ def test_blackjack_is_scored_exactly_from_its_rules():
     assert r["optimum"] == pytest.approx(bj.optimum())
     assert res["tree"]["markov"] and len(res["tree"]["curve"]) == 3
     assert -1 < res["tree"]["final"] < r["optimum"] and -1 < res["flat"]["final"] < r["optimum"]
+
+
+SWEEP = """scenario: gym:CliffWalking-v1
+episodes: 40
+trials_per_point: 2
+sampler: grid
+batch: 2
+objective: return
+train_seeds: [0]
+holdout_seeds: [1]
+holdout_trials: 2
+space:
+  Move:
+    alpha: [0.1, 1.0]
+    epsilon: [0.05, 0.2]
+"""
+
+
+def test_a_sweep_tunes_a_gym_tree_and_its_best_point_runs_as_an_experiment(tmp_path):
+    (tmp_path / "cliff.yaml").write_text(SWEEP)
+    p = run_cli("sweep", str(tmp_path / "cliff.yaml"), "--out", str(tmp_path / "out"), "-q")
+    assert p.returncode == 0, p.stderr
+    result = json.loads((tmp_path / "out" / "sweep.json").read_text())
+    values = {tuple(sorted(pt["params"].items())): pt["value"] for pt in result["points"]}
+    # α 1 finds the 13-step path in 40 episodes; α 0.1 does not (its greedy walk never ends)
+    assert values[(("Move/alpha", 1.0), ("Move/epsilon", 0.05))] == -13
+    assert values[(("Move/alpha", 0.1), ("Move/epsilon", 0.05))] < -13
+    assert "40 episodes" in (tmp_path / "out" / "sweep.md").read_text()
+    best = (tmp_path / "out" / "best.yaml").read_text()
+    assert "episodes: 40" in best and "baseline: flat-q" in best and "alpha: 1.0" in best
+    p = run_cli("trials", str(tmp_path / "out" / "best.yaml"), "-q")
+    assert p.returncode == 0, p.stderr
+    rep = json.loads((tmp_path / "out" / "best-trials" / "report.json").read_text())
+    assert rep["arms"]["tree"]["final_mean"] == -13 and rep["settings"]["overrides"]

@@ -71,9 +71,22 @@ def objective_value(accuracies: list[dict], objective: str, behaviours: tuple[st
 
 def _trial_job(args: tuple) -> dict:
     """One trial of a point: only what scoring needs travels back."""
+    if args[1].startswith("gym:"):  # episodes of a Gymnasium environment, scored exactly
+        return _gym_trial(args[0], args[1], args[2], args[3], args[4], args[8])
     from b3py.runs.trials import run_trial
     r = run_trial(*args)
     return {"accuracy": r["accuracy"], "exhausted_ticks": r["exhausted_ticks"]}
+
+
+def _gym_trial(data: Any, scenario: str, index: int, seed: int, episodes: int,
+               file: str) -> dict:
+    """One trial of a gym point: ``episodes`` episodes, scored once, exactly, at the end; its
+    one "behaviour" is the greedy tree's return (``GymScenario.behaviours``)."""
+    from b3py.runs.gym.training import GymSettings, run_trial
+    s = GymSettings(env=scenario[4:], tree=file, episodes=episodes, trials=index + 1,
+                    seed=seed, eval_every=episodes)
+    r = run_trial(s, index, data)["tree"]
+    return {"accuracy": {"return": r["final"]}, "exhausted_ticks": 0}
 
 
 def overrides_of(params: dict[str, Any]) -> dict[str, dict[str, Any]]:

@@ -196,6 +196,8 @@ def check_file(path: str | Path, trials_per_point: int | None = None,
                 "objective", "holdout_trials"):
         if key in cfg:
             setattr(spec, key, cfg[key])
+    if "episodes" in cfg:  # a gym scenario's trial is episodes, not ticks
+        spec.iterations = cfg["episodes"]
     if trials_per_point is not None:
         spec.trials_per_point = trials_per_point
     budget = cfg.get("budget") or {}

@@ -58,12 +58,20 @@ def best_yaml(result: dict, out: Path) -> str | None:
     doc: dict[str, Any] = {"scenario": s["scenario"], "tree": tree}
     if s.get("tree_name"):
         doc["tree_name"] = s["tree_name"]
-    doc.update({"trials": s["holdout_trials"], "iterations": s["iterations"],
-                "seed": s["holdout_seeds"][0], "baseline": "random",
+    gym = s["scenario"].startswith("gym:")  # (its trials are episodes; its baseline flat-q)
+    doc.update({"trials": s["holdout_trials"], ("episodes" if gym else "iterations"):
+                s["iterations"], "seed": s["holdout_seeds"][0],
+                "baseline": "flat-q" if gym else "random",
                 "out": "best-trials", "overrides": best["overrides"]})
     head = (f"# The best point of the sweep (point {best['number']}, objective "
             f"{_f(best['value'])} on the training seeds).\n# b3py trials {out / 'best.yaml'}\n")
     return head + yaml.safe_dump(doc, sort_keys=False, allow_unicode=True)
+
+
+def _objective(s: dict) -> str:
+    if s["scenario"].startswith("gym:"):
+        return "the greedy tree's exact return after the episodes (mean over trials)"
+    return "the mean of the accuracies" if s["objective"] == "mean" else md(s["objective"])
 
 
 def markdown(result: dict, plots: list[str]) -> str:
@@ -74,8 +82,9 @@ def markdown(result: dict, plots: list[str]) -> str:
     lines.append(f"{result['points_done']} of {s['points']} points "
                  f"({s['sampler']} sampler, seed {s['seed']}, batches of {s['batch']}), each "
                  f"{s['trials_per_point']} trial(s) × {len(s['train_seeds'])} training seed(s) "
-                 f"× {s['iterations']} iterations; objective: "
-                 f"{'the mean of the accuracies' if s['objective'] == 'mean' else md(s['objective'])}"
+                 f"× {s['iterations']} "
+                 f"{'episodes' if s['scenario'].startswith('gym:') else 'iterations'}; objective: "
+                 f"{_objective(s)}"
                  f"{'' if result['complete'] else ' (not finished: run the same command to go on)'}.")
     lines.append("")
     done = [p for p in result["points"] if p["state"] == "complete"]

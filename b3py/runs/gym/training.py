@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -204,6 +204,7 @@ class GymSettings:
     eval_every: int = 50
     baseline: str | None = None  # "flat-q"
     flat_episodes: int | None = None  # the baseline's episodes (default: ``episodes``)
+    overrides: dict = field(default_factory=dict)  # node properties by title or id
 
     def check(self) -> None:
         for key in ("episodes", "trials", "eval_every", "flat_episodes"):
@@ -311,6 +312,9 @@ def run(settings: GymSettings, progress: Any = None) -> dict:
     settings.check()
     from b3py.classic.loader import read_document
     data = read_document(settings.tree).data
+    if settings.overrides:
+        from b3py.runs.trials import apply_overrides
+        data = apply_overrides(data, settings.overrides, settings.tree, registry())
     load(data, file=settings.tree)  # every problem of the tree before the first trial
     spec = EnvSpec.parse(settings.env)
     spec.make()

@@ -38,6 +38,9 @@ def make(name: str, allow_import: bool = True) -> Scenario:
     _builtin()
     if name in _REGISTRY:
         return _REGISTRY[name]()
+    if name.startswith("gym:"):  # a Gymnasium environment (b3py[gym]), docs/gym.md
+        from b3py.runs.gym.scenario import GymScenario
+        return GymScenario(name[4:], from_file=not allow_import)
     plugin = _entry_point(name)
     if plugin is not None:
         return _instance(plugin, name)

@@ -1,0 +1,53 @@
+"""A Gymnasium environment as a scenario of the registry (``gym:ENV_ID``), for ``b3py sweep``:
+a trial is ``episodes`` episodes, and its one score, ``return``, is the frozen greedy tree's
+exact expected return after them (docs/gym.md)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from b3py.base.errors import ScenarioError
+from b3py.core.node import BaseNode
+from b3py.runs.gym.envs import EnvSpec
+from b3py.runs.scenarios.base import Scenario
+
+#: the tree b3py ships for an environment (by the id's name; FrozenLake's 8×8 map too)
+SHIPPED = {"Taxi": "taxi-maxq.json", "FrozenLake8x8": "frozenlake8x8.json",
+           "FrozenLake": "frozenlake.json", "CliffWalking": "cliffwalking.json",
+           "Blackjack": "blackjack.json"}
+
+
+def shipped_tree(env: str) -> Path | None:
+    from b3py.runs.trees import tree_path
+    spec = EnvSpec.parse(env)
+    base = spec.env_id.split("-")[0]
+    if base == "FrozenLake" and spec.kwargs.get("map_name") == "8x8":
+        base = "FrozenLake8x8"
+    name = SHIPPED.get(base)
+    return tree_path(name) if name else None
+
+
+class GymScenario(Scenario):
+    """``gym:ENV_ID[,key=value...]``; its one behaviour is the greedy tree's exact return."""
+
+    behaviours = ("return",)
+
+    def __init__(self, env: str, from_file: bool = False) -> None:
+        if from_file and ":" in EnvSpec.parse(env).env_id:
+            # (Gymnasium imports the module of a "module:Env-v0" id: a data file names no code)
+            raise ScenarioError(f"gym:{env}: a data file may name only registered environment "
+                                "ids, not module:Env ones; give it with --scenario instead")
+        self.env = env
+        self.name = f"gym:{env}"
+
+    def nodes(self) -> list[type[BaseNode]]:
+        from b3py.runs.gym.nodes import NODES
+        return list(NODES)
+
+    def tree_path(self) -> Path | None:
+        return shipped_tree(self.env)
+
+    def make_world(self, rng: Any) -> Any:
+        raise ScenarioError(f"{self.name}: a gym scenario runs in its own trials (b3py trials "
+                            "--scenario gym:..., or a sweep), not as a fire-style world")
