@@ -21,11 +21,13 @@ def experiment(n: int, seed: int, baseline: str | None = None, trials: int = 30)
 
 
 def test_shipped_trees_are_editor_files_that_load_with_only_the_scenario():
+    import json
     for p in shipped():
-        errors, warnings, fmt = b3py.validate(p, b3py.Registry(scenarios.make("fire-2").nodes()))
-        assert fmt == "editor-0.3 tree" and errors == [] and warnings == []
-        import json
         data = json.loads(p.read_text())
+        env = data["properties"].get("env")  # a gym tree (docs/gym.md): its scenario's nodes
+        scn = scenarios.make(f"gym:{env}" if env else "fire-2")
+        errors, warnings, fmt = b3py.validate(p, b3py.Registry(scn.nodes()))
+        assert fmt == "editor-0.3 tree" and errors == [] and warnings == [], p
         declared = {d["name"] for d in data["custom_nodes"]}
         from b3py.writer import EDITOR_BUILTINS
         assert {n["name"] for n in data["nodes"].values()} - EDITOR_BUILTINS <= declared
