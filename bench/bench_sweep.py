@@ -19,9 +19,9 @@ import time
 from pathlib import Path
 
 import yaml
+from b3py.pool import Pool
 
 from b3py import sweep as sw
-from b3py.pool import Pool
 
 SPACE = {"Choose a behaviour": {"alpha": {"low": 0.05, "high": 0.9, "log": True},
                                 "epsilon": {"low": 0.001, "high": 0.1, "log": True}},

@@ -20,8 +20,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from b3py import trials as tr
 from b3py.trees import tree_path
+
+from b3py import trials as tr
 
 
 def one(seed: int) -> float:

@@ -137,11 +137,6 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
 
       b3py trials --scenario gym:Taxi-v4 --episodes 1500 --baseline flat-q
     """
-    if episodes is not None or eval_every is not None or flat_episodes is not None:
-        raise click.UsageError("--episodes, --eval-every and --flat-episodes are for "
-                               "gym:ENV_ID scenarios")
-    if baseline == "flat-q":
-        raise click.UsageError("--baseline flat-q is for gym:ENV_ID scenarios (fire: random)")
     from b3py.runs import report, scenarios
     from b3py.runs import trials as tr
     from b3py.runs.outdir import OutputDir
@@ -180,7 +175,11 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
                  "--tree": tree_name or cfg.get("tree_name"), "--nodes": nodes,
                  "--declared": declared}, cfg.get("overrides") or {})
         return
-
+    if episodes is not None or eval_every is not None or flat_episodes is not None:
+        raise click.UsageError("--episodes, --eval-every and --flat-episodes are for "
+                               "gym:ENV_ID scenarios")
+    if baseline == "flat-q":
+        raise click.UsageError("--baseline flat-q is for gym:ENV_ID scenarios (fire: random)")
     if not scenario:
         raise click.UsageError("give --scenario (fire-1, fire-2, or module:Class)")
     try:

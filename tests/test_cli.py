@@ -6,11 +6,11 @@ import json
 
 import pytest
 from b3py.cli.main import cli
+from b3py.trees import tree_path
 from click.testing import CliRunner
 from helpers import sample
 
 import b3py
-from b3py.trees import tree_path
 
 
 @pytest.fixture

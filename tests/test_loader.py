@@ -348,10 +348,9 @@ class TestWriting:
 def test_mutated_editor_files_raise_only_b3py_errors(tmp_path):
     """Fuzz: mutations of real editor files never leak a foreign exception from validate, load,
     drawing, dump, save (and reloading what was saved), ticking or Q-table round trips."""
+    from b3py.display import dot, render
     from hypothesis import HealthCheck, given, settings
     from hypothesis import strategies as st
-
-    from b3py.display import dot, render
     out = tmp_path / "saved.json"
     qt_out = tmp_path / "qtables.json"
 

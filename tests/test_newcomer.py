@@ -13,11 +13,11 @@ from pathlib import Path
 
 import pytest
 from b3py.cli.main import cli
+from b3py.trees import tree_path
 from click.testing import CliRunner
 from helpers import DATA, ROOT, SAMPLES, sample
 
 import b3py
-from b3py.trees import tree_path
 
 B3PY = str(Path(sys.executable).parent / "b3py")
 
@@ -536,7 +536,6 @@ def test_no_plot_title_and_band(runner, tmp_path):
 
 def test_report_band_percentiles_are_numpys_bit_for_bit():
     import numpy as np
-
     from b3py.report import percentiles
     rng = np.random.default_rng(0)
     for n in range(1, 45):

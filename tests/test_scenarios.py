@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from b3py.scenarios.fire import CHANGE, EXTINGUISH, SAVE, FireWorld
+from b3py.trees import shipped, tree_path
 
 import b3py
 from b3py import scenarios
 from b3py import trials as tr
-from b3py.scenarios.fire import CHANGE, EXTINGUISH, SAVE, FireWorld
-from b3py.trees import shipped, tree_path
 
 BEH = (SAVE, EXTINGUISH, CHANGE)
 
@@ -125,7 +125,6 @@ def test_vectorised_moving_means_equal_the_plain_definition():
     import math
 
     import numpy as np
-
     from b3py.trials import moving_mean
 
     def plain(values, window=20):  # the mean of the non-NaN values among the last `window`

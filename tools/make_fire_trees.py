@@ -9,9 +9,10 @@ from __future__ import annotations
 import uuid
 from pathlib import Path
 
+from b3py.scenarios.fire import ChangeRoom, HasFire, HasVictim, SaveVictim
+
 import b3py
 from b3py.learning import LearningAction, LearningComposite
-from b3py.scenarios.fire import ChangeRoom, HasFire, HasVictim, SaveVictim
 
 NS = uuid.UUID("6f1c2a57-0b5e-4c1e-9a43-3c1e2b8f9d10")
 OUT = Path(__file__).resolve().parent.parent / "trees"
