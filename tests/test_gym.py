@@ -266,3 +266,18 @@ def test_a_sweep_tunes_a_gym_tree_and_its_best_point_runs_as_an_experiment(tmp_p
     assert p.returncode == 0, p.stderr
     rep = json.loads((tmp_path / "out" / "best-trials" / "report.json").read_text())
     assert rep["arms"]["tree"]["final_mean"] == -13 and rep["settings"]["overrides"]
+
+
+def test_a_tree_file_names_no_code_for_gymnasium_to_import(tmp_path):
+    tree = b3py.gym.load(TREES / "cliffwalking.json")
+    tree.properties["env"] = "os:System-v0"
+    with pytest.raises(b3py.ConfigError, match="names no code to import"):
+        b3py.gym.Agent(tree)
+    del tree.properties["env"]
+    with pytest.raises(b3py.ConfigError, match="Agent needs the environment"):
+        b3py.gym.Agent(tree)
+    with pytest.raises(b3py.ScenarioError, match="a data file may name only registered"):
+        b3py.scenarios.make("gym:os:System-v0", allow_import=False)
+    (tmp_path / "e.yaml").write_text("scenario: gym:os:System-v0\nepisodes: 3\n")
+    p = run_cli("trials", str(tmp_path / "e.yaml"), "--out", str(tmp_path / "o"))
+    assert p.returncode == 2 and "a data file may name only registered" in p.stderr

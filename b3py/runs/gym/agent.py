@@ -53,10 +53,14 @@ class Agent:
 
     def __init__(self, tree: Any, env: Any = None, frozen: bool = False,
                  seed: Any = None) -> None:
-        env = env if env is not None else tree.properties.get("env")
         if env is None:
-            raise ConfigError("Agent needs the environment: Agent(tree, env) or the tree's "
-                              "env property")
+            env = tree.properties.get("env")
+            if not isinstance(env, str):
+                raise ConfigError("Agent needs the environment: Agent(tree, env) or the tree's "
+                                  "env property")
+            if ":" in EnvSpec.parse(env).env_id:  # Gymnasium imports a module:Env id's module
+                raise ConfigError(f"the tree's env property {env!r} names a module:Env id: a "
+                                  "tree file names no code to import; give Agent(tree, env)")
         spec = EnvSpec.parse(env) if isinstance(env, str) else EnvSpec(env.spec.id,
                                                                        dict(env.spec.kwargs))
         self.layout = Layout(spec, env if not isinstance(env, str) else spec.make())
