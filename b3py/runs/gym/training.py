@@ -27,6 +27,9 @@ from b3py.runs.gym.world import GymWorld
 
 #: ticks in a row without an environment step before a trial stops with an error
 IDLE_TICKS = 1000
+#: ... before a frozen tree being scored counts as stuck there (greedy and learning nothing,
+#: it loops for ever; only tie-breaking draws could get it out, at 2^-100 odds or less)
+FROZEN_IDLE = 100
 #: a tolerance for "exactly optimal" (the sums of a few hundred doubles)
 OPTIMAL_TOL = 1e-9
 
@@ -94,7 +97,8 @@ def run_episode(tree: Any, world: GymWorld, seed: int | None, bb: Blackboard | N
     """One episode: reset, tick until the environment ends it, close the tree (interrupted
     choices are updated). Returns the episode's return. A tree that takes no action for
     IDLE_TICKS ticks in a row is an error, or with ``stuck`` (scoring a frozen tree: greedy,
-    it may loop without acting for ever) the episode ends there and ``stuck`` counts it."""
+    it may loop without acting for ever) it ends after FROZEN_IDLE such ticks, and ``stuck``
+    counts it."""
     bb = bb if bb is not None else Blackboard()
     world.reset(seed)
     idle = 0
@@ -103,7 +107,7 @@ def run_episode(tree: Any, world: GymWorld, seed: int | None, bb: Blackboard | N
         tree.tick(world, bb)
         if world.chosen is None:
             idle += 1
-            if idle >= IDLE_TICKS and stuck is not None:
+            if stuck is not None and idle >= FROZEN_IDLE:
                 stuck.append(world.observation)
                 break
             if idle >= IDLE_TICKS:
@@ -117,14 +121,14 @@ def run_episode(tree: Any, world: GymWorld, seed: int | None, bb: Blackboard | N
 
 def probe_policy(tree: Any, layout: Layout, observations: Any) -> np.ndarray:
     """The frozen tree's action at each observation, read by ticking a fresh agent once there
-    (more ticks while it takes none); -1 where it takes none in IDLE_TICKS ticks."""
+    (more ticks while it takes none); -1 where it takes none in FROZEN_IDLE ticks."""
     world = GymWorld(layout)
     obs = list(observations)
     out = np.full(len(obs), -1, np.int64)
     for s, o in enumerate(obs):
         world.show(o)
         bb = Blackboard()
-        for _ in range(IDLE_TICKS):
+        for _ in range(FROZEN_IDLE):
             world.begin_tick()
             tree.tick(world, bb)
             if world.chosen is not None:
