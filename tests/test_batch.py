@@ -339,3 +339,16 @@ def test_status_helper():
     assert b3py.batch.status(m).tolist() == [S, F, S]
     assert b3py.batch.status(m, R, E).tolist() == [R, E, R]
     assert b3py.batch.status(m).dtype == np.int8
+
+
+def test_a_projects_subtrees_run_in_the_batch():
+    proj = {"scope": "project", "selectedTree": "main", "trees": [
+        {"id": "sub", "title": "Sub", "root": "r", "nodes": {
+            "r": {"id": "r", "name": "MemSequence", "children": ["w", "s"]},
+            "w": {"id": "w", "name": "Scripted", "properties": {"script": [3, 1, 2]}},
+            "s": {"id": "s", "name": "Hooked", "properties": {"script": [1, 3]}}}},
+        {"id": "main", "title": "Main", "root": "p", "nodes": {
+            "p": {"id": "p", "name": "Parallel", "properties": {"minSuccess": 1},
+                  "children": ["a", "b"]},
+            "a": {"id": "a", "name": "sub"}, "b": {"id": "b", "name": "sub"}}}]}
+    compare(proj, agents=9, ticks=10, budget=1000)
