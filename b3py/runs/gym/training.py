@@ -138,6 +138,26 @@ def probe_policy(tree: Any, layout: Layout, observations: Any) -> np.ndarray:
     return out
 
 
+def _follows(tree: Any, world: GymWorld, starts: list, policy: Any, start: Any = None) -> bool:
+    """Does the frozen tree, run for an episode from each start (a reset seed, or a state given
+    to ``start``), take ``policy``'s action at every observation? (Is the read policy its own?)"""
+    for s in starts:
+        if start is not None:
+            start(s)
+        world.reset(None if start is not None else s)
+        bb = Blackboard()
+        same = True
+        while not world.done and same:
+            o = world.observation
+            world.begin_tick()
+            tree.tick(world, bb)
+            same = world.chosen is None or world.chosen == policy(o)
+        tree.close(world, bb)
+        if not same:
+            return False
+    return True
+
+
 def exact_return(tree: Any, env: Any, layout: Layout, table: Table) -> dict:
     """The frozen greedy tree's expected return, exactly. Deterministic environment: the tree
     runs from every start state (weighted by the start distribution). Stochastic: its policy
@@ -149,18 +169,9 @@ def exact_return(tree: Any, env: Any, layout: Layout, table: Table) -> dict:
         if isinstance(table, Score):  # Blackjack: its rules, as probabilities
             pi = probe_policy(tree, layout, table.obs)
             acts = {o: int(a) for o, a in zip(table.obs, pi) if a >= 0}
-            markov = True
-            world = GymWorld(layout, env)
-            for i in range(5):  # the real environment, on seeds apart from training's
-                world.reset(2 ** 31 + i)
-                bb = Blackboard()
-                while not world.done and markov:
-                    o = tuple(int(x) for x in world.observation)
-                    world.begin_tick()
-                    tree.tick(world, bb)
-                    if world.chosen is not None and world.chosen != acts.get(o):
-                        markov = False
-                tree.close(world, bb)
+            # the real environment, on seeds apart from training's
+            markov = _follows(tree, GymWorld(layout, env), [2 ** 31 + i for i in range(5)],
+                              lambda o: acts.get(tuple(int(x) for x in o)))
             return {"return": table.evaluate_actions(acts), "how": "Blackjack's rules as "
                     "probabilities, the policy read state by state", "markov": markov,
                     "stuck": int((pi < 0).sum())}
@@ -180,20 +191,10 @@ def exact_return(tree: Any, env: Any, layout: Layout, table: Table) -> dict:
         acts[moving, pi[moving]] = 1.0
         value = table.evaluate(acts, horizon)
         model = _ModelEnv(env, horizon, np.random.default_rng(12345))
-        world = GymWorld(layout, model)
-        markov = True
         rng = np.random.default_rng(2)
-        for _ in range(5):
-            model.start(int(rng.choice(table.n_states, p=table.isd)))
-            world.reset(None)
-            bb = Blackboard()
-            while not world.done and markov:
-                s = world.observation
-                world.begin_tick()
-                tree.tick(world, bb)
-                if world.chosen is not None and world.chosen != pi[s]:
-                    markov = False
-            tree.close(world, bb)
+        starts = [int(rng.choice(table.n_states, p=table.isd)) for _ in range(5)]
+        markov = _follows(tree, GymWorld(layout, model), starts, lambda o: pi[o],
+                          model.start)
         return {"return": value, "how": "the policy read state by state, evaluated on P",
                 "markov": markov, "stuck": int((pi < 0).sum())}
 
