@@ -4,6 +4,10 @@ wrong line changes what a tree means, and runs the tests that should catch each.
     .venv/bin/pip install -e ".[mutation]"
     .venv/bin/python tools/mutation.py                 # every module below
     .venv/bin/python tools/mutation.py core/actions    # one (a path under b3py/, no .py)
+    .venv/bin/python tools/mutation.py --sample 40 --seed 1 v2/nodes   # a seeded sample
+
+``--sample N`` keeps N mutants of each module, drawn with ``numpy.random.default_rng(seed)``
+(the same seed gives the same sample): a whole module can hold 700 mutants, hours of tests.
 
 It mutates the source files in place (cosmic-ray restores each), so run it in a clone of its
 own, not in a working tree you are editing. Each module's sessions are kept in
@@ -14,9 +18,13 @@ CHANGES.md and docs/testing.md.
 
 from __future__ import annotations
 
+import argparse
+import sqlite3
 import subprocess
 import sys
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 PY = sys.executable
@@ -29,16 +37,37 @@ MODULES = {
     "core/decorators": CORE,
     "core/composites": CORE,
     "core/compiled": CORE,
-    "v2/nodes": "tests/test_v2_runtime.py",
-    "v2/data_nodes": "tests/test_v2_runtime.py tests/test_round3.py",
-    "v2/runtime": "tests/test_v2_runtime.py tests/test_v2_learning.py",
-    "learning/nodes": "tests/test_learning.py tests/test_v2_learning.py",
-    "learning/qtable": "tests/test_learning.py tests/test_v2_learning.py",
-    "classic/formats": "tests/test_loader.py tests/test_validity.py",
+    "v2/nodes": "tests/test_mutation_survivors.py tests/test_v2_runtime.py",
+    "v2/data_nodes": "tests/test_mutation_survivors.py tests/test_v2_runtime.py tests/test_round3.py",
+    "v2/runtime": "tests/test_mutation_survivors.py tests/test_v2_runtime.py tests/test_v2_learning.py",
+    "learning/nodes": "tests/test_mutation_survivors.py tests/test_learning.py tests/test_v2_learning.py",
+    "learning/qtable": "tests/test_mutation_survivors.py tests/test_learning.py tests/test_v2_learning.py",
+    "classic/formats": "tests/test_mutation_survivors.py tests/test_loader.py tests/test_validity.py",
 }
 
 
-def run(module: str) -> str:
+def sample(db: Path, n: int, seed: int) -> None:
+    """Keep a seeded sample of ``n`` pending mutants in a fresh session, drop the rest."""
+    con = sqlite3.connect(db)
+    jobs = sorted(r[0] for r in con.execute(
+        "select job_id from work_items where job_id not in (select job_id from work_results)"))
+    if len(jobs) > n:
+        keep = set(np.random.default_rng(seed).choice(jobs, n, replace=False).tolist())
+        drop = [(j,) for j in jobs if j not in keep]
+        con.executemany("delete from mutation_specs where job_id = ?", drop)
+        con.executemany("delete from work_items where job_id = ?", drop)
+        con.commit()
+    con.close()
+
+
+def survivors(db: Path) -> str:
+    """The diffs of the mutants that no test killed."""
+    con = sqlite3.connect(db)
+    rows = con.execute("select job_id, diff from work_results where test_outcome = 'survived'")
+    return "\n".join(f"-- {j}\n{d}" for j, d in rows)
+
+
+def run(module: str, n: int | None = None, seed: int = 1) -> str:
     out = ROOT / "mutation"
     out.mkdir(exist_ok=True)
     name = module.replace("/", ".")
@@ -55,13 +84,21 @@ name = "local"
     db = out / f"{name}.sqlite"
     if not db.exists():
         subprocess.run([str(BIN / "cosmic-ray"), "init", str(cfg), str(db)], check=True, cwd=ROOT)
+        if n is not None:
+            sample(db, n, seed)
     subprocess.run([str(BIN / "cosmic-ray"), "exec", str(cfg), str(db)], check=True, cwd=ROOT)
     rep = subprocess.run([str(BIN / "cr-report"), str(db), "--show-pending"], capture_output=True,
                          text=True, cwd=ROOT).stdout
+    (out / f"{name}.survivors.txt").write_text(survivors(db))
     return "\n".join(rep.strip().splitlines()[-3:])
 
 
 if __name__ == "__main__":
-    for m in sys.argv[1:] or list(MODULES):
-        print(f"== b3py/{m}.py")
-        print(run(m))
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("modules", nargs="*", help="paths under b3py/ without .py (default: all)")
+    ap.add_argument("--sample", type=int, help="mutants kept per module (a fresh session only)")
+    ap.add_argument("--seed", type=int, default=1)
+    a = ap.parse_args()
+    for m in a.modules or list(MODULES):
+        print(f"== b3py/{m}.py", flush=True)
+        print(run(m, a.sample, a.seed), flush=True)
