@@ -11,6 +11,8 @@ from pathlib import Path
 from typing import Any
 
 from b3py.base.errors import ConfigError
+from b3py.traces.http import CONNECTION_TIMEOUT, MAX_CONNECTIONS, make_server  # noqa: F401
+from b3py.traces.http import Handler as _Local
 from b3py.traces.trace import TraceLines, check_lines
 
 TEMPLATE = Path(__file__).resolve().parent / "viewer.html"
@@ -63,51 +65,20 @@ def render(path: str | Path, live: bool = False) -> str:
     return page(read_trace(path).lines, live)
 
 
-#: most requests ``serve`` handles at once (each its own thread); past it a connection waits
-#: in the listen queue, so a flood of connections cannot start unbounded threads
-MAX_CONNECTIONS = 8
-#: seconds a connection may stay idle before the server drops it
-CONNECTION_TIMEOUT = 10
-
-
 def serve(path: str | Path, port: int = 8765, ready: Any = None) -> None:
     """Serve the page on 127.0.0.1:``port`` and the lines the trace gains while it is written
     (``GET /lines?from=N``: the complete, checked lines from line N on). Only requests whose
     ``Host`` is this server (``127.0.0.1:PORT`` or ``localhost:PORT``) are answered: a web page
     elsewhere cannot read the trace by rebinding a name of its own to 127.0.0.1. Runs until
     interrupted."""
-    import http.server
-    import socketserver
-    import threading
     import urllib.parse
     read_trace(path)  # a clear error before listening
     p = Path(path)
-    slots = threading.BoundedSemaphore(MAX_CONNECTIONS)
 
-    class Handler(http.server.BaseHTTPRequestHandler):
-        timeout = CONNECTION_TIMEOUT  # (the socket's: a silent client is dropped)
-
-        def log_message(self, *args: Any) -> None:  # quiet
-            pass
-
-        def _send(self, body: bytes, ctype: str, code: int = 200) -> None:
-            self.send_response(code)
-            self.send_header("Content-Type", ctype)
-            self.send_header("Cache-Control", "no-store")
-            self.send_header("X-Content-Type-Options", "nosniff")
-            self.send_header("Content-Length", str(len(body)))
-            self.end_headers()
-            self.wfile.write(body)
-
-        def _refuse(self, code: int, why: str) -> None:
-            self._send(why.encode("utf-8"), "text/plain; charset=utf-8", code)
-
+    class Handler(_Local):
         def do_GET(self) -> None:  # noqa: N802
-            port_now = self.server.server_address[1]
-            if self.headers.get("Host", "") not in (f"127.0.0.1:{port_now}",
-                                                     f"localhost:{port_now}"):
-                return self._refuse(403, "this server answers only requests for "
-                                    f"127.0.0.1:{port_now} or localhost:{port_now}\n")
+            if not self._local():
+                return None
             url = urllib.parse.urlparse(self.path)
             if url.path in ("/", "/index.html"):
                 try:
@@ -129,30 +100,12 @@ def serve(path: str | Path, port: int = 8765, ready: Any = None) -> None:
                 got = check_lines("\n".join(lines) + "\n" if lines else "", str(p), start + 1,
                                   header=start == 0, strict=False)  # stops at a bad line
                 self._send("\n".join(got.lines).encode("utf-8"), "text/plain; charset=utf-8")
-            elif url.path == "/favicon.ico":  # browsers ask; there is none
-                self.send_response(204)
-                self.end_headers()
+            elif url.path == "/favicon.ico":
+                self._favicon()
             else:
                 self._refuse(404, "not found\n")
 
-    class Server(socketserver.ThreadingMixIn, http.server.HTTPServer):
-        daemon_threads = True
-
-        def process_request(self, request: Any, client_address: Any) -> None:
-            slots.acquire()  # at most MAX_CONNECTIONS threads; the rest wait their turn
-            try:
-                super().process_request(request, client_address)
-            except BaseException:
-                slots.release()
-                raise
-
-        def process_request_thread(self, request: Any, client_address: Any) -> None:
-            try:
-                super().process_request_thread(request, client_address)
-            finally:
-                slots.release()
-
-    server = Server(("127.0.0.1", port), Handler)
+    server = make_server(port, Handler)
     if ready is not None:
         ready(server.server_address[1])
     try:
