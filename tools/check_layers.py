@@ -1,7 +1,7 @@
 """The house rules of b3py's imports (docs/architecture.md), checked on the source:
 
 - each layer imports only the layers under it: base < core < learning < v2 < classic < batch <
-  traces < runs (the package facade ``b3py/__init__.py``, the entry points and ``cli/`` sit on top);
+  traces < runs < debug (the package facade ``b3py/__init__.py``, the entry points and ``cli/`` sit on top);
 - no import circle between modules, counting the imports inside functions (only ``if
   TYPE_CHECKING:`` blocks, which never run, are left out);
 - no module of the package over 800 lines, none of the command line over 500.
@@ -18,7 +18,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 LAYERS = ["b3py.base", "b3py.core", "b3py.learning", "b3py.v2", "b3py.classic", "b3py.batch",
-          "b3py.traces", "b3py.runs"]
+          "b3py.traces", "b3py.runs", "b3py.debug"]
 TOP = {"b3py", "b3py._entry", "b3py._source_cli", "b3py._version"}
 MOST_LINES = {"b3py": 800, "cli": 500}
 
