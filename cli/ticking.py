@@ -61,6 +61,12 @@ def _json_object(path: str, what: str) -> dict:
 @click.option("--qtables", type=click.Path(dir_okay=False), default=None,
               help="Q-table file: loaded if it exists, saved after the last tick (default: the "
               "tree's qtable property; nodes with their own qtable property use theirs).")
+@click.option("--debug", "debug_port", type=click.IntRange(0, 65535), is_flag=False,
+              flag_value=8766, default=None, metavar="[PORT]",
+              help="Run under the live debugger: its page on http://127.0.0.1:PORT/ [8766]; "
+              "without --breakpoints it pauses before the first node (docs/debugger.md).")
+@click.option("--breakpoints", type=click.Path(dir_okay=False), default=None, metavar="FILE",
+              help="With --debug: breakpoints (JSON or YAML) set before the first tick.")
 @tick_budget_option
 @max_nodes_option
 @tree_option
@@ -71,7 +77,8 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
          bb_file: str | None, trace_path: str | None, clock_step: int | None, seed: int,
          qtables: str | None, tick_budget: int | None, max_nodes: int | None,
          tree_name: str | None, nodes: tuple[str, ...], declared: bool,
-         compat: str | None, dt: float, palette: str | None) -> None:
+         compat: str | None, dt: float, palette: str | None, debug_port: int | None = None,
+         breakpoints: str | None = None) -> None:
     """Tick a tree: against a scenario's world, a JSON target, or nothing (leaves are built-ins,
     registered classes or --declared stand-ins).
 
@@ -85,9 +92,11 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
 
       b3py tick v2-tree.json --ticks 10 --dt 0.5   (a Behavior3 v2 tree: v2 semantics)
 
+      b3py tick --scenario fire-2 --ticks 50 --debug   (the live debugger on :8766)
+
     A Behavior3 v2 tree takes --ticks, --blackboard, --dt, --palette, --seed, --qtables, --nodes,
-    --declared, --trace, --tick-budget and --max-nodes; the other options are for classic trees (given
-    with a v2 tree: an error).
+    --declared, --trace, --tick-budget, --max-nodes, --debug and --breakpoints; the other options
+    are for classic trees (given with a v2 tree: an error).
     """
     from b3py.traces.trace import Tracer
     if scenario and target_file:
@@ -97,7 +106,7 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
     if qtables:
         _writable_file(qtables, "--qtables")
     reg = _registry(nodes)
-    world = None
+    new_world: Any = None
     if scenario and scenario.startswith("gym:"):
         from b3py.runs.gym.envs import EnvSpec, Layout
         from b3py.runs.gym.nodes import NODES
@@ -105,12 +114,15 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
 
         from .gym_trials import shipped_tree
         spec = EnvSpec.parse(scenario[4:])
-        env = spec.make()
         reg.add_from(NODES)
         file = file or shipped_tree(scenario[4:])
-        world = GymWorld(Layout(spec, env), env)
-        world.reset(seed)
-        world.episodes = 0
+
+        def new_world() -> Any:
+            env = spec.make()
+            w = GymWorld(Layout(spec, env), env)
+            w.reset(seed)
+            w.episodes = 0
+            return w
     elif scenario:
         from b3py.runs import scenarios
         scn = scenarios.make(scenario)
@@ -120,35 +132,61 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
             if p is None:
                 raise ConfigError(f"scenario {scenario!r} ships no tree: give FILE")
             file = str(p)
-        world = scn.reset(seed)
+
+        def new_world() -> Any:
+            return scn.reset(seed)
+    world = new_world() if new_world is not None else None
     if file is None:
         raise click.UsageError("give FILE (or --scenario NAME to tick its shipped tree)")
     _not_b3py_file(file, "tick")
     target: Any = _json_object(target_file, "--target") if target_file else world
     init = _json_object(bb_file, "--blackboard") if bb_file else {}
-    clock = None
-    now = [0]
-    if clock_step is not None:
-        def clock() -> int:
-            return now[0]
-    try:
+    if breakpoints and debug_port is None:
+        raise click.UsageError("--breakpoints is for a debugged run: give --debug too")
+
+    def new_tree(now: list) -> Any:
+        clock = None
+        if clock_step is not None:
+            def clock() -> int:
+                return now[0]
         tree = b3py.load(file, reg, tree=tree_name, compat=compat, clock=clock,
                          declared=declared, seed=seed, qtables=qtables, warn=False,
                          **_limit(max_nodes))
+        if tick_budget is not None:
+            tree.tick_budget = tick_budget
+        return tree
+
+    def new_blackboard() -> Any:
+        bb = b3py.Blackboard()
+        for k, v in init.items():
+            bb.set(k, v)
+        return bb
+    now = [0]
+    try:
+        tree = new_tree(now)
     except b3py.loader.V2TreeFile as e:  # v2 semantics, from the same parse
         _refuse_for_v2(("scenario", "target_file", "clock_step", "tree_name", "compat"), file)
         _tick_v2(file, ticks, dt, seed, bb_file, nodes, palette, declared, e.data, qtables,
-                 tick_budget, max_nodes, trace_path)
+                 tick_budget, max_nodes, trace_path, debug_port, breakpoints)
         return
     _warnings(tree)
-    if tick_budget is not None:
-        tree.tick_budget = tick_budget
+    bb = new_blackboard()
+    if debug_port is not None:
+        from .debugging import debug_classic
+
+        def again() -> tuple:
+            t = [0]
+            w = new_world() if new_world is not None else None
+            tt = _json_object(target_file, "--target") if target_file else w
+            return new_tree(t), tt, w, new_blackboard(), t
+        debug_classic((tree, target, world, bb, now), again, ticks, clock_step, file,
+                      debug_port, breakpoints, trace_path, _tick_classic)
+        for p in b3py.qtable.save_all(tree, qtables):
+            click.echo(f"saved Q-tables to {p}")
+        return
     tracer = Tracer() if trace_path else None
     if tracer:
         tree.trace(tracer)
-    bb = b3py.Blackboard()
-    for k, v in init.items():
-        bb.set(k, v)
     try:
         fh = open(trace_path, "w", encoding="utf-8") if trace_path else None  # noqa: SIM115
     except OSError as e:
@@ -166,7 +204,9 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
         click.echo(f"saved Q-tables to {p}")
 
 def _tick_classic(tree: Any, ticks: int, target: Any, bb: Any, world: Any, fh: Any,
-                  tracer: Any, file: str, clock_step: int | None, now: list) -> None:
+                  tracer: Any, file: str, clock_step: int | None, now: list,
+                  ticker: Any = None) -> None:
+    """``ticker(target)``: how a tick is made (a debugger's session), else ``tree.tick``."""
     from b3py.core.status import status_name
     from b3py.traces.trace import TraceWriter
     try:
@@ -177,7 +217,7 @@ def _tick_classic(tree: Any, ticks: int, target: Any, bb: Any, world: Any, fh: A
             if world is not None:
                 world.begin_tick()
             try:
-                s = tree.tick(target, bb)
+                s = tree.tick(target, bb) if ticker is None else ticker(target)
             except B3Error as e:
                 raise b3py.TreeError(f"tick {i}: {e}") from None
             except Exception as e:  # node code is the user's: report it, no traceback
@@ -217,42 +257,56 @@ def _tick_v2(file: str, ticks: int, dt: float, seed: int, bb_file: str | None,
              nodes: tuple[str, ...], palette: str | None, declared: bool = False,
              data: Any = None, qtables: str | None = None,
              tick_budget: int | None = None, max_nodes: int | None = None,
-             trace_path: str | None = None) -> None:
+             trace_path: str | None = None, debug_port: int | None = None,
+             breakpoints: str | None = None) -> None:
     """Tick a v2 tree with v2's semantics: one line per tick (status, running node, stack).
     ``qtables``: the learning nodes' file, loaded if it exists and saved after the last tick."""
     from b3py import v2
     from b3py.base.errors import summarize
     classes = _v2_classes(nodes)
-    tree = v2.load(file, palette=palette, nodes=classes or None, seed=seed, declared=declared,
-                   data=data, tick_budget=tick_budget, max_nodes=max_nodes)
+
+    def new_tree() -> Any:
+        tree = v2.load(file, palette=palette, nodes=classes or None, seed=seed,
+                       declared=declared, data=data, tick_budget=tick_budget,
+                       max_nodes=max_nodes)
+        if bb_file:
+            for k, v in _json_object(bb_file, "--blackboard").items():
+                tree.blackboard.set(k, v)
+        if qtables and Path(qtables).exists():
+            b3py.qtable.load(tree, qtables)
+        return tree
+    tree = new_tree()
     for line in summarize(tree.warnings):
         click.echo(line, err=True)
-    if bb_file:
-        for k, v in _json_object(bb_file, "--blackboard").items():
-            tree.blackboard.set(k, v)
-    if qtables and Path(qtables).exists():
-        b3py.qtable.load(tree, qtables)
-    recorder = None
-    if trace_path:
-        recorder = b3py.record(tree, trace_path, file=file)
+    if debug_port is not None:
+        from .debugging import debug_v2
+        debug_v2(tree, new_tree, ticks, dt, file, debug_port, breakpoints, trace_path,
+                 _v2_ticks)
+    else:
+        recorder = None
+        if trace_path:
+            recorder = b3py.record(tree, trace_path, file=file)
+            try:
+                recorder.__enter__()
+            except OSError as e:
+                raise ConfigError(f"--trace {trace_path}: cannot write: {e.strerror or e}") \
+                    from None
         try:
-            recorder.__enter__()
-        except OSError as e:
-            raise ConfigError(f"--trace {trace_path}: cannot write: {e.strerror or e}") from None
-    try:
-        _v2_ticks(tree, ticks, dt, recorder)
-    finally:
-        if recorder is not None:
-            recorder.__exit__(None, None, None)
+            _v2_ticks(tree, ticks, dt, recorder)
+        finally:
+            if recorder is not None:
+                recorder.__exit__(None, None, None)
     if qtables:
         b3py.qtable.save(tree, qtables)
         click.echo(f"saved Q-tables to {qtables}")
 
-def _v2_ticks(tree: Any, ticks: int, dt: float, recorder: Any) -> None:
+def _v2_ticks(tree: Any, ticks: int, dt: float, recorder: Any, ticker: Any = None) -> None:
+    """``ticker()``: how a tick is made (a debugger's session), else the recorder or the tree."""
     from b3py.base.errors import WriteError
     for i in range(1, ticks + 1):
         try:
-            st = recorder.tick() if recorder is not None else tree.tick()
+            st = ticker() if ticker is not None else \
+                recorder.tick() if recorder is not None else tree.tick()
         except OSError as e:
             if recorder is None or isinstance(e, BrokenPipeError):
                 raise

@@ -10,20 +10,20 @@ from pathlib import Path
 from typing import Any
 
 from b3py.base.errors import ConfigError, Problem, pointer
-from b3py.debug.engine import Breakpoint, DebugError
+from b3py.debug.engine import Breakpoint, DebugError, title_of
 
 
 def _resolve(ref: str, nodes: dict, where: str, problems: list[Problem], file: str) -> str | None:
     if ref in nodes:
         return ref
-    same = [i for i, n in nodes.items() if str(getattr(n, "title", "") or "") == ref]
+    same = [i for i, n in nodes.items() if title_of(n) == ref]
     if len(same) == 1:
         return same[0]
     if same:
         problems.append(Problem(file, where, f"{ref!r} is the title of {len(same)} nodes "
                                 f"({', '.join(same[:5])}): name one by its id"))
         return None
-    titles = sorted({str(getattr(n, "title", "")) for n in nodes.values()} | set(nodes))
+    titles = sorted({title_of(n) for n in nodes.values()} | set(nodes))
     near = difflib.get_close_matches(ref, titles, n=3)
     problems.append(Problem(file, where, f"no node with the id or title {ref!r}" +
                             (f" (did you mean {', '.join(repr(x) for x in near)}?)" if near
@@ -86,9 +86,12 @@ def read(path: str | Path, nodes: dict) -> list[Breakpoint]:
     data, _warnings = read_yaml(path)  # (JSON is YAML: one safe reader for both)
     probs = list(schemas.check(data, "breakpoints.schema.json", name))
     out: list[dict] = []
-    if not probs:
-        for i, spec in enumerate(data["breakpoints"]):
-            out.append(_check(spec, nodes, pointer("breakpoints", i), name, probs))
+    items = data.get("breakpoints") if isinstance(data, dict) else None
+    if isinstance(items, list):  # the nodes of every breakpoint the schema passed, in one pass
+        bad = {p.pointer.split("/")[2] for p in probs if p.pointer.startswith("/breakpoints/")}
+        for i, spec in enumerate(items):
+            if str(i) not in bad and isinstance(spec, dict):
+                out.append(_check(spec, nodes, pointer("breakpoints", i), name, probs))
     if probs:
         raise LoadError(probs)
     return [Breakpoint(s) for s in out]

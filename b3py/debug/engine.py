@@ -272,9 +272,17 @@ class Breakpoint:
                                             if self.status else ""))
 
 
+def title_of(node: Any) -> str:
+    """A node's title as its editor shows it (a v2 node's ``desc``, else its name)."""
+    t = getattr(node, "title", None)
+    if not t:
+        cfg = getattr(node, "cfg", None)
+        t = (cfg.get("desc") if isinstance(cfg, dict) else None) or getattr(node, "name", "")
+    return str(t)
+
+
 def _label(node: Any) -> str:
-    title = getattr(node, "title", None) or getattr(node, "name", "")
-    return f"{title!s} [{node.id}]"
+    return f"{title_of(node)} [{node.id}]"
 
 
 # ---- one agent ----------------------------------------------------------------------------

@@ -44,13 +44,15 @@ def _csp_hash(text: str) -> str:
     return "'sha256-" + base64.b64encode(hashlib.sha256(text.encode("utf-8")).digest()).decode() + "'"
 
 
-def page(lines: list[str], live: bool = False) -> str:
+def page(lines: list[str], live: bool = False, debug: bool = False) -> str:
     """The viewer page for checked trace lines. Its Content-Security-Policy allows only the
     page's own script and style (by hash: nothing a trace holds can run), no request but to
-    the serving origin when ``live``, no form target, no base URL."""
+    the serving origin when ``live``, no form target, no base URL. ``debug``: the debugger's
+    controls (``b3py.debug``), talking to the serving origin."""
     import re
     html = TEMPLATE.read_text(encoding="utf-8")
     html = html.replace("__LIVE__", "true" if live else "false", 1)
+    html = html.replace("__DEBUG__", "true" if debug else "false", 1)
     script = re.search(r"<script>(.*?)</script>", html, re.S).group(1)  # type: ignore[union-attr]
     style = re.search(r"<style>(.*?)</style>", html, re.S).group(1)  # type: ignore[union-attr]
     connect = "'self'" if live else "'none'"

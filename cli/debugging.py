@@ -1,0 +1,89 @@
+"""``tick --debug``: a run under the live debugger (``b3py.debug``, ``docs/debugger.md``)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import click
+
+from b3py.base.errors import ConfigError
+
+
+def _start(tree: Any, bb: Any, port: int, breakpoints: str | None, file: str,
+           rerun: Callable) -> Any:
+    import b3py.debug
+    try:
+        s = b3py.debug.attach(tree, bb, port=port, breakpoints=breakpoints,
+                              paused=breakpoints is None, rerun=rerun, file=file,
+                              name=str(getattr(tree, "title", None) or getattr(tree, "name", "")
+                                       or "agent"))
+    except OSError as e:
+        raise ConfigError(f"--debug {port}: cannot listen on 127.0.0.1:{port}: "
+                          f"{e.strerror or e}") from None
+    got = s.debugger.server.server_address[1]
+    click.echo(f"debugger: http://127.0.0.1:{got}/ — "
+               + ("paused before the first node" if breakpoints is None else
+                  f"{len(s.debugger.breakpoints)} breakpoint(s) from {breakpoints}")
+               + "; the run ends when you continue past its last tick", err=True)
+    return s
+
+
+def _end(s: Any, trace_path: str | None) -> None:
+    s.finish()
+    if trace_path:
+        from b3py.base.atomic import write_text
+        write_text(trace_path, "\n".join(s.lines) + "\n")
+    s.debugger.close()
+
+
+def debug_classic(first: tuple, again: Callable[[], tuple], ticks: int,
+                  clock_step: int | None, file: str, port: int, breakpoints: str | None,
+                  trace_path: str | None, tick_classic: Callable) -> None:
+    """Tick ``first`` (tree, target, world, blackboard, clock) under the debugger; ``again()``
+    makes the same run anew (the what-if's)."""
+    from b3py.debug import Session
+    tree, target, world, bb, now = first
+
+    def rerun(changes: list[dict]) -> list[str]:
+        t, tg, w, b, n = again()
+        r = Session(t, b, changes=changes, file=file)
+        for _ in range(ticks):
+            if clock_step is not None:
+                n[0] += clock_step
+            if w is not None:
+                w.begin_tick()
+            r.tick(tg)
+        r.debugger.detach(r)
+        return list(r.lines)
+
+    s = _start(tree, bb, port, breakpoints, file, rerun)
+    try:
+        tick_classic(tree, ticks, target, bb, world, None, None, file, clock_step, now,
+                     ticker=s.tick)
+        _end(s, trace_path)
+    finally:
+        s.debugger.close()
+
+
+def debug_v2(tree: Any, new_tree: Callable[[], Any], ticks: int, dt: float, file: str,
+             port: int, breakpoints: str | None, trace_path: str | None,
+             v2_ticks: Callable) -> None:
+    """A v2 tree under the debugger; ``new_tree()`` loads it anew (the what-if's)."""
+    from b3py.debug import Session
+
+    def rerun(changes: list[dict]) -> list[str]:
+        t = new_tree()
+        r = Session(t, changes=changes, file=file)
+        for _ in range(ticks):
+            r.tick()
+            t.context.update(dt)
+        r.debugger.detach(r)
+        return list(r.lines)
+
+    s = _start(tree, None, port, breakpoints, file, rerun)
+    try:
+        v2_ticks(tree, ticks, dt, None, ticker=s.tick)
+        _end(s, trace_path)
+    finally:
+        s.debugger.close()
