@@ -1,0 +1,111 @@
+"""The debugger's page in a real browser (Debian's chromium, Playwright, the page under its own
+Content-Security-Policy) attached to a real ``b3py tick --debug`` process: set a breakpoint,
+run to it, force a result, edit a value, ask what if, continue. The trace the process writes
+must equal the offline run with the same forced result and edit injected through the Python
+API."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from test_debugger import Client, by_title, fire, rerun
+from test_viewer import ARGS, CHROMIUM
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture()
+def debugged(tmp_path):
+    trace = tmp_path / "run.jsonl"
+    p = subprocess.Popen([str(Path(sys.executable).parent / "b3py"), "tick", "--scenario",
+                          "fire-2", "--ticks", "30", "--seed", "3", "--debug", "0", "--trace",
+                          str(trace)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         cwd=ROOT)
+    port = int(re.search(r"127\.0\.0\.1:(\d+)/", p.stderr.readline()).group(1))
+    yield p, port, trace
+    if p.poll() is None:
+        p.kill()
+        p.wait()
+
+
+def test_break_force_edit_whatif_continue_in_the_page(debugged):
+    p, port, trace = debugged
+    assert Path(CHROMIUM).exists(), "Debian's chromium is needed: apt-get install chromium"
+    from playwright.sync_api import expect, sync_playwright
+    tree, _ = fire()
+    use, save = by_title(tree, "Use extinguisher"), by_title(tree, "Save victim")
+    c = Client(port)
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        page = browser.new_page(viewport={"width": 1500, "height": 900})
+        requests, errors = [], []
+        page.on("request", lambda r: requests.append(r.url))
+        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.goto(f"http://127.0.0.1:{port}/")
+        where = page.locator("#dbgwhere")
+        expect(where).to_contain_text("paused before", timeout=20000)
+        # a breakpoint after the node, when it returns SUCCESS
+        page.locator(f'g.node[data-id="{use.id}"]').click()
+        page.locator("#bpret").select_option("SUCCESS")
+        page.locator("#bpafter").click()
+        expect(page.locator("#bps li")).to_have_count(1)
+        page.locator("#dcont").click()
+        expect(where).to_contain_text("paused after Use extinguisher", timeout=20000)
+        expect(page.locator(f'g.node.paused[data-id="{use.id}"]')).to_have_count(1)
+        st = c.get("/api/state")
+        k, at = st["paused"]["tick"], st["paused"]["point"]
+        # force its result, always; edit a value (markup in it stays text)
+        page.locator("#fstatus").select_option("FAILURE")
+        page.locator("#fhow").select_option("always")
+        page.locator("#force").click()
+        expect(page.locator("#forced li")).to_contain_text("FAILURE (always)")
+        page.locator("#skey").fill("note")
+        page.locator("#svalue").fill('"<img src=x onerror=alert(1)>"')
+        page.locator("#sset").click()
+        cell = page.locator('#blackboard tr[data-key="note"] td.value')
+        expect(cell).to_have_text('"<img src=x onerror=alert(1)>"')
+        assert page.locator("#blackboard img").count() == 0
+        page.locator(f'g.node[data-id="{tree.root.id}"]').click()
+        page.locator("#qnow").click()
+        expect(page.locator("#learning .qnow")).to_contain_text("Choose a behaviour")
+        if os.environ.get("B3PY_DEBUG_SCREENSHOT"):  # docs/debugger.md's picture
+            page.locator(f'g.node[data-id="{use.id}"]').click()
+            page.screenshot(path=os.environ["B3PY_DEBUG_SCREENSHOT"])
+        # what if "Save victim" had failed from tick 5 on
+        page.locator(f'g.node[data-id="{save.id}"]').click()
+        page.locator("#wtick").fill("5")
+        page.locator("#wstatus").select_option("FAILURE")
+        page.locator("#whatif").click()
+        expect(page.locator("#wresult")).to_contain_text("the first tick that differs",
+                                                         timeout=60000)
+        first = int(page.locator("#wresult [data-first]").get_attribute("data-first"))
+        # no more breakpoints; continue to the end, and end the run
+        page.locator("#bps button").click()
+        expect(page.locator("#bps li")).to_have_count(0)
+        page.locator("#dcont").click()
+        expect(where).to_contain_text("the run is over", timeout=20000)
+        seen = list(errors)  # (once the process ends, the page's next poll fails: expected)
+        page.locator("#dcont").click()
+        out, err = p.communicate(timeout=60)
+        browser.close()
+    assert p.returncode == 0, err
+    assert not seen, seen
+    assert all(u.startswith(f"http://127.0.0.1:{port}/") for u in requests), requests
+    injected = [{"kind": "force", "node": use.id, "status": "FAILURE", "always": True,
+                 "tick": k, "at": at},
+                {"kind": "set", "scope": "global", "key": "note",
+                 "value": "<img src=x onerror=alert(1)>", "tick": k, "at": at}]
+    assert trace.read_text().splitlines()[1:] == rerun(injected, ticks=30)[1:]
+    # the what-if's first difference is that of a fresh run with the change
+    base = rerun(injected, ticks=30)
+    w = rerun([c for c in injected if c["tick"] < 5] +
+              [{"kind": "force", "node": save.id, "status": "FAILURE", "always": True,
+                "tick": 5, "at": 1}], ticks=30)
+    assert first == next(i for i in range(1, 31) if json.loads(w[i]) != json.loads(base[i]))
