@@ -87,3 +87,36 @@ def debug_v2(tree: Any, new_tree: Callable[[], Any], ticks: int, dt: float, file
         _end(s, trace_path)
     finally:
         s.debugger.close()
+
+
+def debug_trial(settings: Any, data: Any, index: int, port: int,
+                breakpoints: str | None) -> None:
+    """Learning trial ``index`` of an experiment under the debugger (the report's trial,
+    decision for decision, until a change is made); what-if runs the trial again."""
+    from b3py.debug import Session
+    from b3py.runs import trials as tr
+    args = tr._args(settings, data, index, "learning")
+    made: dict[str, Any] = {}
+
+    def rerun(changes: list[dict]) -> list[str]:
+        box: dict[str, Any] = {}
+
+        def ticker(tree: Any, bb: Any) -> Any:
+            box["s"] = Session(tree, bb, changes=changes, file=settings.tree)
+            return box["s"].tick
+        tr.run_trial(*args, ticker=ticker)
+        box["s"].debugger.detach(box["s"])
+        return list(box["s"].lines)
+
+    def ticker(tree: Any, bb: Any) -> Any:
+        made["s"] = _start(tree, bb, port, breakpoints, settings.tree, rerun)
+        return made["s"].tick
+    try:
+        out = tr.run_trial(*args, ticker=ticker)
+        made["s"].finish()
+    finally:
+        if "s" in made:
+            made["s"].debugger.close()
+    acc = ", ".join(f"{k} {v:.3f}" for k, v in out["accuracy"].items() if v is not None)
+    click.echo(f"trial {index} ({settings.iterations} iterations, seed {settings.seed}): "
+               f"accuracy {acc or 'n/a'}")

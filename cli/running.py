@@ -109,6 +109,12 @@ class _Progress:
               "trial as in the report, every hook call, status, blackboard change, decision and "
               "update.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress on stderr.")
+@click.option("--debug", "debug_port", type=click.IntRange(0, 65535), is_flag=False,
+              flag_value=8766, default=None, metavar="[PORT]",
+              help="Run one learning trial (--trace-trial N, default 0) under the live debugger "
+              "instead of the experiment: its page on http://127.0.0.1:PORT/ [8766].")
+@click.option("--breakpoints", type=click.Path(dir_okay=False), default=None, metavar="FILE",
+              help="With --debug: breakpoints (JSON or YAML) set before the first tick.")
 @tick_budget_option
 @max_nodes_option
 @tree_option
@@ -121,7 +127,8 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
            cluster: str | None, no_plot: bool, trace_trial: int | None, quiet: bool,
            tick_budget: int | None,
            max_nodes: int | None, tree_name: str | None, nodes: tuple[str, ...],
-           declared: bool) -> None:
+           declared: bool, debug_port: int | None = None,
+           breakpoints: str | None = None) -> None:
     """Run trials of a scenario on a tree and write an accuracy report.
 
     Writes report.json, report.md, curves.csv, curves.png/svg (with the plot extra) and the
@@ -153,7 +160,12 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
         _not_b3py_file(source, "trials")
     from_file = not scenario and bool(cfg.get("scenario"))
     scenario = scenario or cfg.get("scenario")
+    if breakpoints and debug_port is None:
+        raise click.UsageError("--breakpoints is for a debugged trial: give --debug too")
     if scenario and scenario.startswith("gym:"):
+        if debug_port is not None:
+            raise click.UsageError("--debug with a gym: scenario: not available yet (debug "
+                                   "one episode with b3py tick --scenario gym:... --debug)")
         from .gym_trials import run_gym
         if from_file:
             try:
@@ -203,6 +215,10 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
     from b3py.base.errors import summarize
     for line in summarize(warnings):
         click.echo(line, err=True)
+    if debug_port is not None:
+        from .debugging import debug_trial
+        debug_trial(settings, prepared[0], trace_trial or 0, debug_port, breakpoints)
+        return
     from b3py.runs.pool import Pool
     with Pool.open(settings.jobs, settings.cluster) as pool, OutputDir(out_dir, force) as od:
         total = settings.trials * (2 if settings.baseline else 1)

@@ -484,3 +484,37 @@ def test_a_v2_tree_under_the_debugger():
         c.post(cmd="continue")
         th.join(10)
         s.debugger.close()
+
+
+def test_a_trial_under_the_debugger_is_the_reports_trial(tmp_path):
+    """``b3py trials --debug``: learning trial N of the experiment, decision for decision;
+    continuing without a change gives the trial's own accuracy."""
+    import re
+    import subprocess
+    import sys
+
+    from b3py.runs import trials as tr
+    bp = tmp_path / "bp.json"
+    bp.write_text(json.dumps({"breakpoints": [{"node": "Use extinguisher", "tick": 20}]}))
+    p = subprocess.Popen([str(Path(sys.executable).parent / "b3py"), "trials", "--scenario",
+                          "fire-2", "--iterations", "80", "--trials", "3", "--seed", "2",
+                          "--trace-trial", "1", "--debug", "0", "--breakpoints", str(bp)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    try:
+        port = int(re.search(r"127\.0\.0\.1:(\d+)/", p.stderr.readline()).group(1))
+        c = Client(port)
+        st = c.until(paused)
+        assert st["paused"]["tick"] >= 20 and "Use extinguisher" in st["paused"]["reason"]
+        c.post(cmd="clear")
+        c.post(cmd="continue")
+        c.until(at_end)
+        c.post(cmd="continue")
+        out, err = p.communicate(timeout=120)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 0, err
+    settings = tr.Settings(tree=str(TREE), scenario="fire-2", trials=3, iterations=80, seed=2)
+    data, _ = tr.prepare(settings)
+    want = tr.run_trial(*tr._args(settings, data, 1, "learning"))["accuracy"]
+    assert f"accuracy {', '.join(f'{k} {v:.3f}' for k, v in want.items())}" in out

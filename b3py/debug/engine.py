@@ -361,10 +361,11 @@ class Session:
     def _point(self, node: Any, when: str, value: Any, ctx: Any) -> Any:
         self.hit += 1
         self._ctx = ctx
-        todo = self._todo.pop((self.tick_no, self.hit), None)
-        if todo:
-            for c in todo:
-                self._apply(c, record=True)
+        if self._todo:
+            todo = self._todo.pop((self.tick_no, self.hit), None)
+            if todo:
+                for c in todo:
+                    self._apply(c, record=True)
         d = self.debugger
         why = None
         if d.breakpoints or self.mode == "node":
@@ -393,10 +394,11 @@ class Session:
         if node is None:
             return
         self.hit += 1
-        todo = self._todo.pop((self.tick_no, self.hit), None)
-        if todo:
-            for c in todo:
-                self._apply(c, record=True)
+        if self._todo:
+            todo = self._todo.pop((self.tick_no, self.hit), None)
+            if todo:
+                for c in todo:
+                    self._apply(c, record=True)
         for bp in self.debugger.breakpoints:
             why = bp.hits(self, node, "decision", info)
             if why:

@@ -165,9 +165,11 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
               tree_name: str | None = None, keep_tree: bool = False, file: str = "<tree>",
               nodes: tuple[str, ...] = (), declared: bool = False,
               tick_budget: int | None = None, max_nodes: int | None = None,
-              trace: str | None = None) -> dict:
+              trace: str | None = None, ticker: Callable | None = None) -> dict:
     """One trial; returns plain data (picklable for worker processes). ``trace``: also write
-    the trial's trace there (the same trial: tracing changes no decision)."""
+    the trial's trace there (the same trial: tracing changes no decision). ``ticker(tree,
+    blackboard)``: returns the function that ticks the tree for the world (a debugger's
+    session: ``b3py trials --debug``)."""
     from b3py.classic.loader import load
     scn = scenarios.make(scenario)
     ss = np.random.SeedSequence(seed, spawn_key=(ARMS[arm], index))
@@ -208,9 +210,10 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
         tree.trace(tracer)
         fh = open(trace, "w", encoding="utf-8")  # noqa: SIM115
         writer = TraceWriter(fh, tree, bb, file)
+    tick = ticker(tree, bb) if ticker is not None else None
     try:
         _iterate(tree, world, bb, iterations, tick_no, index, arm, scenario, expected_count,
-                 correct, writer, tracer)
+                 correct, writer, tracer, tick)
     finally:
         if fh is not None:
             fh.close()
@@ -243,13 +246,13 @@ def _measures(scn: Any, world: Any) -> dict[str, float]:
 
 def _iterate(tree: Any, world: Any, bb: Blackboard, iterations: int, tick_no: list,
              index: int, arm: str, scenario: str, expected_count: dict, correct: dict,
-             writer: Any, tracer: Any) -> None:
+             writer: Any, tracer: Any, tick: Callable | None = None) -> None:
     exhausted, why = 0, None
     for i in range(iterations):
         tick_no[0] = i
         try:
             world.begin_tick()
-            status = tree.tick(world, bb)
+            status = tree.tick(world, bb) if tick is None else tick(world)
         except B3Error as e:
             raise TreeError(f"trial {index} ({arm}), iteration {i + 1}: {e}") from None
         except Exception as e:  # node or world code is the user's: report it, no traceback
