@@ -54,7 +54,8 @@ def blocks(path: str) -> list[tuple[str, str, str | None]]:
     text = (ROOT / path).read_text()
     out = []
     for m in re.finditer(r"```(python|bash)\n(.*?)```", text, flags=re.S):
-        before = text[:m.start()].rstrip("\n").rsplit("\n", 1)[-1]
+        # (the line before the fence; a block in a list item is indented)
+        before = text[:m.start()].rstrip(" \n").rsplit("\n", 1)[-1].strip()
         why = before[len(SKIP):].rstrip(") ->") if before.startswith(SKIP) else None
         out.append((m.group(1), m.group(2), why))
     return out
