@@ -190,3 +190,139 @@ def test_a_forever_loop_over_any_built_in_decorator_is_seen_at_load(inner, props
              "l": {"id": "l", "name": leaf}}
     errors, _, _ = b3py.validate({"root": "r", "nodes": nodes})
     assert any("would loop without end inside one tick" in e.message for e in errors), errors
+
+
+# ---- b3py/core/composites.py (the seeded sample of 40, seed 1) --------------------------------
+class _Returns(b3py.Action):
+    """A leaf returning what its ``value`` property says (a status, or anything)."""
+
+    name = "Returns"
+    props = (b3py.Prop("value", b3py.Json(), 1),)
+
+    def tick(self, tick):
+        return self.value
+
+
+def _parallel(statuses, **props):
+    nodes = {"p": {"id": "p", "name": "Parallel", "properties": props,
+                   "children": [f"c{i}" for i in range(len(statuses))]}}
+    for i, s in enumerate(statuses):
+        nodes[f"c{i}"] = {"id": f"c{i}", "name": "Returns", "properties": {"value": s}}
+    return b3py.load({"root": "p", "nodes": nodes}, {"Returns": _Returns})
+
+
+S, F, R, E = (int(x) for x in (b3py.SUCCESS, b3py.FAILURE, b3py.RUNNING, b3py.ERROR))
+
+
+@pytest.mark.parametrize("statuses, props, want", [
+    ([S, S, S], {"minSuccess": 1}, b3py.SUCCESS),       # more successes than needed
+    ([F, F], {"minSuccess": 0}, b3py.SUCCESS),          # none needed: success at once
+    ([F, R], {"minSuccess": 0, "minFailure": 1}, b3py.SUCCESS),
+    ([S, F], {"minSuccess": -1}, b3py.FAILURE),         # all needed
+    ([0, S], {}, b3py.ERROR),                           # not a status: an error, not a failure
+    ([R, R], {"minSuccess": 1, "minFailure": 2}, b3py.RUNNING),
+])
+def test_parallel_counts_exactly(statuses, props, want):
+    tree = _parallel(statuses, **props)
+    assert tree.tick(None, b3py.Blackboard()) == want
+
+
+@pytest.mark.parametrize("props, message", [
+    ({"minFailure": 0}, "Parallel.minFailure: must be ≥ 1, got 0"),
+    ({"minSuccess": -2}, "Parallel.minSuccess: must be ≥ -1, got -2"),
+])
+def test_parallel_refuses_counts_out_of_range(props, message):
+    with pytest.raises(b3py.LoadError, match=message):
+        _parallel([S], **props)
+
+
+@pytest.mark.parametrize("name", ["MemSequence", "MemPriority"])
+def test_a_mem_composite_ticked_without_its_driver_starts_at_its_first_child(name):
+    """A user's composite may call a child's ``tick`` hook itself: with no open flag set, a
+    Mem composite starts at its first child, not its last."""
+    first = S if name == "MemSequence" else F
+    ran = []
+
+    class Log(b3py.Action):
+        def tick(self, tick):
+            ran.append(self.title)
+            return b3py.RUNNING if self.title == "b" else first
+    tree = b3py.BehaviorTree(getattr(b3py, name)(children=[Log(title="a"), Log(title="b"),
+                                                           Log(title="c")]))
+    from b3py.core.tick import Tick
+    bb = b3py.Blackboard()
+    assert tree.root.tick(Tick(tree, bb, None, tree.memory(bb))) == b3py.RUNNING
+    assert ran == ["a", "b"]
+
+
+@pytest.mark.parametrize("traced", [False, True])  # (compiled, and the generic driver)
+@pytest.mark.parametrize("last", [F, E])
+def test_a_wide_mem_sequence_that_ends_keeps_no_running_child(last, traced):
+    """Past index 254 a MemSequence keeps its running child in the node's memory: a child that
+    fails or errs there ends the node, and nothing is kept (only RUNNING is resumed)."""
+    nodes = {"m": {"id": "m", "name": "MemSequence", "children": [f"c{i}" for i in range(300)]}}
+    for i in range(300):
+        nodes[f"c{i}"] = {"id": f"c{i}", "name": "Returns",
+                          "properties": {"value": last if i == 280 else S}}
+    tree = b3py.load({"root": "m", "nodes": nodes}, {"Returns": _Returns})
+    if traced:
+        tree.trace(b3py.Tracer())
+    bb = b3py.Blackboard()
+    assert tree.tick(None, bb) == last
+    assert "runningChild" not in tree.memory(bb).nodes.get("m", {})
+
+
+# ---- b3py/learning/nodes.py (the seeded sample of 40, seed 1) ---------------------------------
+def test_typed_state_values_keep_their_json_types_nested_and_back():
+    from b3py.learning.nodes import plain, state_key
+    assert state_key([(True, 2.0)]) != state_key([(1, 2)])  # a pair inside is typed too
+    assert plain(state_key([1.0, True, 3, [2.0, False]])) == [1.0, True, 3, [2.0, False]]
+    assert type(plain(state_key([1.0]))[0]) is float
+
+
+def _learner(epsilon, q=None, seed=0):
+    from b3py.core.tick import Tick
+    node = b3py.LearningAction(actions="a,b,c", perform="tree.act", state="", epsilon=epsilon)
+    tree = b3py.BehaviorTree(node)
+    node.seed(seed)
+    bb = b3py.Blackboard()
+    return node, Tick(tree, bb, None, tree.memory(bb))
+
+
+def test_epsilon_is_the_share_of_exploring_decisions():
+    node, t = _learner(0.3)
+    seen = []
+    node.listeners.append(lambda n, info: seen.append(info["explored"]))
+    for _ in range(4000):
+        node.decide(t, ())
+    assert 0.27 < sum(seen) / len(seen) < 0.33
+
+
+def test_greedy_ties_are_broken_between_equal_values_made_apart():
+    node, t = _learner(0.0)
+    node.q[()] = [float("1.5"), 0.75 * 2, 0.0]  # equal values, different float objects
+    picks = {node.decide(t, ()) for _ in range(200)}
+    assert picks == {0, 1}
+
+
+def test_an_intra_option_update_reports_the_target_it_used():
+    """Every traced update satisfies new = old + α(target − old)."""
+    from b3py.runs import scenarios
+    scn = scenarios.make("fire-2")
+    tree = b3py.load(str(b3py.trees.tree_path("fire-scenario-2.json")),
+                     b3py.Registry(scn.nodes()), seed=1)
+    for n in b3py.learning.learning_nodes(tree):
+        n.intraOption = True
+    tr = b3py.Tracer()
+    tree.trace(tr)
+    world, bb = scn.reset(1), b3py.Blackboard()
+    ups = []
+    for _ in range(60):
+        world.begin_tick()
+        tree.tick(world, bb)
+        ups += tr.updates
+        tr.take()
+    assert ups
+    for u in ups:
+        node = next(n for n in tree.nodes() if n.id == u["node"])
+        assert u["new"] == pytest.approx(u["old"] + node.alpha * (u["target"] - u["old"]))

@@ -63,7 +63,7 @@ def sample(db: Path, n: int, seed: int) -> None:
 def survivors(db: Path) -> str:
     """The diffs of the mutants that no test killed."""
     con = sqlite3.connect(db)
-    rows = con.execute("select job_id, diff from work_results where test_outcome = 'survived'")
+    rows = con.execute("select job_id, diff from work_results where upper(test_outcome) = 'SURVIVED'")
     return "\n".join(f"-- {j}\n{d}" for j, d in rows)
 
 
