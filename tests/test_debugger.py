@@ -518,3 +518,14 @@ def test_a_trial_under_the_debugger_is_the_reports_trial(tmp_path):
     data, _ = tr.prepare(settings)
     want = tr.run_trial(*tr._args(settings, data, 1, "learning"))["accuracy"]
     assert f"accuracy {', '.join(f'{k} {v:.3f}' for k, v in want.items())}" in out
+
+
+def test_a_bad_breakpoint_leaves_the_tree_as_it_was():
+    tree, world = fire()
+    with pytest.raises(b3py.debug.DebugError, match="/breakpoints/0/when"):
+        b3py.debug.attach(tree, b3py.Blackboard(), port=0,
+                          breakpoints=[{"node": "Save victim", "when": "later"}])
+    assert tree.tracer is None and not any("tick" in vars(n) for n in tree.nodes())
+    bb = b3py.Blackboard()
+    world.begin_tick()
+    assert tree.tick(world, bb) in (b3py.SUCCESS, b3py.FAILURE, b3py.RUNNING)

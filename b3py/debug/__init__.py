@@ -30,17 +30,21 @@ def attach(tree: Any, blackboard: Any = None, *, port: int = 8766, name: str | N
     trace lines of the run made again with those changes (what the what-if needs).
     More agents: ``session.debugger.attach(...)``."""
     from b3py.debug.breakpoints import check_breakpoint, read
+    from b3py.debug.server import serve
     d = Debugger()
     s = d.attach(tree, blackboard, name=name, rerun=rerun, file=file)
-    if isinstance(breakpoints, (str, Path)):
-        d.breakpoints = read(breakpoints, s.nodes)
-    elif breakpoints:
-        d.breakpoints = [Breakpoint(check_breakpoint(b, s.nodes, f"/breakpoints/{i}"))
-                         for i, b in enumerate(breakpoints)]
-    if paused:
-        s.mode = "node"
-    from b3py.debug.server import serve
-    serve(d, port)
+    try:
+        if isinstance(breakpoints, (str, Path)):
+            d.breakpoints = read(breakpoints, s.nodes)
+        elif breakpoints:
+            d.breakpoints = [Breakpoint(check_breakpoint(b, s.nodes, f"/breakpoints/{i}"))
+                             for i, b in enumerate(breakpoints)]
+        if paused:
+            s.mode = "node"
+        serve(d, port)
+    except BaseException:
+        d.close()  # (the tree gets its own drivers back)
+        raise
     return s
 
 
