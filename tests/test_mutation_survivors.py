@@ -8,6 +8,7 @@ import pytest
 from helpers import FakeClock
 
 import b3py
+from b3py.v2.runtime import Context, Tree
 
 LEAVES = ["Succeeder", "Failer", "Runner", "Error", "Wait"]
 
@@ -326,3 +327,78 @@ def test_an_intra_option_update_reports_the_target_it_used():
     for u in ups:
         node = next(n for n in tree.nodes() if n.id == u["node"])
         assert u["new"] == pytest.approx(u["old"] + node.alpha * (u["target"] - u["old"]))
+
+
+# ---- b3py/v2/nodes.py (the seeded sample of 40, seed 1) ---------------------------------------
+def _v2_case(root, ticks=6, dt=0.5, events=None):
+    return {"tree": {"name": "t", "root": root}, "ticks": ticks, "dt": dt, "events": events or {}}
+
+
+def test_v2_delay_and_switch_corners_as_behavior3_1_3_0_does():
+    """A Delay with no delay (0 s), and a Switch whose first cases' conditions fail (it must
+    go on to the next case, each once), compared tick for tick with 1.3.0."""
+    from test_v2_runtime import Gen, _compare, run_theirs
+    g = Gen(5)
+    log = lambda m: g.node("Log", args={"message": m, "level": "info"})  # noqa: E731
+    cases = [
+        _v2_case(g.node("Sequence", [g.node("Delay", [log("fired")]), log("after")])),
+        _v2_case(g.node("Switch", [g.node("Case", [g.node("JustFailure"), log("a")]),
+                                   g.node("Case", [g.node("JustFailure"), log("b")]),
+                                   g.node("Case", [g.node("JustFailure"), log("c")]),
+                                   g.node("Case", [g.node("JustSuccess"), log("d")])]), ticks=2),
+        _v2_case(g.node("Switch", [g.node("Case", [g.node("JustFailure"), log("a")]),
+                                   g.node("Case", [g.node("JustFailure"), log("b")]),
+                                   g.node("Case", [g.node("Wait", args={"time": 0.5}),
+                                                   log("c")])]), ticks=3),
+        # a child's "error" ends a retry (the status read from a file: not an interned string)
+        _v2_case(g.node("RetryUntilSuccess", [g.node("Script", args={"seq": ["running", "error"]},
+                                                     output=["a"])], args={"count": 3}),
+                 ticks=4),
+        # a delayed child that runs: its stack is dropped after the callback
+        _v2_case(g.node("Sequence", [g.node("Delay", [g.node("Script", args={
+            "seq": ["running", "success"]}, output=["a"])], args={"delay": 0.5}), log("x")]),
+            ticks=4),
+    ]
+    theirs = run_theirs(cases)
+    assert all(t["ok"] for t in theirs), theirs
+    assert not _compare(cases, theirs)
+    lines = [x for t in theirs[0]["ticks"][:1] for x in t["lines"]]
+    assert any("fired" in x for x in lines)  # (fired in the update after the first tick)
+    assert theirs[1]["ticks"][0]["lines"] == ["behavior3 -> info: d "]
+    assert [x for t in theirs[2]["ticks"] for x in t["lines"]] == ["behavior3 -> info: c "]
+
+
+def test_v2_parallel_and_race_take_any_number_of_children():
+    from b3py.v2.nodes import BUILTINS
+    assert BUILTINS["Parallel"].descriptor()["children"] == -1
+    assert BUILTINS["Race"].descriptor()["children"] == -1
+
+
+def test_v2_wait_random_spreads_on_both_sides_of_its_time():
+    """``random: r`` moves the wait uniformly within ±r/2 of ``time`` (r = 2 here: with r = 1 a
+    power in place of the product would change nothing)."""
+    from b3py.v2.nodes import BUILTINS
+    ends = []
+    for seed in range(60):
+        ctx = Context(dict(BUILTINS), seed=seed)
+        root = ctx.create({"id": "1", "name": "Wait", "args": {"time": 1.0, "random": 2.0},
+                           "input": [], "output": [], "children": []}, "t")
+        tree = Tree(ctx, root, "t")
+        tree.tick()
+        ends.append(tree.blackboard.get(root.yield_key))
+    assert min(ends) >= 0.0 and max(ends) <= 2.0
+    assert min(ends) < 0.6 and max(ends) > 1.4
+
+
+def test_v2_listen_puts_the_events_arguments_in_its_outputs():
+    from b3py.v2.nodes import BUILTINS
+    ctx = Context(dict(BUILTINS))
+    root = ctx.create({"id": "1", "name": "Listen", "args": {"event": "hit"}, "input": [],
+                       "output": ["who", "dmg", "kind", "none"],
+                       "children": [{"id": "2", "name": "JustSuccess", "args": {}, "input": [],
+                                     "output": [], "children": []}]}, "t")
+    tree = Tree(ctx, root, "t")
+    tree.tick()
+    ctx.dispatch("hit", None, 7, "fire")
+    bb = tree.blackboard
+    assert (bb.get("dmg"), bb.get("kind"), bb.get("none")) == (7, "fire", None)
