@@ -402,3 +402,86 @@ def test_v2_listen_puts_the_events_arguments_in_its_outputs():
     ctx.dispatch("hit", None, 7, "fire")
     bb = tree.blackboard
     assert (bb.get("dmg"), bb.get("kind"), bb.get("none")) == (7, "fire", None)
+
+
+# ---- b3py/v2/runtime.py (the seeded sample of 40, seed 1) -------------------------------------
+def _v2(cfg, lines=None, **ctx_kw):
+    from b3py.v2.nodes import BUILTINS
+    ctx = Context(dict(BUILTINS), log=(lambda lv, ln: lines.append((lv, ln))) if lines is not None
+                  else None, **ctx_kw)
+    return ctx, Tree(ctx, ctx.create(cfg, "t"), "t")
+
+
+def _n(id_, name, children=(), **args):
+    return {"id": id_, "name": name, "args": args, "input": [], "output": [],
+            "children": list(children)}
+
+
+def test_v2_timers_fire_in_time_order_and_equal_times_in_the_order_set():
+    ctx, _ = _v2(_n("1", "JustSuccess"))
+    fired = []
+    ctx.delay(2, lambda: fired.append("two"), None)
+    ctx.delay(1, lambda: fired.append("one"), None)
+    ctx.delay(1, lambda: fired.append("one again"), None)
+    ctx.update(5)
+    assert fired == ["one", "one again", "two"]
+
+
+def test_v2_events_reach_their_own_target_and_off_removes_one_tag_only():
+    ctx, _ = _v2(_n("1", "JustSuccess"))
+    got = []
+    ctx.on("hit", "a", lambda *x: got.append("a"), "tag-a")
+    ctx.on("hit", "b", lambda *x: got.append("b"), "tag-b")
+    ctx.dispatch("hit", "a")
+    assert got == ["a"]
+    ctx.on("hit", "a", lambda *x: got.append("a2"), "tag-b")
+    ctx.off("hit", "tag-a")
+    ctx.dispatch("hit", "a")
+    assert got == ["a", "a2"]
+
+
+def test_v2_children_counts_are_checked_as_1_3_0_does():
+    lines = []
+    _v2(_n("1", "Wait", [_n("2", "JustSuccess")], time=1), lines)
+    assert lines[-1][1].endswith("no children is required")
+    _v2(_n("1", "Invert", [_n("2", "JustSuccess"), _n("3", "JustFailure")]), lines)
+    assert lines[-1][1].endswith("exactly 1 children")
+    with pytest.raises(Exception, match="at least 1 children are required"):
+        _v2(_n("1", "Invert"))
+
+
+def test_v2_a_running_tree_interrupted_between_ticks_stops():
+    _, tree = _v2(_n("1", "Sequence", [_n("2", "Wait", time=5)]))
+    assert tree.tick() == "running" and len(tree.stack)
+    tree.interrupt()
+    assert tree.status == "interrupted" and not len(tree.stack)
+
+
+def test_v2_a_detached_tracer_no_longer_collects_log_lines():
+    lines = []
+    _, tree = _v2(_n("1", "Log", message="hi", level="info"), lines)
+    tr = b3py.Tracer()
+    tree.trace(tr)
+    tree.tick()
+    assert [x["line"] for x in tr.logs] == ["behavior3 -> info: hi "]
+    tree.trace(None)
+    tree.tick()
+    assert len(tr.logs) == 1 and len(lines) == 2  # (still logged: once a tick)
+
+
+def test_v2_a_loop_past_its_budget_ends_the_tick_with_error_naming_the_path():
+    _, tree = _v2(_n("1", "Sequence", [_n("2", "Repeat", [_n("3", "JustSuccess")], count=1000)]))
+    tree.tick_budget = 50
+    assert tree.tick() == "error"
+    assert "budget of 50 node executions" in tree.exhausted
+    assert "Sequence#1 > Repeat#2" in tree.exhausted
+
+
+def test_v2_debug_logging_indents_each_node_by_its_depth():
+    lines = []
+    _, tree = _v2(_n("1", "Sequence", [_n("2", "JustSuccess")]), lines)
+    tree.debug = True
+    tree.tick()
+    debug = [ln for _, ln in lines if "[DEBUG]" in ln]
+    assert debug[0].startswith("[DEBUG] behavior3 ->  JustSuccess:")  # one level deep
+    assert debug[1].startswith("[DEBUG] behavior3 -> Sequence:")
