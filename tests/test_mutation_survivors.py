@@ -485,3 +485,57 @@ def test_v2_debug_logging_indents_each_node_by_its_depth():
     debug = [ln for _, ln in lines if "[DEBUG]" in ln]
     assert debug[0].startswith("[DEBUG] behavior3 ->  JustSuccess:")  # one level deep
     assert debug[1].startswith("[DEBUG] behavior3 -> Sequence:")
+
+
+# ---- b3py/classic/formats.py (the seeded sample of 40, seed 1) --------------------------------
+@pytest.mark.parametrize("data, fmt", [
+    ({"root": "a", "nodes": {"a": {"id": "a", "name": "Succeeder"}}}, "behavior3js dump"),
+    ({"id": "t", "root": "a", "nodes": {"a": {"id": "a", "name": "Succeeder", "parameters": {},
+                                               "display": {"x": 0, "y": 0}}}}, "editor-0.1 tree"),
+    ({"id": "t", "root": "a", "nodes": {"a": {"id": "a", "name": "Succeeder",
+                                               "display": {"x": 0, "y": 0}}}}, "editor-0.3 tree"),
+    ({"root": "a", "nodes": {}, "scope": "tree"}, "editor-0.3 tree"),
+    ({"root": "a", "nodes": {}, "version": "0.3.0"}, "editor-0.3 tree"),
+    ({"trees": []}, "editor-0.3 project"),            # no scope: its trees say it
+    ({"scope": "project"}, "editor-0.3 project"),
+])
+def test_formats_are_told_apart_by_their_content(data, fmt):
+    from b3py.classic.formats import detect
+    assert detect(json_copy(data)) == fmt
+
+
+def json_copy(data):
+    """As read from a file: strings made by the JSON decoder, not the program's literals."""
+    import json
+    return json.loads(json.dumps(data))
+
+
+def test_a_file_with_schema_problems_still_gets_its_structure_checked():
+    """Cleaning entries that failed the schema keeps what is good in them: a valid id is still
+    compared with its key, a bad custom_nodes entry is dropped, a number as a title is left
+    out (no crash), in the same pass."""
+    data = {"title": "t", "root": "a", "version": "0.3.0", "custom_nodes": ["oops"],
+            "nodes": {"a": {"id": "b", "name": "Sequence", "title": 5, "children": []},
+                      "o": {"id": "o", "name": "Succeeder", "title": 7}}}
+    errors, warnings, _ = b3py.validate(json_copy(data))
+    text = "\n".join(f"{p.pointer}: {p.message}" for p in errors)
+    assert "/nodes/a/id: id 'b' differs from its key 'a'" in text
+    assert "/custom_nodes/0" in text and "/nodes/a/title" in text
+    # the orphan is named without the title the schema refused
+    assert [w.message for w in warnings if w.pointer == "/nodes/o"] == [
+        "'Succeeder' node is not reachable from the root (an orphan): it is kept but never ticked"]
+
+
+def test_read_document_raises_on_schema_problems_unless_lenient():
+    from b3py.classic.formats import read_document
+    bad = {"root": "a", "version": "0.3.0", "nodes": {"a": {"id": "a", "name": 5}}}
+    with pytest.raises(b3py.LoadError):
+        read_document(json_copy(bad))
+    assert read_document(json_copy(bad), lenient=True).problems
+
+
+def test_a_v2_tree_given_to_the_classic_reader_says_its_version():
+    from b3py.classic.formats import V2TreeFile, read_document
+    with pytest.raises(V2TreeFile, match=r"format, version 2\.0\): "):
+        read_document(json_copy({"version": "2.0", "name": "t", "root": {"id": "1",
+                                                                          "name": "Sequence"}}))
