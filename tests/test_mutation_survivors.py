@@ -539,3 +539,72 @@ def test_a_v2_tree_given_to_the_classic_reader_says_its_version():
     with pytest.raises(V2TreeFile, match=r"format, version 2\.0\): "):
         read_document(json_copy({"version": "2.0", "name": "t", "root": {"id": "1",
                                                                           "name": "Sequence"}}))
+
+
+# ---- b3py/learning/qtable.py (the seeded sample of 40, seed 1) --------------------------------
+def _qfile(tmp_path, states, actions=("L", "R")):
+    from b3py.learning import qtable
+    tree = b3py.BehaviorTree(b3py.LearningAction(id="la", actions=list(actions)))
+    f = tmp_path / "q.json"
+    qtable.save(tree, f)
+    import json
+    data = json.loads(f.read_text())
+    data["nodes"]["la"]["states"] = states
+    f.write_text(json.dumps(data))
+    return f
+
+
+def _problems(f):
+    import json
+
+    from b3py.learning import qtable
+    return qtable.check(json.loads(f.read_text()), str(f))
+
+
+def test_a_q_table_takes_negative_and_nested_states_and_refuses_objects(tmp_path):
+    ok = [{"state": [-1.5, -3, "x", None, True], "q": [-2.5, 0.5], "n": [1, 0]},
+          {"state": [[[[[[[[[[1]]]]]]]]]], "q": [0, 1], "n": [0, 0]}]  # 10 lists deep: fine
+    assert _problems(_qfile(tmp_path, ok)) == []
+    deep = [{"state": [json_copy([[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]])], "q": [0, 1],
+             "n": [0, 0]}]
+    assert [p.message for p in _problems(_qfile(tmp_path, deep))] == [
+        "the state nests lists more than 16 deep"]
+    bad = [{"state": [{"a": 1}], "q": [0.5, 1], "n": [1, 1]}]
+    probs = _problems(_qfile(tmp_path, bad))
+    assert [(p.pointer, p.message) for p in probs] == [
+        ("/nodes/la/states/0/state", "expected JSON scalars or lists of them, got dict")]
+
+
+def test_q_table_problems_are_short_and_stop_past_a_hundred(tmp_path):
+    long = [{"state": [], "q": ["x" * 500, 1], "n": [0, 0]}]
+    (p,) = _problems(_qfile(tmp_path, long))
+    assert p.message.startswith("expected a number, got 'xxx") and len(p.message) == 80
+    many = [{"state": [], "q": ["a", 1], "n": [0, 0]} for _ in range(150)]
+    assert len(_problems(_qfile(tmp_path, many))) == 101  # every problem up to the 101st
+
+
+def test_q_table_labels_name_states_by_variable_and_short_ids_in_full():
+    from b3py.learning.qtable import node_label, state_label
+    assert state_label({"state_names": ["hp", "target.fire"]}, [3, "x"]) == 'hp=3, fire="x"'
+    assert node_label("la", {"title": "T", "name": "LearningAction"}) == \
+        "T  (LearningAction, id la)"
+    long = "0123456789abcdef"
+    assert node_label(long, {"name": "N"}) == f"{long}  (N, id 01234567…)"
+
+
+def test_a_trees_own_q_table_file_is_in_its_folder_and_must_be_its_own(tmp_path):
+    from b3py.learning import qtable
+    a = b3py.BehaviorTree(b3py.LearningAction(id="la", actions=["L", "R"]),
+                          properties={"qtable": "brain.json"})
+    f = tmp_path / "a.json"
+    b3py.save(a, f)
+    tree = b3py.load(str(f))
+    assert qtable.files(tree) == {tmp_path / "brain.json": [tree.root]}
+    qtable.save_all(tree)
+    other = b3py.BehaviorTree(b3py.Sequence([b3py.Succeeder(),
+                                             b3py.LearningAction(id="la", actions=["L", "R"])]),
+                              properties={"qtable": "brain.json"})
+    g = tmp_path / "b.json"
+    b3py.save(other, g)
+    with pytest.raises(qtable.QTableError, match="belongs to another tree structure"):
+        qtable.load_all(b3py.load(str(g)))
