@@ -49,6 +49,18 @@ palette_option = click.option(
     help="Behavior3 v2 trees: the node palette (node-config.b3-setting) [default: the one beside "
     "the tree's workspace, as the editors find it].")
 
+def debug_options(what: str) -> Any:
+    """``--debug [PORT]`` and ``--breakpoints FILE`` (docs/debugger.md); ``what``: the help's
+    first words, what runs under the debugger."""
+    def add(f: Any) -> Any:
+        f = click.option("--breakpoints", type=click.Path(dir_okay=False), default=None,
+                         metavar="FILE", help="With --debug: breakpoints (JSON or YAML) set "
+                         "before the first tick.")(f)
+        return click.option("--debug", "debug_port", type=click.IntRange(0, 65535),
+                            is_flag=False, flag_value=8766, default=None, metavar="[PORT]",
+                            help=f"{what}: its page on http://127.0.0.1:PORT/ [8766].")(f)
+    return add
+
 compat_option = click.option("--compat", type=click.Choice(["behavior3js"]), default=None,
                              help="Reproduce behavior3js 0.2.2's quirks exactly.")
 

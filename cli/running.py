@@ -16,6 +16,7 @@ from .common import (
     SEEDS,
     _DeferInterrupt,
     _not_b3py_file,
+    debug_options,
     declared_option,
     max_nodes_option,
     nodes_option,
@@ -109,12 +110,8 @@ class _Progress:
               "trial as in the report, every hook call, status, blackboard change, decision and "
               "update.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress on stderr.")
-@click.option("--debug", "debug_port", type=click.IntRange(0, 65535), is_flag=False,
-              flag_value=8766, default=None, metavar="[PORT]",
-              help="Run one learning trial (--trace-trial N, default 0) under the live debugger "
-              "instead of the experiment: its page on http://127.0.0.1:PORT/ [8766].")
-@click.option("--breakpoints", type=click.Path(dir_okay=False), default=None, metavar="FILE",
-              help="With --debug: breakpoints (JSON or YAML) set before the first tick.")
+@debug_options("Run one learning trial (--trace-trial N, default 0) under the live debugger "
+               "instead of the experiment")
 @tick_budget_option
 @max_nodes_option
 @tree_option

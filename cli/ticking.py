@@ -18,6 +18,7 @@ from .common import (
     _warnings,
     _writable_file,
     compat_option,
+    debug_options,
     declared_option,
     max_nodes_option,
     nodes_option,
@@ -61,12 +62,8 @@ def _json_object(path: str, what: str) -> dict:
 @click.option("--qtables", type=click.Path(dir_okay=False), default=None,
               help="Q-table file: loaded if it exists, saved after the last tick (default: the "
               "tree's qtable property; nodes with their own qtable property use theirs).")
-@click.option("--debug", "debug_port", type=click.IntRange(0, 65535), is_flag=False,
-              flag_value=8766, default=None, metavar="[PORT]",
-              help="Run under the live debugger: its page on http://127.0.0.1:PORT/ [8766]; "
-              "without --breakpoints it pauses before the first node (docs/debugger.md).")
-@click.option("--breakpoints", type=click.Path(dir_okay=False), default=None, metavar="FILE",
-              help="With --debug: breakpoints (JSON or YAML) set before the first tick.")
+@debug_options("Run the ticks under the live debugger, paused before the first node unless "
+               "--breakpoints")
 @tick_budget_option
 @max_nodes_option
 @tree_option

@@ -105,6 +105,43 @@ def at_end(st):
     return st["paused"] is not None and st["paused"]["when"] == "end"
 
 
+class Debugged:
+    """``b3py ARGS --debug 0`` as a real process: ``with Debugged(...) as (p, client):``, and
+    ``end()`` continues past the run's end and returns (stdout, stderr) once it exits."""
+
+    def __init__(self, *args: str):
+        import re
+        import subprocess
+        import sys
+        self.p = subprocess.Popen([str(Path(sys.executable).parent / "b3py"), *args, "--debug",
+                                   "0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                  text=True, cwd=ROOT)
+        self.port = int(re.search(r"127\.0\.0\.1:(\d+)/", self.p.stderr.readline()).group(1))
+
+    def __enter__(self):
+        return self.p, Client(self.port)
+
+    def end(self, c, timeout=120):
+        c.until(at_end)
+        c.post(cmd="continue")
+        return self.p.communicate(timeout=timeout)
+
+    def __exit__(self, *exc):
+        if self.p.poll() is None:
+            self.p.kill()
+            self.p.wait()
+
+
+def finish(s, c, th):
+    """Let the run go to its end (no breakpoint left, continuing each pause), then close the
+    debugger."""
+    c.post(cmd="clear")
+    while th.is_alive():
+        c.post(cmd="continue")
+        th.join(0.2)
+    s.debugger.close()
+
+
 def test_a_debugged_run_without_changes_is_the_plain_traced_run():
     tree, world = fire()
     tr = Tracer()
@@ -150,9 +187,7 @@ def test_breakpoint_force_edit_continue_equals_the_offline_run_with_those_change
         assert [x["kind"] for x in st["changes"]] == ["force", "set"]
         recorded = list(s.lines)
     finally:
-        c.post(cmd="continue")
-        th.join(30)
-        s.debugger.close()
+        finish(s, c, th)
     # the forced result replaced what the node returned from then on
     ticks = [json.loads(x) for x in recorded[1:]]
     assert ticks[k - 1]["forced"][0] == {"node": use.id, "status": "FAILURE", "when": "after"}
@@ -185,9 +220,7 @@ def test_what_if_equals_a_fresh_run_with_that_change():
                                       "/whatif/0/new").read().decode()
         assert "b3py" in page and "__TRACE__" not in page
     finally:
-        c.post(cmd="continue")
-        th.join(30)
-        s.debugger.close()
+        finish(s, c, th)
 
 
 def test_step_walks_the_points_one_by_one_and_tick_steps_to_the_next_tick():
@@ -209,11 +242,7 @@ def test_step_walks_the_points_one_by_one_and_tick_steps_to_the_next_tick():
         st = c.until(lambda x: paused(x) and x["paused"]["tick"] == 2)
         assert st["paused"]["point"] == 1 and st["ticks"] == 1
     finally:
-        c.post(cmd="clear")
-        while th.is_alive():
-            c.post(cmd="continue")
-            th.join(0.2)
-        s.debugger.close()
+        finish(s, c, th)
 
 
 def test_explore_breakpoint_and_choosing_another_choice_replays_exactly():
@@ -235,9 +264,7 @@ def test_explore_breakpoint_and_choosing_another_choice_replays_exactly():
         c.until(at_end)
         recorded = list(s.lines)
     finally:
-        c.post(cmd="continue")
-        th.join(30)
-        s.debugger.close()
+        finish(s, c, th)
     line = json.loads(recorded[p["tick"]])
     dec = [d for d in line["decisions"] if d["node"] == lc.id][0]
     assert dec["choice"] == other and dec["forced"] is True
@@ -270,11 +297,7 @@ def test_a_blackboard_condition_pauses_where_it_becomes_true():
         st = c.until(at_end)
         assert st["tick"] == 6
     finally:
-        c.post(cmd="clear")
-        while th.is_alive():
-            c.post(cmd="continue")
-            th.join(0.2)
-        s.debugger.close()
+        finish(s, c, th)
 
 
 def test_ten_agents_on_one_port_one_picked_by_name():
@@ -406,17 +429,10 @@ def test_breakpoint_files_report_every_problem_with_its_place(tmp_path):
 def test_the_command_line_run_under_the_debugger(tmp_path):
     """``b3py tick --scenario fire-2 --debug 0``: a real process, driven over the protocol;
     its --trace is the offline run with the changes it recorded."""
-    import re
-    import subprocess
-    import sys
     trace = tmp_path / "run.jsonl"
-    p = subprocess.Popen([str(Path(sys.executable).parent / "b3py"), "tick", "--scenario", "fire-2",
-                          "--ticks", "25", "--seed", "3", "--debug", "0", "--trace", str(trace)],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
-    try:
-        first = p.stderr.readline()
-        port = int(re.search(r"127\.0\.0\.1:(\d+)/", first).group(1))
-        c = Client(port)
+    run = Debugged("tick", "--scenario", "fire-2", "--ticks", "25", "--seed", "3", "--trace",
+                   str(trace))
+    with run as (p, c):
         st = c.until(paused)
         assert st["paused"]["tick"] == 1
         tree, _ = fire()
@@ -428,13 +444,8 @@ def test_the_command_line_run_under_the_debugger(tmp_path):
         st = c.until(lambda x: paused(x) and x["paused"]["tick"] == 10)
         c.post(cmd="set", key="hint", value=[1, 2])
         c.post(cmd="continue")
-        st = c.until(at_end)
-        changes = st["changes"]
-        c.post(cmd="continue")
-        out, err = p.communicate(timeout=60)
-    finally:
-        if p.poll() is None:
-            p.kill()
+        changes = c.until(at_end)["changes"]
+        out, err = run.end(c)
     assert p.returncode == 0, err
     assert out.count("tick ") == 25
     recorded = trace.read_text().splitlines()
@@ -489,30 +500,17 @@ def test_a_v2_tree_under_the_debugger():
 def test_a_trial_under_the_debugger_is_the_reports_trial(tmp_path):
     """``b3py trials --debug``: learning trial N of the experiment, decision for decision;
     continuing without a change gives the trial's own accuracy."""
-    import re
-    import subprocess
-    import sys
-
     from b3py.runs import trials as tr
     bp = tmp_path / "bp.json"
     bp.write_text(json.dumps({"breakpoints": [{"node": "Use extinguisher", "tick": 20}]}))
-    p = subprocess.Popen([str(Path(sys.executable).parent / "b3py"), "trials", "--scenario",
-                          "fire-2", "--iterations", "80", "--trials", "3", "--seed", "2",
-                          "--trace-trial", "1", "--debug", "0", "--breakpoints", str(bp)],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
-    try:
-        port = int(re.search(r"127\.0\.0\.1:(\d+)/", p.stderr.readline()).group(1))
-        c = Client(port)
+    run = Debugged("trials", "--scenario", "fire-2", "--iterations", "80", "--trials", "3",
+                   "--seed", "2", "--trace-trial", "1", "--breakpoints", str(bp))
+    with run as (p, c):
         st = c.until(paused)
         assert st["paused"]["tick"] >= 20 and "Use extinguisher" in st["paused"]["reason"]
         c.post(cmd="clear")
         c.post(cmd="continue")
-        c.until(at_end)
-        c.post(cmd="continue")
-        out, err = p.communicate(timeout=120)
-    finally:
-        if p.poll() is None:
-            p.kill()
+        out, err = run.end(c)
     assert p.returncode == 0, err
     settings = tr.Settings(tree=str(TREE), scenario="fire-2", trials=3, iterations=80, seed=2)
     data, _ = tr.prepare(settings)

@@ -8,13 +8,10 @@ from __future__ import annotations
 
 import json
 import os
-import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
-from test_debugger import Client, by_title, fire, rerun
+from test_debugger import Client, Debugged, by_title, fire, rerun
 from test_viewer import ARGS, CHROMIUM
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -23,15 +20,10 @@ ROOT = Path(__file__).resolve().parent.parent
 @pytest.fixture()
 def debugged(tmp_path):
     trace = tmp_path / "run.jsonl"
-    p = subprocess.Popen([str(Path(sys.executable).parent / "b3py"), "tick", "--scenario",
-                          "fire-2", "--ticks", "30", "--seed", "3", "--debug", "0", "--trace",
-                          str(trace)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                         cwd=ROOT)
-    port = int(re.search(r"127\.0\.0\.1:(\d+)/", p.stderr.readline()).group(1))
-    yield p, port, trace
-    if p.poll() is None:
-        p.kill()
-        p.wait()
+    run = Debugged("tick", "--scenario", "fire-2", "--ticks", "30", "--seed", "3", "--trace",
+                   str(trace))
+    with run as (p, _):
+        yield p, run.port, trace
 
 
 def test_break_force_edit_whatif_continue_in_the_page(debugged):
