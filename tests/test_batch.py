@@ -307,15 +307,25 @@ def test_trees_the_batch_does_not_run_are_refused_with_every_reason():
             return S
 
     data = {"title": "t", "root": "a", "nodes": {
-        "a": {"id": "a", "name": "Sequence", "children": ["b", "c"]},
+        "a": {"id": "a", "name": "Sequence", "children": ["b", "c", "r", "lc"]},
         "b": {"id": "b", "name": "Mine", "children": []},
         "c": {"id": "c", "name": "LearningAction",
-              "properties": {"actions": "x,y", "state": "", "reward": "target.r"}}}}
+              "properties": {"actions": "x,y", "state": "", "reward": "target.r"}},
+        "r": {"id": "r", "name": "Repeater", "properties": {"maxLoop": 3}, "child": "d"},
+        "d": {"id": "d", "name": "LearningAction",
+              "properties": {"actions": "x,y", "state": "", "reward": "target.r"}},
+        "lc": {"id": "lc", "name": "LearningComposite", "children": ["e"]},
+        "e": {"id": "e", "name": "Succeeder"}}}
     with pytest.raises(b3py.TreeError) as e:
         b3py.batch.load(data, {"Mine": Mine}, agents=3)
     msg = str(e.value)
     assert "/nodes/b: <Mine" in msg and "composite or decorator of the user's own" in msg
-    assert "/nodes/c: <LearningAction" in msg and "does not run learning nodes" in msg
+    assert "/nodes/c: <LearningAction" in msg and "learning='per-agent'" in msg
+    assert "/nodes/d: <LearningAction" in msg and "under a looping decorator (Repeater" in msg
+    assert "/nodes/lc: <LearningComposite" in msg and "learning composites" in msg
+    with pytest.raises(b3py.TreeError) as e:  # per agent: the plain learning action is batched
+        b3py.batch.load(data, {"Mine": Mine}, agents=3, learning="per-agent")
+    assert "/nodes/c:" not in str(e.value) and "/nodes/d:" in str(e.value)
     with pytest.raises(b3py.TreeError, match="default mode only"):
         BatchTree(b3py.load({"title": "t", "root": "a", "nodes": {
             "a": {"id": "a", "name": "Succeeder"}}}, compat="behavior3js"), 2)
@@ -352,3 +362,70 @@ def test_a_projects_subtrees_run_in_the_batch():
                   "children": ["a", "b"]},
             "a": {"id": "a", "name": "sub"}, "b": {"id": "b", "name": "sub"}}}]}
     compare(proj, agents=9, ticks=10, budget=1000)
+
+
+class _Room:
+    """One agent's own world: a state in 0..2 each tick, the reward of the last action, an
+    action that sometimes runs for a while (so choices span ticks and get interrupted)."""
+
+    def __init__(self, seed: int):
+        self.rng = np.random.default_rng(seed)
+        self.r = 0.0
+        self.step()
+
+    def step(self):
+        self.s = int(self.rng.integers(3))
+        self.hungry = bool(self.rng.random() < 0.5)
+
+    def act(self, name):
+        self.r = 1.0 if "xyz"[self.s] == name or "ab"[self.s % 2] == name else -1.0
+        return R if self.rng.random() < 0.3 else S
+
+
+class IsHungry(b3py.Condition):
+    def tick(self, tick):
+        return S if tick.target.hungry else F
+
+
+def _learners_tree():
+    la = {"perform": "target.act", "state": "target.s", "reward": "target.r"}
+    return {"title": "t", "root": "p", "nodes": {
+        "p": {"id": "p", "name": "Priority", "children": ["q", "w"]},
+        "q": {"id": "q", "name": "Sequence", "children": ["h", "eat"]},
+        "h": {"id": "h", "name": "IsHungry"},
+        "eat": {"id": "eat", "name": "LearningAction",
+                "properties": {**la, "actions": "a,b", "epsilon": 0.3, "episodic": False}},
+        "w": {"id": "w", "name": "LearningAction",
+              "properties": {**la, "actions": "x,y,z", "epsilon": 0.2}}}}
+
+
+@pytest.mark.parametrize("agents", [1, 7, 40])
+def test_learning_actions_of_a_per_agent_batch_learn_what_separate_agents_learn(agents):
+    """``learning="per-agent"``: each agent's own Q-tables and generators, each agent its own
+    world. The batch's statuses, Q-values, visit counts, decisions and each agent's node memory
+    equal those of one tree per agent (agent a's seeded with SeedSequence(11, spawn_key=(a,))),
+    tick for tick; the eating action is interrupted whenever hunger passes."""
+    names = {"IsHungry": IsHungry}
+    alone = [b3py.load(_learners_tree(), names, seed=np.random.SeedSequence(11, spawn_key=(a,)))
+             for a in range(agents)]
+    bt = b3py.batch.load(_learners_tree(), names, agents=agents, seed=11, learning="per-agent")
+    w_s = [_Room(i) for i in range(agents)]
+    w_b = [_Room(i) for i in range(agents)]
+    boards = [b3py.Blackboard() for _ in range(agents)]
+    for t in range(60):
+        want = []
+        for a in range(agents):
+            w_s[a].step()
+            want.append(int(alone[a].tick(w_s[a], boards[a])))
+        for w in w_b:
+            w.step()
+        got = bt.tick(per_agent=w_b)
+        assert got.tolist() == want, f"tick {t + 1}"
+    for key in ("eat", "w"):
+        for a in range(agents):
+            mine, theirs = alone[a].find(key), bt.learner(key, a)
+            assert (mine.q, mine.n, mine.decisions) == (theirs["q"], theirs["n"],
+                                                        theirs["decisions"]) and mine.decisions
+            got = bt.tree.memory(bt._boards[a]).nodes.get(key) if bt._boards[a] else None
+            assert alone[a].memory(boards[a]).nodes.get(key) == got, (key, a)
+    assert bt.tree.find("eat").q == {}  # (the tree's own table is each agent's start)

@@ -60,17 +60,19 @@ def status(mask: Any, yes: int = S, no: int = F) -> np.ndarray:
     return (no + (yes - no) * m).astype(I8)
 
 
-def _hooks(node: BaseNode) -> dict[str, Any]:
+def _hooks(node: BaseNode, bt: BatchTree | None = None) -> dict[str, Any]:
     """The hooks of a user's leaf: its ``<hook>_batch`` method, else ("agent", its scalar hook)
     when the class overrides it (called agent by agent), else nothing. (A built-in's hook is
-    ("array", a function of the agents' index array).)"""
+    ("array", a function of the agents' index array).) A learning action's hooks run with the
+    agent's own Q-table and generator (``bt``'s ``learning="per-agent"``)."""
     out: dict[str, Any] = {}
     for h in _HOOKS:
         batched = getattr(node, h + "_batch", None)
         if batched is not None:
             out[h] = batched
         elif _overrides(node, h):
-            out[h] = ("agent", getattr(node, h))
+            fn = getattr(node, h)
+            out[h] = ("agent", fn if bt is None else bt._as_agent(node, fn))
     return out
 
 
@@ -90,9 +92,9 @@ def _tracked(node: BaseNode) -> bool:
 def unbatchable(node: BaseNode) -> str | None:
     """Why ``node`` cannot run in a batch, or None."""
     t = type(node)
-    if hasattr(t, "_init_learning"):
-        return ("a learning node: b3py.batch does not run learning nodes (tick this tree agent "
-                "by agent, BehaviorTree.tick)")
+    if hasattr(t, "_init_learning") and isinstance(node, Composite):
+        return ("a learning composite: b3py.batch does not run learning composites yet (tick "
+                "this tree agent by agent, BehaviorTree.tick)")
     if not _builtin_class(t) and (isinstance(node, (Composite, Decorator, SubTree)) or
                                   node.children or node.child is not None):
         return (f"a {t.__name__}, a composite or decorator of the user's own: b3py.batch runs "
@@ -114,7 +116,7 @@ def build(bt: BatchTree, node: BaseNode) -> Run:
             hooks["open"] = ("array", _opener(bt, node))
     else:
         body = _leaf(bt, node)
-        hooks = _hooks(node)
+        hooks = _hooks(node, bt)
         tracked = bt.all_flags or _tracked(node)
     return _driver(bt, node, body, hooks, tracked, isinstance(node, _LEAVE_OPEN))
 
@@ -207,7 +209,7 @@ def _leaf(bt: BatchTree, node: BaseNode) -> Run:
                 raise bt._bad_statuses(node, s, agents)
             return out
         return run_batch
-    fn = node.tick
+    fn = bt._as_agent(node, node.tick)
 
     def run_each(agents: np.ndarray) -> np.ndarray:
         tick_of = bt._agent_tick

@@ -47,6 +47,56 @@ class AgentTick(Tick):
     __slots__ = ("agent",)
 
 
+def _looped_learner(tree: BehaviorTree, node: Any) -> str | None:
+    """A learning action runs agent by agent inside the batch: exact while each agent visits
+    it at most once a tick. Under a looping decorator the batch runs each iteration for all
+    agents, where a loop over the agents runs one agent's iterations first: the node's draws
+    and updates would come in another order."""
+    if not hasattr(type(node), "_init_learning"):
+        return None
+    from b3py.core.decorators import Repeater, RepeatUntilFailure, RepeatUntilSuccess
+    parent = {c._idx: p for p in tree.nodes()
+              for c in (p.children or ((p.child,) if p.child is not None else ()))}
+    p = parent.get(node._idx)
+    while p is not None:
+        if isinstance(p, (Repeater, RepeatUntilFailure, RepeatUntilSuccess)):
+            return (f"a learning action under a looping decorator ({type(p).name} "
+                    f"{p.display_title()!r}): the batch would run its iterations for all agents "
+                    "together, where a loop over the agents runs one agent's first; tick this "
+                    "tree agent by agent, BehaviorTree.tick")
+        p = parent.get(p._idx)
+    return None
+
+
+def _shared_learner(node: Any, learning: str | None) -> str | None:
+    if learning is not None or not hasattr(type(node), "_init_learning"):
+        return None
+    return ("a learning action: batch it with learning='per-agent' (each agent its own "
+            "Q-table and generator, exactly as that many trees of one agent each); one Q-table "
+            "shared by the agents is not batched: in a loop over the agents, agent 2's decision "
+            "sees what agent 1's tick updated, including agent 1's interrupted choices, closed "
+            "at the end of its tick, after the node has run for every agent in a batch")
+
+
+def _own_learners(tree: BehaviorTree, agents: int, seed: Any) -> dict[int, list[dict]]:
+    """Each agent's learning state, started from the tree's (its loaded Q-tables), with agent
+    ``a``'s generators those of the tree loaded with ``seed=SeedSequence(seed, spawn_key=(a,))``."""
+    import copy
+    out: dict[int, list[dict]] = {}
+    for n in tree.nodes():
+        if not hasattr(type(n), "_init_learning"):
+            continue
+        saved = n.rng
+        own = []
+        for a in range(agents):
+            n.seed(np.random.SeedSequence(seed, spawn_key=(a,)))
+            own.append({"q": copy.deepcopy(n.q), "n": copy.deepcopy(n.n),
+                        "decisions": n.decisions, "rng": n.rng})
+        n.rng = saved
+        out[n._idx] = own
+    return out
+
+
 class BatchTree:
     """``agents`` agents of one tree; ``tick()`` ticks them all and returns their statuses.
 
@@ -57,15 +107,18 @@ class BatchTree:
     default only the nodes whose open or close does something keep one).
     """
 
-    def __init__(self, tree: BehaviorTree, agents: int, *, all_flags: bool = False) -> None:
+    def __init__(self, tree: BehaviorTree, agents: int, *, all_flags: bool = False,
+                 learning: str | None = None, seed: Any = None) -> None:
         if tree.compat is not None:
             raise TreeError("b3py.batch ticks trees in the default mode only: compat="
                             f"{tree.compat!r} is not batched (tick that tree agent by agent)")
         if not isinstance(agents, (int, np.integer)) or isinstance(agents, bool) or agents < 1:
             raise TreeError(f"agents must be a whole number ≥ 1, got {agents!r}")
+        if learning not in (None, "per-agent"):
+            raise TreeError(f"learning={learning!r}: expected 'per-agent' (or None)")
         problems = []
         for n in tree.nodes():
-            why = _nodes.unbatchable(n)
+            why = _nodes.unbatchable(n) or _looped_learner(tree, n) or _shared_learner(n, learning)
             if why:
                 where = n._source_ptr
                 problems.append(f"{where + ': ' if where else ''}{n!r}: {why}")
@@ -99,10 +152,43 @@ class BatchTree:
         self._per_agent: Seq | None = None
         self._boards: list[Blackboard | None] = [None] * n
         self._tick = BatchTick(self)
+        #: per learning action (by index): each agent's own {"q", "n", "decisions", "rng"}
+        self._learners: dict[int, list[dict]] = {}
+        if learning == "per-agent":
+            self._learners = _own_learners(tree, n, seed)
         self.exhausted = np.arange(0)
         """The agents whose last tick used up its budget (``tree.tick_budget``, per agent)."""
         self._run = (_nodes.build(self, tree.root) if tree.root is not None
                      else lambda agents: np.full(len(agents), int(ERROR), np.int8))
+
+    def _as_agent(self, node: Any, fn: Any) -> Any:
+        """``fn(agent_tick)`` with the agent's own Q-table, counts and generator in ``node``
+        while it runs (a learning action of a ``learning="per-agent"`` batch), else ``fn``."""
+        own = self._learners.get(node._idx)
+        if own is None:
+            return fn
+
+        def call(t: Any) -> Any:
+            st = own[t.agent]
+            base = node.q, node.n, node.rng, node.decisions  # (the tree's own, put back)
+            node.q, node.n, node.rng, node.decisions = st["q"], st["n"], st["rng"], \
+                st["decisions"]
+            try:
+                return fn(t)
+            finally:
+                st["decisions"] = node.decisions
+                node.q, node.n, node.rng, node.decisions = base
+        return call
+
+    def learner(self, node_id: str, agent: int) -> dict:
+        """One agent's own learning state of a learning action (``learning="per-agent"``):
+        ``{"q", "n", "decisions", "rng"}``, its Q-values by state, visit counts, decisions
+        made and generator."""
+        node = self.tree.find(node_id)
+        own = self._learners.get(node._idx)
+        if own is None:
+            raise TreeError(f"{node!r} is not a learning action of a per-agent batch")
+        return own[agent]
 
     # ---- state the executors keep ---------------------------------------------------------
     def _flags_row(self, idx: int) -> np.ndarray:
@@ -111,7 +197,7 @@ class BatchTree:
             row = self._flags[idx] = np.zeros(self.agents, np.uint8)
             self._stamps[idx] = np.zeros(self.agents, np.int64)
             node = self.tree._nodes[idx]
-            hooks = _nodes._hooks(node) if not _nodes._builtin_class(type(node)) else {}
+            hooks = _nodes._hooks(node, self) if not _nodes._builtin_class(type(node)) else {}
             close = hooks.get("close")
 
             def closer(agents: np.ndarray) -> None:
