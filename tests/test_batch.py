@@ -322,10 +322,11 @@ def test_trees_the_batch_does_not_run_are_refused_with_every_reason():
     assert "/nodes/b: <Mine" in msg and "composite or decorator of the user's own" in msg
     assert "/nodes/c: <LearningAction" in msg and "learning='per-agent'" in msg
     assert "/nodes/d: <LearningAction" in msg and "under a looping decorator (Repeater" in msg
-    assert "/nodes/lc: <LearningComposite" in msg and "learning composites" in msg
+    assert "/nodes/lc: <LearningComposite" in msg and "a learning composite: batch it" in msg
     with pytest.raises(b3py.TreeError) as e:  # per agent: the plain learning action is batched
         b3py.batch.load(data, {"Mine": Mine}, agents=3, learning="per-agent")
-    assert "/nodes/c:" not in str(e.value) and "/nodes/d:" in str(e.value)
+    assert "/nodes/c:" not in str(e.value) and "/nodes/lc:" not in str(e.value)
+    assert "/nodes/d:" in str(e.value)
     with pytest.raises(b3py.TreeError, match="default mode only"):
         BatchTree(b3py.load({"title": "t", "root": "a", "nodes": {
             "a": {"id": "a", "name": "Succeeder"}}}, compat="behavior3js"), 2)
@@ -387,6 +388,26 @@ class IsHungry(b3py.Condition):
         return S if tick.target.hungry else F
 
 
+class IsAlarm(b3py.Condition):
+    def tick(self, tick):
+        return S if tick.target.s == 0 and tick.target.hungry else F
+
+
+def _composite_tree():
+    """An alarm that interrupts a learning composite choosing between eating (a learning
+    action behind a condition) and wandering (another)."""
+    data = _learners_tree()
+    nodes = data["nodes"]
+    nodes["top"] = {"id": "top", "name": "Priority", "children": ["alarm", "lc"]}
+    nodes["alarm"] = {"id": "alarm", "name": "IsAlarm"}
+    nodes["lc"] = {"id": "lc", "name": "LearningComposite", "children": ["q", "w"],
+                   "properties": {"state": "target.s,target.hungry", "reward": "target.r",
+                                  "epsilon": 0.25, "gamma": 0.9}}
+    del nodes["p"]
+    data["root"] = "top"
+    return data
+
+
 def _learners_tree():
     la = {"perform": "target.act", "state": "target.s", "reward": "target.r"}
     return {"title": "t", "root": "p", "nodes": {
@@ -399,16 +420,18 @@ def _learners_tree():
               "properties": {**la, "actions": "x,y,z", "epsilon": 0.2}}}}
 
 
+@pytest.mark.parametrize("shape", ["actions", "composite"])
 @pytest.mark.parametrize("agents", [1, 7, 40])
-def test_learning_actions_of_a_per_agent_batch_learn_what_separate_agents_learn(agents):
+def test_learning_nodes_of_a_per_agent_batch_learn_what_separate_agents_learn(agents, shape):
     """``learning="per-agent"``: each agent's own Q-tables and generators, each agent its own
     world. The batch's statuses, Q-values, visit counts, decisions and each agent's node memory
     equal those of one tree per agent (agent a's seeded with SeedSequence(11, spawn_key=(a,))),
     tick for tick; the eating action is interrupted whenever hunger passes."""
-    names = {"IsHungry": IsHungry}
-    alone = [b3py.load(_learners_tree(), names, seed=np.random.SeedSequence(11, spawn_key=(a,)))
+    names = {"IsHungry": IsHungry, "IsAlarm": IsAlarm}
+    make = _learners_tree if shape == "actions" else _composite_tree
+    alone = [b3py.load(make(), names, seed=np.random.SeedSequence(11, spawn_key=(a,)))
              for a in range(agents)]
-    bt = b3py.batch.load(_learners_tree(), names, agents=agents, seed=11, learning="per-agent")
+    bt = b3py.batch.load(make(), names, agents=agents, seed=11, learning="per-agent")
     w_s = [_Room(i) for i in range(agents)]
     w_b = [_Room(i) for i in range(agents)]
     boards = [b3py.Blackboard() for _ in range(agents)]
@@ -421,11 +444,14 @@ def test_learning_actions_of_a_per_agent_batch_learn_what_separate_agents_learn(
             w.step()
         got = bt.tick(per_agent=w_b)
         assert got.tolist() == want, f"tick {t + 1}"
-    for key in ("eat", "w"):
+    for key in ("eat", "w") + (("lc",) if shape == "composite" else ()):
+        made = 0
         for a in range(agents):
             mine, theirs = alone[a].find(key), bt.learner(key, a)
             assert (mine.q, mine.n, mine.decisions) == (theirs["q"], theirs["n"],
-                                                        theirs["decisions"]) and mine.decisions
+                                                        theirs["decisions"])
+            made += mine.decisions
             got = bt.tree.memory(bt._boards[a]).nodes.get(key) if bt._boards[a] else None
             assert alone[a].memory(boards[a]).nodes.get(key) == got, (key, a)
+        assert made > 0, key  # (the node did learn)
     assert bt.tree.find("eat").q == {}  # (the tree's own table is each agent's start)

@@ -92,9 +92,8 @@ def _tracked(node: BaseNode) -> bool:
 def unbatchable(node: BaseNode) -> str | None:
     """Why ``node`` cannot run in a batch, or None."""
     t = type(node)
-    if hasattr(t, "_init_learning") and isinstance(node, Composite):
-        return ("a learning composite: b3py.batch does not run learning composites yet (tick "
-                "this tree agent by agent, BehaviorTree.tick)")
+    if hasattr(t, "_init_learning"):
+        return None  # (batched with learning="per-agent": BatchTree says why not otherwise)
     if not _builtin_class(t) and (isinstance(node, (Composite, Decorator, SubTree)) or
                                   node.children or node.child is not None):
         return (f"a {t.__name__}, a composite or decorator of the user's own: b3py.batch runs "
@@ -108,7 +107,11 @@ def build(bt: BatchTree, node: BaseNode) -> Run:
     kids = [build(bt, c) for c in node.children]
     if node.child is not None:
         kids = [build(bt, node.child)]
-    if _builtin_class(t):
+    if hasattr(t, "_init_learning") and isinstance(node, Composite):
+        body = _learning_composite(bt, node, kids)
+        hooks = _hooks(node, bt)
+        tracked = bt.all_flags or _tracked(node)
+    elif _builtin_class(t):
         body = _builtin(bt, node, kids)
         hooks: dict[str, Any] = {}
         tracked = bt.all_flags or _tracked(node)
@@ -216,6 +219,37 @@ def _leaf(bt: BatchTree, node: BaseNode) -> Run:
         return np.fromiter((fn(tick_of(a)) for a in agents.tolist()), dtype=I8,
                            count=len(agents))
     return run_each
+
+
+def _learning_composite(bt: BatchTree, node: BaseNode, kids: list[Run]) -> Run:
+    """A learning composite (``learning="per-agent"``): each agent without a running choice
+    decides on its own table (``_begin``), the agents of each choice run that child together,
+    then each credits its reward and updates (``_after_tick``), agent by agent: what the node's
+    own ``tick`` does for one agent, through the same hooks."""
+    nid = node.id
+
+    def begin(t: Any) -> int:
+        mem = t._mem.node(nid)
+        a = mem.get("choice")
+        return node._begin(t, mem) if a is None else a  # type: ignore[attr-defined]
+
+    def after(t: Any, status: int) -> None:
+        node._after_tick(t, t._mem.node(nid), status)  # type: ignore[attr-defined]
+    begin_as, after_as = bt._as_agent(node, begin), bt._as_agent(node, after)
+    if not kids:
+        return lambda agents: np.full(len(agents), E, I8)
+
+    def run(agents: np.ndarray) -> np.ndarray:
+        ticks = [bt._agent_tick(a) for a in agents.tolist()]
+        choice = np.fromiter((begin_as(t) for t in ticks), np.int64, len(ticks))
+        out = np.empty(len(agents), I8)
+        for k in np.unique(choice).tolist():
+            m = choice == k
+            out[m] = kids[k](agents[m])
+        for t, s in zip(ticks, out.tolist()):
+            after_as(t, s)
+        return out
+    return run
 
 
 def _builtin(bt: BatchTree, node: BaseNode, kids: list[Run]) -> Run:

@@ -48,8 +48,8 @@ class AgentTick(Tick):
 
 
 def _looped_learner(tree: BehaviorTree, node: Any) -> str | None:
-    """A learning action runs agent by agent inside the batch: exact while each agent visits
-    it at most once a tick. Under a looping decorator the batch runs each iteration for all
+    """A learning node decides and updates agent by agent inside the batch: exact while each
+    agent visits it at most once a tick. Under a looping decorator the batch runs each iteration for all
     agents, where a loop over the agents runs one agent's iterations first: the node's draws
     and updates would come in another order."""
     if not hasattr(type(node), "_init_learning"):
@@ -60,7 +60,7 @@ def _looped_learner(tree: BehaviorTree, node: Any) -> str | None:
     p = parent.get(node._idx)
     while p is not None:
         if isinstance(p, (Repeater, RepeatUntilFailure, RepeatUntilSuccess)):
-            return (f"a learning action under a looping decorator ({type(p).name} "
+            return (f"a learning node under a looping decorator ({type(p).name} "
                     f"{p.display_title()!r}): the batch would run its iterations for all agents "
                     "together, where a loop over the agents runs one agent's first; tick this "
                     "tree agent by agent, BehaviorTree.tick")
@@ -71,7 +71,8 @@ def _looped_learner(tree: BehaviorTree, node: Any) -> str | None:
 def _shared_learner(node: Any, learning: str | None) -> str | None:
     if learning is not None or not hasattr(type(node), "_init_learning"):
         return None
-    return ("a learning action: batch it with learning='per-agent' (each agent its own "
+    what = "composite" if node.children else "action"
+    return (f"a learning {what}: batch it with learning='per-agent' (each agent its own "
             "Q-table and generator, exactly as that many trees of one agent each); one Q-table "
             "shared by the agents is not batched: in a loop over the agents, agent 2's decision "
             "sees what agent 1's tick updated, including agent 1's interrupted choices, closed "
@@ -152,7 +153,7 @@ class BatchTree:
         self._per_agent: Seq | None = None
         self._boards: list[Blackboard | None] = [None] * n
         self._tick = BatchTick(self)
-        #: per learning action (by index): each agent's own {"q", "n", "decisions", "rng"}
+        #: per learning node (by index): each agent's own {"q", "n", "decisions", "rng"}
         self._learners: dict[int, list[dict]] = {}
         if learning == "per-agent":
             self._learners = _own_learners(tree, n, seed)
@@ -162,32 +163,33 @@ class BatchTree:
                      else lambda agents: np.full(len(agents), int(ERROR), np.int8))
 
     def _as_agent(self, node: Any, fn: Any) -> Any:
-        """``fn(agent_tick)`` with the agent's own Q-table, counts and generator in ``node``
-        while it runs (a learning action of a ``learning="per-agent"`` batch), else ``fn``."""
+        """``fn(agent_tick, ...)`` with the agent's own Q-table, counts and generator in
+        ``node`` while it runs (a learning node of a ``learning="per-agent"`` batch), else
+        ``fn``."""
         own = self._learners.get(node._idx)
         if own is None:
             return fn
 
-        def call(t: Any) -> Any:
+        def call(t: Any, *args: Any) -> Any:
             st = own[t.agent]
             base = node.q, node.n, node.rng, node.decisions  # (the tree's own, put back)
             node.q, node.n, node.rng, node.decisions = st["q"], st["n"], st["rng"], \
                 st["decisions"]
             try:
-                return fn(t)
+                return fn(t, *args)
             finally:
                 st["decisions"] = node.decisions
                 node.q, node.n, node.rng, node.decisions = base
         return call
 
     def learner(self, node_id: str, agent: int) -> dict:
-        """One agent's own learning state of a learning action (``learning="per-agent"``):
+        """One agent's own learning state of a learning node (``learning="per-agent"``):
         ``{"q", "n", "decisions", "rng"}``, its Q-values by state, visit counts, decisions
         made and generator."""
         node = self.tree.find(node_id)
         own = self._learners.get(node._idx)
         if own is None:
-            raise TreeError(f"{node!r} is not a learning action of a per-agent batch")
+            raise TreeError(f"{node!r} is not a learning node of a per-agent batch")
         return own[agent]
 
     # ---- state the executors keep ---------------------------------------------------------
