@@ -14,6 +14,9 @@ import pytest
 from test_debugger import Client, Debugged, by_title, fire, rerun
 from test_viewer import ARGS, CHROMIUM
 
+import b3py
+import b3py.debug
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -26,21 +29,38 @@ def debugged(tmp_path):
         yield p, run.port, trace
 
 
-def test_break_force_edit_whatif_continue_in_the_page(debugged):
-    p, port, trace = debugged
-    assert Path(CHROMIUM).exists(), "Debian's chromium is needed: apt-get install chromium"
-    from playwright.sync_api import expect, sync_playwright
-    tree, _ = fire()
-    use, save = by_title(tree, "Use extinguisher"), by_title(tree, "Save victim")
-    c = Client(port)
-    with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        page = browser.new_page(viewport={"width": 1500, "height": 900})
+class Browser:
+    """Debian's chromium on the debugger's page (under the page's own policy): ``with
+    Browser(port) as (page, requests, errors):``."""
+
+    def __init__(self, port: int):
+        self.port = port
+
+    def __enter__(self):
+        assert Path(CHROMIUM).exists(), "Debian's chromium is needed: apt-get install chromium"
+        from playwright.sync_api import sync_playwright
+        self.pw = sync_playwright().start()
+        self.browser = self.pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        page = self.browser.new_page(viewport={"width": 1500, "height": 900})
         requests, errors = [], []
         page.on("request", lambda r: requests.append(r.url))
         page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
         page.on("pageerror", lambda e: errors.append(str(e)))
-        page.goto(f"http://127.0.0.1:{port}/")
+        page.goto(f"http://127.0.0.1:{self.port}/")
+        return page, requests, errors
+
+    def __exit__(self, *exc):
+        self.browser.close()
+        self.pw.stop()
+
+
+def test_break_force_edit_whatif_continue_in_the_page(debugged):
+    p, port, trace = debugged
+    from playwright.sync_api import expect
+    tree, _ = fire()
+    use, save = by_title(tree, "Use extinguisher"), by_title(tree, "Save victim")
+    c = Client(port)
+    with Browser(port) as (page, requests, errors):
         where = page.locator("#dbgwhere")
         expect(where).to_contain_text("paused before", timeout=20000)
         # a breakpoint after the node, when it returns SUCCESS
@@ -86,7 +106,6 @@ def test_break_force_edit_whatif_continue_in_the_page(debugged):
         seen = list(errors)  # (once the process ends, the page's next poll fails: expected)
         page.locator("#dcont").click()
         out, err = p.communicate(timeout=60)
-        browser.close()
     assert p.returncode == 0, err
     assert not seen, seen
     assert all(u.startswith(f"http://127.0.0.1:{port}/") for u in requests), requests
@@ -101,3 +120,53 @@ def test_break_force_edit_whatif_continue_in_the_page(debugged):
               [{"kind": "force", "node": save.id, "status": "FAILURE", "always": True,
                 "tick": 5, "at": 1}], ticks=30)
     assert first == next(i for i in range(1, 31) if json.loads(w[i]) != json.loads(base[i]))
+
+
+HERO = (ROOT / "tests" / "data" / "behavior3-v2-samples" /
+        "zhandouxiaojiji-behavior3editor@9d0261f" / "sample" / "workdir" / "hero.json")
+
+
+def test_a_v2_tree_in_the_page(tmp_path):
+    """A Behavior3 v2 tree (the editor's hero sample, its game nodes declared): pause before
+    its Wait, force the Wait to succeed once, set a variable, continue; the trace is the
+    offline run with the same changes."""
+    from playwright.sync_api import expect
+
+    from b3py import v2
+    trace, bp = tmp_path / "run.jsonl", tmp_path / "bp.json"
+    bp.write_text(json.dumps({"breakpoints": [{"node": "5"}]}))
+    run = Debugged("tick", str(HERO), "--declared", "--ticks", "6", "--trace", str(trace),
+                   "--breakpoints", str(bp))
+    with run as (p, c), Browser(run.port) as (page, requests, errors):
+        where = page.locator("#dbgwhere")
+        expect(where).to_contain_text("paused before", timeout=20000)
+        st = c.get("/api/state")
+        assert st["kind"] == "v2" and st["path"][-1] == "5"
+        k, at = st["paused"]["tick"], st["paused"]["point"]
+        expect(page.locator("#open li")).to_have_count(len(st["path"]))
+        page.locator('g.node[data-id="5"]').click()
+        page.locator("#fstatus").select_option("SUCCESS")
+        page.locator("#force").click()
+        expect(page.locator("#forced li")).to_have_count(1)
+        expect(page.locator("#sscope option")).to_have_count(1)  # (one blackboard: the tree's)
+        page.locator("#skey").fill("mood")
+        page.locator("#svalue").fill('"brave"')
+        page.locator("#sset").click()
+        expect(page.locator('#blackboard tr[data-key="mood"] td.value')).to_have_text('"brave"')
+        page.locator("#bps button").click()
+        page.locator("#dcont").click()
+        expect(where).to_contain_text("the run is over", timeout=20000)
+        seen = list(errors)
+        out, err = run.end(c)
+    assert p.returncode == 0, err
+    assert not seen, seen
+    tree = v2.load(str(HERO), declared=True)
+    changes = [{"kind": "force", "node": "5", "status": "SUCCESS", "always": False, "tick": k,
+                "at": at},
+               {"kind": "set", "scope": "tree", "key": "mood", "value": "brave", "tick": k,
+                "at": at}]
+    offline = b3py.debug.replay(tree, None, changes, 6, step=lambda i: tree.context.update(0.5)
+                                if i > 1 else None, file=str(HERO))
+    recorded = trace.read_text().splitlines()
+    assert recorded[1:] == offline[1:]
+    assert any(e == ["tick", "5", "SUCCESS"] for e in json.loads(recorded[k])["events"])
