@@ -527,3 +527,18 @@ def test_a_bad_breakpoint_leaves_the_tree_as_it_was():
     bb = b3py.Blackboard()
     world.begin_tick()
     assert tree.tick(world, bb) in (b3py.SUCCESS, b3py.FAILURE, b3py.RUNNING)
+
+
+def test_a_port_in_use_is_a_clear_error(tmp_path):
+    import socket
+
+    from b3py.cli.main import cli
+    from click.testing import CliRunner
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        sock.listen(1)
+        port = sock.getsockname()[1]
+        r = CliRunner().invoke(cli, ["tick", "--scenario", "fire-2", "--debug", str(port)])
+    assert r.exit_code == 2, r.output
+    assert f"--debug {port}: cannot listen on 127.0.0.1:{port}" in r.output
+    assert "Traceback" not in r.output

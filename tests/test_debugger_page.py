@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import json
 import os
+import urllib.parse
+import urllib.request
 from pathlib import Path
 
 import pytest
@@ -153,6 +155,21 @@ def test_a_v2_tree_in_the_page(tmp_path):
         page.locator("#svalue").fill('"brave"')
         page.locator("#sset").click()
         expect(page.locator('#blackboard tr[data-key="mood"] td.value')).to_have_text('"brave"')
+        # what if the variable had been set from tick 1 instead
+        page.locator("#wtick").fill("1")
+        page.locator("#wkind").select_option("set")
+        page.locator("#whatif").click()
+        expect(page.locator("#wresult table")).to_have_count(1, timeout=60000)
+        assert c.get("/api/state")["whatifs"] == 1
+        agent = urllib.parse.quote(st["agent"], safe="")
+        with urllib.request.urlopen(f"http://127.0.0.1:{run.port}/agent/{agent}/whatif/0/new"
+                                    ) as r:
+            html = r.read().decode()
+        import re
+        embedded = re.search(r'<script id="trace-data" type="text/plain">(.*?)</script>', html,
+                             re.S).group(1).split("\n")
+        first_tick = embedded[1]  # (the header, then tick 1)
+        assert '{"scope":"tree","key":"mood","value":"brave"}' in first_tick
         page.locator("#bps button").click()
         page.locator("#dcont").click()
         expect(where).to_contain_text("the run is over", timeout=20000)
