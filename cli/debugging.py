@@ -48,19 +48,22 @@ def debug_classic(first: tuple, again: Callable[[], tuple], ticks: int,
     def rerun(changes: list[dict]) -> list[str]:
         t, tg, w, b, n = again()
         r = Session(t, b, changes=changes, file=file)
+        report = getattr(w, "after_tick", None)  # (a gym world: its episodes end and reset)
         for _ in range(ticks):
             if clock_step is not None:
                 n[0] += clock_step
             if w is not None:
                 w.begin_tick()
             r.tick(tg)
+            if report is not None:
+                report(r, b)
         r.debugger.detach(r)
         return list(r.lines)
 
     s = _start(tree, bb, port, breakpoints, file, rerun)
     try:
         tick_classic(tree, ticks, target, bb, world, None, None, file, clock_step, now,
-                     ticker=s.tick)
+                     ticker=s.tick, closer=s)
         _end(s, trace_path)
     finally:
         s.debugger.close()

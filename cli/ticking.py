@@ -202,8 +202,9 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
 
 def _tick_classic(tree: Any, ticks: int, target: Any, bb: Any, world: Any, fh: Any,
                   tracer: Any, file: str, clock_step: int | None, now: list,
-                  ticker: Any = None) -> None:
-    """``ticker(target)``: how a tick is made (a debugger's session), else ``tree.tick``."""
+                  ticker: Any = None, closer: Any = None) -> None:
+    """``ticker(target)``: how a tick is made (a debugger's session), else ``tree.tick``;
+    ``closer``: what closes the tree at an episode's end (the session), else the tree."""
     from b3py.core.status import status_name
     from b3py.traces.trace import TraceWriter
     try:
@@ -226,7 +227,7 @@ def _tick_classic(tree: Any, ticks: int, target: Any, bb: Any, world: Any, fh: A
             click.echo(f"tick {i}: {status_name(s)}")
             report = getattr(world, "after_tick", None)
             if report is not None:  # a gym environment: the step, and the episode's end
-                for line in report(tree, bb):
+                for line in report(closer or tree, bb):
                     click.echo(line)
             if tree.exhausted:
                 click.echo(f"tick {i}: {tree.exhausted}", err=True)

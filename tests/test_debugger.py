@@ -542,3 +542,23 @@ def test_a_port_in_use_is_a_clear_error(tmp_path):
     assert r.exit_code == 2, r.output
     assert f"--debug {port}: cannot listen on 127.0.0.1:{port}" in r.output
     assert "Traceback" not in r.output
+
+
+def test_a_gym_run_under_the_debugger_is_made_again_exactly_across_episodes(tmp_path):
+    """``tick --scenario gym:FrozenLake-v1 --debug``: episodes end (the tree is closed, a closed
+    line in the trace) and the environment resets; a what-if makes the same episodes again."""
+    trace = tmp_path / "run.jsonl"
+    run = Debugged("tick", "--scenario", "gym:FrozenLake-v1", "--ticks", "40", "--seed", "4",
+                   "--trace", str(trace))
+    with run as (p, c):
+        c.until(paused)
+        c.post(cmd="continue")
+        c.until(at_end)
+        w = c.post(cmd="whatif", changes=[{"kind": "set", "scope": "global", "key": "x",
+                                           "value": 1, "tick": 1}])
+        out, err = run.end(c)
+    assert p.returncode == 0, err
+    lines = [json.loads(x) for x in trace.read_text().splitlines()[1:]]
+    closed = [x for x in lines if x.get("closed")]
+    assert closed and out.count("episode ") == len(closed) >= 2
+    assert w["reproduces"] is True

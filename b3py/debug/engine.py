@@ -349,6 +349,15 @@ class Session:
         d._changed()
         return s
 
+    def close(self, target: Any = None, blackboard: Any = None) -> None:
+        """Close what the agent left open (a classic tree: ``tree.close``, e.g. at an episode's
+        end), recorded as the trace's closed line; a drop-in for ``tree.close(target, bb)``."""
+        if self.kind != "classic":
+            raise DebugError("close: a v2 tree has no close (interrupt it)")
+        self.tree.close(target, self.blackboard)
+        self._writer.write(self.tick_no, None, self.debugger.tracer_of(self), closed=True)
+        self.debugger._changed()
+
     def finish(self, wait: bool = True) -> None:
         """The run is over: with a client attached, pause at its end (the page can still look
         back and ask what-if questions) until told to go on."""
