@@ -123,3 +123,41 @@ def debug_trial(settings: Any, data: Any, index: int, port: int,
     acc = ", ".join(f"{k} {v:.3f}" for k, v in out["accuracy"].items() if v is not None)
     click.echo(f"trial {index} ({settings.iterations} iterations, seed {settings.seed}): "
                f"accuracy {acc or 'n/a'}")
+
+
+def debug_gym_trial(settings: Any, index: int, port: int, breakpoints: str | None) -> None:
+    """Trial ``index`` of a gym scenario under the debugger: its learning episodes, each
+    episode's end a closed line; what-if runs the trial again."""
+    from b3py.classic.loader import read_document
+    from b3py.debug import Session
+    from b3py.runs.gym import training
+    settings.check()
+    data = read_document(settings.tree).data
+    if settings.overrides:
+        from b3py.runs.trials import apply_overrides
+        data = apply_overrides(data, settings.overrides, settings.tree, training.registry())
+    made: dict[str, Any] = {}
+
+    def rerun(changes: list[dict]) -> list[str]:
+        box: dict[str, Any] = {}
+
+        def ticker(tree: Any, bb: Any) -> Any:
+            box["s"] = Session(tree, bb, changes=changes, file=settings.tree)
+            return box["s"]
+        training.run_trial(settings, index, data, ticker=ticker)
+        box["s"].debugger.detach(box["s"])
+        return list(box["s"].lines)
+
+    def ticker(tree: Any, bb: Any) -> Any:
+        made["s"] = _start(tree, bb, port, breakpoints, settings.tree, rerun)
+        return made["s"]
+    try:
+        out = training.run_trial(settings, index, data, ticker=ticker)
+        made["s"].finish()
+    finally:
+        if "s" in made:
+            made["s"].debugger.close()
+    def shown(x: Any) -> str:
+        return "n/a" if x is None else f"{x:.4f}"
+    click.echo(f"trial {index} ({settings.episodes} episodes, seed {settings.seed}): greedy "
+               f"return {shown(out['tree']['final'])}, optimum {shown(out['optimum'])}")

@@ -26,7 +26,9 @@ def shipped_tree(env: str) -> str:
 def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None,
             eval_every: int | None, flat_episodes: int | None, seed: int | None,
             baseline: str | None, out: str | None, force: bool, no_plot: bool, quiet: bool,
-            unsupported: dict, overrides: dict | None = None) -> None:
+            unsupported: dict, overrides: dict | None = None, debug: tuple | None = None
+            ) -> None:
+    """``debug``: (trial, port, breakpoints): that trial under the debugger instead."""
     from b3py.runs.gym import report
     from b3py.runs.gym.training import GymSettings, run
     from b3py.runs.outdir import OutputDir
@@ -43,6 +45,10 @@ def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None
                            overrides=overrides or {})
     if flat_episodes is not None and baseline != "flat-q":
         raise click.UsageError("--flat-episodes goes with --baseline flat-q")
+    if debug is not None:
+        from .debugging import debug_gym_trial
+        debug_gym_trial(settings, *debug)
+        return
     out_dir = Path(os.path.normpath(out or Path("out") / ("gym-" + env.split(",")[0])))
     t0 = time.process_time()
     with OutputDir(out_dir, force) as od:

@@ -160,9 +160,6 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
     if breakpoints and debug_port is None:
         raise click.UsageError("--breakpoints is for a debugged trial: give --debug too")
     if scenario and scenario.startswith("gym:"):
-        if debug_port is not None:
-            raise click.UsageError("--debug with a gym: scenario: not available yet (debug "
-                                   "one episode with b3py tick --scenario gym:... --debug)")
         from .gym_trials import run_gym
         if from_file:
             try:
@@ -179,10 +176,12 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
                 seed if seed is not None else cfg.get("seed"), baseline or cfg.get("baseline"),
                 out or (str(base / cfg["out"]) if "out" in cfg else None), force, no_plot, quiet,
                 {"--iterations": iterations, "--jobs": jobs or cfg.get("jobs"),
-                 "--cluster": cluster, "--trace-trial": trace_trial is not None,
+                 "--cluster": cluster,
+                 "--trace-trial": trace_trial is not None and debug_port is None,
                  "--tick-budget": tick_budget, "--max-nodes": max_nodes,
                  "--tree": tree_name or cfg.get("tree_name"), "--nodes": nodes,
-                 "--declared": declared}, cfg.get("overrides") or {})
+                 "--declared": declared}, cfg.get("overrides") or {},
+                (trace_trial or 0, debug_port, breakpoints) if debug_port is not None else None)
         return
     if episodes is not None or eval_every is not None or flat_episodes is not None:
         raise click.UsageError("--episodes, --eval-every and --flat-episodes are for "

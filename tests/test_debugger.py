@@ -562,3 +562,33 @@ def test_a_gym_run_under_the_debugger_is_made_again_exactly_across_episodes(tmp_
     closed = [x for x in lines if x.get("closed")]
     assert closed and out.count("episode ") == len(closed) >= 2
     assert w["reproduces"] is True
+
+
+def test_a_gym_trial_under_the_debugger_is_the_reports_trial():
+    """``b3py trials --scenario gym:... --debug``: the trial's learning episodes, paused at a
+    tick; continued without a change, its greedy return is the trial's own."""
+    from b3py.classic.loader import read_document
+    from b3py.runs.gym.scenario import shipped_tree
+    from b3py.runs.gym.training import GymSettings, run_trial
+    run = Debugged("trials", "--scenario", "gym:FrozenLake-v1", "--episodes", "60",
+                   "--eval-every", "30", "--seed", "5", "--trace-trial", "1")
+    with run as (p, c):
+        st = c.until(paused)
+        assert st["paused"]["tick"] == 1
+        c.post(cmd="break", breakpoint={"tick": 30})
+        c.post(cmd="continue")
+        st = c.until(lambda x: paused(x) and x["paused"]["tick"] == 30)
+        agent = urllib.request.quote(st["agent"], safe="")
+        with urllib.request.urlopen(f"{c.base}/agent/{agent}/lines?from=1") as r:
+            lines = [json.loads(x) for x in r.read().decode().splitlines()]
+        ends = [x for x in lines if x.get("closed")]  # each episode's end: the tree closed
+        assert ends and len(lines) == 29 + len(ends)
+        c.post(cmd="clear")
+        c.post(cmd="continue")
+        out, err = run.end(c, timeout=300)
+    assert p.returncode == 0, err
+    tree = str(shipped_tree("FrozenLake-v1"))
+    settings = GymSettings(env="FrozenLake-v1", tree=tree, episodes=60, trials=2, seed=5,
+                           eval_every=30)
+    want = run_trial(settings, 1, read_document(tree).data)
+    assert f"greedy return {want['tree']['final']:.4f}" in out, out

@@ -93,18 +93,22 @@ def frozen(tree: Any):
 
 
 def run_episode(tree: Any, world: GymWorld, seed: int | None, bb: Blackboard | None = None,
-                stuck: list | None = None) -> float:
+                stuck: list | None = None, session: Any = None) -> float:
     """One episode: reset, tick until the environment ends it, close the tree (interrupted
     choices are updated). Returns the episode's return. A tree that takes no action for
     IDLE_TICKS ticks in a row is an error, or with ``stuck`` (scoring a frozen tree: greedy,
     it may loop without acting for ever) it ends after FROZEN_IDLE such ticks, and ``stuck``
-    counts it."""
+    counts it. ``session``: ticks and closes the tree instead (a debugger's)."""
     bb = bb if bb is not None else Blackboard()
     world.reset(seed)
     idle = 0
+    ticker = tree if session is None else None
     while not world.done:
         world.begin_tick()
-        tree.tick(world, bb)
+        if ticker is not None:
+            ticker.tick(world, bb)
+        else:
+            session.tick(world)
         if world.chosen is None:
             idle += 1
             if stuck is not None and idle >= FROZEN_IDLE:
@@ -115,7 +119,7 @@ def run_episode(tree: Any, world: GymWorld, seed: int | None, bb: Blackboard | N
                                 "action (no target.step): one tick should be one step")
         else:
             idle = 0
-    tree.close(world, bb)
+    (tree if session is None else session).close(world, bb)
     return world.episode_return
 
 
@@ -233,7 +237,9 @@ def _first_optimal(curve: list[tuple[int, float]], optimum: float) -> int | None
     return None
 
 
-def run_trial(settings: GymSettings, index: int, data: Any) -> dict:
+def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) -> dict:
+    """One trial; ``ticker(tree, blackboard)``: the session that ticks the learning episodes
+    (``b3py trials --debug``; the exact scores tick the tree itself)."""
     spec = EnvSpec.parse(settings.env)
     env = spec.make()
     layout = Layout(spec, env)
@@ -246,6 +252,7 @@ def run_trial(settings: GymSettings, index: int, data: Any) -> dict:
     tree = load(data, seed=tree_ss, file=settings.tree, warn=False)
     world = GymWorld(layout, env)
     bb = Blackboard()
+    session = ticker(tree, bb) if ticker is not None else None
     marks = _checkpoints(settings.episodes, settings.eval_every)
     optimum = table.optimum(layout.max_steps) if table is not None else None
     out: dict[str, Any] = {"trial": index}
@@ -257,7 +264,7 @@ def run_trial(settings: GymSettings, index: int, data: Any) -> dict:
     steps = 0
     t0 = time.process_time()
     for e, seed in enumerate(seeds[:settings.episodes], 1):
-        returns.append(run_episode(tree, world, seed, bb))
+        returns.append(run_episode(tree, world, seed, bb, session=session))
         steps += world.steps
         if table is not None and e in marks:
             curve.append((e, exact_return(tree, env, layout, table)["return"]))
