@@ -281,3 +281,21 @@ def test_a_tree_file_names_no_code_for_gymnasium_to_import(tmp_path):
     (tmp_path / "e.yaml").write_text("scenario: gym:os:System-v0\nepisodes: 3\n")
     p = run_cli("trials", str(tmp_path / "e.yaml"), "--out", str(tmp_path / "o"))
     assert p.returncode == 2 and "a data file may name only registered" in p.stderr
+
+
+def test_the_flat_baseline_takes_the_trees_step_size_schedule():
+    """With alphaSchedule "visits" a learning node's α is max(alphaMin, 1/visits): the flat
+    baseline's too (its Q-value of a pair is then the mean of the targets it saw)."""
+    from b3py.runs.gym.flatq import FlatQ
+    agent = FlatQ(2, 2, 0.5, 0.9, 0.0, 0, alpha_schedule="visits", alpha_min=0.0)
+    for r in (1.0, 2.0, 6.0):
+        agent.update(0, 1, r, 0, True)
+    assert agent.q[0, 1] == pytest.approx(3.0)
+    floor = FlatQ(2, 2, 0.5, 0.9, 0.0, 0, alpha_schedule="visits", alpha_min=0.4)
+    for r in (1.0, 2.0, 6.0):
+        floor.update(0, 1, r, 0, True)
+    assert floor.q[0, 1] == pytest.approx((1.0 * 0.5 + 2.0 * 0.5) * 0.6 + 6.0 * 0.4)
+    plain = FlatQ(2, 2, 0.5, 0.9, 0.0, 0)
+    for r in (1.0, 2.0, 6.0):
+        plain.update(0, 1, r, 0, True)
+    assert plain.q[0, 1] == pytest.approx((0.5 * 0.5 + 1.0) * 0.5 + 3.0)

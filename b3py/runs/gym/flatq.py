@@ -1,5 +1,5 @@
-"""The flat baseline: plain tabular Q-learning over the raw observation, with the tree's α, γ
-and ε and the same episode seeds, side by side with the tree."""
+"""The flat baseline: plain tabular Q-learning over the raw observation, with the tree's α (and
+its schedule), γ and ε and the same episode seeds, side by side with the tree."""
 
 from __future__ import annotations
 
@@ -12,10 +12,14 @@ class FlatQ:
     """Q[obs, action]; ε-greedy with uniform tie-breaking; one seeded Generator."""
 
     def __init__(self, n_states: int, n_actions: int, alpha: float, gamma: float,
-                 epsilon: float, seed: Any, key: Any = int) -> None:
+                 epsilon: float, seed: Any, key: Any = int, alpha_schedule: str = "constant",
+                 alpha_min: float = 0.0) -> None:
         self.key = key  # observation -> row (Blackjack's tuples have one each)
         self.q = np.zeros((n_states, n_actions))
         self.alpha, self.gamma, self.epsilon = alpha, gamma, epsilon
+        # "visits": α = max(alpha_min, 1/visits of (s, a)), as a learning node's schedule
+        self.visits = np.zeros((n_states, n_actions)) if alpha_schedule == "visits" else None
+        self.alpha_min = alpha_min
         self.rng = np.random.default_rng(seed)
         self.n_actions = n_actions
 
@@ -30,7 +34,11 @@ class FlatQ:
 
     def update(self, s: int, a: int, r: float, s2: int, terminal: bool) -> None:
         target = r if terminal else r + self.gamma * self.q[s2].max()
-        self.q[s, a] += self.alpha * (target - self.q[s, a])
+        alpha = self.alpha
+        if self.visits is not None:
+            self.visits[s, a] += 1
+            alpha = max(self.alpha_min, 1.0 / self.visits[s, a])
+        self.q[s, a] += alpha * (target - self.q[s, a])
 
     def episode(self, env: Any, seed: int, counter: dict) -> float:
         key = self.key

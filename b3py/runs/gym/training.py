@@ -302,7 +302,7 @@ def _flat_trial(tree: Any, env: Any, table: Table | None, layout: Layout, seeds:
         def key(o: Any) -> int:
             return index[(int(o[0]), int(o[1]), int(o[2]))]
     agent = FlatQ(n_states, int(env.action_space.n), ref.alpha, ref.gamma, ref.epsilon, flat_ss,
-                  key)
+                  key, ref.alphaSchedule, ref.alphaMin)
     counter: dict[str, Any] = {"max_steps": layout.max_steps}
     curve, returns = [], []
     t0 = time.process_time()
@@ -315,7 +315,8 @@ def _flat_trial(tree: Any, env: Any, table: Table | None, layout: Layout, seeds:
             "illegal": counter.get("minus_ten", 0) if layout.spec.family == "Taxi" else 0,
             "final": curve[-1][1] if curve else None,
             "first_optimal": _first_optimal(curve, optimum) if optimum is not None else None,
-            "alpha": ref.alpha, "gamma": ref.gamma, "epsilon": ref.epsilon,
+            "alpha": ref.alpha, "alphaSchedule": ref.alphaSchedule, "alphaMin": ref.alphaMin,
+            "gamma": ref.gamma, "epsilon": ref.epsilon,
             "cpu": time.process_time() - t0}
 
 
