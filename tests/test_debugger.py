@@ -592,3 +592,28 @@ def test_a_gym_trial_under_the_debugger_is_the_reports_trial():
                            eval_every=30)
     want = run_trial(settings, 1, read_document(tree).data)
     assert f"greedy return {want['tree']['final']:.4f}" in out, out
+
+
+def test_polling_a_running_agent_is_safe():
+    """The page polls while the agent ticks in another thread: every answer is whole (the
+    blackboard, which a tick is changing, is read only between ticks or while paused)."""
+    tree, world = fire()
+    s = b3py.debug.attach(tree, b3py.Blackboard(), port=0)
+    c = Client(s.debugger.server.server_address[1])
+    step = step_of(world)
+
+    def loop():
+        for i in range(1, 3001):
+            s.tick(step(i))
+    th = threading.Thread(target=loop, daemon=True)
+    th.start()
+    seen = []
+    try:
+        while th.is_alive():
+            st = c.get("/api/state?since=-1")
+            seen.append(st["blackboard"] is None or isinstance(st["blackboard"], list))
+        assert seen and all(seen)
+        assert isinstance(c.get("/api/state?since=-1")["blackboard"], list)  # (between ticks)
+    finally:
+        th.join(30)
+        s.debugger.close()

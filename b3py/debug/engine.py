@@ -322,6 +322,7 @@ class Session:
         self.mode = "run"  # "run", "node" (pause at the next point), "tick" (at the next tick)
         self.whatifs: list[dict] = []
         self._ctx: Any = None
+        self._ticking = False  # a tick is under way (in the ticking thread)
         self._forced_now: list[dict] = []
         self.debugger._attach(self)
         self._writer = self._a.writer(self.lines, file)
@@ -335,11 +336,13 @@ class Session:
         if self.mode == "tick":
             self.mode = "node"
         d._current = self
+        self._ticking = True
         try:
             s = self._a.tick(target)
         finally:
             d._current = None
             self._ctx = None
+            self._ticking = False
         self._writer.write(self.tick_no, s, d.tracer_of(self))
         if self._forced_now:
             last = json.loads(self.lines[-1])
@@ -484,17 +487,19 @@ class Session:
 
     # ---- what the page shows -------------------------------------------------------------
     def state(self) -> dict:
+        """What the page shows. While the agent runs (in another thread) only what it does not
+        change under the reader: its blackboard is read when it is paused or done."""
         d = self.debugger
         ctx = self._ctx if self.paused is not None else None
         tracer = d.tracer_of(self)
+        running = self.paused is None and self._ticking
         out: dict[str, Any] = {
             "agent": self.name, "kind": self.kind, "tick": self.tick_no,
             "ticks": len(self.lines) - 1, "paused": self.paused, "finished": self.finished,
             "path": self._a.path(ctx) if self.paused and self.paused.get("when") != "end"
-            else [], "blackboard": self._a.values(),
-            "forced": [{"node": k, **v} for k, v in self.forced.items()],
-            "changes": self.changes, "whatifs": len(self.whatifs),
-            "breakpoints": [b.spec for b in d.breakpoints]}
+            else [], "blackboard": None if running else _read(self._a.values),
+            "forced": _items(self.forced), "changes": list(self.changes),
+            "whatifs": len(self.whatifs), "breakpoints": [b.spec for b in d.breakpoints]}
         if self.paused is not None and self.paused.get("when") != "end":
             out["events"] = list(tracer.events)
             out["decisions"] = jsonable(list(tracer.decisions))
@@ -558,6 +563,22 @@ class Session:
             w["whatif_line"] = json.loads(other[first]) if first < len(other) else None
         self.whatifs.append({"summary": w, "base": base, "new": other})
         return w
+
+
+def _read(make: Callable[[], Any]) -> Any:
+    """``make()``, again if the agent's thread changed a dict's size under it (between ticks
+    the user's own code may touch the blackboard); None if it keeps changing."""
+    for _ in range(10):
+        try:
+            return make()
+        except RuntimeError:
+            continue
+    return None
+
+
+def _items(forced: dict) -> list[dict]:
+    """The forced results, read while the ticking thread may take a "once" one away."""
+    return _read(lambda: [{"node": k, **v} for k, v in list(forced.items())]) or []
 
 
 def _pairs(a: list, b: list) -> list:

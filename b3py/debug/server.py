@@ -150,6 +150,8 @@ def start(d: Debugger, port: int) -> Any:
                     self._refuse(404, "not found\n")
             except DebugError as e:
                 self._json({"error": str(e)}, 400)
+            except Exception as e:  # noqa: BLE001 (an answer, never a traceback on the run's terminal)
+                self._json({"error": f"{type(e).__name__}: {e}"}, 500)
 
         def _agent(self, name: str, rest: list[str], q: dict) -> None:
             from b3py.traces.viewer import page
@@ -191,6 +193,8 @@ def start(d: Debugger, port: int) -> Any:
                 self._json(command(d, msg))
             except DebugError as e:
                 self._json({"error": str(e)}, 400)
+            except Exception as e:  # noqa: BLE001 (e.g. a what-if run whose node code raised)
+                self._json({"error": f"{type(e).__name__}: {e}"}, 500)
 
     server = make_server(port, H)
     threading.Thread(target=server.serve_forever, name="b3py-debugger", daemon=True).start()
