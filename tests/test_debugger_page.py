@@ -56,6 +56,18 @@ class Browser:
         self.pw.stop()
 
 
+def force_and_set(page, status, how, key, value):
+    """Force the selected node's result (``how``: once, always) and set ``key`` to the JSON
+    text ``value`` in the set row's scope; the blackboard cell where the value shows."""
+    page.locator("#fstatus").select_option(status)
+    page.locator("#fhow").select_option(how)
+    page.locator("#force").click()
+    page.locator("#skey").fill(key)
+    page.locator("#svalue").fill(value)
+    page.locator("#sset").click()
+    return page.locator(f'#blackboard tr[data-key="{key}"] td.value')
+
+
 def test_break_force_edit_whatif_continue_in_the_page(debugged):
     p, port, trace = debugged
     from playwright.sync_api import expect
@@ -76,14 +88,8 @@ def test_break_force_edit_whatif_continue_in_the_page(debugged):
         st = c.get("/api/state")
         k, at = st["paused"]["tick"], st["paused"]["point"]
         # force its result, always; edit a value (markup in it stays text)
-        page.locator("#fstatus").select_option("FAILURE")
-        page.locator("#fhow").select_option("always")
-        page.locator("#force").click()
+        cell = force_and_set(page, "FAILURE", "always", "note", '"<img src=x onerror=alert(1)>"')
         expect(page.locator("#forced li")).to_contain_text("FAILURE (always)")
-        page.locator("#skey").fill("note")
-        page.locator("#svalue").fill('"<img src=x onerror=alert(1)>"')
-        page.locator("#sset").click()
-        cell = page.locator('#blackboard tr[data-key="note"] td.value')
         expect(cell).to_have_text('"<img src=x onerror=alert(1)>"')
         assert page.locator("#blackboard img").count() == 0
         page.locator(f'g.node[data-id="{tree.root.id}"]').click()
@@ -147,14 +153,10 @@ def test_a_v2_tree_in_the_page(tmp_path):
         k, at = st["paused"]["tick"], st["paused"]["point"]
         expect(page.locator("#open li")).to_have_count(len(st["path"]))
         page.locator('g.node[data-id="5"]').click()
-        page.locator("#fstatus").select_option("SUCCESS")
-        page.locator("#force").click()
-        expect(page.locator("#forced li")).to_have_count(1)
         expect(page.locator("#sscope option")).to_have_count(1)  # (one blackboard: the tree's)
-        page.locator("#skey").fill("mood")
-        page.locator("#svalue").fill('"brave"')
-        page.locator("#sset").click()
-        expect(page.locator('#blackboard tr[data-key="mood"] td.value')).to_have_text('"brave"')
+        cell = force_and_set(page, "SUCCESS", "once", "mood", '"brave"')
+        expect(page.locator("#forced li")).to_have_count(1)
+        expect(cell).to_have_text('"brave"')
         # what if the variable had been set from tick 1 instead
         page.locator("#wtick").fill("1")
         page.locator("#wkind").select_option("set")
