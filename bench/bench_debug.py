@@ -1,8 +1,8 @@
 """The debugger (issue 23): how long from a breakpoint's node being reached to the pause being
 seen by a client over the protocol, on a 1,101-node tree (Sequence of 100 Sequences of 10
 leaves, breakpoint on the last leaf); the same with 10 agents on one port; and what the
-untraced tick costs before a debugger is attached and after it is detached (it must not
-change), beside the debugged tick with no breakpoint.
+untraced tick costs on a tree never debugged and on one attached and then detached (it must
+not change: the two are timed in turns), beside the debugged tick with no breakpoint.
 
   .venv/bin/python bench/bench_debug.py
 """
@@ -77,18 +77,21 @@ def pause_latency(agents: int, reps: int = 20) -> list[float]:
 
 
 def main() -> None:
-    tree = tree_1101()
-    bb = b3py.Blackboard()
-    before = ticks_per_s(tree, bb, lambda: tree.tick(None, bb))
+    # the same tree twice: one never debugged, one attached and detached, timed in turns
+    plain, tree = tree_1101(), tree_1101()
+    bb_plain, bb = b3py.Blackboard(), b3py.Blackboard()
     s = b3py.debug.Session(tree, bb)
     debugged = ticks_per_s(tree, bb, lambda: s.tick(None), n=200)
     s.lines.clear()
     s.debugger.detach(s)
-    after = ticks_per_s(tree, bb, lambda: tree.tick(None, bb))
-    print("1,101-node tree, ticks/s (best of 3):")
-    print(f"  untraced, before attaching   {before:10,.0f}")
+    before = after = 0.0
+    for _ in range(3):
+        before = max(before, ticks_per_s(plain, bb_plain, lambda: plain.tick(None, bb_plain)))
+        after = max(after, ticks_per_s(tree, bb, lambda: tree.tick(None, bb)))
+    print("1,101-node tree, ticks/s (best of 9 rounds, the two untraced trees in turns):")
+    print(f"  untraced, never debugged     {before:10,.0f}")
     print(f"  debugged, no breakpoint      {debugged:10,.0f}  ({before / debugged:.0f}x slower)")
-    print(f"  untraced, after detaching    {after:10,.0f}  ({after / before:.2f}x of before)")
+    print(f"  untraced, after detaching    {after:10,.0f}  ({after / before:.2f}x of never)")
     for agents in (1, 10):
         lat = pause_latency(agents)
         print(f"breakpoint to pause seen by a client, {agents} agent(s) on one port: median "
