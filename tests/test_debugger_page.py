@@ -40,7 +40,8 @@ class Browser:
 
     def __enter__(self):
         assert Path(CHROMIUM).exists(), "Debian's chromium is needed: apt-get install chromium"
-        from playwright.sync_api import sync_playwright
+        from playwright.sync_api import expect, sync_playwright
+        expect.set_options(timeout=60_000)  # (waits guard against a hang: a busy machine is slow)
         self.pw = sync_playwright().start()
         self.browser = self.pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
         page = self.browser.new_page(viewport={"width": 1500, "height": 900})
@@ -76,14 +77,14 @@ def test_break_force_edit_whatif_continue_in_the_page(debugged):
     c = Client(port)
     with Browser(port) as (page, requests, errors):
         where = page.locator("#dbgwhere")
-        expect(where).to_contain_text("paused before", timeout=20000)
+        expect(where).to_contain_text("paused before", timeout=120_000)
         # a breakpoint after the node, when it returns SUCCESS
         page.locator(f'g.node[data-id="{use.id}"]').click()
         page.locator("#bpret").select_option("SUCCESS")
         page.locator("#bpafter").click()
         expect(page.locator("#bps li")).to_have_count(1)
         page.locator("#dcont").click()
-        expect(where).to_contain_text("paused after Use extinguisher", timeout=20000)
+        expect(where).to_contain_text("paused after Use extinguisher", timeout=120_000)
         expect(page.locator(f'g.node.paused[data-id="{use.id}"]')).to_have_count(1)
         st = c.get("/api/state")
         k, at = st["paused"]["tick"], st["paused"]["point"]
@@ -104,16 +105,16 @@ def test_break_force_edit_whatif_continue_in_the_page(debugged):
         page.locator("#wstatus").select_option("FAILURE")
         page.locator("#whatif").click()
         expect(page.locator("#wresult")).to_contain_text("the first tick that differs",
-                                                         timeout=60000)
+                                                         timeout=300_000)
         first = int(page.locator("#wresult [data-first]").get_attribute("data-first"))
         # no more breakpoints; continue to the end, and end the run
         page.locator("#bps button").click()
         expect(page.locator("#bps li")).to_have_count(0)
         page.locator("#dcont").click()
-        expect(where).to_contain_text("the run is over", timeout=20000)
+        expect(where).to_contain_text("the run is over", timeout=120_000)
         seen = list(errors)  # (once the process ends, the page's next poll fails: expected)
         page.locator("#dcont").click()
-        out, err = p.communicate(timeout=60)
+        out, err = p.communicate(timeout=600)
     assert p.returncode == 0, err
     assert not seen, seen
     assert all(u.startswith(f"http://127.0.0.1:{port}/") for u in requests), requests
@@ -147,7 +148,7 @@ def test_a_v2_tree_in_the_page(tmp_path):
                    "--breakpoints", str(bp))
     with run as (p, c), Browser(run.port) as (page, requests, errors):
         where = page.locator("#dbgwhere")
-        expect(where).to_contain_text("paused before", timeout=20000)
+        expect(where).to_contain_text("paused before", timeout=120_000)
         st = c.get("/api/state")
         assert st["kind"] == "v2" and st["path"][-1] == "5"
         k, at = st["paused"]["tick"], st["paused"]["point"]
@@ -161,7 +162,7 @@ def test_a_v2_tree_in_the_page(tmp_path):
         page.locator("#wtick").fill("1")
         page.locator("#wkind").select_option("set")
         page.locator("#whatif").click()
-        expect(page.locator("#wresult table")).to_have_count(1, timeout=60000)
+        expect(page.locator("#wresult table")).to_have_count(1, timeout=300_000)
         assert c.get("/api/state")["whatifs"] == 1
         agent = urllib.parse.quote(st["agent"], safe="")
         with urllib.request.urlopen(f"http://127.0.0.1:{run.port}/agent/{agent}/whatif/0/new"
@@ -174,7 +175,7 @@ def test_a_v2_tree_in_the_page(tmp_path):
         assert '{"scope":"tree","key":"mood","value":"brave"}' in first_tick
         page.locator("#bps button").click()
         page.locator("#dcont").click()
-        expect(where).to_contain_text("the run is over", timeout=20000)
+        expect(where).to_contain_text("the run is over", timeout=120_000)
         seen = list(errors)
         out, err = run.end(c)
     assert p.returncode == 0, err
