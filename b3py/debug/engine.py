@@ -35,43 +35,51 @@ class DebugError(ConfigError):
 
 
 # ---- trees of either line ---------------------------------------------------------------
-class _Classic:
-    """A classic tree and one agent's blackboard."""
+class _Adapter:
+    """What the engine needs of a tree of one line: ``hook`` is the node method that does the
+    node's work (its first argument the tick, or the v2 tree), wrapped between two points."""
 
-    kind = "classic"
-
-    def __init__(self, tree: Any, blackboard: Any) -> None:
-        from b3py.core.blackboard import Blackboard
-        from b3py.core.status import ERROR, FAILURE, RUNNING, SUCCESS
-        self.tree = tree
-        self.blackboard = blackboard if blackboard is not None else Blackboard()
-        self._in = {"SUCCESS": SUCCESS, "FAILURE": FAILURE, "RUNNING": RUNNING, "ERROR": ERROR}
+    hook = ""
+    tree: Any
 
     def nodes(self) -> list:
         return list(self.tree.nodes())
 
-    def status_in(self, name: str) -> Any:
-        return self._in[name]
+    def wrap(self, node: Any, point: Callable) -> None:
+        real = getattr(node, self.hook)
+
+        def work(ctx: Any, *rest: Any) -> Any:  # the node's work, between its points
+            forced = point(node, "before", None, ctx)
+            s = real(ctx, *rest) if forced is None else forced
+            return point(node, "after", s, ctx)
+        setattr(node, self.hook, work)
+
+    def unwrap(self, node: Any) -> None:
+        node.__dict__.pop(self.hook, None)
+
+    def retrace(self, tracer: Any) -> None:
+        self.tree.trace(tracer)
+
+
+class _Classic(_Adapter):
+    """A classic tree and one agent's blackboard."""
+
+    kind, hook = "classic", "tick"
+
+    def __init__(self, tree: Any, blackboard: Any) -> None:
+        from b3py.core.blackboard import Blackboard
+        self.tree = tree
+        self.blackboard = blackboard if blackboard is not None else Blackboard()
+
+    @staticmethod
+    def status_in(name: str) -> Any:
+        from b3py.core.status import Status
+        return Status[name]
 
     @staticmethod
     def status_out(s: Any) -> str:
         from b3py.core.status import status_name
         return status_name(s)
-
-    def wrap(self, node: Any, point: Callable) -> None:
-        real = node.tick
-
-        def tick(t: Any) -> Any:  # the node's work, between its points
-            forced = point(node, "before", None, t)
-            s = real(t) if forced is None else forced
-            return point(node, "after", s, t)
-        node.tick = tick
-
-    def unwrap(self, node: Any) -> None:
-        node.__dict__.pop("tick", None)
-
-    def retrace(self, tracer: Any) -> None:
-        self.tree.trace(tracer)
 
     def tick(self, target: Any) -> Any:
         return self.tree.tick(target, self.blackboard)
@@ -114,39 +122,21 @@ class _Classic:
         return node.observe(ctx)
 
 
-class _V2:
+class _V2(_Adapter):
     """A Behavior3 v2 tree (one agent: its own stack and blackboard)."""
 
-    kind = "v2"
+    kind, hook = "v2", "on_tick"
 
     def __init__(self, tree: Any) -> None:
         self.tree = tree
 
-    def nodes(self) -> list:
-        return self.tree.nodes()
-
     @staticmethod
     def status_in(name: str) -> str:
-        return "failure" if name == "ERROR" else name.lower()
+        return name.lower()  # (1.3.0's statuses: success, failure, running, error)
 
     @staticmethod
     def status_out(s: Any) -> str:
         return "ERROR" if s in ("error", "interrupted") else str(s).upper()
-
-    def wrap(self, node: Any, point: Callable) -> None:
-        real = node.on_tick
-
-        def on_tick(tree: Any, status: str) -> str:
-            forced = point(node, "before", None, tree)
-            s = real(tree, status) if forced is None else forced
-            return point(node, "after", s, tree)
-        node.on_tick = on_tick
-
-    def unwrap(self, node: Any) -> None:
-        node.__dict__.pop("on_tick", None)
-
-    def retrace(self, tracer: Any) -> None:
-        self.tree.trace(tracer)
 
     def tick(self, target: Any) -> Any:
         return self.tree.tick()
