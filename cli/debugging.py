@@ -92,34 +92,43 @@ def debug_v2(tree: Any, new_tree: Callable[[], Any], ticks: int, dt: float, file
         s.debugger.close()
 
 
-def debug_trial(settings: Any, data: Any, index: int, port: int,
-                breakpoints: str | None) -> None:
-    """Learning trial ``index`` of an experiment under the debugger (the report's trial,
-    decision for decision, until a change is made); what-if runs the trial again."""
+def _debug_trial(run: Callable[[Callable], Any], file: str, port: int,
+                 breakpoints: str | None) -> Any:
+    """``run(ticker)`` runs a trial whose tree is ticked by the session ``ticker(tree, bb)``
+    makes: once under the debugger, and again (no server) for each what-if. Its result."""
     from b3py.debug import Session
-    from b3py.runs import trials as tr
-    args = tr._args(settings, data, index, "learning")
     made: dict[str, Any] = {}
 
     def rerun(changes: list[dict]) -> list[str]:
         box: dict[str, Any] = {}
 
         def ticker(tree: Any, bb: Any) -> Any:
-            box["s"] = Session(tree, bb, changes=changes, file=settings.tree)
-            return box["s"].tick
-        tr.run_trial(*args, ticker=ticker)
+            box["s"] = Session(tree, bb, changes=changes, file=file)
+            return box["s"]
+        run(ticker)
         box["s"].debugger.detach(box["s"])
         return list(box["s"].lines)
 
     def ticker(tree: Any, bb: Any) -> Any:
-        made["s"] = _start(tree, bb, port, breakpoints, settings.tree, rerun)
-        return made["s"].tick
+        made["s"] = _start(tree, bb, port, breakpoints, file, rerun)
+        return made["s"]
     try:
-        out = tr.run_trial(*args, ticker=ticker)
+        out = run(ticker)
         made["s"].finish()
     finally:
         if "s" in made:
             made["s"].debugger.close()
+    return out
+
+
+def debug_trial(settings: Any, data: Any, index: int, port: int,
+                breakpoints: str | None) -> None:
+    """Learning trial ``index`` of an experiment under the debugger (the report's trial,
+    decision for decision, until a change is made); what-if runs the trial again."""
+    from b3py.runs import trials as tr
+    args = tr._args(settings, data, index, "learning")
+    out = _debug_trial(lambda ticker: tr.run_trial(*args, ticker=ticker), settings.tree, port,
+                       breakpoints)
     acc = ", ".join(f"{k} {v:.3f}" for k, v in out["accuracy"].items() if v is not None)
     click.echo(f"trial {index} ({settings.iterations} iterations, seed {settings.seed}): "
                f"accuracy {acc or 'n/a'}")
@@ -128,35 +137,11 @@ def debug_trial(settings: Any, data: Any, index: int, port: int,
 def debug_gym_trial(settings: Any, index: int, port: int, breakpoints: str | None) -> None:
     """Trial ``index`` of a gym scenario under the debugger: its learning episodes, each
     episode's end a closed line; what-if runs the trial again."""
-    from b3py.classic.loader import read_document
-    from b3py.debug import Session
     from b3py.runs.gym import training
-    settings.check()
-    data = read_document(settings.tree).data
-    if settings.overrides:
-        from b3py.runs.trials import apply_overrides
-        data = apply_overrides(data, settings.overrides, settings.tree, training.registry())
-    made: dict[str, Any] = {}
+    data = training.prepare(settings)
+    out = _debug_trial(lambda ticker: training.run_trial(settings, index, data, ticker=ticker),
+                       settings.tree, port, breakpoints)
 
-    def rerun(changes: list[dict]) -> list[str]:
-        box: dict[str, Any] = {}
-
-        def ticker(tree: Any, bb: Any) -> Any:
-            box["s"] = Session(tree, bb, changes=changes, file=settings.tree)
-            return box["s"]
-        training.run_trial(settings, index, data, ticker=ticker)
-        box["s"].debugger.detach(box["s"])
-        return list(box["s"].lines)
-
-    def ticker(tree: Any, bb: Any) -> Any:
-        made["s"] = _start(tree, bb, port, breakpoints, settings.tree, rerun)
-        return made["s"]
-    try:
-        out = training.run_trial(settings, index, data, ticker=ticker)
-        made["s"].finish()
-    finally:
-        if "s" in made:
-            made["s"].debugger.close()
     def shown(x: Any) -> str:
         return "n/a" if x is None else f"{x:.4f}"
     click.echo(f"trial {index} ({settings.episodes} episodes, seed {settings.seed}): greedy "

@@ -106,13 +106,7 @@ def state(d: Debugger, name: Any) -> dict:
 
 def serve(d: Debugger, port: int = 8766) -> int:
     """Serve the page and the protocol for ``d`` on 127.0.0.1:``port`` (0: a free one) from a
-    thread of its own; the port it listens on."""
-    d.server = start(d, port)
-    return d.server.server_address[1]
-
-
-def start(d: Debugger, port: int) -> Any:
-    """Listen on 127.0.0.1:``port`` and answer from a thread of its own; the server."""
+    thread of its own (``d.server``); the port it listens on."""
 
     class H(Handler):
         def _json(self, obj: Any, code: int = 200) -> None:
@@ -196,6 +190,6 @@ def start(d: Debugger, port: int) -> Any:
             except Exception as e:  # noqa: BLE001 (e.g. a what-if run whose node code raised)
                 self._json({"error": f"{type(e).__name__}: {e}"}, 500)
 
-    server = make_server(port, H)
-    threading.Thread(target=server.serve_forever, name="b3py-debugger", daemon=True).start()
-    return server
+    d.server = make_server(port, H)
+    threading.Thread(target=d.server.serve_forever, name="b3py-debugger", daemon=True).start()
+    return d.server.server_address[1]

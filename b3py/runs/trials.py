@@ -168,8 +168,7 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
               trace: str | None = None, ticker: Callable | None = None) -> dict:
     """One trial; returns plain data (picklable for worker processes). ``trace``: also write
     the trial's trace there (the same trial: tracing changes no decision). ``ticker(tree,
-    blackboard)``: returns the function that ticks the tree for the world (a debugger's
-    session: ``b3py trials --debug``)."""
+    blackboard)``: the session that ticks the tree (a debugger's: ``b3py trials --debug``)."""
     from b3py.classic.loader import load
     scn = scenarios.make(scenario)
     ss = np.random.SeedSequence(seed, spawn_key=(ARMS[arm], index))
@@ -210,7 +209,7 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
         tree.trace(tracer)
         fh = open(trace, "w", encoding="utf-8")  # noqa: SIM115
         writer = TraceWriter(fh, tree, bb, file)
-    tick = ticker(tree, bb) if ticker is not None else None
+    tick = ticker(tree, bb).tick if ticker is not None else None
     try:
         _iterate(tree, world, bb, iterations, tick_no, index, arm, scenario, expected_count,
                  correct, writer, tracer, tick)

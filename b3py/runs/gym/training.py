@@ -320,17 +320,24 @@ def _flat_trial(tree: Any, env: Any, table: Table | None, layout: Layout, seeds:
             "cpu": time.process_time() - t0}
 
 
-def run(settings: GymSettings, progress: Any = None) -> dict:
-    """Every trial; the summary the report shows."""
+def prepare(settings: GymSettings) -> Any:
+    """The tree's data with the overrides applied, every problem of the settings, the tree and
+    the environment found before the first trial."""
     settings.check()
     from b3py.classic.loader import read_document
     data = read_document(settings.tree).data
     if settings.overrides:
         from b3py.runs.trials import apply_overrides
         data = apply_overrides(data, settings.overrides, settings.tree, registry())
-    load(data, file=settings.tree)  # every problem of the tree before the first trial
+    load(data, file=settings.tree)
+    EnvSpec.parse(settings.env).make()
+    return data
+
+
+def run(settings: GymSettings, progress: Any = None) -> dict:
+    """Every trial; the summary the report shows."""
+    data = prepare(settings)
     spec = EnvSpec.parse(settings.env)
-    spec.make()
     results = []
     for i in range(settings.trials):
         results.append(run_trial(settings, i, data))
