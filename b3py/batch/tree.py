@@ -47,25 +47,27 @@ class AgentTick(Tick):
     __slots__ = ("agent",)
 
 
-def _looped_learner(tree: BehaviorTree, node: Any) -> str | None:
-    """A learning node decides and updates agent by agent inside the batch: exact while each
-    agent visits it at most once a tick. Under a looping decorator the batch runs each iteration for all
-    agents, where a loop over the agents runs one agent's iterations first: the node's draws
-    and updates would come in another order."""
-    if not hasattr(type(node), "_init_learning"):
-        return None
+def _looped_learners(tree: BehaviorTree) -> dict[int, str]:
+    """Why each learning node under a looping decorator is refused (by index). A learning node
+    decides and updates agent by agent inside the batch: exact while each agent visits it at
+    most once a tick. Under a loop the batch runs each iteration for all agents, where a loop
+    over the agents runs one agent's iterations first: the node's draws and updates would come
+    in another order."""
     from b3py.core.decorators import Repeater, RepeatUntilFailure, RepeatUntilSuccess
-    parent = {c._idx: p for p in tree.nodes()
-              for c in (p.children or ((p.child,) if p.child is not None else ()))}
-    p = parent.get(node._idx)
-    while p is not None:
-        if isinstance(p, (Repeater, RepeatUntilFailure, RepeatUntilSuccess)):
-            return (f"a learning node under a looping decorator ({type(p).name} "
-                    f"{p.display_title()!r}): the batch would run its iterations for all agents "
-                    "together, where a loop over the agents runs one agent's first; tick this "
-                    "tree agent by agent, BehaviorTree.tick")
-        p = parent.get(p._idx)
-    return None
+    out: dict[int, str] = {}
+    for p in tree.nodes():
+        if not isinstance(p, (Repeater, RepeatUntilFailure, RepeatUntilSuccess)):
+            continue
+        todo = [p.child] if p.child is not None else []
+        while todo:
+            n = todo.pop()
+            if hasattr(type(n), "_init_learning") and n._idx not in out:
+                out[n._idx] = (f"a learning node under a looping decorator ({type(p).name} "
+                               f"{p.display_title()!r}): the batch would run its iterations for "
+                               "all agents together, where a loop over the agents runs one "
+                               "agent's first; tick this tree agent by agent, BehaviorTree.tick")
+            todo.extend(n.children or ((n.child,) if n.child is not None else ()))
+    return out
 
 
 def _shared_learner(node: Any, learning: str | None) -> str | None:
@@ -118,8 +120,9 @@ class BatchTree:
         if learning not in (None, "per-agent"):
             raise TreeError(f"learning={learning!r}: expected 'per-agent' (or None)")
         problems = []
+        looped = _looped_learners(tree)
         for n in tree.nodes():
-            why = _nodes.unbatchable(n) or _looped_learner(tree, n) or _shared_learner(n, learning)
+            why = _nodes.unbatchable(n) or looped.get(n._idx) or _shared_learner(n, learning)
             if why:
                 where = n._source_ptr
                 problems.append(f"{where + ': ' if where else ''}{n!r}: {why}")
