@@ -104,23 +104,7 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
         _writable_file(qtables, "--qtables")
     reg = _registry(nodes)
     new_world: Any = None
-    if scenario and scenario.startswith("gym:"):
-        from b3py.runs.gym.envs import EnvSpec, Layout
-        from b3py.runs.gym.nodes import NODES
-        from b3py.runs.gym.world import GymWorld
-
-        from .gym_trials import shipped_tree
-        spec = EnvSpec.parse(scenario[4:])
-        reg.add_from(NODES)
-        file = file or shipped_tree(scenario[4:])
-
-        def new_world() -> Any:
-            env = spec.make()
-            w = GymWorld(Layout(spec, env), env)
-            w.reset(seed)
-            w.episodes = 0
-            return w
-    elif scenario:
+    if scenario:  # (a fire scenario, gym:ENV_ID or the user's own: a world from its seed)
         from b3py.runs import scenarios
         scn = scenarios.make(scenario)
         reg.add_from(scn.nodes())

@@ -48,6 +48,21 @@ class GymScenario(Scenario):
     def tree_path(self) -> Path | None:
         return shipped_tree(self.env)
 
+    def reset(self, seed: Any = None) -> Any:
+        """The world ``b3py tick`` ticks: the environment made and reset with ``seed`` (an
+        integer, the environment's own seed), its observation's parts shown; an episode's end
+        resets it again (``GymWorld.after_tick``)."""
+        from b3py.runs.gym.envs import Layout
+        from b3py.runs.gym.world import GymWorld
+        if seed is not None and (not isinstance(seed, int) or isinstance(seed, bool)):
+            raise ScenarioError(f"{self.name}: the environment's seed is an integer, got "
+                                f"{seed!r}")
+        env = EnvSpec.parse(self.env).make()
+        world = GymWorld(Layout(EnvSpec.parse(self.env), env), env)
+        world.reset(seed)
+        world.episodes = 0
+        return world
+
     def make_world(self, rng: Any) -> Any:
         raise ScenarioError(f"{self.name}: a gym scenario runs in its own trials (b3py trials "
                             "--scenario gym:..., or a sweep), not as a fire-style world")
