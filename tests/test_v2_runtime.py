@@ -108,7 +108,8 @@ class Gen:
         if r < 0.5:
             seq = [self.rng.choice(self.STATUSES if running else self.STATUSES[:2])
                    for _ in range(self.rng.randint(1, 4))]
-            out = [self.rng.choice(["a", "b", ""])]
+            # (no output slot: a plain node, whose driver its Sequence or Selector runs inline)
+            out = self.rng.choice([["a"], ["b"], [""], []])
             return self.node("Script", args={"seq": seq}, output=out)
         if r < 0.6:
             return self.node(self.rng.choice(["JustSuccess", "JustFailure"]))

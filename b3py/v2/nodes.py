@@ -50,20 +50,51 @@ class _Ordered(V2Node):
     resume_error = "unexpected status error: running"
 
     def on_tick(self, tree: Tree, status: str) -> str:
-        last = tree.resume(self)
-        kids = self.kids
+        values = tree.blackboard.values
+        last = values.get(self.yield_key)  # (tree.resume(self))
+        kids = self.children_nodes
+        go_on = self.go_on
         i = 0
-        if isinstance(last, int) and not isinstance(last, bool):
+        if last is not None and type(last) is int:
             if status == RUNNING:
                 self.throw(self.resume_error)
-            if status not in self.go_on:
+            if status not in go_on:
                 return status
             i = last + 1
-        while i < len(kids):
-            status = kids[i].tick(tree)
+        watch = tree.watch
+        nodes = tree.stack.nodes  # (the stack's list is never replaced)
+        n = len(kids)
+        while i < n:
+            k = kids[i]
+            if k._plain and not watch:  # (V2Node.run_plain, inline: one call less per child)
+                if not nodes or nodes[-1] is not k:
+                    nodes.append(k)
+                if k.input:
+                    k.input.clear()
+                if k.output:
+                    k.output.clear()
+                tree.running_node = k
+                try:
+                    status = k.on_tick(tree, tree.last_status)
+                except Exception as e:  # noqa: BLE001
+                    status = FAILURE
+                    k._failed(tree, e)
+                if tree.interrupted:
+                    status = RUNNING
+                else:
+                    if status != RUNNING:
+                        if nodes:
+                            top = nodes.pop()
+                            if top.yield_key in values:
+                                del values[top.yield_key]
+                    elif values.get(k.yield_key) is None:
+                        values[k.yield_key] = True
+                    tree.last_status = status
+            else:
+                status = k.tick(tree)
             if status == RUNNING:
                 return tree.yield_(self, i)
-            if status not in self.go_on:
+            if status not in go_on:
                 return status
             i += 1
         return self.all_done

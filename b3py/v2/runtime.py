@@ -66,7 +66,7 @@ class Blackboard:
                 self.values[k] = v
 
     def clear(self) -> None:
-        self.values = {}
+        self.values.clear()  # (in place: the drivers hold the dict through a node's tick)
 
     def user_values(self) -> dict[str, Any]:
         """The variables a tree's author sees (without the runtime's temp variables)."""
@@ -279,6 +279,10 @@ class V2Node:
         #: node executions one run of this subtree costs at most: what a looping node charges
         #: the tick's budget per iteration (``Tree.charge``)
         self.cost: int = 1 + sum(k.cost for k in kids)
+        #: the driver has nothing to do but push, run ``on_tick`` and pop (no inputs, outputs,
+        #: object arguments or debug line): a Sequence or Selector runs it inline (``run_plain``)
+        self._plain = not (self.in_names or self.out_names or self._object_args
+                           or self.debug_flag) and type(self).tick is V2Node.tick
 
     @property
     def kids(self) -> list[V2Node]:
@@ -302,39 +306,75 @@ class V2Node:
     def tick(self, tree: Tree) -> str:
         """The driver (do not override): push, read inputs, run ``on_tick``, pop and write
         outputs when finished; an exception interrupts the tree."""
-        stack, bb = tree.stack, tree.blackboard
-        nodes = stack.nodes
+        nodes = tree.stack.nodes
         if not nodes or nodes[-1] is not self:
             nodes.append(self)
         # the same two lists every tick, refilled (as 1.3.0 does): no allocation per tick
         inp = self.input
-        inp.clear()
+        if inp:
+            inp.clear()
         if self.in_names:
-            inp.extend(map(bb.values.get, self.in_names))  # ("" names no variable: None)
-        self.output.clear()
+            inp.extend(map(tree.blackboard.values.get, self.in_names))  # ("": no variable)
+        if self.output:
+            self.output.clear()
         if self._object_args:
             for k, v in self._object_args.items():
                 self.args[k] = copy.deepcopy(v)
         tree.running_node = self
-        status = FAILURE
         try:
             status = self.on_tick(tree, tree.last_status)
         except Exception as e:  # noqa: BLE001 (a node's code is the user's: report, interrupt)
-            self.error(str(e) if isinstance(e, (V2Error, EvalError)) else
-                       f"{type(e).__name__}: {e}")
-            tree.interrupt()
+            status = FAILURE
+            self._failed(tree, e)
         if tree.interrupted:
             return RUNNING
+        values = tree.blackboard.values  # (read after on_tick: a node may clear the board)
         if status != RUNNING:
-            for i, k in enumerate(self.out_names):
-                bb.set(k, self.output[i] if i < len(self.output) else None)
-            stack.pop()
-        elif bb.get(self.yield_key) is None:
-            bb.set(self.yield_key, True)
+            if self.out_names:
+                bb = tree.blackboard
+                for i, k in enumerate(self.out_names):
+                    bb.set(k, self.output[i] if i < len(self.output) else None)
+            if nodes:  # (Stack.pop: the top leaves, and its resume state with it)
+                values.pop(nodes.pop().yield_key, None)
+        elif values.get(self.yield_key) is None:
+            values[self.yield_key] = True
         tree.last_status = status
         if tree.watch or self.debug_flag:  # (one test on the path: tracing or debug logging)
             self._watched(tree, status)
         return status
+
+    def run_plain(self, tree: Tree) -> str:
+        """``tick`` for a node whose ``_plain`` is true, in an untraced tree: the same steps,
+        the ones that have nothing to do left out. (The body of ``_Ordered.on_tick`` repeats
+        it inline: change both.)"""
+        nodes = tree.stack.nodes
+        if not nodes or nodes[-1] is not self:
+            nodes.append(self)
+        if self.input:
+            self.input.clear()
+        if self.output:
+            self.output.clear()
+        tree.running_node = self
+        try:
+            status = self.on_tick(tree, tree.last_status)
+        except Exception as e:  # noqa: BLE001
+            status = FAILURE
+            self._failed(tree, e)
+        if tree.interrupted:
+            return RUNNING
+        values = tree.blackboard.values
+        if status != RUNNING:
+            if nodes:
+                values.pop(nodes.pop().yield_key, None)
+        elif values.get(self.yield_key) is None:
+            values[self.yield_key] = True
+        tree.last_status = status
+        return status
+
+    def _failed(self, tree: Tree, e: Exception) -> None:
+        """``on_tick`` raised: the error is logged and the tree interrupted (as 1.3.0 does)."""
+        self.error(str(e) if isinstance(e, (V2Error, EvalError)) else f"{type(e).__name__}: {e}")
+        tree.interrupt()
 
     def _watched(self, tree: Tree, status: str) -> None:
         """A traced tree's tick event (``Tree.trace``), and 1.3.0's debug log line."""
