@@ -103,7 +103,7 @@ def main() -> None:
         js = None if args.skip_js else js_rate(args.seconds)
         r_v2 = rate(tree.tick, args.seconds)
         r_cl = rate(lambda: classic.tick(None, bb), args.seconds)
-        print(f"\nsequence-1101, the user's own leaves (node executions/s)")
+        print("\nsequence-1101, the user's own leaves (node executions/s)")
         print(f"  b3py v2                   {r_v2 / 1e6:7.2f} M")
         print(f"  b3py classic              {r_cl / 1e6:7.2f} M   a v2 tick costs "
               f"{r_cl / r_v2:.2f}× the classic one")
