@@ -48,31 +48,35 @@ class _Ordered(V2Node):
     go_on: tuple[str, ...] = (SUCCESS,)
     all_done = SUCCESS  # when every child moved on
     resume_error = "unexpected status error: running"
+    _rows: list | None = None  # per child: (node, plain, input, output, yield key), made once
 
     def on_tick(self, tree: Tree, status: str) -> str:
         values = tree.blackboard.values
         last = values.get(self.yield_key)  # (tree.resume(self))
         kids = self.children_nodes
         go_on = self.go_on
-        i = 0
+        start = 0
         if last is not None and type(last) is int:
             if status == RUNNING:
                 self.throw(self.resume_error)
             if status not in go_on:
                 return status
-            i = last + 1
-        watch = tree.watch
+            start = last + 1
+        if tree.watch:  # (a traced tree: every node through its driver)
+            return self._by_drivers(tree, start, go_on)
+        rows = self._rows
+        if rows is None:
+            rows = self._rows = [(k, k._plain, k.input, k.output, k.yield_key) for k in kids]
         nodes = tree.stack.nodes  # (the stack's list is never replaced)
-        n = len(kids)
-        while i < n:
-            k = kids[i]
-            if k._plain and not watch:  # (V2Node.run_plain, inline: one call less per child)
+        for i in range(start, len(rows)):
+            k, plain, k_in, k_out, k_yield = rows[i]
+            if plain:  # (V2Node.tick's steps that have work to do, inline: a call less)
                 if not nodes or nodes[-1] is not k:
                     nodes.append(k)
-                if k.input:
-                    k.input.clear()
-                if k.output:
-                    k.output.clear()
+                if k_in:
+                    k_in.clear()
+                if k_out:
+                    k_out.clear()
                 tree.running_node = k
                 try:
                     status = k.on_tick(tree, tree.last_status)
@@ -80,23 +84,35 @@ class _Ordered(V2Node):
                     status = FAILURE
                     k._failed(tree, e)
                 if tree.interrupted:
-                    status = RUNNING
-                else:
-                    if status != RUNNING:
-                        if nodes:
-                            top = nodes.pop()
-                            if top.yield_key in values:
-                                del values[top.yield_key]
-                    elif values.get(k.yield_key) is None:
-                        values[k.yield_key] = True
+                    return tree.yield_(self, i)  # (the child's driver returns running)
+                if status != RUNNING:
                     tree.last_status = status
-            else:
-                status = k.tick(tree)
+                    if nodes:
+                        top = nodes.pop()
+                        if top.yield_key in values:
+                            del values[top.yield_key]
+                    if status not in go_on:
+                        return status
+                    continue
+                if values.get(k_yield) is None:
+                    values[k_yield] = True
+                tree.last_status = status
+                return tree.yield_(self, i)
+            status = k.tick(tree)
             if status == RUNNING:
                 return tree.yield_(self, i)
             if status not in go_on:
                 return status
-            i += 1
+        return self.all_done
+
+    def _by_drivers(self, tree: Tree, start: int, go_on: tuple) -> str:
+        kids = self.children_nodes
+        for i in range(start, len(kids)):
+            status = kids[i].tick(tree)
+            if status == RUNNING:
+                return tree.yield_(self, i)
+            if status not in go_on:
+                return status
         return self.all_done
 
 

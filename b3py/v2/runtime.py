@@ -280,7 +280,7 @@ class V2Node:
         #: the tick's budget per iteration (``Tree.charge``)
         self.cost: int = 1 + sum(k.cost for k in kids)
         #: the driver has nothing to do but push, run ``on_tick`` and pop (no inputs, outputs,
-        #: object arguments or debug line): a Sequence or Selector runs it inline (``run_plain``)
+        #: object arguments or debug line): a Sequence or Selector runs it inline (``_Ordered``)
         self._plain = not (self.in_names or self.out_names or self._object_args
                            or self.debug_flag) and type(self).tick is V2Node.tick
 
@@ -341,34 +341,6 @@ class V2Node:
         tree.last_status = status
         if tree.watch or self.debug_flag:  # (one test on the path: tracing or debug logging)
             self._watched(tree, status)
-        return status
-
-    def run_plain(self, tree: Tree) -> str:
-        """``tick`` for a node whose ``_plain`` is true, in an untraced tree: the same steps,
-        the ones that have nothing to do left out. (The body of ``_Ordered.on_tick`` repeats
-        it inline: change both.)"""
-        nodes = tree.stack.nodes
-        if not nodes or nodes[-1] is not self:
-            nodes.append(self)
-        if self.input:
-            self.input.clear()
-        if self.output:
-            self.output.clear()
-        tree.running_node = self
-        try:
-            status = self.on_tick(tree, tree.last_status)
-        except Exception as e:  # noqa: BLE001
-            status = FAILURE
-            self._failed(tree, e)
-        if tree.interrupted:
-            return RUNNING
-        values = tree.blackboard.values
-        if status != RUNNING:
-            if nodes:
-                values.pop(nodes.pop().yield_key, None)
-        elif values.get(self.yield_key) is None:
-            values[self.yield_key] = True
-        tree.last_status = status
         return status
 
     def _failed(self, tree: Tree, e: Exception) -> None:
