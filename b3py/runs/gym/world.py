@@ -36,14 +36,14 @@ class GymWorld:
         self._taxi = layout.spec.family == "Taxi"  # (its -10 steps are illegal actions)
         self._parts = layout.parts
         self._decode = layout.decode
+        self._index = layout.index  # action name -> number
+        self._max_steps = layout.max_steps
 
     # ---- the loop's side ----------------------------------------------------------------
     def show(self, observation: Any) -> None:
         """Set the observation the tree sees (its parts become attributes)."""
         self.observation = observation
-        d = self.__dict__
-        for k, v in zip(self._parts, self._decode(observation)):
-            d[k] = v
+        self.__dict__.update(zip(self._parts, self._decode(observation)))
 
     def show_terminal(self) -> None:
         """The episode terminated: every part reads None, a state no node decides in, so a
@@ -96,25 +96,33 @@ class GymWorld:
             raise TreeError(f"the tree tried a second environment step in one tick "
                             f"({self._layout.actions[self.chosen]!r}, then {action!r}): one "
                             "tick is one step")
-        a = self._layout.action(action)
+        a = self._index.get(action) if type(action) is str else None
+        if a is None:
+            a = self._layout.action(action)  # (a number's name; or an error naming the actions)
         self.chosen = a
         if self._env is None:
             return SUCCESS
         obs, r, term, trunc, _info = self._env.step(a)
         r = float(r)
-        self.steps += 1
+        self.steps = steps = self.steps + 1
         self.episode_return += r
         if r == -10 and self._taxi:
             self.illegal += 1
-        self.terminated, self.truncated = bool(term), bool(trunc)
-        if not term and not trunc and self.steps >= self._layout.max_steps:
+        self.terminated = term = bool(term)
+        self.truncated = trunc = bool(trunc)
+        if not term and not trunc and steps >= self._max_steps:
             self.truncated = True  # (an environment registered without a time limit)
-        self.add_reward(r)
+        chan = self._chan  # (add_reward, inline)
+        if chan:
+            for k in chan:
+                chan[k] += r
+        self._box[0] += r
+        self._total += r
         self.observation = obs
         if term:
             self.show_terminal()
         else:
-            self.show(obs)
+            self.__dict__.update(zip(self._parts, self._decode(obs)))  # (show)
         return SUCCESS
 
     def reward(self) -> float:
