@@ -120,7 +120,8 @@ class Gen:
                              input=[self.rng.choice(["a", ""])])
         if r < 0.9:
             return self.node("Check", args={"value": self.rng.choice(
-                ["a > 0", "b == 1", "a + b > 2", "true", "a >= 2 && b < 3"])})
+                ["a > 0", "b == 1", "a + b > 2", "true", "a >= 2 && b < 3",
+                 "x.y > 0"])})  # (x.y throws: reading a property of undefined)
         return self.node("Let", args={"value": self.rng.choice([1, 2, "x", 0])},
                          output=[self.rng.choice(["a", "b"])])
 
