@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 from helpers import run_v2_oracle
 
+import b3py
 from b3py import v2
 from b3py.v2.expr import EvalError, Evaluator, ExprError
 from b3py.v2.runtime import Context, Tree, V2Node
@@ -36,7 +37,9 @@ class Script(V2Node):
         return seq[k % len(seq)]
 
 
-def run_ours(case: dict) -> dict:
+def run_ours(case: dict, traced: bool = False) -> dict:
+    """The case ticked by b3py (``traced``: with a Tracer attached, every node through its
+    driver)."""
     from b3py.v2.nodes import stand_in
     cur: list[list[str]] = [[]]  # the lines of the tick, and of the update after it
     extra = {n: stand_in(n, k) for n, k in (case.get("standins") or {}).items()}
@@ -47,6 +50,8 @@ def run_ours(case: dict) -> dict:
     except Exception as e:  # noqa: BLE001
         return {"ok": False, "error": str(e)}
     tree = Tree(ctx, root, name)
+    if traced:
+        tree.trace(b3py.Tracer())
     ticks = []
     for i in range(case["ticks"]):
         cur[0] = lines = []
@@ -92,7 +97,7 @@ class Gen:
     """Random built trees over the built-in nodes whose 1.3.0 behaviour is not one of its two
     defects (Race and Timeout drop running children; a Watchdog condition must not run)."""
 
-    STATUSES = ["success", "failure", "running"]
+    STATUSES = ["success", "failure", "running", "error"]  # ([:2] where a leaf must not run)
 
     def __init__(self, seed: int):
         self.rng = random.Random(seed)
@@ -187,6 +192,32 @@ def test_random_trees_tick_as_behavior3_1_3_0_does():
     assert sum(t["status"] == "running" for t in flat) > 500
     assert any(t["status"] == "interrupted" for t in flat)  # a Check on a missing variable
     assert sum(bool(t["lines"]) for t in flat) > 200 and sum(bool(t["vars"]) for t in flat) > 1000
+
+
+def test_wide_and_traced_composites_tick_as_behavior3_1_3_0_does():
+    """A Sequence or Selector wider than b3py.v2.compiled unrolls runs its loop, a traced tree
+    runs every node's driver, the others the compiled code: all three as 1.3.0 ticks."""
+    from b3py.v2.compiled import MAX_CHILDREN
+    cases = []
+    for i in range(30):
+        g = Gen(7000 + i)
+        seqs = [["success"], ["success"], ["success", "running"], ["success", "failure"],
+                ["running", "success", "success"]]
+        wide = [g.node(g.rng.choice(["Sequence", "Selector"]),
+                       [g.node("Script", args={"seq": g.rng.choice(seqs)},
+                               output=g.rng.choice([[], ["a"]])) if g.rng.random() < 0.8
+                        else g.tree(2) for _ in range(MAX_CHILDREN + g.rng.randint(1, 5))])
+                for _ in range(2)]
+        cases.append({"tree": {"name": "t", "root": g.node("Sequence", [g.tree(2), *wide])},
+                      "ticks": 12, "dt": 0.5, "events": {}})
+    theirs = run_theirs(cases)
+    for traced in (False, True):
+        bad = [f"case {i}: b3py {str(o)[:300]} / 1.3.0 {str(t)[:300]}"
+               for i, (c, t) in enumerate(zip(cases, theirs))
+               if (o := run_ours(c, traced)) != t]
+        assert not bad, f"traced={traced}: {len(bad)} of {len(cases)} differ:\n" + "\n".join(bad[:2])
+    deep = [len(t["stack"]) for r in theirs for t in r["ticks"] if t["status"] == "running"]
+    assert deep, "no tick ended running: the wide composites were not resumed"
 
 
 DATA_VALUES = [[-3], "", " 12 ", "abc", [1, 2, 3], {"a": 1, "b": "x"}, 0, 2.5, True, False, "3",

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from b3py.v2.compiled import compiled
 from b3py.v2.data_nodes import (  # (the data nodes: their own module)
     MAX_SAFE_INTEGER,
     Calculate,
@@ -48,6 +49,7 @@ class _Ordered(V2Node):
     go_on: tuple[str, ...] = (SUCCESS,)
     all_done = SUCCESS  # when every child moved on
     resume_error = "unexpected status error: running"
+    _run: Any = None  # b3py.v2.compiled's function for this node (False: it has too many children)
     _rows: list | None = None  # per child: (node, plain, input, output, yield key), made once
 
     def on_tick(self, tree: Tree, status: str) -> str:
@@ -64,10 +66,15 @@ class _Ordered(V2Node):
             start = last + 1
         if tree.watch:  # (a traced tree: every node through its driver)
             return self._by_drivers(tree, start, go_on)
-        rows = self._rows
+        nodes = tree.stack.nodes  # (the stack's list is never replaced)
+        run = self._run
+        if run is None:
+            run = self._run = compiled(self) or False
+        if run:
+            return run(tree, start, values, nodes)
+        rows = self._rows  # (more children than b3py.v2.compiled unrolls: the same, in a loop)
         if rows is None:
             rows = self._rows = [(k, k._plain, k.input, k.output, k.yield_key) for k in kids]
-        nodes = tree.stack.nodes  # (the stack's list is never replaced)
         for i in range(start, len(rows)):
             k, plain, k_in, k_out, k_yield = rows[i]
             if plain:  # (V2Node.tick's steps that have work to do, inline: a call less)
