@@ -40,6 +40,7 @@ MODULES = {
     "v2/nodes": "tests/test_mutation_survivors.py tests/test_v2_runtime.py",
     "v2/data_nodes": "tests/test_mutation_survivors.py tests/test_v2_runtime.py tests/test_round3.py",
     "v2/runtime": "tests/test_mutation_survivors.py tests/test_v2_runtime.py tests/test_v2_learning.py",
+    "v2/compiled": "tests/test_mutation_survivors.py tests/test_v2_runtime.py",
     "learning/nodes": "tests/test_mutation_survivors.py tests/test_learning.py tests/test_v2_learning.py",
     "learning/qtable": "tests/test_mutation_survivors.py tests/test_learning.py tests/test_v2_learning.py",
     "classic/formats": "tests/test_mutation_survivors.py tests/test_loader.py tests/test_validity.py",
