@@ -6,9 +6,8 @@ The generated code does what the loop of ``b3py.v2.nodes._Ordered.on_tick`` does
 step (the differential tests against npm behavior3 1.3.0 run both: random trees through this
 code, composites wider than MAX_CHILDREN through the loop); what it saves is the loop's
 bookkeeping: no row unpacked per child, no "is it plain?" test, the statuses compared as
-constants. A
-child's ``on_tick`` is looked up at each call (a debugger replaces it on the node); a traced tree
-never gets here (every node goes through its driver).
+constants. A child's ``on_tick`` is looked up at each call (a debugger replaces it on the
+node); a traced tree never gets here (every node goes through its driver).
 """
 
 from __future__ import annotations
