@@ -10,9 +10,11 @@ wrong line changes what a tree means, and runs the tests that should catch each.
 (the same seed gives the same sample): a whole module can hold 700 mutants, hours of tests.
 
 It mutates the source files in place (cosmic-ray restores each), so run it in a clone of its
-own, not in a working tree you are editing. Each module's sessions are kept in
-``mutation/<module>.sqlite``; ``cr-report mutation/<module>.sqlite`` lists the survivors. Slow
-(a minute a mutant or less, sequentially): not in CI. The scores of the last run are in
+own, not in a working tree you are editing (with the README's set-up done there: the oracle
+tests need ``npm ci --prefix tests/oracle``; the run stops if the tests fail unmutated). Each
+module's sessions are kept in ``mutation/<module>.sqlite``; ``cr-report
+mutation/<module>.sqlite`` lists the survivors. Slow (a minute a mutant or less, sequentially):
+not in CI. The scores of the last run are in
 CHANGES.md and docs/testing.md.
 """
 
@@ -83,6 +85,14 @@ test-command = "{PY} -m pytest {FAST} {MODULES[module]}"
 name = "local"
 """)
     db = out / f"{name}.sqlite"
+    # the tests must pass unmutated first: a suite that fails for another reason (a missing
+    # oracle file in a fresh clone) would "kill" every mutant
+    base = subprocess.run(f"{PY} -m pytest {FAST} {MODULES[module]}".split(), cwd=ROOT,
+                          capture_output=True, text=True)
+    if base.returncode != 0:
+        tail = "\n".join(base.stdout.strip().splitlines()[-5:])
+        raise SystemExit(f"b3py/{module}.py: its tests fail without a mutant, so no mutant "
+                         f"can be scored:\n{tail}")
     if not db.exists():
         subprocess.run([str(BIN / "cosmic-ray"), "init", str(cfg), str(db)], check=True, cwd=ROOT)
         if n is not None:
