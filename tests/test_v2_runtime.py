@@ -220,6 +220,26 @@ def test_wide_and_traced_composites_tick_as_behavior3_1_3_0_does():
     assert deep, "no tick ended running: the wide composites were not resumed"
 
 
+def test_sequences_and_selectors_run_compiled_up_to_their_limit():
+    """A Sequence or Selector runs generated code (b3py.v2.compiled) unless it has more
+    children than MAX_CHILDREN; then the loop (the speed, not the meaning: both are checked
+    against 1.3.0 above)."""
+    from b3py.v2.compiled import MAX_CHILDREN
+    g = Gen(5)
+    for name in ("Sequence", "Selector"):
+        for n, compiled in ((1, True), (MAX_CHILDREN, True), (MAX_CHILDREN + 1, False)):
+            kids = [g.node("JustSuccess" if name == "Sequence" else "JustFailure")
+                    for _ in range(n)]
+            ctx = Context(log=lambda level, line: None)
+            root = ctx.create({"id": "r", "name": name, "children": kids}, "t")
+            tree = Tree(ctx, root, "t")
+            assert tree.tick() == ("success" if name == "Sequence" else "failure")
+            run = root._run
+            assert bool(run) is compiled, (name, n, run)
+            if compiled:
+                assert run.__code__.co_filename.startswith(f"<b3py v2 compiled {name}")
+
+
 DATA_VALUES = [[-3], "", " 12 ", "abc", [1, 2, 3], {"a": 1, "b": "x"}, 0, 2.5, True, False, "3",
                [], {}, "0x10", [[2]], ["a", "b"], -7, 1e21, "1e3", [None], "Infinity"]
 ONE_ARG = ("abs", "ceil", "floor", "sqrt", "round", "sign")
