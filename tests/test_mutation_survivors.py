@@ -5,7 +5,7 @@ what a tree means."""
 from __future__ import annotations
 
 import pytest
-from helpers import FakeClock
+from helpers import FakeClock, run_v2_oracle
 
 import b3py
 from b3py.v2.runtime import Context, Tree
@@ -372,6 +372,19 @@ def test_v2_parallel_and_race_take_any_number_of_children():
     from b3py.v2.nodes import BUILTINS
     assert BUILTINS["Parallel"].descriptor()["children"] == -1
     assert BUILTINS["Race"].descriptor()["children"] == -1
+
+
+def test_v2_builtins_declare_the_type_and_arity_behavior3_1_3_0_registers():
+    """Every built-in's name, type and number of children (what a tree is warned about at
+    load) as npm behavior3 1.3.0 registers them (Switch takes any number of Case children;
+    Math declares none, so children under it are not warned about)."""
+    from b3py.v2.nodes import BUILTINS
+    theirs = run_v2_oracle("run_defs.mjs", None)
+    assert sorted(theirs) == sorted(BUILTINS)
+    ours = {k: {f: BUILTINS[k].descriptor().get(f) for f in ("name", "type", "children")}
+            for k in theirs}
+    want = {k: {f: d.get(f) for f in ("name", "type", "children")} for k, d in theirs.items()}
+    assert ours == want
 
 
 def test_v2_wait_random_spreads_on_both_sides_of_its_time():

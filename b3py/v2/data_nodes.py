@@ -229,7 +229,7 @@ class RandomIndex(V2Node):
 
 
 class MathNode(V2Node):
-    name, children = "Math", 0
+    name = "Math"  # (1.3.0 declares no arity for it: no warning for children)
     # as JavaScript's Math: ±Infinity passes through ceil/floor/round, log(0) is -Infinity,
     # an overflowing pow is Infinity (NaN comes from what Python refuses: sqrt(-1), log(-1))
     ONE = {"abs": abs, "ceil": lambda x: math.ceil(x) if math.isfinite(x) else x,
