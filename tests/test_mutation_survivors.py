@@ -438,6 +438,27 @@ def test_v2_timers_fire_in_time_order_and_equal_times_in_the_order_set():
     ctx.delay(1, lambda: fired.append("one again"), None)
     ctx.update(5)
     assert fired == ["one", "one again", "two"]
+    fired.clear()  # a later timer set after an earlier one goes behind it
+    ctx.delay(1, lambda: fired.append("one"), None)
+    ctx.delay(3, lambda: fired.append("three"), None)
+    ctx.delay(2, lambda: fired.append("two"), None)
+    ctx.update(1)
+    assert fired == ["one"]
+    ctx.update(1)
+    assert fired == ["one", "two"]
+    ctx.update(1)
+    assert fired == ["one", "two", "three"]
+
+
+def test_v2_trees_are_numbered_one_by_one_and_any_arity_is_not_warned_about():
+    """A tree's id (in debug lines: tree_id) counts the trees made, as 1.3.0's does; a node
+    declared with any number of children (-1: Sequence) loads with no warning."""
+    lines = []
+    ctx = Context(log=lambda level, line: lines.append(line))
+    root = ctx.create(_n("1", "Sequence", [_n(str(i), "JustSuccess") for i in range(2, 6)]), "t")
+    assert lines == []
+    a, b = Tree(ctx, root, "t"), Tree(ctx, root, "t")
+    assert b.id == a.id + 1
 
 
 def test_v2_events_reach_their_own_target_and_off_removes_one_tag_only():
