@@ -102,6 +102,46 @@ def test_a_stochastic_environments_exact_score_matches_sampled_episodes():
     assert abs(np.mean(wins) - exact["return"]) < 4 * sd + 1e-9
 
 
+STUCK_TREE = """
+import sys
+import b3py
+from b3py.runs.gym.envs import EnvSpec, Layout
+from b3py.runs.gym.exact import as_table
+from b3py.runs.gym.training import exact_return
+env = EnvSpec("FrozenLake-v1", {}).make()
+lay = Layout(EnvSpec("FrozenLake-v1", {}), env)
+# in column 1 the tree takes no action at all: a frozen greedy tree stays there for ever
+tree = b3py.gym.load(sys.argv[1], seed=0)
+learn = b3py.learning.learning_nodes(tree)[0]
+for r in range(4):  # greedy "right" everywhere: the same action in an episode and when read
+    for c in range(4):  # state by state, so the episodes that check that reach column 1
+        learn.q[(r, c)] = [0.0, 0.0, 1.0, 0.0]
+print(exact_return(tree, env, lay, as_table(env)))
+"""
+
+
+def test_a_tree_that_takes_no_action_somewhere_is_scored_not_hung(tmp_path):
+    """Scoring a frozen tree in a stochastic environment runs a few episodes to see whether
+    its actions are the policy read state by state; a state where it never acts ends such an
+    episode (as it ends a training episode's scoring) instead of ticking it for ever."""
+    import subprocess
+    import sys
+
+    from b3py.runs.gym.nodes import ObsIs
+    learn = b3py.LearningAction(actions="left,down,right,up", perform="target.step",
+                                state="target.row,target.col", reward="target.reward",
+                                episodic=False)
+    tree = b3py.BehaviorTree(b3py.Sequence([b3py.Inverter(ObsIs(part="col", value=1)), learn]))
+    f = tmp_path / "stuck.json"
+    b3py.save(tree, f)
+    p = subprocess.run([sys.executable, "-c", STUCK_TREE, str(f)], capture_output=True,
+                       text=True, timeout=600)  # (a hang guard: the run takes a second)
+    assert p.returncode == 0, p.stderr
+    out = eval(p.stdout)  # noqa: S307 (our own subprocess prints a dict of numbers)
+    assert out["stuck"] == 4  # the four cells of column 1, where it never acts
+    assert out["return"] == 0.0 and out["markov"]  # (it never gets past column 1)
+
+
 def test_agent_in_the_users_loop_learns_as_the_trials_do():
     seeds = list(range(40))
     env = gym.make("Taxi-v4")

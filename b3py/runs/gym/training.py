@@ -144,18 +144,30 @@ def probe_policy(tree: Any, layout: Layout, observations: Any) -> np.ndarray:
 
 def _follows(tree: Any, world: GymWorld, starts: list, policy: Any, start: Any = None) -> bool:
     """Does the frozen tree, run for an episode from each start (a reset seed, or a state given
-    to ``start``), take ``policy``'s action at every observation? (Is the read policy its own?)"""
+    to ``start``), take ``policy``'s action at every observation? (Is the read policy its own?)
+    Where it takes no action for FROZEN_IDLE ticks in a row the episode ends (greedy and
+    learning nothing, it would tick there for ever): the same as the read policy if that has
+    no action there either (None or -1)."""
     for s in starts:
         if start is not None:
             start(s)
         world.reset(None if start is not None else s)
         bb = Blackboard()
         same = True
+        idle = 0
         while not world.done and same:
             o = world.observation
             world.begin_tick()
             tree.tick(world, bb)
-            same = world.chosen is None or world.chosen == policy(o)
+            if world.chosen is not None:
+                idle = 0
+                same = world.chosen == policy(o)
+                continue
+            idle += 1
+            if idle >= FROZEN_IDLE:
+                p = policy(o)
+                same = p is None or p < 0
+                break
         tree.close(world, bb)
         if not same:
             return False
