@@ -105,6 +105,10 @@ class _Progress:
 @click.option("--cluster", metavar="ADDRESS", help="Run the trials on a Dask distributed "
               "scheduler (tcp://host:8786); needs b3py[sweep]. " + SEEDS)
 @click.option("--no-plot", is_flag=True, help="Skip curves.png/svg (batch jobs, sweeps).")
+@click.option("--batch", is_flag=True, default=None, help="Run all trials of each arm at once, "
+              "as one b3py.batch tree in the scenario's vectorised world (fire-1, fire-2), in "
+              "this process: the same report, trial for trial, several times faster for "
+              "hundreds of trials.")
 @click.option("--trace-trial", type=click.IntRange(min=0), default=None, metavar="N",
               help="Also write the trace of learning trial N (trace-trial-NNN.jsonl): the same "
               "trial as in the report, every hook call, status, blackboard change, decision and "
@@ -121,7 +125,8 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
            seed: int | None, out: str | None, force: bool, baseline: str | None,
            episodes: int | None, eval_every: int | None, flat_episodes: int | None,
            jobs: int | None,
-           cluster: str | None, no_plot: bool, trace_trial: int | None, quiet: bool,
+           cluster: str | None, no_plot: bool, batch: bool | None, trace_trial: int | None,
+           quiet: bool,
            tick_budget: int | None,
            max_nodes: int | None, tree_name: str | None, nodes: tuple[str, ...],
            declared: bool, debug_port: int | None = None,
@@ -159,6 +164,10 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
     scenario = scenario or cfg.get("scenario")
     if breakpoints and debug_port is None:
         raise click.UsageError("--breakpoints is for a debugged trial: give --debug too")
+    batch = bool(batch if batch is not None else cfg.get("batch", False))
+    if batch and scenario and scenario.startswith("gym:"):
+        raise click.UsageError("--batch: a gym:ENV_ID scenario has no vectorised world (its "
+                               "trials run one by one; --jobs runs them in parallel)")
     if scenario and scenario.startswith("gym:"):
         from .gym_trials import run_gym
         if from_file:
@@ -200,7 +209,11 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
         seed=seed if seed is not None else cfg.get("seed", 0), jobs=jobs or cfg.get("jobs", 1),
         baseline=baseline or cfg.get("baseline"), overrides=cfg.get("overrides") or {},
         tree_name=tree_name or cfg.get("tree_name"), experiment=experiment, nodes=nodes,
-        declared=declared, tick_budget=tick_budget, max_nodes=max_nodes, cluster=cluster)
+        declared=declared, tick_budget=tick_budget, max_nodes=max_nodes, cluster=cluster,
+        batch=batch)
+    if batch and (settings.jobs > 1 or cluster):
+        raise click.UsageError("--batch runs every trial in this process: not with --jobs N "
+                               "or --cluster")
     out_dir = Path(os.path.normpath(out or (base / cfg["out"] if "out" in cfg else
                                         Path("out") / scenario)))
     if trace_trial is not None and trace_trial >= settings.trials:

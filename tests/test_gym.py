@@ -228,7 +228,8 @@ def test_the_shipped_trees_are_what_tools_gym_trees_writes():
     spec = importlib.util.spec_from_file_location("gym_trees", ROOT / "tools" / "gym_trees.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    made = {"taxi-maxq.json": mod.taxi_tree(), "blackjack.json": mod.blackjack_tree()}
+    made = {"taxi-maxq.json": mod.taxi_tree(), "blackjack.json": mod.blackjack_tree(),
+            "taxi-maxq-rainy.json": mod.rainy_taxi_tree()}
     for name, (env, a, g, e) in {"frozenlake.json": ("FrozenLake-v1", 0.05, 0.99, 0.1),
                                  "frozenlake8x8.json": ("FrozenLake8x8-v1", 0.05, 0.999, 0.2),
                                  "cliffwalking.json": ("CliffWalking-v1", 1.0, 1.0, 0.1)}.items():
@@ -240,7 +241,7 @@ def test_the_shipped_trees_are_what_tools_gym_trees_writes():
     for name, tree in made.items():
         assert json.loads((TREES / name).read_text()) == tree.dump()
     for name in ("taxi-maxq.json", "blackjack.json", "frozenlake.json", "frozenlake8x8.json",
-                 "cliffwalking.json"):
+                 "cliffwalking.json", "taxi-maxq-rainy.json"):
         errors, _warnings, _fmt = b3py.validate(TREES / name, b3py.gym.training.registry())
         assert errors == [], (name, errors)
 

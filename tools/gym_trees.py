@@ -1,5 +1,6 @@
-"""Writes the shipped Gymnasium trees (trees/taxi-maxq.json, frozenlake*.json,
-cliffwalking.json) as editor 0.3.0 files, node ids fixed (uuid5 of their place in the tree).
+"""Writes the shipped Gymnasium trees (trees/taxi-maxq.json, taxi-maxq-rainy.json,
+frozenlake*.json, cliffwalking.json, blackjack.json) as editor 0.3.0 files, node ids fixed
+(uuid5 of their place in the tree).
 
 Run from the repository's root: ``python tools/gym_trees.py``. The trees' learning settings are
 the ones chosen on the training seeds (docs/benchmarks.md); edit them here, not in the files.
@@ -25,13 +26,31 @@ def nid(*path: str) -> str:
 MOVES = "south,north,east,west"
 
 
+#: rainy Taxi's settings, from ``b3py sweep trees/taxi-rainy-sweep.yaml`` (point 28 of 30 on
+#: training seed 0): the composite's α, γ, ε, and each Navigate's α and ε
+RAINY = {"lc": (0.0547, 0.99, 0.0555),
+         "nav": {"R": (0.1795, 0.1316), "G": (0.1363, 0.0871), "Y": (0.166, 0.0339),
+                 "B": (0.3889, 0.2448)}}
+
+
+def rainy_taxi_tree() -> b3py.BehaviorTree:
+    """The MAXQ tree with the settings chosen for rainy Taxi (moves that slip)."""
+    a, g, e = RAINY["lc"]
+    return taxi_tree(a, g, e, nav=RAINY["nav"], rainy=True)
+
+
 def taxi_tree(lc_alpha: float = 0.1, lc_gamma: float = 0.99, lc_epsilon: float = 0.1,
-              nav_alpha: float = 1.0, nav_epsilon: float = 0.1) -> b3py.BehaviorTree:
+              nav_alpha: float = 1.0, nav_epsilon: float = 0.1,
+              nav: dict[str, tuple[float, float]] | None = None,
+              rainy: bool = False) -> b3py.BehaviorTree:
     """The MAXQ hierarchy as a designer draws it: a learning composite choosing which landmark
     to drive to next (its state: where the passenger is, 4 = in the taxi, and where they go),
     each option a Navigate (a learning action over the four moves, ending at its landmark)
-    followed by the pickup or the dropoff, each guarded: the tree never makes an illegal one."""
+    followed by the pickup or the dropoff, each guarded: the tree never makes an illegal one.
+    ``nav``: each Navigate's own α and ε, by landmark."""
+    alpha0, epsilon0 = nav_alpha, nav_epsilon
     def navigate(place: str) -> b3py.BaseNode:
+        nav_alpha, nav_epsilon = (nav or {}).get(place, (alpha0, epsilon0))
         learn = b3py.LearningAction(
             id=nid(place, "moves"), title=f"Drive to {place}", actions=MOVES,
             perform="target.step", state="target.taxi_row,target.taxi_col",
@@ -60,12 +79,20 @@ def taxi_tree(lc_alpha: float = 0.1, lc_gamma: float = 0.99, lc_epsilon: float =
         [option(p) for p in "RGYB"], id=nid("choose"), title="Where next?",
         state="target.passenger,target.destination", reward="target.reward_where",
         alpha=lc_alpha, gamma=lc_gamma, epsilon=lc_epsilon, episodic=False)
-    return b3py.BehaviorTree(root, title="Taxi: MAXQ as a behaviour tree",
-                             description="Get the passenger, then put them down: a learning "
-                             "composite chooses the landmark to drive to next, each Navigate "
-                             "is a learning action over the four moves ending at its "
-                             "landmark, shared by both phases; pickup and dropoff only where "
-                             "they are legal.", properties={"env": "Taxi-v4"}, id=nid("tree"))
+    about = ("Get the passenger, then put them down: a learning composite chooses the landmark "
+             "to drive to next, each Navigate is a learning action over the four moves ending "
+             "at its landmark, shared by both phases; pickup and dropoff only where they are "
+             "legal.")
+    if rainy:
+        return b3py.BehaviorTree(
+            root, title="Taxi (rainy): MAXQ as a behaviour tree",
+            description=about + " Settings for rainy Taxi (is_rainy=true: a move goes to "
+            "either side 10 % of the time each), chosen with b3py sweep "
+            "trees/taxi-rainy-sweep.yaml on training seed 0: small step sizes where the dry "
+            "tree's Navigate actions use α 1.", properties={"env": "Taxi-v4,is_rainy=true"},
+            id=nid("rainy tree"))
+    return b3py.BehaviorTree(root, title="Taxi: MAXQ as a behaviour tree", description=about,
+                             properties={"env": "Taxi-v4"}, id=nid("tree"))
 
 
 def grid_tree(env: str, title: str, alpha: float, gamma: float, epsilon: float,
@@ -100,6 +127,7 @@ ACTIONS = {"FrozenLake": "left,down,right,up", "FrozenLake8x8": "left,down,right
 def main() -> None:
     trees = {
         "taxi-maxq.json": taxi_tree(),
+        "taxi-maxq-rainy.json": rainy_taxi_tree(),
         "frozenlake.json": grid_tree("FrozenLake-v1", "FrozenLake 4×4 (slippery)", 0.05, 0.99,
                                      0.1, "frozenlake"),
         "frozenlake8x8.json": grid_tree("FrozenLake8x8-v1", "FrozenLake 8×8 (slippery)", 0.05,

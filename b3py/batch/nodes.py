@@ -107,7 +107,19 @@ def build(bt: BatchTree, node: BaseNode) -> Run:
     kids = [build(bt, c) for c in node.children]
     if node.child is not None:
         kids = [build(bt, node.child)]
-    if hasattr(t, "_init_learning") and isinstance(node, Composite):
+    if hasattr(t, "_init_learning") and bt._vectorised:
+        from b3py.batch import learning
+        from b3py.batch.seeds import agent_generators
+        lr = bt.learners[node._idx] = learning.ArrayLearner(
+            bt, node, agent_generators(node, bt.agents, bt._seed))
+        body = (learning.composite(bt, node, lr, kids) if isinstance(node, Composite)
+                else learning.action(bt, node, lr))
+        # its close does nothing for the agents whose tick of it just finished (that tick
+        # ended their choice), so the driver has no close to call; an agent that leaves it
+        # open and does not come back is closed by the tree's closer (``BatchTree._flags_row``)
+        hooks = {}
+        tracked = True
+    elif hasattr(t, "_init_learning") and isinstance(node, Composite):
         body = _learning_composite(bt, node, kids)
         hooks = _hooks(node, bt)
         tracked = bt.all_flags or _tracked(node)

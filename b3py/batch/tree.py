@@ -10,6 +10,7 @@ import numpy as np
 
 from b3py.base.errors import TreeError
 from b3py.batch import nodes as _nodes
+from b3py.batch.seeds import agent_generators
 from b3py.core.blackboard import Blackboard
 from b3py.core.node import BaseNode
 from b3py.core.status import ERROR
@@ -71,14 +72,20 @@ def _looped_learners(tree: BehaviorTree) -> dict[int, str]:
 
 
 def _shared_learner(node: Any, learning: str | None) -> str | None:
-    if learning is not None or not hasattr(type(node), "_init_learning"):
+    if not hasattr(type(node), "_init_learning"):
+        return None
+    if learning == "vectorised":
+        from b3py.batch.learning import refusal
+        return refusal(node)
+    if learning is not None:
         return None
     what = "composite" if node.children else "action"
     return (f"a learning {what}: batch it with learning='per-agent' (each agent its own "
             "Q-table and generator, exactly as that many trees of one agent each); one Q-table "
             "shared by the agents is not batched: in a loop over the agents, agent 2's decision "
             "sees what agent 1's tick updated, including agent 1's interrupted choices, closed "
-            "at the end of its tick, after the node has run for every agent in a batch")
+            "at the end of its tick, after the node has run for every agent in a batch; "
+            "learning='vectorised' runs per-agent tables on arrays")
 
 
 def _own_learners(tree: BehaviorTree, agents: int, seed: Any) -> dict[int, list[dict]]:
@@ -89,14 +96,9 @@ def _own_learners(tree: BehaviorTree, agents: int, seed: Any) -> dict[int, list[
     for n in tree.nodes():
         if not hasattr(type(n), "_init_learning"):
             continue
-        saved = n.rng
-        own = []
-        for a in range(agents):
-            n.seed(np.random.SeedSequence(seed, spawn_key=(a,)))
-            own.append({"q": copy.deepcopy(n.q), "n": copy.deepcopy(n.n),
-                        "decisions": n.decisions, "rng": n.rng})
-        n.rng = saved
-        out[n._idx] = own
+        out[n._idx] = [{"q": copy.deepcopy(n.q), "n": copy.deepcopy(n.n),
+                        "decisions": n.decisions, "rng": g}
+                       for g in agent_generators(n, agents, seed)]
     return out
 
 
@@ -108,6 +110,12 @@ class BatchTree:
     state (open flags, running children, counters, start times) is in arrays here, not in
     blackboards. ``all_flags``: keep every node's open flag, as the scalar tick does (by
     default only the nodes whose open or close does something keep one).
+
+    ``learning``: how learning nodes run, each agent on its own Q-tables and generators
+    (agent a's seeded as a tree loaded with ``seed[a]`` when ``seed`` is a list, else with
+    ``SeedSequence(seed, spawn_key=(a,))``): ``"per-agent"``, agent by agent through the
+    node's own hooks (any sources); ``"vectorised"``, on arrays, with the sources read as
+    arrays from the target (``b3py.batch.learning``).
     """
 
     def __init__(self, tree: BehaviorTree, agents: int, *, all_flags: bool = False,
@@ -117,8 +125,11 @@ class BatchTree:
                             f"{tree.compat!r} is not batched (tick that tree agent by agent)")
         if not isinstance(agents, (int, np.integer)) or isinstance(agents, bool) or agents < 1:
             raise TreeError(f"agents must be a whole number ≥ 1, got {agents!r}")
-        if learning not in (None, "per-agent"):
-            raise TreeError(f"learning={learning!r}: expected 'per-agent' (or None)")
+        if learning not in (None, "per-agent", "vectorised"):
+            raise TreeError(f"learning={learning!r}: expected 'per-agent', 'vectorised' (or "
+                            "None)")
+        if isinstance(seed, (list, tuple)) and len(seed) != agents:
+            raise TreeError(f"seed has {len(seed)} entries for {agents} agents")
         problems = []
         looped = _looped_learners(tree)
         for n in tree.nodes():
@@ -160,6 +171,10 @@ class BatchTree:
         self._learners: dict[int, list[dict]] = {}
         if learning == "per-agent":
             self._learners = _own_learners(tree, n, seed)
+        #: per learning node (by index) of a vectorised batch: its ArrayLearner
+        self.learners: dict[int, Any] = {}
+        self._seed = seed
+        self._vectorised = learning == "vectorised"
         self.exhausted = np.arange(0)
         """The agents whose last tick used up its budget (``tree.tick_budget``, per agent)."""
         self._run = (_nodes.build(self, tree.root) if tree.root is not None
@@ -188,11 +203,16 @@ class BatchTree:
     def learner(self, node_id: str, agent: int) -> dict:
         """One agent's own learning state of a learning node (``learning="per-agent"``):
         ``{"q", "n", "decisions", "rng"}``, its Q-values by state, visit counts, decisions
-        made and generator."""
+        made and generator (a vectorised batch's: made from its arrays, rows in the order the
+        agent made them, the generator advanced to where the agent's draws left it)."""
         node = self.tree.find(node_id)
+        arrays = self.learners.get(node._idx)
+        if arrays is not None:
+            return arrays.table(agent)
         own = self._learners.get(node._idx)
         if own is None:
-            raise TreeError(f"{node!r} is not a learning node of a per-agent batch")
+            raise TreeError(f"{node!r} is not a learning node of a per-agent or vectorised "
+                            "batch")
         return own[agent]
 
     # ---- state the executors keep ---------------------------------------------------------
@@ -204,6 +224,8 @@ class BatchTree:
             node = self.tree._nodes[idx]
             hooks = _nodes._hooks(node, self) if not _nodes._builtin_class(type(node)) else {}
             close = hooks.get("close")
+            if idx in self.learners:  # (a vectorised batch's learning node: on its arrays)
+                close = ("array", self.learners[idx].close)
 
             def closer(agents: np.ndarray) -> None:
                 row[agents] = 0

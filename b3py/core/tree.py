@@ -174,22 +174,26 @@ class BehaviorTree:
                 n._child_exec = n.child._execute if n.child is not None else None  # type: ignore[attr-defined]
 
     def _budget_exhausted(self, tick: Tick) -> Status:
-        n = tick.exhausted
-        where = getattr(n, "_source_ptr", "")
         budget = self.tick_budget
         traced = tick.tracer is not None and tick.tracer.max_budget < budget
         if traced:
             budget = tick.tracer.max_budget
+        self.exhausted = self.budget_message(tick.exhausted, budget, traced)
+        return ERROR
+
+    @staticmethod
+    def budget_message(n: Any, budget: int, traced: bool = False) -> str:
+        """Why a tick ended with ERROR: the loop ``n`` found its budget used up."""
+        where = getattr(n, "_source_ptr", "")
         loops = getattr(n, "maxLoop", None)
         loops = f"{loops:.3g}" if isinstance(loops, int) and loops > 10 ** 6 else str(loops)
-        self.exhausted = (f"the tick used up its budget of {budget:,} node executions"
-                          + (" (traced ticks get at most Tracer.max_budget)" if traced else "")
-                          + f" in {type(n).name} {n.display_title()!r}"
-                          + (f" ({where})" if where else "")
-                          + f" with maxLoop {loops}: the tick ends with ERROR (raise the tree's "
-                          "tickBudget property, or --tick-budget, if the loop is meant to run "
-                          "that long)")
-        return ERROR
+        return (f"the tick used up its budget of {budget:,} node executions"
+                + (" (traced ticks get at most Tracer.max_budget)" if traced else "")
+                + f" in {type(n).name} {n.display_title()!r}"
+                + (f" ({where})" if where else "")
+                + f" with maxLoop {loops}: the tick ends with ERROR (raise the tree's "
+                "tickBudget property, or --tick-budget, if the loop is meant to run "
+                "that long)")
 
     def trace(self, tracer: Any) -> None:
         """Attach a Tracer (or None to detach). Re-wires the drivers; untraced costs nothing."""

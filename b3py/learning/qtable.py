@@ -68,35 +68,51 @@ def fingerprint(tree: Any) -> str:
     return "sha256:" + hashlib.sha256(blob.encode()).hexdigest()
 
 
-def to_document(tree: Any, nodes_only: list | None = None) -> dict:
-    """The Q-table document of the tree's learning nodes (or of ``nodes_only``)."""
+def to_document(tree: Any, nodes_only: list | None = None, print_: str | None = None,
+                cache: dict | None = None) -> dict:
+    """The Q-table document of the tree's learning nodes (or of ``nodes_only``). For many
+    documents of one tree (a batch of trials): ``print_``, the tree's ``fingerprint``; ``cache``,
+    a dict kept between the calls for what does not change (each node's description, each
+    state's plain form)."""
     nodes = {}
     v2 = _is_v2(tree)
+    cache = {} if cache is None else cache
+    shown = cache.setdefault("states", {})
     for n in (_learners(tree) if nodes_only is None else nodes_only):
         for s, row in n.q.items():
             for v in row:
                 if not math.isfinite(v):
                     raise QTableError(f"{n!r}: Q-value {v} in state {plain(s)} is not finite; "
                                       "refusing to save it (the file on disk is unchanged)")
-        kids = _kids(n, v2)
-        nodes[n.id] = {
-            "name": type(n).name,  # type: ignore[attr-defined]
-            "title": n.title,
-            "kind": "actions" if (n.type == "Action" if v2 else isinstance(n, LearningAction))
-            else "children",
-            "actions": list(n.choices),
-            "labels": [str(c.cfg.get("desc") or c.name) if v2 else c.title for c in kids]
-            if kids else list(n.choices),
-            # a v2 node's state: the variables of its input slots after the reward's
-            "state_names": n.in_names[1:] if v2 else list(n.state),
-            "hyperparameters": n.hyperparameters(),
-            "decisions": n.decisions,
-            "states": [{"state": plain(s), "q": list(row), "n": list(n.n.get(s, [0] * len(row)))}
-                       for s, row in n.q.items()],
-        }
+        about = cache.get(n)
+        if about is None:
+            kids = _kids(n, v2)
+            about = cache[n] = (
+                type(n).name,  # type: ignore[attr-defined]
+                n.title,
+                "actions" if (n.type == "Action" if v2 else isinstance(n, LearningAction))
+                else "children",
+                list(n.choices),
+                [str(c.cfg.get("desc") or c.name) if v2 else c.title for c in kids]
+                if kids else list(n.choices),
+                # a v2 node's state: the variables of its input slots after the reward's
+                n.in_names[1:] if v2 else list(n.state),
+                n.hyperparameters())
+        states = []
+        for s, row in n.q.items():
+            p = shown.get(s)
+            if p is None:
+                p = shown[s] = plain(s)
+            states.append({"state": list(p), "q": list(row),
+                           "n": list(n.n.get(s, [0] * len(row)))})
+        name, title, kind, actions, labels, state_names, hyper = about
+        nodes[n.id] = {"name": name, "title": title, "kind": kind, "actions": list(actions),
+                       "labels": list(labels), "state_names": list(state_names),
+                       "hyperparameters": dict(hyper), "decisions": n.decisions,
+                       "states": states}
     return {"format": FORMAT, "version": VERSION,
             "tree": {"title": _tree_title(tree), "id": None if v2 else tree.file_id,
-                     "fingerprint": fingerprint(tree)},
+                     "fingerprint": print_ or fingerprint(tree)},
             "nodes": nodes}
 
 

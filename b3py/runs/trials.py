@@ -21,10 +21,9 @@ from b3py.base.errors import B3Error, ConfigError, Problem, TreeError
 from b3py.classic.loader import read_document
 from b3py.classic.registry import Registry
 from b3py.core.blackboard import Blackboard
-from b3py.learning.nodes import labels, learning_nodes, plain
+from b3py.learning.nodes import labels, learning_nodes
 from b3py.runs import scenarios
-
-ARMS = {"learning": 0, "random": 1}
+from b3py.runs.trial_parts import ARMS, _measures, _policies, _registry  # noqa: F401
 
 
 @dataclass
@@ -44,6 +43,7 @@ class Settings:
     tick_budget: int | None = None  # node executions per tick (default: the tree's)
     max_nodes: int | None = None  # most nodes with subtrees expanded (default: the loader's)
     cluster: str | None = None  # a Dask scheduler's address: run the trials there (b3py[sweep])
+    batch: bool = False  # all trials of an arm as one batch (the scenario's vectorised world)
 
     def check(self) -> None:
         for key in ("trials", "iterations"):
@@ -53,6 +53,11 @@ class Settings:
             raise ConfigError(f"jobs must be ≥ 1, got {self.jobs}")
         if self.baseline not in (None, "random"):
             raise ConfigError(f"baseline must be 'random' or absent, got {self.baseline!r}")
+        if self.batch:
+            from b3py.runs.batch_trials import refusal
+            why = refusal(self)
+            if why:
+                raise ConfigError(f"--batch: {why}")
 
 
 def _trees(data: Any) -> list[dict]:
@@ -123,7 +128,6 @@ def apply_overrides(data: Any, overrides: dict[str, dict[str, Any]], file: str,
 def tree_digest(data: Any) -> str:
     """A hash of what a tree file means: every node's name, properties and connections."""
     import hashlib
-    import json
     parts = []
     for t in _trees(data):
         nodes = t.get("nodes") or {}
@@ -152,13 +156,6 @@ def paper_differences(settings: Settings, data: Any, scn: scenarios.Scenario) ->
     if settings.iterations != 400:
         why.append(f"{settings.iterations} iterations, not the paper's 400")
     return why
-
-
-def _registry(scn: scenarios.Scenario, nodes: tuple[str, ...] = ()) -> Registry:
-    reg = Registry(scn.nodes())
-    for spec in nodes:
-        reg.add_module_attr(spec)
-    return reg
 
 
 def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, arm: str,
@@ -235,14 +232,6 @@ def run_trial(data: Any, scenario: str, index: int, seed: int, iterations: int, 
     return out
 
 
-def _measures(scn: Any, world: Any) -> dict[str, float]:
-    got = scn.measures(world) or {}
-    if not isinstance(got, dict) or not all(isinstance(k, str) and isinstance(v, (int, float))
-                                            and not isinstance(v, bool) for k, v in got.items()):
-        raise TreeError(f"{scn.name}.measures() must return {{name: number}}, got {got!r}")
-    return {k: float(v) for k, v in got.items()}
-
-
 def _iterate(tree: Any, world: Any, bb: Blackboard, iterations: int, tick_no: list,
              index: int, arm: str, scenario: str, expected_count: dict, correct: dict,
              writer: Any, tracer: Any, tick: Callable | None = None) -> None:
@@ -297,18 +286,6 @@ def trace_trial(settings: Settings, index: int, out: Any, data: Any = None) -> A
     return path
 
 
-def _policies(tree: Any) -> dict[str, list[dict]]:
-    out = {}
-    nodes = learning_nodes(tree)
-    for n, label in zip(nodes, labels(nodes)):
-        rows = []
-        for s, q in sorted(n.q.items(), key=lambda kv: json.dumps(plain(kv[0]))):
-            best = max(q)
-            rows.append({"state": plain(s), "greedy": n.choices[q.index(best)], "q": list(q)})
-        out[label] = rows
-    return out
-
-
 def _job(args: tuple) -> dict:
     return run_trial(*args)
 
@@ -334,12 +311,20 @@ def run(settings: Settings, progress: Callable[[int], None] | None = None,
         if progress:
             progress(0)  # the run has started (a Ctrl-C from here on keeps what finished)
         import contextlib
-        with contextlib.nullcontext(pool) if pool else \
-                Pool.open(settings.jobs, settings.cluster) as where:
-            for i, r in where.run(_job, jobs):
-                done[i] = r
-                if progress:
-                    progress(1)
+        if settings.batch:  # every trial of an arm at once, here (batch_trials)
+            from b3py.runs.batch_trials import run_arm
+            for arm in arms:
+                for r in run_arm(settings, data, arm):
+                    done[len(done)] = r
+                    if progress:
+                        progress(1)
+        else:
+            with contextlib.nullcontext(pool) if pool else \
+                    Pool.open(settings.jobs, settings.cluster) as where:
+                for i, r in where.run(_job, jobs):
+                    done[i] = r
+                    if progress:
+                        progress(1)
     except KeyboardInterrupt:
         interrupted = True
     results = [done[i] for i in sorted(done)]

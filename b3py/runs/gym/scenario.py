@@ -12,10 +12,11 @@ from b3py.core.node import BaseNode
 from b3py.runs.gym.envs import EnvSpec
 from b3py.runs.scenarios.base import Scenario
 
-#: the tree b3py ships for an environment (by the id's name; FrozenLake's 8×8 map too)
-SHIPPED = {"Taxi": "taxi-maxq.json", "FrozenLake8x8": "frozenlake8x8.json",
-           "FrozenLake": "frozenlake.json", "CliffWalking": "cliffwalking.json",
-           "Blackjack": "blackjack.json"}
+#: the tree b3py ships for an environment (by the id's name; FrozenLake's 8×8 map and rainy
+#: Taxi too)
+SHIPPED = {"Taxi": "taxi-maxq.json", "TaxiRainy": "taxi-maxq-rainy.json",
+           "FrozenLake8x8": "frozenlake8x8.json", "FrozenLake": "frozenlake.json",
+           "CliffWalking": "cliffwalking.json", "Blackjack": "blackjack.json"}
 
 
 def shipped_tree(env: str) -> Path | None:
@@ -24,6 +25,8 @@ def shipped_tree(env: str) -> Path | None:
     base = spec.env_id.split("-")[0]
     if base == "FrozenLake" and spec.kwargs.get("map_name") == "8x8":
         base = "FrozenLake8x8"
+    if base == "Taxi" and spec.kwargs.get("is_rainy") is True:
+        base = "TaxiRainy"
     name = SHIPPED.get(base)
     return tree_path(name) if name else None
 

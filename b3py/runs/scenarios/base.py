@@ -58,6 +58,24 @@ class Scenario:
         nothing)."""
         return {}
 
+    # ---- batched trials (``b3py trials --batch``): all trials as one batch ---------------
+    def make_batch_world(self, rngs: list[np.random.Generator]) -> Any:
+        """One world for N trials at once, trial i drawing from ``rngs[i]`` exactly what
+        ``make_world(rngs[i])`` draws (a vectorised world: perceptions as arrays, actions as
+        methods of an index array), or None when the scenario has none."""
+        return None
+
+    def score_batch(self, world: Any, node: Any, agents: Any, states: list, choices: Any
+                    ) -> Any:
+        """``score`` for many trials' decisions at once: ``states`` the state sources' value
+        arrays, ``choices`` the choice indices; a bool array, or None (not scored)."""
+        return None
+
+    def trial_world(self, world: Any, i: int) -> Any:
+        """Trial i's world at the end of a batch, as ``make_world`` makes it (what
+        ``policy_ok`` and ``measures`` read)."""
+        raise NotImplementedError
+
     def tree_path(self) -> Path | None:
         if self.default_tree is None:
             return None

@@ -161,6 +161,163 @@ class FireWorld:
         return r
 
 
+_CODE = {SAVE: 0, EXTINGUISH: 1, CHANGE: 2}  # a behaviour's number in FireWorlds' arrays
+
+
+class FireWorlds:
+    """N trials' worlds at once (``b3py trials --batch``): FireWorld's state in arrays, its
+    perceptions as arrays, its actions as methods of an index array. Trial i draws from its
+    own generator, through ``Streams``, exactly what ``FireWorld(variant, rngs[i])`` draws."""
+
+    def __init__(self, variant: int, rngs: list[np.random.Generator]):
+        from b3py.batch.streams import Streams
+        self.variant = variant
+        n = len(rngs)
+        right = [[""] + [EXTINGUISHERS[int(p[t])] for t in range(3)]
+                 for p in (rng.permutation(3) for rng in rngs)]
+        self.right = np.array(right, "<U1")  # right[i, fire type]
+        self.streams = Streams(rngs)
+        self.victim = np.zeros(n, bool)
+        self.fire = np.zeros(n, bool)
+        self.type = np.zeros(n, np.int64)
+        self.heat = np.zeros(n, np.int64)
+        self.lost = np.zeros(n, bool)
+        self.saving = np.zeros(n, np.int64)
+        self.r_ext = np.zeros(n)
+        self.r_comp = np.zeros(n)
+        self.first = np.full(n, -1, np.int8)
+        self.expected = np.full(n, -1, np.int8)
+        self._all = np.arange(n)
+        self._new_room(self._all)
+
+    def _new_room(self, a: np.ndarray) -> None:
+        st = self.streams
+        self.victim[a] = st.random(a) < 0.5
+        fire = st.random(a) < 0.5
+        self.fire[a] = fire
+        self.type[a] = 0
+        self.heat[a] = 0
+        f = a[fire]
+        if len(f):
+            self.type[f] = st.integers(f, 3) + 1
+            self.heat[f] = st.integers(f, 3) + 1 if self.variant == 2 else 1
+        self.lost[a] = False
+        self.saving[a] = 0
+
+    # ---- perceptions (every trial's) ---------------------------------------------------------
+    @property
+    def has_victim(self) -> np.ndarray:
+        return self.victim & ~self.lost
+
+    @property
+    def has_fire(self) -> np.ndarray:
+        return self.fire & ~self.lost
+
+    @property
+    def fire_type(self) -> np.ndarray:
+        return np.where(self.has_fire, self.type, 0)
+
+    @property
+    def intensity(self) -> np.ndarray:
+        return np.where(self.has_fire, self.heat, 0)
+
+    # ---- the trial loop ------------------------------------------------------------------
+    def begin_tick(self) -> None:
+        self.first.fill(-1)
+        self.expected[:] = np.where(self.lost, 2, np.where(self.victim, 0,
+                                                           np.where(self.fire, 1, 2)))
+
+    def _mark(self, a: np.ndarray, b: int) -> None:
+        first = self.first
+        first[a[first.take(a) < 0]] = b
+
+    # ---- actions (of the trials in ``a``) -------------------------------------------------
+    def save_victim(self, a: np.ndarray) -> np.ndarray:
+        self._mark(a, 0)
+        out = np.full(len(a), FAILURE, np.int8)
+        has = self.victim.take(a) & ~self.lost.take(a)
+        no = a[~has]
+        self.r_comp[no] -= 10
+        pos = np.flatnonzero(has)
+        if len(pos):
+            v = a.take(pos)
+            saving = self.saving.take(v) + 1
+            heat = np.where(self.fire.take(v), self.heat.take(v), 0)  # (not lost: has victim)
+            going = saving < np.maximum(1, heat)
+            self.saving[v] = np.where(going, saving, 0)
+            self.r_comp[v] += np.where(going, -1.0, 10.0)
+            self.victim[v[~going]] = False
+            out[pos] = np.where(going, RUNNING, SUCCESS)
+        return out
+
+    def _can_extinguish(self, a: np.ndarray) -> np.ndarray:
+        ok = self.fire.take(a) & ~self.lost.take(a) & ~self.victim.take(a)
+        self.r_comp[a[~ok]] -= 10
+        return ok
+
+    def extinguisher_ready(self, a: np.ndarray) -> np.ndarray:
+        self._mark(a, 1)
+        return self._can_extinguish(a)
+
+    def use_extinguisher(self, a: np.ndarray, x: np.ndarray) -> np.ndarray:
+        self._mark(a, 1)
+        out = np.full(len(a), FAILURE, np.int8)
+        ok = self._can_extinguish(a)
+        pos = np.flatnonzero(ok)
+        if not len(pos):
+            return out
+        f = a.take(pos)
+        wrong = x.take(pos) != self.right[f, self.type.take(f)]
+        w = f[wrong]
+        self.lost[w] = True
+        self.r_ext[w] -= 10
+        pos, f = pos[~wrong], f[~wrong]
+        heat = self.heat.take(f)
+        self.r_ext[f] += 10 / heat
+        heat = heat - 1
+        self.heat[f] = heat
+        going = heat > 0
+        self.r_comp[f] += np.where(going, -1.0, 10.0)
+        out_ = f[~going]
+        self.fire[out_] = False
+        self.type[out_] = 0
+        out[pos] = np.where(going, RUNNING, SUCCESS)
+        return out
+
+    def change_room(self, a: np.ndarray) -> np.ndarray:
+        self._mark(a, 2)
+        right = self.lost.take(a) | (~self.victim.take(a) & ~self.fire.take(a))
+        self.r_comp[a] += np.where(right, 10.0, -10.0)
+        self._new_room(a)
+        return np.full(len(a), SUCCESS, np.int8)
+
+    # ---- reward channels (read and reset for the trials in ``a``) --------------------------
+    def reward_extinguisher(self, a: np.ndarray) -> np.ndarray:
+        r = self.r_ext.take(a)
+        self.r_ext[a] = 0.0
+        return r
+
+    def reward_composite(self, a: np.ndarray) -> np.ndarray:
+        r = self.r_comp.take(a)
+        self.r_comp[a] = 0.0
+        return r
+
+    def trial(self, i: int) -> FireWorld:
+        """Trial i's world as a FireWorld (its generator where its draws left it)."""
+        w = FireWorld.__new__(FireWorld)
+        w.variant = self.variant
+        w.rng = self.streams.generator(i)
+        w.right = {t: str(self.right[i, t]) for t in (1, 2, 3)}
+        w.r_ext, w.r_comp = float(self.r_ext[i]), float(self.r_comp[i])
+        names = (SAVE, EXTINGUISH, CHANGE)
+        w.first = names[self.first[i]] if self.first[i] >= 0 else None
+        w.expected = names[self.expected[i]] if self.expected[i] >= 0 else None
+        w.victim, w.fire = bool(self.victim[i]), bool(self.fire[i])
+        w.type, w.heat = int(self.type[i]), int(self.heat[i])
+        w.lost, w.saving = bool(self.lost[i]), int(self.saving[i])
+        return w
+
+
 class HasVictim(Condition):
     """SUCCESS when the room has a victim (and is not lost)."""
 
@@ -168,6 +325,10 @@ class HasVictim(Condition):
 
     def tick(self, tick: Any) -> Any:
         return SUCCESS if tick.target.has_victim else FAILURE
+
+    def tick_batch(self, tick: Any) -> Any:
+        from b3py.batch import status
+        return status(tick.target.has_victim.take(tick.agents))
 
 
 class HasFire(Condition):
@@ -178,6 +339,10 @@ class HasFire(Condition):
     def tick(self, tick: Any) -> Any:
         return SUCCESS if tick.target.has_fire else FAILURE
 
+    def tick_batch(self, tick: Any) -> Any:
+        from b3py.batch import status
+        return status(tick.target.has_fire.take(tick.agents))
+
 
 class SaveVictim(Action):
     """Carries the victim out (scenario 2: over several ticks)."""
@@ -187,6 +352,9 @@ class SaveVictim(Action):
     def tick(self, tick: Any) -> Any:
         return tick.target.save_victim()
 
+    def tick_batch(self, tick: Any) -> Any:
+        return tick.target.save_victim(tick.agents)
+
 
 class ChangeRoom(Action):
     """Moves to a new room."""
@@ -195,6 +363,9 @@ class ChangeRoom(Action):
 
     def tick(self, tick: Any) -> Any:
         return tick.target.change_room()
+
+    def tick_batch(self, tick: Any) -> Any:
+        return tick.target.change_room(tick.agents)
 
 
 class FireScenario(Scenario):
@@ -206,7 +377,8 @@ class FireScenario(Scenario):
         self.variant = variant
         self.name = f"fire-{variant}"
         self.default_tree = f"fire-scenario-{variant}.json"
-        self._behaviours: dict[Any, dict[str, str | None]] = {}  # node -> choice -> behaviour
+        #: node -> choice -> behaviour; ("codes"/"names", node) -> its arrays (score_batch)
+        self._behaviours: dict[Any, Any] = {}
         self.paper_table = ({SAVE: 1.0, EXTINGUISH: 1.0, CHANGE: 1.0} if variant == 1 else
                             {SAVE: 0.974, EXTINGUISH: 0.991, CHANGE: 0.991})
 
@@ -215,6 +387,35 @@ class FireScenario(Scenario):
 
     def make_world(self, rng: np.random.Generator) -> FireWorld:
         return FireWorld(self.variant, rng)
+
+    def make_batch_world(self, rngs: list[np.random.Generator]) -> FireWorlds:
+        return FireWorlds(self.variant, rngs)
+
+    def trial_world(self, world: FireWorlds, i: int) -> FireWorld:
+        return world.trial(i)
+
+    def score_batch(self, world: FireWorlds, node: Any, agents: np.ndarray, states: list,
+                    choices: np.ndarray) -> np.ndarray | None:
+        kind = type(node).name
+        if kind == "LearningAction":
+            names = self._behaviours.get(("names", node))
+            if names is None:
+                names = self._behaviours[("names", node)] = np.array(node.choices)
+            t = states[0] if states else np.zeros(len(agents), np.int64)
+            t = np.where((t >= 1) & (t <= 3), t, 0)  # (right.get(t): no extinguisher is right)
+            return names.take(choices) == world.right[agents, t]
+        if kind == "LearningComposite":
+            per = self._codes_of(node)
+            return per.take(choices) == world.expected.take(agents)
+        return None
+
+    def _codes_of(self, node: Any) -> np.ndarray:
+        """The behaviour number each of a learning composite's choices stands for (-2: none)."""
+        got = self._behaviours.get(("codes", node))
+        if got is None:
+            got = np.array([_CODE.get(self.behaviour_of(c), -2) for c in node.children], np.int8)
+            self._behaviours[("codes", node)] = got
+        return got
 
     @staticmethod
     def behaviour_of(node: Any) -> str | None:

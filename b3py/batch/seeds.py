@@ -1,0 +1,27 @@
+"""Each agent's seed and generators in a batch with learning nodes."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+
+def agent_seed(seed: Any, a: int) -> Any:
+    """Agent ``a``'s seed: ``seed[a]`` when ``seed`` is one per agent (a list), else
+    ``SeedSequence(seed, spawn_key=(a,))``."""
+    if isinstance(seed, (list, tuple)):
+        return seed[a]
+    return np.random.SeedSequence(seed, spawn_key=(a,))
+
+
+def agent_generators(node: Any, agents: int, seed: Any) -> list[np.random.Generator]:
+    """Each agent's generator of a learning node: the node's own in a tree loaded (or
+    ``seed_tree``'d) with the agent's seed."""
+    saved = node.rng
+    out = []
+    for a in range(agents):
+        node.seed(agent_seed(seed, a))
+        out.append(node.rng)
+    node.rng = saved
+    return out

@@ -1,0 +1,140 @@
+"""Every trial of an experiment as one batch (``b3py trials --batch``), trial for trial the
+report the trial loop (``trials.run_trial``) gives.
+
+Trial i of an arm is agent i of a ``BatchTree`` with ``learning="vectorised"``: its learning
+nodes seeded as trial i's tree is (``SeedSequence(seed, spawn_key=(arm, i))``'s second child),
+its world drawn from the first child's generator, in the scenario's vectorised world
+(``Scenario.make_batch_world``). Trials share nothing (each its own world, Q-tables and
+generators), so running them side by side changes no decision, draw or Q-value; the test
+``tests/test_batch_trials.py`` compares the two paths' results whole.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from b3py.base.errors import B3Error, ConfigError, TreeError
+from b3py.learning.nodes import labels, learning_nodes
+
+
+def refusal(settings: Any) -> str | None:
+    """Why these settings cannot run as a batch, or None."""
+    from b3py.runs import scenarios
+    scn = scenarios.make(settings.scenario)
+    if type(scn).make_batch_world is scenarios.Scenario.make_batch_world:
+        return (f"the {scn.name} scenario has no vectorised world (Scenario.make_batch_world): "
+                "run its trials without --batch")
+    if settings.cluster:
+        return "--batch runs here, in one process: not with --cluster"
+    return None
+
+
+def run_arm(settings: Any, data: Any, arm: str) -> list[dict]:
+    """All trials of one arm ("learning" or "random"), as ``run_trial`` would give each."""
+    from b3py.batch.tree import BatchTree
+    from b3py.classic.loader import load
+    from b3py.learning.qtable import fingerprint, to_document
+    from b3py.runs import scenarios
+    from b3py.runs.trial_parts import ARMS, _measures, _policies, _registry
+    scn = scenarios.make(settings.scenario)
+    n, iterations = settings.trials, settings.iterations
+    world_seeds, tree_seeds = [], []
+    for i in range(n):
+        w, t = np.random.SeedSequence(settings.seed, spawn_key=(ARMS[arm], i)).spawn(2)
+        world_seeds.append(w)
+        tree_seeds.append(t)
+    limit = {} if settings.max_nodes is None else {"max_nodes": settings.max_nodes}
+    tree = load(data, _registry(scn, settings.nodes), tree=settings.tree_name, qtables=False,
+                file=settings.tree, declared=settings.declared, warn=False, _checked=True,
+                **limit)
+    if settings.tick_budget is not None:
+        tree.tick_budget = settings.tick_budget
+    nodes = learning_nodes(tree)
+    for nd in nodes:
+        nd.random_policy = arm == "random"
+    try:
+        bt = BatchTree(tree, n, learning="vectorised", seed=tree_seeds)
+    except TreeError as e:
+        raise ConfigError(f"--batch: {e}") from None
+    world = scn.make_batch_world([np.random.default_rng(s) for s in world_seeds])
+    titles = labels(nodes)
+    made = {t: np.zeros((n, iterations), np.int64) for t in titles}
+    right = {t: np.zeros((n, iterations), np.int64) for t in titles}
+    by_node = {nd._idx: t for nd, t in zip(nodes, titles)}
+    now = [0]
+
+    tables: dict[int, tuple[int, list[np.ndarray]]] = {}  # node -> its states' source values
+
+    def listener(lr: Any, agents: np.ndarray, states: np.ndarray, choices: np.ndarray) -> None:
+        keys = lr.codes.keys
+        got = tables.get(lr.node._idx)
+        if got is None or got[0] != len(keys):
+            kinds = lr.codes.kinds or []
+            got = tables[lr.node._idx] = (len(keys), [
+                np.array([keys[s][j] if kinds[j] == "int" else keys[s][j][1] == 1
+                          for s in range(len(keys))]) for j in range(len(kinds))])
+        values = [v.take(states) for v in got[1]]
+        ok = scn.score_batch(world, lr.node, agents, values, choices)
+        if ok is None:
+            return
+        t = by_node[lr.node._idx]
+        made[t][agents, now[0]] += 1
+        right[t][agents, now[0]] += np.asarray(ok, bool)
+
+    for lr in bt.learners.values():
+        lr.listeners.append(listener)
+    behaviours = scn.behaviours
+    wanted = np.empty((iterations, n), np.int64)  # each tick's expected behaviour (a number)
+    chosen = np.empty((iterations, n), np.int64)  # and the first one the tree began
+    spent = np.zeros(n, np.int64)
+    why: list[str | None] = [None] * n
+    for it in range(iterations):
+        now[0] = it
+        try:
+            world.begin_tick()
+            bt.tick(world)
+        except B3Error as e:
+            raise TreeError(f"--batch ({arm}), iteration {it + 1}: {e}") from None
+        except Exception as e:  # the user's node or world code: report it, no traceback
+            raise TreeError(f"--batch ({arm}), iteration {it + 1}: the tree or the "
+                            f"{settings.scenario} world raised {type(e).__name__}: {e}") from None
+        if len(bt.exhausted):
+            spent[bt.exhausted] += 1
+            for a in bt.exhausted.tolist():
+                if why[a] is None:
+                    why[a] = tree.budget_message(bt.exhausted_node(a), tree.tick_budget)
+        wanted[it] = world.expected
+        chosen[it] = world.first
+    bt.close(world)
+    expected = np.stack([(wanted == b).sum(axis=0) for b in range(len(behaviours))], axis=1)
+    correct = np.stack([((wanted == b) & (chosen == b)).sum(axis=0)
+                        for b in range(len(behaviours))], axis=1)
+    curves = {}
+    with np.errstate(all="ignore"):
+        for t in titles:
+            m = made[t]
+            curves[t] = np.where(m > 0, right[t] / np.maximum(m, 1), math.nan)
+    out = []
+    order: dict = {}  # the report's sort key of each state, made once
+    print_ = fingerprint(tree)
+    doc_cache: dict = {}
+    everyone = np.arange(n)
+    tables = {nd._idx: bt.learners[nd._idx].tables(everyone) for nd in nodes}
+    for i in range(n):
+        for nd in nodes:
+            nd.q, nd.n, nd.decisions = tables[nd._idx][i]
+        w = scn.trial_world(world, i)
+        cnt = {b: int(expected[i, j]) for j, b in enumerate(behaviours)}
+        acc = {b: (int(correct[i, j]) / cnt[b] if cnt[b] else None)
+               for j, b in enumerate(behaviours)}
+        r = {"trial": i, "arm": arm, "accuracy": acc, "counts": cnt,
+             "curves": {t: curves[t][i].tolist() for t in titles},
+             "policy_ok": scn.policy_ok(tree, w), "policies": _policies(tree, order),
+             "exhausted_ticks": int(spent[i]), "exhausted": why[i], "measures": _measures(scn, w)}
+        if arm == "learning":
+            r["qtable"] = to_document(tree, print_=print_, cache=doc_cache)
+        out.append(r)
+    return out

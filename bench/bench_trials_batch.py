@@ -1,0 +1,72 @@
+"""``b3py trials --batch`` against the trial loop, side by side, on the paper's fire scenarios.
+
+Run from the repository root after the README's set-up:
+    .venv/bin/python bench/bench_trials_batch.py
+Options: --trials N (default 1,000), --iterations N (default 400), --rounds N (default 2).
+
+Each row runs ``trials.run`` (what ``b3py trials`` runs, without writing the report) on the
+shipped tree of the scenario, once trial by trial in this process (``--jobs 1``) and once as
+one batch (``--batch``), alternating, best of the rounds; it checks that both gave the same
+results, trial for trial, and prints the seconds and their ratio. The machine is shared: the
+ratio is the figure to compare, both measured in the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from b3py.runs import trials
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _plain(x):
+    if isinstance(x, float) and math.isnan(x):
+        return "nan"
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_plain(v) for v in x]
+    return x
+
+
+def row(scenario: str, n: int, iterations: int, rounds: int) -> tuple[float, float, bool]:
+    tree = str(ROOT / "trees" / f"fire-scenario-{scenario[-1]}.json")
+    best = {False: math.inf, True: math.inf}
+    got = {}
+    for _ in range(rounds):
+        for batch in (False, True):
+            st = trials.Settings(tree=tree, scenario=scenario, trials=n, iterations=iterations,
+                                 seed=0, batch=batch)
+            t = time.perf_counter()
+            res = trials.run(st)
+            best[batch] = min(best[batch], time.perf_counter() - t)
+            got[batch] = res["results"]
+    same = _plain(got[False]) == _plain(got[True])
+    return best[False], best[True], same
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--trials", type=int, default=1000)
+    ap.add_argument("--iterations", type=int, default=400)
+    ap.add_argument("--rounds", type=int, default=2)
+    a = ap.parse_args()
+    print(f"# trials --batch vs the trial loop: {a.trials} trials × {a.iterations} iterations, "
+          f"best of {a.rounds} (Python {platform.python_version()}, numpy {np.__version__})\n")
+    print("| scenario | trial by trial | --batch | speed-up | same results |")
+    print("|---|---|---|---|---|")
+    for scenario in ("fire-2", "fire-1"):
+        loop, batch, same = row(scenario, a.trials, a.iterations, a.rounds)
+        print(f"| {scenario} | {loop:.2f} s | {batch:.2f} s | {loop / batch:.1f}× | "
+              f"{'yes' if same else 'NO'} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,321 @@
+"""Learning nodes on arrays (``learning="vectorised"``) and ``b3py trials --batch``: each agent
+(each trial) gets exactly what its own tree and loop give it, draw for draw."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from b3py.cli.main import cli
+from click.testing import CliRunner
+
+import b3py
+import b3py.batch
+from b3py.batch.streams import Streams
+from b3py.classic.display import render
+from b3py.runs import trials
+
+S, F, R = int(b3py.SUCCESS), int(b3py.FAILURE), int(b3py.RUNNING)
+
+
+# ---- Streams: many generators' draws at once ----------------------------------------------------
+@pytest.mark.parametrize("n", [1, 5, 300])
+def test_streams_give_each_agent_what_its_own_generator_gives(n):
+    """Mixed ``random()`` and ``integers(k)`` calls (one bound for all, one per agent, bounds
+    of 1 that draw nothing, bounds near 2^32 that reject often) on random subsets, beyond the
+    read-ahead block, from generators that already hold half of a 64-bit output."""
+    mine = [np.random.default_rng(s) for s in range(n)]
+    theirs = [np.random.default_rng(s) for s in range(n)]
+    for g in (mine + theirs):
+        g.integers(3)  # (a 32-bit draw: the high half waits in the generator)
+    streams = Streams(mine)
+    pick = np.random.default_rng(99)
+    for step in range(1500):
+        agents = np.flatnonzero(pick.random(n) < 0.6)
+        kind = int(pick.integers(4))
+        if kind == 0:
+            got, want = streams.random(agents), [theirs[a].random() for a in agents]
+        elif kind == 1:
+            k = int(pick.integers(1, 6))
+            got, want = streams.integers(agents, k), [theirs[a].integers(k) for a in agents]
+        elif kind == 2:
+            ks = pick.integers(1, 7, len(agents))
+            got = streams.integers(agents, ks)
+            want = [theirs[a].integers(int(k)) for a, k in zip(agents, ks)]
+        else:
+            k = 3_000_000_000  # (Lemire's rejection is frequent near 2^32)
+            got, want = streams.integers(agents, k), [theirs[a].integers(k) for a in agents]
+        assert np.array_equal(got, np.array(want, dtype=got.dtype)), (step, kind)
+    for i in range(n):  # each generator continues where its draws left it
+        g = streams.generator(i)
+        assert (g.random(), g.integers(5)) == (theirs[i].random(), theirs[i].integers(5))
+    agents = np.arange(n)  # and the streams go on after that
+    assert np.array_equal(streams.random(agents), [t.random() for t in theirs])
+
+
+def test_streams_refuse_generators_they_cannot_read():
+    with pytest.raises(b3py.TreeError, match="PCG64"):
+        Streams([np.random.Generator(np.random.MT19937(1))])
+
+
+# ---- learning nodes on arrays against one tree per agent ---------------------------------------
+def _noise(a, t, c):
+    """A number in [0, 1) from an agent, a tick and a call count: the worlds' randomness,
+    the same in both runs."""
+    x = (np.asarray(a, np.int64) * 7919 + t * 104729 + np.asarray(c, np.int64) * 15485863)
+    return ((x * 2654435761) % 1000003) / 1000003.0
+
+
+class Rooms:
+    """N agents' worlds in arrays: a room s (0-2), hunger, and the reward of the last act."""
+
+    def __init__(self, n):
+        self.n = n
+        self.t = 0
+        self.s = np.zeros(n, np.int64)
+        self.hungry = np.zeros(n, bool)
+        self.r = np.zeros(n)
+        self.calls = np.zeros(n, np.int64)
+        self.acts = np.zeros(n, np.int64)
+
+    def step(self):
+        self.t += 1
+        a = np.arange(self.n)
+        self.s = (a + self.t * (1 + a % 2)) % 3
+        self.hungry = _noise(a, self.t, 0) < 0.5
+
+    def ready(self, agents):
+        return _noise(agents, self.t, 7) < 0.8
+
+    def act(self, agents, names):
+        self.calls[agents] += 1
+        s = self.s[agents]
+        good = (np.array(list("xyz"))[s] == names) | (np.array(list("ab"))[s % 2] == names)
+        self.r[agents] = np.where(good, 1.0, -1.0)
+        self.acts[agents] += 1
+        return np.where(_noise(agents, self.t, self.calls[agents]) < 0.3, R, S).astype(np.int8)
+
+
+class Room:
+    """Agent i's view of Rooms, as the scalar tree reads it."""
+
+    def __init__(self, rooms, i):
+        self.rooms, self.i = rooms, i
+
+    @property
+    def s(self):
+        return int(self.rooms.s[self.i])
+
+    @property
+    def hungry(self):
+        return bool(self.rooms.hungry[self.i])
+
+    @property
+    def r(self):
+        return float(self.rooms.r[self.i])
+
+    def ready(self):
+        return bool(self.rooms.ready(np.array([self.i]))[0])
+
+    def act(self, name):
+        return int(self.rooms.act(np.array([self.i]), np.array([name]))[0])
+
+
+class IsHungry(b3py.Condition):
+    def tick(self, tick):
+        return S if tick.target.hungry else F
+
+    def tick_batch(self, tick):
+        return b3py.batch.status(tick.target.hungry[tick.agents])
+
+
+class IsAlarm(b3py.Condition):
+    def tick(self, tick):
+        return S if tick.target.s == 0 and tick.target.hungry else F
+
+    def tick_batch(self, tick):
+        t = tick.target
+        return b3py.batch.status((t.s[tick.agents] == 0) & t.hungry[tick.agents])
+
+
+_SETTINGS = {
+    "plain": ({"epsilon": 0.3, "episodic": False}, {"epsilon": 0.2}, {"epsilon": 0.25}),
+    "schedules": ({"epsilon": 0.9, "epsilonSchedule": "linear", "epsilonDecay": 0.01,
+                   "epsilonMin": 0.05, "alphaSchedule": "visits", "alphaMin": 0.05,
+                   "q0": 0.5, "ready": "target.ready"},
+                  {"epsilon": 0.8, "epsilonSchedule": "exponential", "epsilonDecay": 0.97,
+                   "gamma": 0.5, "episodic": False},
+                  {"epsilon": 0.0, "q0": 1.0, "alphaSchedule": "visits"}),
+}
+
+
+def _tree(shape, settings):
+    eat, wander, comp = _SETTINGS[settings]
+    la = {"perform": "target.act", "state": "target.s", "reward": "target.r"}
+    nodes = {
+        "p": {"id": "p", "name": "Priority", "children": ["q", "w"]},
+        "q": {"id": "q", "name": "Sequence", "children": ["h", "eat"]},
+        "h": {"id": "h", "name": "IsHungry"},
+        "eat": {"id": "eat", "name": "LearningAction",
+                "properties": {**la, "actions": "a,b", **eat}},
+        "w": {"id": "w", "name": "LearningAction",
+              "properties": {**la, "actions": "x,y,z", **wander}}}
+    root = "p"
+    if shape == "composite":  # an alarm interrupts a learning composite over the two
+        nodes["top"] = {"id": "top", "name": "Priority", "children": ["alarm", "lc"]}
+        nodes["alarm"] = {"id": "alarm", "name": "IsAlarm"}
+        nodes["lc"] = {"id": "lc", "name": "LearningComposite", "children": ["q", "w"],
+                       "properties": {"state": "target.s,target.hungry", "reward": "target.r",
+                                      "gamma": 0.9, **comp}}
+        del nodes["p"]
+        root = "top"
+    if shape == "mem":  # a MemSequence resumes a running learning action
+        nodes["m"] = {"id": "m", "name": "MemSequence", "children": ["p", "w2"]}
+        nodes["w2"] = {"id": "w2", "name": "LearningAction",
+                       "properties": {**la, "actions": "x,z", "state": "target.s,target.hungry"}}
+        root = "m"
+    return {"title": "t", "root": root, "nodes": nodes}
+
+
+@pytest.mark.parametrize("settings", sorted(_SETTINGS))
+@pytest.mark.parametrize("shape", ["actions", "composite", "mem"])
+@pytest.mark.parametrize("agents", [1, 9, 64])
+def test_learning_nodes_on_arrays_learn_what_one_tree_per_agent_learns(agents, shape, settings):
+    """Each agent's statuses tick by tick, Q-values (rows in the order they were made), visit
+    counts, decisions and generator, after the episode's close (interrupted choices updated)
+    equal those of one tree per agent, agent a's seeded with SeedSequence(11, spawn_key=(a,)),
+    reading the same worlds through a scalar view."""
+    names = {"IsHungry": IsHungry, "IsAlarm": IsAlarm}
+    alone = [b3py.load(_tree(shape, settings), names,
+                       seed=np.random.SeedSequence(11, spawn_key=(a,))) for a in range(agents)]
+    bt = b3py.batch.load(_tree(shape, settings), names, agents=agents, seed=11,
+                         learning="vectorised")
+    w_s, w_b = Rooms(agents), Rooms(agents)
+    boards = [b3py.Blackboard() for _ in range(agents)]
+    for t in range(80):
+        w_s.step()
+        want = [int(alone[a].tick(Room(w_s, a), boards[a])) for a in range(agents)]
+        w_b.step()
+        got = bt.tick(w_b)
+        assert got.tolist() == want, f"tick {t + 1}\n{render(bt.tree)}"
+    for a in range(agents):
+        alone[a].close(Room(w_s, a), boards[a])
+    bt.close(w_b)
+    assert np.array_equal(w_s.acts, w_b.acts)
+    learners = [n.id for n in bt.tree.nodes() if n.id in ("eat", "w", "w2", "lc")]
+    for key in learners:
+        made = 0
+        for a in range(agents):
+            mine, theirs = alone[a].find(key), bt.learner(key, a)
+            assert list(mine.q.items()) == list(theirs["q"].items()), (key, a)
+            assert (mine.n, mine.decisions) == (theirs["n"], theirs["decisions"]), (key, a)
+            assert mine.rng.random() == theirs["rng"].random(), (key, a)
+            made += mine.decisions
+        assert made > 0 or key == "w2", key  # (the node did learn)
+
+
+def test_what_learning_on_arrays_cannot_read_is_refused_with_the_reason():
+    data = _tree("actions", "plain")
+    data["nodes"]["eat"]["properties"]["state"] = "blackboard.s"
+    data["nodes"]["w"]["properties"]["intraOption"] = True
+    with pytest.raises(b3py.TreeError) as e:
+        b3py.batch.load(data, {"IsHungry": IsHungry}, agents=2, learning="vectorised")
+    msg = str(e.value)
+    assert "/nodes/eat" in msg and "its state blackboard.s (only target sources" in msg
+    assert "/nodes/w" in msg and "intra-option learning" in msg
+    assert "learning='per-agent' runs it" in msg
+
+
+def test_a_float_state_on_arrays_is_an_error_naming_the_source():
+    class Worlds(Rooms):
+        @property
+        def hot(self):
+            return np.full(self.n, 0.5)
+    data = _tree("actions", "plain")
+    data["nodes"]["w"]["properties"]["state"] = "target.hot"
+    bt = b3py.batch.load(data, {"IsHungry": IsHungry}, agents=3, learning="vectorised")
+    w = Worlds(3)
+    w.step()
+    with pytest.raises(b3py.TreeError, match=r"target.hot gave float64 values"):
+        bt.tick(w)
+
+
+# ---- b3py trials --batch -------------------------------------------------------------------------
+def _plain(x):
+    if isinstance(x, float) and math.isnan(x):
+        return "nan"
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_plain(v) for v in x]
+    return x
+
+
+_OVERRIDES = {"fire-1": {"Use extinguisher": {"alphaSchedule": "visits", "epsilon": 0.4,
+                                              "epsilonSchedule": "linear",
+                                              "epsilonDecay": 0.002, "q0": 1.0}},
+              "fire-2": {"Choose a behaviour": {"epsilon": 0.6, "epsilonSchedule":
+                                                "exponential", "epsilonDecay": 0.99},
+                         "Use extinguisher": {"epsilon": 0.2, "gamma": 0.5}}}
+
+
+@pytest.mark.parametrize("tuned", [False, True])
+@pytest.mark.parametrize("scenario", ["fire-1", "fire-2"])
+def test_batched_trials_give_the_trial_loops_results_trial_for_trial(scenario, tuned):
+    """Every trial's accuracy, counts, curves, policy checks, Q-tables (as saved) and the
+    random baseline: equal, whole, to the trial loop's."""
+    tree = f"trees/fire-scenario-{scenario[-1]}.json"
+    base = trials.Settings(tree=tree, scenario=scenario, trials=25, iterations=150, seed=4,
+                           baseline="random", overrides=_OVERRIDES[scenario] if tuned else {})
+    loop = trials.run(base)
+    base.batch = True
+    batch = trials.run(base)
+    assert len(batch["results"]) == 50
+    for a, b in zip(loop["results"], batch["results"]):
+        assert _plain(a) == _plain(b), (a["arm"], a["trial"])
+
+
+def test_trials_batch_writes_the_report_the_trial_loop_writes(tmp_path):
+    run = CliRunner().invoke
+    args = ["trials", "--scenario", "fire-2", "--trials", "12", "--iterations", "100",
+            "--baseline", "random", "--no-plot", "-q"]
+    one = run(cli, [*args, "--out", str(tmp_path / "loop")])
+    two = run(cli, [*args, "--out", str(tmp_path / "batch"), "--batch"])
+    assert one.exit_code == 0 and two.exit_code == 0, one.output + two.output
+    reports = []
+    for d in ("loop", "batch"):
+        rep = json.loads((tmp_path / d / "report.json").read_text())
+        rep.pop("measured")
+        reports.append(rep)
+    assert reports[1]["settings"].pop("batch") is True
+    assert reports[0]["settings"].pop("batch") is False
+    assert reports[0] == reports[1]
+    for f in sorted((tmp_path / "loop" / "qtables").iterdir()):
+        assert f.read_bytes() == (tmp_path / "batch" / "qtables" / f.name).read_bytes()
+    assert (tmp_path / "loop" / "curves.csv").read_bytes() == \
+        (tmp_path / "batch" / "curves.csv").read_bytes()
+
+
+def test_trials_batch_is_refused_where_it_cannot_run(tmp_path):
+    run = CliRunner().invoke
+    got = run(cli, ["trials", "--scenario", "fire-1", "--batch", "-j", "2"])
+    assert got.exit_code == 2 and "not with --jobs N or --cluster" in got.output
+    got = run(cli, ["trials", "--scenario", "gym:FrozenLake-v1", "--batch"])
+    assert got.exit_code == 2 and "has no vectorised world" in got.output
+    mod = tmp_path / "myscn.py"
+    mod.write_text("from b3py.runs.scenarios.fire import FireScenario\n"
+                   "from b3py.runs.scenarios.base import Scenario\n"
+                   "class Mine(FireScenario):\n"
+                   "    make_batch_world = Scenario.make_batch_world\n"
+                   "    def __init__(self):\n"
+                   "        super().__init__(1)\n")
+    import sys
+    sys.path.insert(0, str(tmp_path))
+    try:
+        got = run(cli, ["trials", "trees/fire-scenario-1.json", "--scenario", "myscn:Mine",
+                         "--batch", "--out", str(tmp_path / "o")])
+    finally:
+        sys.path.remove(str(tmp_path))
+    assert got.exit_code != 0 and "has no vectorised world" in got.output, got.output
