@@ -319,3 +319,63 @@ def test_trials_batch_is_refused_where_it_cannot_run(tmp_path):
     finally:
         sys.path.remove(str(tmp_path))
     assert got.exit_code != 0 and "has no vectorised world" in got.output, got.output
+
+
+@pytest.mark.parametrize("kinds", ["b", "i", "bb", "bbb", "bi", "ib", "bbbbbbb", "ii"])
+def test_states_on_arrays_are_the_keys_the_scalar_node_makes(kinds):
+    """A state of any mix of boolean and integer sources gets the Q-table key the scalar node
+    makes of the same values (``state_key``), numbered in the order the states appear."""
+    from b3py.batch.learning import Codes
+    from b3py.learning.nodes import state_key
+    pick = np.random.default_rng(len(kinds))
+    codes = Codes("node", [f"s{j}" for j in range(len(kinds))])
+    seen: list = []
+    for _ in range(5):
+        vals = [pick.random(40) < 0.5 if k == "b" else pick.integers(-40, 40, 40)
+                for k in kinds]
+        got = codes.states(vals, 40)
+        for a in range(40):
+            key = state_key([bool(v[a]) if k == "b" else int(v[a]) for k, v in zip(kinds, vals)])
+            if key not in seen:
+                seen.append(key)
+            assert codes.keys[got[a]] == key
+    assert codes.keys == seen
+
+
+def test_learning_on_arrays_starts_from_the_trees_loaded_tables():
+    """Every agent starts from the tree's own Q-table (one learned before, with its visit
+    counts and decisions), as each tree of one agent does."""
+    names = {"IsHungry": IsHungry, "IsAlarm": IsAlarm}
+    teacher = b3py.load(_tree("composite", "plain"), names, seed=5)
+    w = Rooms(1)
+    bb = b3py.Blackboard()
+    for _ in range(60):
+        w.step()
+        teacher.tick(Room(w, 0), bb)
+    learned = {k: (dict(teacher.find(k).q), dict(teacher.find(k).n), teacher.find(k).decisions)
+               for k in ("eat", "w", "lc")}
+    assert all(v[0] for v in learned.values())
+
+    def fresh(seed):
+        t = b3py.load(_tree("composite", "plain"), names, seed=seed)
+        for k, (q, n, d) in learned.items():
+            node = t.find(k)
+            node.q = {s: list(r) for s, r in q.items()}
+            node.n = {s: list(r) for s, r in n.items()}
+            node.decisions = d
+        return t
+    agents = 6
+    alone = [fresh(np.random.SeedSequence(3, spawn_key=(a,))) for a in range(agents)]
+    bt = b3py.batch.BatchTree(fresh(None), agents, seed=3, learning="vectorised")
+    w_s, w_b = Rooms(agents), Rooms(agents)
+    boards = [b3py.Blackboard() for _ in range(agents)]
+    for t in range(40):
+        w_s.step()
+        want = [int(alone[a].tick(Room(w_s, a), boards[a])) for a in range(agents)]
+        w_b.step()
+        assert bt.tick(w_b).tolist() == want, t
+    for k in learned:
+        for a in range(agents):
+            mine, theirs = alone[a].find(k), bt.learner(k, a)
+            assert list(mine.q.items()) == list(theirs["q"].items()), (k, a)
+            assert (mine.n, mine.decisions) == (theirs["n"], theirs["decisions"]), (k, a)

@@ -99,14 +99,11 @@ class Codes:
 
     def _code(self, values: list[np.ndarray]) -> np.ndarray:
         kinds = []
-        ints = []
         for name, v in zip(self.names, values):
             if v.dtype == bool:
                 kinds.append("bool")
-                ints.append(v.astype(np.int64))
             elif v.dtype.kind in "iu":
                 kinds.append("int")
-                ints.append(v.astype(np.int64, copy=False))
             else:
                 raise TreeError(f"{self.owner!r}: target.{name} gave {v.dtype} values; a "
                                 "vectorised batch's states are booleans and integers")
@@ -115,10 +112,18 @@ class Codes:
         elif kinds != self.kinds:
             raise TreeError(f"{self.owner!r}: the state sources changed type ({self.kinds} "
                             f"then {kinds})")
-        if len(ints) == 1:
-            return ints[0]
-        code = np.zeros(len(ints[0]), np.int64)
-        for name, k, v in zip(self.names, kinds, ints):
+        if len(values) == 1:
+            return values[0].astype(np.int64, copy=False)
+        if len(kinds) <= 6 and "int" not in kinds:  # the bits of a small integer
+            code = values[0].view(np.int8) << 1
+            for v in values[1:-1]:
+                code |= v.view(np.int8)
+                code <<= 1
+            code |= values[-1].view(np.int8)
+            return code
+        code = np.zeros(len(values[0]), np.int64)
+        for name, k, v in zip(self.names, kinds, values):
+            v = v.astype(np.int64, copy=False)
             if k == "bool":
                 code = code * 2 + v
                 continue
@@ -281,7 +286,7 @@ class ArrayLearner:
         return s
 
     def reward(self, agents: np.ndarray) -> np.ndarray:
-        r = read(self.bt._target, self.node._reward_src[1], agents).astype(np.float64)
+        r = np.asarray(read(self.bt._target, self.node._reward_src[1], agents), np.float64)
         return r + 0.0  # (-0.0 reads as 0.0, as the scalar ``float(v) if v else 0.0``)
 
     def _rows(self, agents: np.ndarray, states: np.ndarray) -> None:
@@ -363,7 +368,7 @@ class ArrayLearner:
     def begin(self, agents: np.ndarray) -> np.ndarray:
         """Decide for the agents without a running choice (the reward read first and dropped,
         rule 4); returns their choices."""
-        self.reward(agents)
+        read(self.bt._target, self.node._reward_src[1], agents)  # (a channel is reset)
         s = self.state(agents)
         a = self.decide(agents, s)
         self.choice[agents] = a

@@ -42,7 +42,6 @@ class Streams:
         n = len(self.generators)
         self.block = block = max(16, min(BLOCK_MAX, READ_AHEAD // max(n, 1)))
         self._buf = np.empty((n, block), np.uint64)
-        self._pos = np.zeros(n, np.int64)
         self._half = np.zeros(n, bool)  # a high half waits for the next 32-bit draw
         self._u32 = np.zeros(n, np.uint64)
         for i, g in enumerate(self.generators):
@@ -51,31 +50,48 @@ class Streams:
             self._u32[i] = st["uinteger"]
             self._buf[i] = g.bit_generator.random_raw(block)
         self._flat = self._buf.reshape(-1)
+        self._dbl = (self._flat >> np.uint64(11)).astype(np.float64) * _TO_DOUBLE  # as random()
         self._base = np.arange(n, dtype=np.int64) * block
+        self._at = self._base.copy()  # the flat index of each agent's next raw output
+        self._safe = block  # every agent has at least this many raw outputs left
 
     def __len__(self) -> int:
         return len(self.generators)
 
-    def _refill(self, agents: np.ndarray) -> None:
-        for i in agents.tolist():
-            p = int(self._pos[i])
-            rest = self._buf[i, p:].copy()
-            self._buf[i, :len(rest)] = rest
-            self._buf[i, len(rest):] = self.generators[i].bit_generator.random_raw(p)
-            self._pos[i] = 0
+    def _rebalance(self) -> None:
+        """Read on for the agents with less than half a block left (what they have not used
+        moves to the front), so that every agent has at least half a block."""
+        block = self.block
+        left = self._base + block - self._at
+        for i in np.flatnonzero(left < block // 2).tolist():
+            p = int(self._at[i] - self._base[i])
+            row = self._buf[i]
+            rest = row[p:].copy()
+            row[:len(rest)] = rest
+            row[len(rest):] = self.generators[i].bit_generator.random_raw(p)
+            lo = int(self._base[i])
+            self._dbl[lo:lo + block] = (row >> np.uint64(11)).astype(np.float64) * _TO_DOUBLE
+            self._at[i] = lo
+        self._safe = int((self._base + block - self._at).min())
+
+    def _next(self, agents: np.ndarray) -> np.ndarray:
+        """The flat indices of the agents' next raw outputs, now used (each agent at most
+        once: every call uses at most one output of an agent, so ``_safe`` calls can run
+        before any agent runs out)."""
+        if self._safe <= 0:
+            self._rebalance()
+        self._safe -= 1
+        at = self._at.take(agents)
+        self._at[agents] = at + 1
+        return at
 
     def _raw(self, agents: np.ndarray) -> np.ndarray:
         """The next raw 64-bit output of each agent's generator (each agent at most once)."""
-        pos = self._pos.take(agents)
-        if len(pos) and pos.max() >= self.block:
-            self._refill(agents[pos >= self.block])
-            pos = self._pos.take(agents)
-        self._pos[agents] = pos + 1
-        return self._flat.take(self._base.take(agents) + pos)
+        return self._flat.take(self._next(agents))
 
     def random(self, agents: np.ndarray) -> np.ndarray:
         """``generators[a].random()`` for each agent ``a`` of ``agents`` (distinct agents)."""
-        return (self._raw(agents) >> np.uint64(11)).astype(np.float64) * _TO_DOUBLE
+        return self._dbl.take(self._next(agents))
 
     def _next32(self, agents: np.ndarray) -> np.ndarray:
         half = self._half.take(agents)
@@ -134,12 +150,14 @@ class Streams:
     def generator(self, i: int) -> np.random.Generator:
         """Agent i's generator, advanced to where its draws left it."""
         g = self.generators[i]
-        unread = self.block - int(self._pos[i])
+        unread = int(self._base[i] + self.block - self._at[i])
         bg = g.bit_generator
         bg.advance(-unread)  # (the raw outputs read ahead and not used)
         st = bg.state
         st["has_uint32"] = int(self._half[i])
         st["uinteger"] = int(self._u32[i])
         bg.state = st
-        self._pos[i] = self.block  # (nothing read ahead: a further draw reads on from its state)
+        # (nothing read ahead now: a further draw reads on from the generator's state)
+        self._at[i] = self._base[i] + self.block
+        self._safe = 0
         return g

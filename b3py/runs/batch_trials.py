@@ -61,8 +61,9 @@ def run_arm(settings: Any, data: Any, arm: str) -> list[dict]:
         raise ConfigError(f"--batch: {e}") from None
     world = scn.make_batch_world([np.random.default_rng(s) for s in world_seeds])
     titles = labels(nodes)
-    made = {t: np.zeros((n, iterations), np.int64) for t in titles}
-    right = {t: np.zeros((n, iterations), np.int64) for t in titles}
+    # per node, tick and trial: scored decisions and how many were right (a tick may hold several)
+    made = {t: np.zeros((iterations, n), np.int64) for t in titles}
+    right = {t: np.zeros((iterations, n), np.int64) for t in titles}
     by_node = {nd._idx: t for nd, t in zip(nodes, titles)}
     now = [0]
 
@@ -81,8 +82,8 @@ def run_arm(settings: Any, data: Any, arm: str) -> list[dict]:
         if ok is None:
             return
         t = by_node[lr.node._idx]
-        made[t][agents, now[0]] += 1
-        right[t][agents, now[0]] += np.asarray(ok, bool)
+        made[t][now[0]][agents] += 1
+        right[t][now[0]][agents] += np.asarray(ok, bool)
 
     for lr in bt.learners.values():
         lr.listeners.append(listener)
@@ -116,7 +117,7 @@ def run_arm(settings: Any, data: Any, arm: str) -> list[dict]:
     with np.errstate(all="ignore"):
         for t in titles:
             m = made[t]
-            curves[t] = np.where(m > 0, right[t] / np.maximum(m, 1), math.nan)
+            curves[t] = np.where(m > 0, right[t] / np.maximum(m, 1), math.nan).T
     out = []
     order: dict = {}  # the report's sort key of each state, made once
     print_ = fingerprint(tree)
