@@ -107,8 +107,16 @@ def grid_tree(env: str, title: str, alpha: float, gamma: float, epsilon: float,
                              properties={"env": env}, id=nid(name, "tree"))
 
 
-def blackjack_tree(alpha: float = 0.01, epsilon: float = 0.1, **more: object
+#: Blackjack's settings, from ``b3py sweep trees/blackjack-sweep.yaml`` (point 11 of 12 on
+#: training seed 0): a step size of 1/visits down to a floor, and wide exploration
+BLACKJACK = {"alpha": 0.0282, "alphaSchedule": "visits", "alphaMin": 0.00072, "epsilon": 0.2376}
+
+
+def blackjack_tree(alpha: float = BLACKJACK["alpha"], epsilon: float = BLACKJACK["epsilon"],
+                   alphaSchedule: str = BLACKJACK["alphaSchedule"],  # noqa: N803
+                   alphaMin: float = BLACKJACK["alphaMin"], **more: object  # noqa: N803
                    ) -> b3py.BehaviorTree:
+    more = {"alphaSchedule": alphaSchedule, "alphaMin": alphaMin, **more}
     learn = b3py.LearningAction(
         id=nid("blackjack", "play"), title="Stick or hit", actions="stick,hit",
         perform="target.step", state="target.player_sum,target.dealer_card,target.usable_ace",
