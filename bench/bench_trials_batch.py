@@ -22,18 +22,9 @@ from pathlib import Path
 import numpy as np
 
 from b3py.runs import trials
+from b3py.runs.report import _clean  # (NaN as None: results compared as the report has them)
 
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def _plain(x):
-    if isinstance(x, float) and math.isnan(x):
-        return "nan"
-    if isinstance(x, dict):
-        return {k: _plain(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [_plain(v) for v in x]
-    return x
 
 
 def row(scenario: str, n: int, iterations: int, rounds: int) -> tuple[float, float, bool]:
@@ -48,7 +39,7 @@ def row(scenario: str, n: int, iterations: int, rounds: int) -> tuple[float, flo
             res = trials.run(st)
             best[batch] = min(best[batch], time.perf_counter() - t)
             got[batch] = res["results"]
-    same = _plain(got[False]) == _plain(got[True])
+    same = _clean(got[False]) == _clean(got[True])
     return best[False], best[True], same
 
 

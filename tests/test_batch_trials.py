@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import json
-import math
 
 import numpy as np
 import pytest
@@ -16,6 +15,7 @@ import b3py.batch
 from b3py.batch.streams import Streams
 from b3py.classic.display import render
 from b3py.runs import trials
+from b3py.runs.report import _clean  # (NaN as None, as the report writes it)
 
 S, F, R = int(b3py.SUCCESS), int(b3py.FAILURE), int(b3py.RUNNING)
 
@@ -243,16 +243,6 @@ def test_a_float_state_on_arrays_is_an_error_naming_the_source():
 
 
 # ---- b3py trials --batch -------------------------------------------------------------------------
-def _plain(x):
-    if isinstance(x, float) and math.isnan(x):
-        return "nan"
-    if isinstance(x, dict):
-        return {k: _plain(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [_plain(v) for v in x]
-    return x
-
-
 _OVERRIDES = {"fire-1": {"Use extinguisher": {"alphaSchedule": "visits", "epsilon": 0.4,
                                               "epsilonSchedule": "linear",
                                               "epsilonDecay": 0.002, "q0": 1.0}},
@@ -274,7 +264,7 @@ def test_batched_trials_give_the_trial_loops_results_trial_for_trial(scenario, t
     batch = trials.run(base)
     assert len(batch["results"]) == 50
     for a, b in zip(loop["results"], batch["results"]):
-        assert _plain(a) == _plain(b), (a["arm"], a["trial"])
+        assert _clean(a) == _clean(b), (a["arm"], a["trial"])
 
 
 def test_trials_batch_writes_the_report_the_trial_loop_writes(tmp_path):
