@@ -293,7 +293,7 @@ class ArrayLearner:
         """Make the rows not made yet (the scalar node's ``values(s)``), numbering them."""
         rows = agents * self.cap + states
         new = self._made.take(rows) == 0
-        if new.any():
+        if np.count_nonzero(new):
             a = agents[new]
             self.serial[a] += 1
             self._made[rows[new]] = self.serial[a]
@@ -325,7 +325,7 @@ class ArrayLearner:
             explored = (st.random(agents) < eps) if eps > 0 else np.zeros(len(agents), bool)
         else:
             explored = np.zeros(len(agents), bool)
-            go = np.flatnonzero(eps > 0)
+            go = (eps > 0).nonzero()[0]
             if len(go):
                 explored[go] = st.random(agents[go]) < eps[go]
         best = q.max(axis=1)
@@ -333,11 +333,11 @@ class ArrayLearner:
         a = top.argmax(axis=1)
         count = top.sum(axis=1)
         tie = ~explored & (count > 1)
-        if tie.any():
+        if np.count_nonzero(tie):
             pick = st.integers(agents[tie], count[tie])
             rank = top[tie].cumsum(axis=1)
             a[tie] = (top[tie] & (rank == (pick + 1)[:, None])).argmax(axis=1)
-        if explored.any():
+        if np.count_nonzero(explored):
             a[explored] = st.integers(agents[explored], self.width)
         self.decisions[agents] += 1
         for f in self.listeners:
@@ -386,7 +386,7 @@ class ArrayLearner:
         k = k + 1
         self.k[agents] = k
         done = status != R
-        if done.any():
+        if np.count_nonzero(done):
             who = agents[done]
             nxt = None if self.node.episodic else self.state(who)
             self.update(who, self.start.take(who), self.choice.take(who), self.ret.take(who),
@@ -440,13 +440,13 @@ def action(bt: BatchTree, node: Any, learner: ArrayLearner) -> Any:
         fresh = choice < 0
         go = agents
         keep = None
-        if fresh.any():
+        if np.count_nonzero(fresh):
             fa = agents[fresh]
             if ready is not None:
                 ok = read(bt._target, ready, fa).astype(bool)
-                if not ok.all():
+                if np.count_nonzero(ok) != len(ok):
                     keep = np.ones(len(agents), bool)
-                    keep[np.flatnonzero(fresh)[~ok]] = False
+                    keep[fresh.nonzero()[0][~ok]] = False
                     go = agents[keep]
                     fresh = fresh[keep]
                     choice = choice[keep]
@@ -480,14 +480,14 @@ def composite(bt: BatchTree, node: Any, learner: ArrayLearner, kids: list[Any]) 
     def run(agents: np.ndarray) -> np.ndarray:
         choice = learner.choice.take(agents)
         fresh = choice < 0
-        if fresh.any():
+        if np.count_nonzero(fresh):
             choice[fresh] = learner.begin(agents[fresh])
         out = np.empty(len(agents), I8)
         for k, c in enumerate(np.bincount(choice, minlength=len(kids)).tolist()):
             if c == len(agents):
                 out[:] = kids[k](agents)
             elif c:
-                pos = np.flatnonzero(choice == k)
+                pos = (choice == k).nonzero()[0]
                 out[pos] = kids[k](agents.take(pos))
         learner.after(agents, out)
         return out

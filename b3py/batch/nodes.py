@@ -176,7 +176,7 @@ def _driver(bt: BatchTree, node: BaseNode, body: Run, hooks: dict, tracked: bool
         s = body(agents)
         if flags is not None or leaves_open:
             done = s != R
-            if done.any():
+            if np.count_nonzero(done):
                 gone = np.compress(done, agents)
                 if leaves_open:
                     bt._close_above(first, last, gone)
@@ -298,7 +298,7 @@ def _builtin(bt: BatchTree, node: BaseNode, kids: list[Run]) -> Run:
 
 def _chain(bt: BatchTree, kids: list[Run], go_on: int) -> Run:
     """Sequence (go on after SUCCESS) and Priority (after FAILURE). (Index arrays, not boolean
-    masks: ``np.flatnonzero`` and a take cost a third of a masked index on 10^5 agents; when the
+    masks: ``nonzero`` and a take cost a third of a masked index on 10^5 agents; when the
     node runs for every agent, the positions of its agents are their indices: no take.)"""
     if not kids:
         return lambda agents: np.full(len(agents), go_on, I8)
@@ -311,12 +311,13 @@ def _chain(bt: BatchTree, kids: list[Run], go_on: int) -> Run:
             return s
         going = s == go_on
         k = 0  # the children after ``head`` run so far with every agent going on
-        while k < len(rest) and going.all():  # their statuses are the agents' statuses
+        # (while every agent goes on, the next child's statuses are the agents' statuses)
+        while k < len(rest) and np.count_nonzero(going) == len(going):
             s = rest[k](agents)
             going = s == go_on
             k += 1
         rest_ = rest[k:]
-        pos = np.flatnonzero(going)  # positions (in ``agents``) of the agents still going
+        pos = going.nonzero()[0]  # positions (in ``agents``) of the agents still going
         if not len(pos) or not rest_:
             return s
         out = s.copy()
@@ -325,8 +326,8 @@ def _chain(bt: BatchTree, kids: list[Run], go_on: int) -> Run:
             s = child(pos if whole else agents.take(pos))
             out[pos] = s
             going = s == go_on
-            if not going.all():
-                pos = pos.take(np.flatnonzero(going))
+            if np.count_nonzero(going) != len(going):
+                pos = pos.take(going.nonzero()[0])
                 if not len(pos):
                     break
         return out
@@ -343,14 +344,14 @@ def _mem_chain(bt: BatchTree, node: BaseNode, kids: list[Run], go_on: int) -> Ru
         start = running[agents]
         alive = np.ones(len(agents), bool)
         for k, child in enumerate(kids):
-            sel = np.flatnonzero(alive & (start <= k))
+            sel = (alive & (start <= k)).nonzero()[0]
             if not len(sel):
-                if not alive.any():
+                if not np.count_nonzero(alive):
                     break
                 continue
             s = child(agents[sel])
             stop = s != go_on
-            if stop.any():
+            if np.count_nonzero(stop):
                 at = sel[stop]
                 st = s[stop]
                 out[at] = st
@@ -405,12 +406,12 @@ def _limiter(bt: BatchTree, node: Limiter, child: Run) -> Run:
 
     def run(agents: np.ndarray) -> np.ndarray:
         ok = count.take(agents) < most
-        if ok.all():
+        if np.count_nonzero(ok) == len(ok):
             s = child(agents)
             count[np.compress((s == S) | (s == F), agents)] += 1
             return s
         out = np.full(len(agents), F, I8)
-        pos = np.flatnonzero(ok)
+        pos = ok.nonzero()[0]
         if len(pos):
             go = agents.take(pos)
             s = child(go)
@@ -428,7 +429,7 @@ def _max_time(bt: BatchTree, node: MaxTime, child: Run) -> Run:
         now = bt._now
         s = child(agents)
         late = now - start.take(agents) > most
-        if late.any():
+        if np.count_nonzero(late):
             s = s.copy()
             s[late] = F
         return s
@@ -448,7 +449,7 @@ def _repeat(bt: BatchTree, node: BaseNode, child: Run, again: int | None) -> Run
     def run(agents: np.ndarray) -> np.ndarray:
         out = np.full(len(agents), first, I8)
         n = count[agents]
-        pos = np.arange(len(agents)) if most < 0 else np.flatnonzero(n < most)
+        pos = np.arange(len(agents)) if most < 0 else (n < most).nonzero()[0]
         budget = bt._budget
         while len(pos):
             s = child(agents[pos])
@@ -462,7 +463,7 @@ def _repeat(bt: BatchTree, node: BaseNode, child: Run, again: int | None) -> Run
             b = budget[who] - cost
             budget[who] = b
             spent = b <= 0
-            if spent.any():
+            if np.count_nonzero(spent):
                 at = pos[spent]
                 out[at] = E
                 bt._exhaust(agents[at], idx)

@@ -63,7 +63,7 @@ class Streams:
         moves to the front), so that every agent has at least half a block."""
         block = self.block
         left = self._base + block - self._at
-        for i in np.flatnonzero(left < block // 2).tolist():
+        for i in (left < block // 2).nonzero()[0].tolist():
             p = int(self._at[i] - self._base[i])
             row = self._buf[i]
             rest = row[p:].copy()
@@ -95,18 +95,18 @@ class Streams:
 
     def _next32(self, agents: np.ndarray) -> np.ndarray:
         half = self._half.take(agents)
-        if not half.any():  # every agent starts a 64-bit output: its low half now
+        if not np.count_nonzero(half):  # every agent starts a 64-bit output: its low half now
             raw = self._raw(agents)
             self._u32[agents] = raw >> np.uint64(32)
             self._half[agents] = True
             return raw & _U32
         out = np.empty(len(agents), np.uint64)
-        if half.any():
+        if np.count_nonzero(half):
             at = agents[half]
             out[half] = self._u32.take(at)
             self._half[at] = False
         fresh = ~half
-        if fresh.any():
+        if np.count_nonzero(fresh):
             at = agents[fresh]
             raw = self._raw(at)
             out[fresh] = raw & _U32
@@ -126,17 +126,17 @@ class Streams:
         else:
             n = np.asarray(n, np.uint64)
             out = np.zeros(len(agents), np.int64)
-            go = np.flatnonzero(n > 1)
+            go = (n > 1).nonzero()[0]
             if not len(go):
                 return out
             who, excl = agents[go], n[go]
         m = self._next32(who) * excl
         left = m & _U32
         low = left < excl
-        if low.any():  # Lemire's rejection: (2^32 - n) mod n values are drawn again
+        if np.count_nonzero(low):  # Lemire's rejection: (2^32 - n) mod n values are drawn again
             excl = np.broadcast_to(excl, who.shape)
             thr = (np.uint64(1 << 32) - excl) % excl
-            again = np.flatnonzero(low & (left < thr))
+            again = (low & (left < thr)).nonzero()[0]
             while len(again):
                 m[again] = self._next32(who[again]) * excl[again]
                 left = m[again] & _U32

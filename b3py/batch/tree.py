@@ -279,7 +279,7 @@ class BatchTree:
         now = self._tick_no
         for d in sorted(inside, reverse=True):
             m = (self._flags[d][agents] != 0) & (self._stamps[d][agents] == now)
-            if m.any():
+            if np.count_nonzero(m):
                 self._closers[d](agents[m])
 
     def _bad_statuses(self, node: BaseNode, s: Any, agents: np.ndarray) -> TreeError:
@@ -309,7 +309,7 @@ class BatchTree:
             self._budget.fill(self.tree.tick_budget)
         status = self._run(self._all)
         if self._any_spent:
-            self.exhausted = np.flatnonzero(self._spent >= 0)
+            self.exhausted = (self._spent >= 0).nonzero()[0]
             status[self.exhausted] = int(ERROR)
         elif len(self.exhausted):
             self.exhausted = np.arange(0)
@@ -317,10 +317,10 @@ class BatchTree:
             now = self._tick_no
             for d in sorted(self._open, reverse=True):
                 row = self._flags[d]
-                gone = np.flatnonzero((row != 0) & (self._stamps[d] != now))
+                gone = ((row != 0) & (self._stamps[d] != now)).nonzero()[0]
                 if len(gone):
                     self._closers[d](gone)
-                if not row.any():
+                if not np.count_nonzero(row):
                     self._open.discard(d)
         return status
 
@@ -329,7 +329,7 @@ class BatchTree:
         self._target = self._tick.target = target
         self._per_agent = per_agent
         for d in sorted(self._open, reverse=True):
-            gone = np.flatnonzero(self._flags[d])
+            gone = self._flags[d].nonzero()[0]
             if len(gone):
                 self._closers[d](gone)
         self._open.clear()

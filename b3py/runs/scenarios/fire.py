@@ -238,7 +238,7 @@ class FireWorlds:
         has = self.victim.take(a) & ~self.lost.take(a)
         no = a[~has]
         self.r_comp[no] -= 10
-        pos = np.flatnonzero(has)
+        pos = has.nonzero()[0]
         if len(pos):
             v = a.take(pos)
             saving = self.saving.take(v) + 1
@@ -263,7 +263,7 @@ class FireWorlds:
         self._mark(a, 1)
         out = np.full(len(a), FAILURE, np.int8)
         ok = self._can_extinguish(a)
-        pos = np.flatnonzero(ok)
+        pos = ok.nonzero()[0]
         if not len(pos):
             return out
         f = a.take(pos)
