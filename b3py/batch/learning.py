@@ -172,7 +172,7 @@ class Codes:
             return np.zeros(n, np.int64)
         code = self._code(values)
         kinds = self.kinds or []
-        if all(k == "bool" for k in kinds):  # (a table of every code: 2^sources entries)
+        if "int" not in kinds:  # (a table of every code: 2^sources entries)
             fits = True
             top = 1 << len(kinds)
         elif len(code):

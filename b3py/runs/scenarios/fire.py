@@ -162,6 +162,7 @@ class FireWorld:
 
 
 _CODE = {SAVE: 0, EXTINGUISH: 1, CHANGE: 2}  # a behaviour's number in FireWorlds' arrays
+_S, _F, _R = int(SUCCESS), int(FAILURE), int(RUNNING)  # (plain ints: numpy reads them fast)
 
 
 class FireWorlds:
@@ -234,7 +235,7 @@ class FireWorlds:
     # ---- actions (of the trials in ``a``) -------------------------------------------------
     def save_victim(self, a: np.ndarray) -> np.ndarray:
         self._mark(a, 0)
-        out = np.full(len(a), FAILURE, np.int8)
+        out = np.full(len(a), _F, np.int8)
         has = self.victim.take(a) & ~self.lost.take(a)
         no = a[~has]
         self.r_comp[no] -= 10
@@ -247,7 +248,7 @@ class FireWorlds:
             self.saving[v] = np.where(going, saving, 0)
             self.r_comp[v] += np.where(going, -1.0, 10.0)
             self.victim[v[~going]] = False
-            out[pos] = np.where(going, RUNNING, SUCCESS)
+            out[pos] = np.where(going, _R, _S)
         return out
 
     def _can_extinguish(self, a: np.ndarray) -> np.ndarray:
@@ -261,7 +262,7 @@ class FireWorlds:
 
     def use_extinguisher(self, a: np.ndarray, x: np.ndarray) -> np.ndarray:
         self._mark(a, 1)
-        out = np.full(len(a), FAILURE, np.int8)
+        out = np.full(len(a), _F, np.int8)
         ok = self._can_extinguish(a)
         pos = ok.nonzero()[0]
         if not len(pos):
@@ -281,7 +282,7 @@ class FireWorlds:
         out_ = f[~going]
         self.fire[out_] = False
         self.type[out_] = 0
-        out[pos] = np.where(going, RUNNING, SUCCESS)
+        out[pos] = np.where(going, _R, _S)
         return out
 
     def change_room(self, a: np.ndarray) -> np.ndarray:
@@ -289,7 +290,7 @@ class FireWorlds:
         right = self.lost.take(a) | (~self.victim.take(a) & ~self.fire.take(a))
         self.r_comp[a] += np.where(right, 10.0, -10.0)
         self._new_room(a)
-        return np.full(len(a), SUCCESS, np.int8)
+        return np.full(len(a), _S, np.int8)
 
     # ---- reward channels (read and reset for the trials in ``a``) --------------------------
     def reward_extinguisher(self, a: np.ndarray) -> np.ndarray:
