@@ -238,6 +238,8 @@ class ArrayLearner:
         self.streams = Streams(generators)
         self._gk = [1.0]  # gamma ** k, as Python computes it (the scalar node's numbers)
         self._gk_arr = np.ones(1)
+        self._afters = 0  # calls of ``after``: no agent's k is above it
+        self._longer(2)
         self.listeners: list[Any] = []  # f(learner, agents, states, choices) per decision
         for key, row in node.q.items():  # the loaded table: every agent starts from it
             s = self.codes.encode_key(key)
@@ -271,12 +273,15 @@ class ArrayLearner:
         self._made = self.made.reshape(-1)
 
     def gamma_k(self, k: np.ndarray) -> np.ndarray:
-        top = int(k.max()) if len(k) else 0
+        """γ^k for each k (every k is at most the number of ``after`` calls so far: each
+        adds one to an agent's k, so the table is made long enough there, not per call)."""
+        return self._gk_arr.take(k)
+
+    def _longer(self, top: int) -> None:
         if top >= len(self._gk):
             g = self.node.gamma
-            self._gk += [g ** i for i in range(len(self._gk), top + 1)]
+            self._gk += [g ** i for i in range(len(self._gk), 2 * top + 2)]
             self._gk_arr = np.array(self._gk)
-        return self._gk_arr.take(k)
 
     def state(self, agents: np.ndarray) -> np.ndarray:
         t = self.bt._target
@@ -379,18 +384,29 @@ class ArrayLearner:
 
     def after(self, agents: np.ndarray, status: np.ndarray) -> None:
         """Credit the tick's reward; update the choices that terminated (rule 2, 3)."""
+        self._afters += 1
+        if self._afters >= len(self._gk):
+            self._longer(self._afters)
         r = self.reward(agents)
         k = self.k.take(agents)
         ret = self.ret.take(agents)
-        self.ret[agents] = np.where(r != 0, ret + self.gamma_k(k) * r, ret)  # (R + γ^k·0: R)
+        ret = np.where(r != 0, ret + self.gamma_k(k) * r, ret)  # (R + γ^k·0 is R)
+        self.ret[agents] = ret
         k = k + 1
         self.k[agents] = k
         done = status != R
-        if np.count_nonzero(done):
+        n = np.count_nonzero(done)
+        if n:
+            nxt = None if self.node.episodic else self.state(agents if n == len(agents)
+                                                            else agents[done])
+            if n == len(agents):  # (every choice ended: the arrays at hand are theirs)
+                self.update(agents, self.start.take(agents), self.choice.take(agents), ret, k,
+                            nxt)
+                self.choice[agents] = -1
+                return
             who = agents[done]
-            nxt = None if self.node.episodic else self.state(who)
-            self.update(who, self.start.take(who), self.choice.take(who), self.ret.take(who),
-                        k[done], nxt)
+            self.update(who, self.start.take(who), self.choice.take(who), ret[done], k[done],
+                        nxt)
             self.choice[who] = -1
 
     def close(self, agents: np.ndarray) -> None:
