@@ -230,7 +230,7 @@ def test_the_shipped_trees_are_what_tools_gym_trees_writes():
     spec.loader.exec_module(mod)
     made = {"taxi-maxq.json": mod.taxi_tree(), "blackjack.json": mod.blackjack_tree(),
             "taxi-maxq-rainy.json": mod.rainy_taxi_tree()}
-    for name, (env, a, g, e) in {"frozenlake.json": ("FrozenLake-v1", 0.05, 0.99, 0.1),
+    for name, (env, a, g, e) in {"frozenlake.json": ("FrozenLake-v1", 0.2808, 0.999, 0.4793),
                                  "frozenlake8x8.json": ("FrozenLake8x8-v1", 0.05, 0.999, 0.2),
                                  "cliffwalking.json": ("CliffWalking-v1", 1.0, 1.0, 0.1)}.items():
         shipped = json.loads((TREES / name).read_text())

@@ -136,8 +136,10 @@ def main() -> None:
     trees = {
         "taxi-maxq.json": taxi_tree(),
         "taxi-maxq-rainy.json": rainy_taxi_tree(),
-        "frozenlake.json": grid_tree("FrozenLake-v1", "FrozenLake 4×4 (slippery)", 0.05, 0.99,
-                                     0.1, "frozenlake"),
+        # (b3py sweep trees/frozenlake-discounted-sweep.yaml, point 8 of 16 on training seed 0)
+        "frozenlake.json": grid_tree("FrozenLake-v1", "FrozenLake 4×4 (slippery)", 0.2808, 0.999,
+                                     0.4793, "frozenlake", alphaSchedule="visits",
+                                     alphaMin=0.0256),
         "frozenlake8x8.json": grid_tree("FrozenLake8x8-v1", "FrozenLake 8×8 (slippery)", 0.05,
                                         0.999, 0.2, "frozenlake8x8"),
         "blackjack.json": blackjack_tree(),
