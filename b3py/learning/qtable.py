@@ -78,12 +78,13 @@ def to_document(tree: Any, nodes_only: list | None = None, print_: str | None = 
     v2 = _is_v2(tree)
     cache = {} if cache is None else cache
     shown = cache.setdefault("states", {})
+    finite = math.isfinite
     for n in (_learners(tree) if nodes_only is None else nodes_only):
         for s, row in n.q.items():
-            for v in row:
-                if not math.isfinite(v):
-                    raise QTableError(f"{n!r}: Q-value {v} in state {plain(s)} is not finite; "
-                                      "refusing to save it (the file on disk is unchanged)")
+            if not all(map(finite, row)):
+                v = next(v for v in row if not finite(v))
+                raise QTableError(f"{n!r}: Q-value {v} in state {plain(s)} is not finite; "
+                                  "refusing to save it (the file on disk is unchanged)")
         about = cache.get(n)
         if about is None:
             kids = _kids(n, v2)

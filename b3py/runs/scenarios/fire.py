@@ -451,20 +451,31 @@ class FireScenario(Scenario):
         nodes = learning_nodes(tree)
         for n, label in zip(nodes, labels(nodes)):
             if type(n).name == "LearningAction":
-                out[label] = all(_greedy(n, (t,)) == world.right[t] for t in (1, 2, 3))
+                out[label] = all(_greedy(n, _TYPES[t]) == world.right[t] for t in (1, 2, 3))
             else:
-                expert = {(True, True): SAVE, (True, False): SAVE, (False, True): EXTINGUISH,
-                          (False, False): CHANGE}
                 out[label] = all(
                     g is not None and self.behaviour_of(n.children[n.choices.index(g)]) == b
-                    for s, b in expert.items() for g in [_greedy(n, s)])
+                    for s, b in _EXPERT for g in [_greedy(n, s)])
         return out
 
 
-def _greedy(node: Any, s: tuple) -> str | None:
-    """The greedy choice in ``s``, or None when several choices tie (nothing learned)."""
-    from b3py.learning.nodes import state_key
-    q = node.values(state_key(s))
+def _greedy(node: Any, key: tuple) -> str | None:
+    """The greedy choice in the state ``key`` (a Q-table key), or None when several choices tie
+    (nothing learned)."""
+    q = node.values(key)
     best = max(q)
     ties = [i for i, v in enumerate(q) if v == best]
     return node.choices[ties[0]] if len(ties) == 1 else None
+
+
+def _keys() -> tuple[dict[int, tuple], tuple[tuple[tuple, str], ...]]:
+    from b3py.learning.nodes import state_key
+    types = {t: state_key((t,)) for t in (1, 2, 3)}
+    expert = ((state_key((True, True)), SAVE), (state_key((True, False)), SAVE),
+              (state_key((False, True)), EXTINGUISH), (state_key((False, False)), CHANGE))
+    return types, expert
+
+
+#: the Q-table keys policy_ok reads: the extinguisher's fire types, the composite's expert
+#: behaviour per (has victim, has fire)
+_TYPES, _EXPERT = _keys()
