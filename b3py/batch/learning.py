@@ -294,14 +294,16 @@ class ArrayLearner:
         r = np.asarray(read(self.bt._target, self.node._reward_src[1], agents), np.float64)
         return r + 0.0  # (-0.0 reads as 0.0, as the scalar ``float(v) if v else 0.0``)
 
-    def _rows(self, agents: np.ndarray, states: np.ndarray) -> None:
-        """Make the rows not made yet (the scalar node's ``values(s)``), numbering them."""
+    def _rows(self, agents: np.ndarray, states: np.ndarray) -> np.ndarray:
+        """Make the rows not made yet (the scalar node's ``values(s)``), numbering them;
+        returns the rows' places in the flat views."""
         rows = agents * self.cap + states
         new = self._made.take(rows) == 0
         if np.count_nonzero(new):
             a = agents[new]
             self.serial[a] += 1
             self._made[rows[new]] = self.serial[a]
+        return rows
 
     # ---- the learning rules, for many agents at once ---------------------------------------
     def epsilon(self, agents: np.ndarray) -> np.ndarray | float:
@@ -322,8 +324,7 @@ class ArrayLearner:
 
     def decide(self, agents: np.ndarray, states: np.ndarray) -> np.ndarray:
         """ε-greedy, ties broken uniformly: each agent's draws on its own generator."""
-        self._rows(agents, states)
-        q = self._q_rows.take(agents * self.cap + states, axis=0)
+        q = self._q_rows.take(self._rows(agents, states), axis=0)
         st = self.streams
         eps = self.epsilon(agents)
         if np.ndim(eps) == 0:
@@ -357,9 +358,8 @@ class ArrayLearner:
         if s_next is None:
             target = ret
         else:
-            self._rows(agents, s_next)
             target = ret + self.gamma_k(k) * self._q_rows.take(
-                agents * self.cap + s_next, axis=0).max(axis=1)
+                self._rows(agents, s_next), axis=0).max(axis=1)
         cell = (agents * self.cap + s) * self.width + a
         cnt = self._v_cells.take(cell) + 1
         self._v_cells[cell] = cnt
@@ -496,7 +496,10 @@ def composite(bt: BatchTree, node: Any, learner: ArrayLearner, kids: list[Any]) 
     def run(agents: np.ndarray) -> np.ndarray:
         choice = learner.choice.take(agents)
         fresh = choice < 0
-        if np.count_nonzero(fresh):
+        n = np.count_nonzero(fresh)
+        if n == len(agents):  # (no agent had a running choice)
+            choice = learner.begin(agents)
+        elif n:
             choice[fresh] = learner.begin(agents[fresh])
         out = np.empty(len(agents), I8)
         for k, c in enumerate(np.bincount(choice, minlength=len(kids)).tolist()):
