@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,6 +19,7 @@ from b3py.runs import trials
 from b3py.runs.report import _clean  # (NaN as None, as the report writes it)
 
 S, F, R = int(b3py.SUCCESS), int(b3py.FAILURE), int(b3py.RUNNING)
+ROOT = Path(__file__).resolve().parent.parent
 
 
 # ---- Streams: many generators' draws at once ----------------------------------------------------
@@ -256,7 +258,7 @@ _OVERRIDES = {"fire-1": {"Use extinguisher": {"alphaSchedule": "visits", "epsilo
 def test_batched_trials_give_the_trial_loops_results_trial_for_trial(scenario, tuned):
     """Every trial's accuracy, counts, curves, policy checks, Q-tables (as saved) and the
     random baseline: equal, whole, to the trial loop's."""
-    tree = f"trees/fire-scenario-{scenario[-1]}.json"
+    tree = str(ROOT / "trees" / f"fire-scenario-{scenario[-1]}.json")
     base = trials.Settings(tree=tree, scenario=scenario, trials=25, iterations=150, seed=4,
                            baseline="random", overrides=_OVERRIDES[scenario] if tuned else {})
     loop = trials.run(base)
@@ -369,3 +371,29 @@ def test_learning_on_arrays_starts_from_the_trees_loaded_tables():
             mine, theirs = alone[a].find(k), bt.learner(k, a)
             assert list(mine.q.items()) == list(theirs["q"].items()), (k, a)
             assert (mine.n, mine.decisions) == (theirs["n"], theirs["decisions"]), (k, a)
+
+
+def test_trials_batch_names_each_leaf_that_has_no_batched_tick(tmp_path):
+    """A leaf without ``tick_batch`` would get every trial's world at once: refused, named with
+    its place in the file, before the first trial."""
+    data = json.loads((ROOT / "trees" / "fire-scenario-1.json").read_text())
+    for n in data["nodes"].values():
+        if n["name"] == "HasFire":
+            n["name"] = "Scalar"
+    (tmp_path / "t.json").write_text(json.dumps(data))
+    (tmp_path / "scalar_leaf.py").write_text(
+        "import b3py\n"
+        "class Scalar(b3py.Condition):\n"
+        "    def tick(self, tick):\n"
+        "        return b3py.SUCCESS if tick.target.has_fire else b3py.FAILURE\n")
+    import sys
+    sys.path.insert(0, str(tmp_path))
+    try:
+        got = CliRunner().invoke(cli, ["trials", str(tmp_path / "t.json"), "--scenario", "fire-1",
+                                       "--nodes", "scalar_leaf:Scalar", "--batch", "--out",
+                                       str(tmp_path / "o")])
+    finally:
+        sys.path.remove(str(tmp_path))
+    assert got.exit_code != 0, got.output
+    assert "Scalar 'Has fire?' has no tick_batch" in got.output and "/nodes/" in got.output
+    assert not (tmp_path / "o" / "report.json").exists()

@@ -20,6 +20,14 @@ from b3py.base.errors import B3Error, ConfigError, TreeError
 from b3py.learning.nodes import labels, learning_nodes
 
 
+def _batched(node: Any) -> bool:
+    """Does the node run on the batch's arrays (not agent by agent with the batch target)?"""
+    from b3py.batch.nodes import _builtin_class
+    t = type(node)
+    return (_builtin_class(t) or hasattr(t, "_init_learning") or bool(node.children) or
+            node.child is not None or hasattr(node, "tick_batch"))
+
+
 def refusal(settings: Any) -> str | None:
     """Why these settings cannot run as a batch, or None."""
     from b3py.runs import scenarios
@@ -52,6 +60,14 @@ def run_arm(settings: Any, data: Any, arm: str) -> list[dict]:
                 **limit)
     if settings.tick_budget is not None:
         tree.tick_budget = settings.tick_budget
+    scalar = [n for n in tree.nodes() if not _batched(n)]
+    if scalar:
+        raise ConfigError("--batch: " + "; ".join(
+            f"{n._source_ptr + ': ' if n._source_ptr else ''}{type(n).__name__} "
+            f"{n.display_title()!r} has no tick_batch" for n in scalar) +
+            f" (in a batch of trials a leaf gets the {scn.name} scenario's vectorised world, "
+            "every trial at once; give the class a tick_batch, docs/batch.md, or run the "
+            "trials without --batch)")
     nodes = learning_nodes(tree)
     for nd in nodes:
         nd.random_policy = arm == "random"
