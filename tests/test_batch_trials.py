@@ -397,3 +397,86 @@ def test_trials_batch_names_each_leaf_that_has_no_batched_tick(tmp_path):
     assert got.exit_code != 0, got.output
     assert "Scalar 'Has fire?' has no tick_batch" in got.output and "/nodes/" in got.output
     assert not (tmp_path / "o" / "report.json").exists()
+
+
+class Corridors:
+    """N agents in corridors: a walk runs for many ticks (its length the agent's own), a try
+    succeeds or fails as a bool; a reward every tick."""
+
+    def __init__(self, n):
+        self.n, self.t = n, 0
+        self.s = np.zeros(n, np.int64)
+        self.r = np.zeros(n)
+        self.walked = np.zeros(n, np.int64)
+
+    def step(self):
+        self.t += 1
+        self.s = (np.arange(self.n) * 3 + self.t // 7) % 4
+
+    def walk(self, agents):
+        self.walked[agents] += 1
+        self.r[agents] = 0.5
+        done = self.walked[agents] >= 12 + agents % 9  # 12 to 20 ticks
+        self.walked[agents[done]] = 0
+        return np.where(done, S, R).astype(np.int8)
+
+    def attempt(self, agents, names):
+        self.r[agents] = np.where(names == "b", 1.0, -0.25)
+        return _noise(agents, self.t, 3) < np.where(names == "b", 0.3, 0.7)  # a bool per agent
+
+
+class Corridor:
+    def __init__(self, w, i):
+        self.w, self.i = w, i
+
+    @property
+    def s(self):
+        return int(self.w.s[self.i])
+
+    @property
+    def r(self):
+        return float(self.w.r[self.i])
+
+    def attempt(self, name):
+        return bool(self.w.attempt(np.array([self.i]), np.array([name]))[0])
+
+
+class Walk(b3py.Action):
+    def tick(self, tick):
+        w = tick.target.w
+        return int(w.walk(np.array([tick.target.i]))[0])
+
+    def tick_batch(self, tick):
+        return tick.target.walk(tick.agents)
+
+
+def test_long_choices_and_bool_actions_on_arrays_are_one_tree_per_agents():
+    """A composite's choice that runs 12-20 ticks (its return discounted over all of them) and
+    an action whose ``perform`` returns a bool: as one tree per agent."""
+    data = {"title": "c", "root": "lc", "nodes": {
+        "lc": {"id": "lc", "name": "LearningComposite", "children": ["walk", "try"],
+               "properties": {"state": "target.s", "reward": "target.r", "gamma": 0.95,
+                              "epsilon": 0.3}},
+        "walk": {"id": "walk", "name": "Walk"},
+        "try": {"id": "try", "name": "LearningAction",
+                "properties": {"actions": "a,b", "perform": "target.attempt",
+                               "state": "target.s", "reward": "target.r", "epsilon": 0.2}}}}
+    agents = 7
+    alone = [b3py.load(data, {"Walk": Walk}, seed=np.random.SeedSequence(2, spawn_key=(a,)))
+             for a in range(agents)]
+    bt = b3py.batch.load(data, {"Walk": Walk}, agents=agents, seed=2, learning="vectorised")
+    w_s, w_b = Corridors(agents), Corridors(agents)
+    boards = [b3py.Blackboard() for _ in range(agents)]
+    longest = 0
+    for t in range(300):
+        w_s.step()
+        want = [int(alone[a].tick(Corridor(w_s, a), boards[a])) for a in range(agents)]
+        w_b.step()
+        assert bt.tick(w_b).tolist() == want, t
+        longest = max(longest, int(bt.learners[bt.tree.find("lc")._idx].k.max()))
+    assert longest >= 12  # (long choices were made)
+    for k in ("lc", "try"):
+        for a in range(agents):
+            mine, theirs = alone[a].find(k), bt.learner(k, a)
+            assert list(mine.q.items()) == list(theirs["q"].items()), (k, a)
+            assert (mine.n, mine.decisions) == (theirs["n"], theirs["decisions"]), (k, a)
