@@ -23,16 +23,18 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 # ---- Streams: many generators' draws at once ----------------------------------------------------
+@pytest.mark.parametrize("block", [None, 16, 37])
 @pytest.mark.parametrize("n", [1, 5, 300])
-def test_streams_give_each_agent_what_its_own_generator_gives(n):
+def test_streams_give_each_agent_what_its_own_generator_gives(n, block):
     """Mixed ``random()`` and ``integers(k)`` calls (one bound for all, one per agent, bounds
-    of 1 that draw nothing, bounds near 2^32 that reject often) on random subsets, beyond the
-    read-ahead block, from generators that already hold half of a 64-bit output."""
+    of 1 that draw nothing, bounds near 2^32 that reject often) on random subsets, far beyond
+    the read-ahead block with small blocks (each agent read on at its own pace), from
+    generators that already hold half of a 64-bit output."""
     mine = [np.random.default_rng(s) for s in range(n)]
     theirs = [np.random.default_rng(s) for s in range(n)]
     for g in (mine + theirs):
         g.integers(3)  # (a 32-bit draw: the high half waits in the generator)
-    streams = Streams(mine)
+    streams = Streams(mine, block=block)
     pick = np.random.default_rng(99)
     for step in range(1500):
         agents = np.flatnonzero(pick.random(n) < 0.6)

@@ -33,14 +33,19 @@ _TO_DOUBLE = 1.0 / 9007199254740992.0
 class Streams:
     """The draws of ``generators`` (one per agent), agent subsets at a time."""
 
-    def __init__(self, generators: Sequence[np.random.Generator]) -> None:
+    def __init__(self, generators: Sequence[np.random.Generator], block: int | None = None
+                 ) -> None:
+        """``block``: the raw outputs read ahead per generator (default: up to 1,024, less for
+        many generators, 4 M in all; at least 16)."""
         for g in generators:
             if type(g.bit_generator) is not np.random.PCG64:
                 raise TreeError(f"Streams reads PCG64 generators (numpy's default_rng), got "
                                 f"{type(g.bit_generator).__name__}")
         self.generators = list(generators)
         n = len(self.generators)
-        self.block = block = max(16, min(BLOCK_MAX, READ_AHEAD // max(n, 1)))
+        if block is None:
+            block = min(BLOCK_MAX, READ_AHEAD // max(n, 1))
+        self.block = block = max(16, int(block))
         self._buf = np.empty((n, block), np.uint64)
         self._half = np.zeros(n, bool)  # a high half waits for the next 32-bit draw
         self._u32 = np.zeros(n, np.uint64)
