@@ -64,6 +64,7 @@ class ProcessPool(Pool):
     def __init__(self, jobs: int):
         import multiprocessing as mp
         self.where = f"{jobs} local worker processes"
+        self._jobs = jobs
         self._pool = mp.get_context().Pool(jobs, initializer=_worker_init)
 
     def close(self) -> None:
@@ -71,8 +72,44 @@ class ProcessPool(Pool):
         self._pool.join()
 
     def run(self, fn: Callable[[Any], Any], work: Sequence[Any]) -> Iterator[tuple[int, Any]]:
-        items = [(i, fn, a) for i, a in enumerate(work)]
-        yield from self._pool.imap_unordered(_indexed, items)
+        """The work handed out a few tasks ahead of the workers, not all at once: with every
+        task queued (100,000 trials), the pool's feeder thread sits on a full pipe, and a
+        Ctrl-C's ``terminate`` could wait on it for ever."""
+        import queue
+        done: queue.SimpleQueue = queue.SimpleQueue()
+        ahead = 2 * self._jobs
+        pending = 0
+        items = iter(enumerate(work))
+
+        def submit() -> bool:
+            nxt = next(items, None)
+            if nxt is None:
+                return False
+            self._pool.apply_async(_indexed, ((nxt[0], fn, nxt[1]),), callback=done.put,
+                                   error_callback=lambda e: done.put(_Failed(e)))
+            return True
+        while pending < ahead and submit():
+            pending += 1
+        while pending:
+            while True:
+                try:
+                    got = done.get(timeout=0.25)  # (a Ctrl-C is seen between the waits)
+                    break
+                except queue.Empty:
+                    continue
+            pending -= 1
+            if isinstance(got, _Failed):
+                raise got.error
+            if submit():
+                pending += 1
+            yield got
+
+
+class _Failed:
+    """A task's exception, passed back from a worker to be raised here."""
+
+    def __init__(self, error: BaseException) -> None:
+        self.error = error
 
 
 class DaskPool(Pool):
