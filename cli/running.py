@@ -211,9 +211,6 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
         tree_name=tree_name or cfg.get("tree_name"), experiment=experiment, nodes=nodes,
         declared=declared, tick_budget=tick_budget, max_nodes=max_nodes, cluster=cluster,
         batch=batch)
-    if batch and (settings.jobs > 1 or cluster):
-        raise click.UsageError("--batch runs every trial in this process: not with --jobs N "
-                               "or --cluster")
     out_dir = Path(os.path.normpath(out or (base / cfg["out"] if "out" in cfg else
                                         Path("out") / scenario)))
     if trace_trial is not None and trace_trial >= settings.trials:

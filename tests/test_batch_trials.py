@@ -102,29 +102,19 @@ class Rooms:
         return np.where(_noise(agents, self.t, self.calls[agents]) < 0.3, R, S).astype(np.int8)
 
 
-class Room:
-    """Agent i's view of Rooms, as the scalar tree reads it."""
+class View:
+    """Agent i's view of a world of arrays (Rooms, Corridors), as a scalar tree reads it: an
+    array attribute is its value at i, a method is called for agent i alone."""
 
-    def __init__(self, rooms, i):
-        self.rooms, self.i = rooms, i
+    def __init__(self, world, i):
+        self.world, self.i = world, i
 
-    @property
-    def s(self):
-        return int(self.rooms.s[self.i])
-
-    @property
-    def hungry(self):
-        return bool(self.rooms.hungry[self.i])
-
-    @property
-    def r(self):
-        return float(self.rooms.r[self.i])
-
-    def ready(self):
-        return bool(self.rooms.ready(np.array([self.i]))[0])
-
-    def act(self, name):
-        return int(self.rooms.act(np.array([self.i]), np.array([name]))[0])
+    def __getattr__(self, name):
+        v = getattr(self.world, name)
+        if callable(v):
+            at = np.array([self.i])
+            return lambda *args: v(at, *(np.array([x]) for x in args))[0].item()
+        return v[self.i].item()
 
 
 class IsHungry(b3py.Condition):
@@ -200,12 +190,12 @@ def test_learning_nodes_on_arrays_learn_what_one_tree_per_agent_learns(agents, s
     boards = [b3py.Blackboard() for _ in range(agents)]
     for t in range(80):
         w_s.step()
-        want = [int(alone[a].tick(Room(w_s, a), boards[a])) for a in range(agents)]
+        want = [int(alone[a].tick(View(w_s, a), boards[a])) for a in range(agents)]
         w_b.step()
         got = bt.tick(w_b)
         assert got.tolist() == want, f"tick {t + 1}\n{render(bt.tree)}"
     for a in range(agents):
-        alone[a].close(Room(w_s, a), boards[a])
+        alone[a].close(View(w_s, a), boards[a])
     bt.close(w_b)
     assert np.array_equal(w_s.acts, w_b.acts)
     learners = [n.id for n in bt.tree.nodes() if n.id in ("eat", "w", "w2", "lc")]
@@ -345,7 +335,7 @@ def test_learning_on_arrays_starts_from_the_trees_loaded_tables():
     bb = b3py.Blackboard()
     for _ in range(60):
         w.step()
-        teacher.tick(Room(w, 0), bb)
+        teacher.tick(View(w, 0), bb)
     learned = {k: (dict(teacher.find(k).q), dict(teacher.find(k).n), teacher.find(k).decisions)
                for k in ("eat", "w", "lc")}
     assert all(v[0] for v in learned.values())
@@ -365,7 +355,7 @@ def test_learning_on_arrays_starts_from_the_trees_loaded_tables():
     boards = [b3py.Blackboard() for _ in range(agents)]
     for t in range(40):
         w_s.step()
-        want = [int(alone[a].tick(Room(w_s, a), boards[a])) for a in range(agents)]
+        want = [int(alone[a].tick(View(w_s, a), boards[a])) for a in range(agents)]
         w_b.step()
         assert bt.tick(w_b).tolist() == want, t
     for k in learned:
@@ -427,26 +417,9 @@ class Corridors:
         return _noise(agents, self.t, 3) < np.where(names == "b", 0.3, 0.7)  # a bool per agent
 
 
-class Corridor:
-    def __init__(self, w, i):
-        self.w, self.i = w, i
-
-    @property
-    def s(self):
-        return int(self.w.s[self.i])
-
-    @property
-    def r(self):
-        return float(self.w.r[self.i])
-
-    def attempt(self, name):
-        return bool(self.w.attempt(np.array([self.i]), np.array([name]))[0])
-
-
 class Walk(b3py.Action):
     def tick(self, tick):
-        w = tick.target.w
-        return int(w.walk(np.array([tick.target.i]))[0])
+        return tick.target.walk()
 
     def tick_batch(self, tick):
         return tick.target.walk(tick.agents)
@@ -472,7 +445,7 @@ def test_long_choices_and_bool_actions_on_arrays_are_one_tree_per_agents():
     longest = 0
     for t in range(300):
         w_s.step()
-        want = [int(alone[a].tick(Corridor(w_s, a), boards[a])) for a in range(agents)]
+        want = [int(alone[a].tick(View(w_s, a), boards[a])) for a in range(agents)]
         w_b.step()
         assert bt.tick(w_b).tolist() == want, t
         longest = max(longest, int(bt.learners[bt.tree.find("lc")._idx].k.max()))

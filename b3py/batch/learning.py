@@ -240,11 +240,12 @@ class ArrayLearner:
         self._gk_arr = np.ones(1)
         self._afters = 0  # calls of ``after``: no agent's k is above it
         self._longer(2)
-        self.listeners: list[Any] = []  # f(learner, agents, states, choices) per decision
+        #: f(learner, agents, source values, choices) per decision
+        self.listeners: list[Any] = []
+        everyone = np.arange(n)
         for key, row in node.q.items():  # the loaded table: every agent starts from it
             s = self.codes.encode_key(key)
             self._grow(s + 1)
-            everyone = np.arange(n)
             self._rows(everyone, np.full(n, s, np.int64))
             self.q[:, s, :] = row
             self.visits[:, s, :] = node.n.get(key, [0] * width)
@@ -284,11 +285,15 @@ class ArrayLearner:
             self._gk_arr = np.array(self._gk)
 
     def state(self, agents: np.ndarray) -> np.ndarray:
+        return self.observe(agents)[0]
+
+    def observe(self, agents: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+        """The agents' states, and the source values they were made of."""
         t = self.bt._target
-        s = self.codes.states([read(t, name, agents) for _, name in self.node._state_src],
-                              len(agents))
+        values = [read(t, name, agents) for _, name in self.node._state_src]
+        s = self.codes.states(values, len(agents))
         self._grow(len(self.codes.keys))
-        return s
+        return s, values
 
     def reward(self, agents: np.ndarray) -> np.ndarray:
         r = np.asarray(read(self.bt._target, self.node._reward_src[1], agents), np.float64)
@@ -310,11 +315,9 @@ class ArrayLearner:
         node = self.node
         if node.random_policy:
             return 1.0
-        if node.frozen:
-            return 0.0
+        if node.frozen or node.epsilonSchedule == "constant":
+            return node.current_epsilon()  # (the same for every agent: the node's own rule)
         e = node.epsilon
-        if node.epsilonSchedule == "constant":
-            return e if e > node.epsilonMin else node.epsilonMin
         d = self.decisions.take(agents).astype(np.float64)
         if node.epsilonSchedule == "linear":
             ee = e - node.epsilonDecay * d
@@ -322,8 +325,10 @@ class ArrayLearner:
             ee = np.array([e * (node.epsilonDecay ** int(x)) for x in d.tolist()])
         return np.where(ee > node.epsilonMin, ee, node.epsilonMin)
 
-    def decide(self, agents: np.ndarray, states: np.ndarray) -> np.ndarray:
-        """ε-greedy, ties broken uniformly: each agent's draws on its own generator."""
+    def decide(self, agents: np.ndarray, states: np.ndarray, values: list[np.ndarray]
+               ) -> np.ndarray:
+        """ε-greedy, ties broken uniformly: each agent's draws on its own generator.
+        ``values``: the state sources' values the states were made of (for the listeners)."""
         q = self._q_rows.take(self._rows(agents, states), axis=0)
         st = self.streams
         eps = self.epsilon(agents)
@@ -347,7 +352,7 @@ class ArrayLearner:
             a[explored] = st.integers(agents[explored], self.width)
         self.decisions[agents] += 1
         for f in self.listeners:
-            f(self, agents, states, a)
+            f(self, agents, values, a)
         return a
 
     def update(self, agents: np.ndarray, s: np.ndarray, a: np.ndarray, ret: np.ndarray,
@@ -374,8 +379,8 @@ class ArrayLearner:
         """Decide for the agents without a running choice (the reward read first and dropped,
         rule 4); returns their choices."""
         read(self.bt._target, self.node._reward_src[1], agents)  # (a channel is reset)
-        s = self.state(agents)
-        a = self.decide(agents, s)
+        s, values = self.observe(agents)
+        a = self.decide(agents, s, values)
         self.choice[agents] = a
         self.start[agents] = s
         self.ret[agents] = 0.0

@@ -64,8 +64,12 @@ def _hooks(node: BaseNode, bt: BatchTree | None = None) -> dict[str, Any]:
     """The hooks of a user's leaf: its ``<hook>_batch`` method, else ("agent", its scalar hook)
     when the class overrides it (called agent by agent), else nothing. (A built-in's hook is
     ("array", a function of the agents' index array).) A learning action's hooks run with the
-    agent's own Q-table and generator (``bt``'s ``learning="per-agent"``)."""
+    agent's own Q-table and generator (``bt``'s ``learning="per-agent"``); a learning node of
+    a ``learning="vectorised"`` batch has its close on its arrays."""
     out: dict[str, Any] = {}
+    arrays = bt.learners.get(node._idx) if bt is not None else None
+    if arrays is not None:  # (a vectorised batch's learning node: its close on its arrays)
+        return {"close": ("array", arrays.close)}
     for h in _HOOKS:
         batched = getattr(node, h + "_batch", None)
         if batched is not None:
@@ -116,7 +120,8 @@ def build(bt: BatchTree, node: BaseNode) -> Run:
                 else learning.action(bt, node, lr))
         # its close does nothing for the agents whose tick of it just finished (that tick
         # ended their choice), so the driver has no close to call; an agent that leaves it
-        # open and does not come back is closed by the tree's closer (``BatchTree._flags_row``)
+        # open and does not come back is closed by the tree's closer (``BatchTree._flags_row``,
+        # through ``_hooks``)
         hooks = {}
         tracked = True
     elif hasattr(t, "_init_learning") and isinstance(node, Composite):

@@ -224,8 +224,6 @@ class BatchTree:
             node = self.tree._nodes[idx]
             hooks = _nodes._hooks(node, self) if not _nodes._builtin_class(type(node)) else {}
             close = hooks.get("close")
-            if idx in self.learners:  # (a vectorised batch's learning node: on its arrays)
-                close = ("array", self.learners[idx].close)
 
             def closer(agents: np.ndarray) -> None:
                 row[agents] = 0

@@ -35,8 +35,8 @@ def refusal(settings: Any) -> str | None:
     if type(scn).make_batch_world is scenarios.Scenario.make_batch_world:
         return (f"the {scn.name} scenario has no vectorised world (Scenario.make_batch_world): "
                 "run its trials without --batch")
-    if settings.cluster:
-        return "--batch runs here, in one process: not with --cluster"
+    if settings.jobs > 1 or settings.cluster:
+        return "--batch runs every trial in this process: not with --jobs N or --cluster"
     return None
 
 
@@ -83,17 +83,8 @@ def run_arm(settings: Any, data: Any, arm: str) -> list[dict]:
     by_node = {nd._idx: t for nd, t in zip(nodes, titles)}
     now = [0]
 
-    tables: dict[int, tuple[int, list[np.ndarray]]] = {}  # node -> its states' source values
-
-    def listener(lr: Any, agents: np.ndarray, states: np.ndarray, choices: np.ndarray) -> None:
-        keys = lr.codes.keys
-        got = tables.get(lr.node._idx)
-        if got is None or got[0] != len(keys):
-            kinds = lr.codes.kinds or []
-            got = tables[lr.node._idx] = (len(keys), [
-                np.array([keys[s][j] if kinds[j] == "int" else keys[s][j][1] == 1
-                          for s in range(len(keys))]) for j in range(len(kinds))])
-        values = [v.take(states) for v in got[1]]
+    def listener(lr: Any, agents: np.ndarray, values: list[np.ndarray],
+                 choices: np.ndarray) -> None:
         ok = scn.score_batch(world, lr.node, agents, values, choices)
         if ok is None:
             return

@@ -23,7 +23,7 @@ from b3py.classic.registry import Registry
 from b3py.core.blackboard import Blackboard
 from b3py.learning.nodes import labels, learning_nodes
 from b3py.runs import scenarios
-from b3py.runs.trial_parts import ARMS, _measures, _policies, _registry  # noqa: F401
+from b3py.runs.trial_parts import ARMS, _measures, _policies, _registry
 
 
 @dataclass

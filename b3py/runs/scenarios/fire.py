@@ -378,8 +378,8 @@ class FireScenario(Scenario):
         self.variant = variant
         self.name = f"fire-{variant}"
         self.default_tree = f"fire-scenario-{variant}.json"
-        #: node -> choice -> behaviour; ("codes"/"names", node) -> its arrays (score_batch)
-        self._behaviours: dict[Any, Any] = {}
+        self._behaviours: dict[Any, dict[str, str | None]] = {}  # node -> choice -> behaviour
+        self._arrays: dict[tuple[str, Any], np.ndarray] = {}  # (what, node) -> score_batch's
         self.paper_table = ({SAVE: 1.0, EXTINGUISH: 1.0, CHANGE: 1.0} if variant == 1 else
                             {SAVE: 0.974, EXTINGUISH: 0.991, CHANGE: 0.991})
 
@@ -399,9 +399,9 @@ class FireScenario(Scenario):
                     choices: np.ndarray) -> np.ndarray | None:
         kind = type(node).name
         if kind == "LearningAction":
-            names = self._behaviours.get(("names", node))
+            names = self._arrays.get(("names", node))
             if names is None:
-                names = self._behaviours[("names", node)] = np.array(node.choices)
+                names = self._arrays["names", node] = np.array(node.choices)
             t = states[0] if states else np.zeros(len(agents), np.int64)
             t = np.where((t >= 1) & (t <= 3), t, 0)  # (right.get(t): no extinguisher is right)
             return names.take(choices) == world.right[agents, t]
@@ -412,10 +412,10 @@ class FireScenario(Scenario):
 
     def _codes_of(self, node: Any) -> np.ndarray:
         """The behaviour number each of a learning composite's choices stands for (-2: none)."""
-        got = self._behaviours.get(("codes", node))
+        got = self._arrays.get(("codes", node))
         if got is None:
             got = np.array([_CODE.get(self.behaviour_of(c), -2) for c in node.children], np.int8)
-            self._behaviours[("codes", node)] = got
+            self._arrays["codes", node] = got
         return got
 
     @staticmethod
