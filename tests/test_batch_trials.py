@@ -173,6 +173,36 @@ def _tree(shape, settings):
     return {"title": "t", "root": root, "nodes": nodes}
 
 
+def _side_by_side(alone, bt, world, ticks, each=None):
+    """Tick one tree per agent (each through its View of its world) and the batch (on its
+    own copy of the world) ``ticks`` times, every agent's status equal each tick; ``each(t)``
+    after each tick. Returns the two worlds and the trees' blackboards."""
+    agents = len(alone)
+    w_s, w_b = world(agents), world(agents)
+    boards = [b3py.Blackboard() for _ in range(agents)]
+    for t in range(ticks):
+        w_s.step()
+        want = [int(alone[a].tick(View(w_s, a), boards[a])) for a in range(agents)]
+        w_b.step()
+        got = bt.tick(w_b)
+        assert got.tolist() == want, f"tick {t + 1}\n{render(bt.tree)}"
+        if each is not None:
+            each(t)
+    return w_s, w_b, boards
+
+
+def _same_tables(alone, bt, key):
+    """Each agent's Q-table (row for row, in the order made), visit counts and decisions of
+    node ``key`` equal its own tree's; the decisions made in all."""
+    made = 0
+    for a in range(len(alone)):
+        mine, theirs = alone[a].find(key), bt.learner(key, a)
+        assert list(mine.q.items()) == list(theirs["q"].items()), (key, a)
+        assert (mine.n, mine.decisions) == (theirs["n"], theirs["decisions"]), (key, a)
+        made += mine.decisions
+    return made
+
+
 @pytest.mark.parametrize("settings", sorted(_SETTINGS))
 @pytest.mark.parametrize("shape", ["actions", "composite", "mem"])
 @pytest.mark.parametrize("agents", [1, 9, 64])
@@ -186,27 +216,16 @@ def test_learning_nodes_on_arrays_learn_what_one_tree_per_agent_learns(agents, s
                        seed=np.random.SeedSequence(11, spawn_key=(a,))) for a in range(agents)]
     bt = b3py.batch.load(_tree(shape, settings), names, agents=agents, seed=11,
                          learning="vectorised")
-    w_s, w_b = Rooms(agents), Rooms(agents)
-    boards = [b3py.Blackboard() for _ in range(agents)]
-    for t in range(80):
-        w_s.step()
-        want = [int(alone[a].tick(View(w_s, a), boards[a])) for a in range(agents)]
-        w_b.step()
-        got = bt.tick(w_b)
-        assert got.tolist() == want, f"tick {t + 1}\n{render(bt.tree)}"
+    w_s, w_b, boards = _side_by_side(alone, bt, Rooms, 80)
     for a in range(agents):
         alone[a].close(View(w_s, a), boards[a])
     bt.close(w_b)
     assert np.array_equal(w_s.acts, w_b.acts)
     learners = [n.id for n in bt.tree.nodes() if n.id in ("eat", "w", "w2", "lc")]
     for key in learners:
-        made = 0
+        made = _same_tables(alone, bt, key)
         for a in range(agents):
-            mine, theirs = alone[a].find(key), bt.learner(key, a)
-            assert list(mine.q.items()) == list(theirs["q"].items()), (key, a)
-            assert (mine.n, mine.decisions) == (theirs["n"], theirs["decisions"]), (key, a)
-            assert mine.rng.random() == theirs["rng"].random(), (key, a)
-            made += mine.decisions
+            assert alone[a].find(key).rng.random() == bt.learner(key, a)["rng"].random(), (key, a)
         assert made > 0 or key == "w2", key  # (the node did learn)
 
 
@@ -351,18 +370,9 @@ def test_learning_on_arrays_starts_from_the_trees_loaded_tables():
     agents = 6
     alone = [fresh(np.random.SeedSequence(3, spawn_key=(a,))) for a in range(agents)]
     bt = b3py.batch.BatchTree(fresh(None), agents, seed=3, learning="vectorised")
-    w_s, w_b = Rooms(agents), Rooms(agents)
-    boards = [b3py.Blackboard() for _ in range(agents)]
-    for t in range(40):
-        w_s.step()
-        want = [int(alone[a].tick(View(w_s, a), boards[a])) for a in range(agents)]
-        w_b.step()
-        assert bt.tick(w_b).tolist() == want, t
+    _side_by_side(alone, bt, Rooms, 40)
     for k in learned:
-        for a in range(agents):
-            mine, theirs = alone[a].find(k), bt.learner(k, a)
-            assert list(mine.q.items()) == list(theirs["q"].items()), (k, a)
-            assert (mine.n, mine.decisions) == (theirs["n"], theirs["decisions"]), (k, a)
+        _same_tables(alone, bt, k)
 
 
 def test_trials_batch_names_each_leaf_that_has_no_batched_tick(tmp_path):
@@ -440,18 +450,11 @@ def test_long_choices_and_bool_actions_on_arrays_are_one_tree_per_agents():
     alone = [b3py.load(data, {"Walk": Walk}, seed=np.random.SeedSequence(2, spawn_key=(a,)))
              for a in range(agents)]
     bt = b3py.batch.load(data, {"Walk": Walk}, agents=agents, seed=2, learning="vectorised")
-    w_s, w_b = Corridors(agents), Corridors(agents)
-    boards = [b3py.Blackboard() for _ in range(agents)]
-    longest = 0
-    for t in range(300):
-        w_s.step()
-        want = [int(alone[a].tick(View(w_s, a), boards[a])) for a in range(agents)]
-        w_b.step()
-        assert bt.tick(w_b).tolist() == want, t
-        longest = max(longest, int(bt.learners[bt.tree.find("lc")._idx].k.max()))
-    assert longest >= 12  # (long choices were made)
+    longest = [0]
+
+    def each(t):
+        longest[0] = max(longest[0], int(bt.learners[bt.tree.find("lc")._idx].k.max()))
+    _side_by_side(alone, bt, Corridors, 300, each)
+    assert longest[0] >= 12  # (long choices were made)
     for k in ("lc", "try"):
-        for a in range(agents):
-            mine, theirs = alone[a].find(k), bt.learner(k, a)
-            assert list(mine.q.items()) == list(theirs["q"].items()), (k, a)
-            assert (mine.n, mine.decisions) == (theirs["n"], theirs["decisions"]), (k, a)
+        _same_tables(alone, bt, k)
