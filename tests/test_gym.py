@@ -45,6 +45,35 @@ def test_the_optimum_comes_from_the_environments_own_table():
     assert 0.90 < best < 0.92 and 0.88 < stat < best
 
 
+def test_the_best_stationary_policy_search_beats_the_undiscounted_greedy_one():
+    # within FrozenLake 8×8's 200 steps the greedy policy of Q* without a horizon (0.8857) is
+    # not the best stationary one: a policy that hurries does better (the issue's 0.894)
+    env, lay = layout_of("FrozenLake8x8-v1")
+    t = as_table(env)
+    old = t.evaluate(t.stationary_optimum().argmax(axis=1), lay.max_steps)
+    value, pi = t.best_stationary(lay.max_steps)
+    assert value == pytest.approx(t.evaluate(pi, lay.max_steps), abs=1e-12)
+    assert 0.893 < value < t.optimum(lay.max_steps) and value > old + 0.005
+    # where the search stops, no single state's switch raises the exact return
+    states = np.arange(t.n_states)
+    assert not any(t.evaluate(np.where(states == s, a, pi), lay.max_steps) > value + 1e-12
+                   for s in states for a in range(t.n_actions))
+    # the local search itself climbs: from a random policy to a local optimum far above it
+    rng = np.random.default_rng(3)
+    start = rng.integers(t.n_actions, size=t.n_states)
+    t.stationary_optimum = t.discounted_optimum = lambda *a, **k: np.eye(t.n_actions)[start]
+    v0 = t.evaluate(start, lay.max_steps)
+    climbed, pi2 = t.best_stationary(lay.max_steps, most_rounds=2000)
+    assert v0 < 0.05 and climbed > 0.85
+    assert not any(t.evaluate(np.where(states == s, a, pi2), lay.max_steps) > climbed + 1e-12
+                   for s in states for a in range(t.n_actions))
+    # where no time limit binds (Taxi) it is the optimum itself
+    env, lay = layout_of("Taxi-v4")
+    t = as_table(env)
+    assert t.best_stationary(lay.max_steps)[0] == pytest.approx(t.optimum(lay.max_steps),
+                                                               abs=1e-9)
+
+
 def test_observations_and_actions_have_names():
     env, lay = layout_of("Taxi-v4")
     assert lay.actions == ("south", "north", "east", "west", "pickup", "dropoff")

@@ -33,7 +33,8 @@ class Table:
         return float(self.isd @ v)
 
     def stationary_optimum(self, tol: float = 1e-12, most: int = 100_000) -> np.ndarray:
-        """Q* without a horizon (γ = 1, episodic): the best stationary policy's values."""
+        """Q* without a horizon (γ = 1, episodic): its greedy policy is the best one when no
+        time limit binds (``best_stationary`` searches further when one does)."""
         v = np.zeros(self.n_states)
         for _ in range(most):
             q = self._backup(v)
@@ -42,6 +43,73 @@ class Table:
                 return q
             v = nv
         return q
+
+    def discounted_optimum(self, gamma: float, tol: float = 1e-12, most: int = 100_000
+                           ) -> np.ndarray:
+        """Q*_γ without a horizon: its greedy policy is one stationary candidate."""
+        v = np.zeros(self.n_states)
+        q = self._backup(v)
+        for _ in range(most):
+            q = np.bincount(self.sa, weights=self.p * (self.r + np.where(
+                self.term, 0.0, gamma * v[self.s2])), minlength=self.n_states * self.n_actions
+            ).reshape(self.n_states, self.n_actions)
+            nv = q.max(axis=1)
+            if np.max(np.abs(nv - v)) < tol:
+                break
+            v = nv
+        return q
+
+    def best_stationary(self, horizon: int, most_rounds: int = 200) -> tuple[float, np.ndarray]:
+        """The best stationary deterministic policy found for the return within ``horizon``
+        steps, and its value: a lower bound on the best stationary policy, which a finite
+        horizon makes a hard search (the greedy policy of Q* without a horizon is not it:
+        FrozenLake 8×8's scores 0.8857 within 200 steps, a policy that hurries 0.894).
+
+        Candidates: the greedy policies of the discounted optima (γ from 1 down to 0.9, ties
+        to the lowest action); from the best, a local search switches one state's action at
+        a time while that raises the exact return (switches ranked by their first-order
+        gain: the time-indexed occupancy of the state times the action's advantage there)."""
+        best_v, best_pi = -np.inf, None
+        for g in (1.0, 0.999, 0.995, 0.99, 0.98, 0.95, 0.9):
+            q = self.stationary_optimum() if g == 1.0 else self.discounted_optimum(g)
+            pi = q.argmax(axis=1)
+            v = self.evaluate(pi, horizon)
+            if v > best_v + 1e-12:
+                best_v, best_pi = v, pi
+        assert best_pi is not None
+        pi = best_pi.copy()
+        states = np.arange(self.n_states)
+        for _ in range(most_rounds):
+            # values by steps left (qs[h]: h + 1 steps left) and occupancies by time step
+            qs, v = [], np.zeros(self.n_states)
+            for _h in range(horizon):
+                q = self._backup(v)
+                qs.append(q)
+                v = q[states, pi]
+            d = self.isd.astype(float)
+            gain = np.zeros((self.n_states, self.n_actions))
+            stay = np.where(self.term, 0.0, self.p)  # (a transition that does not end it)
+            for t in range(horizon):
+                q = qs[horizon - 1 - t]
+                gain += d[:, None] * (q - q[states, pi][:, None])
+                on = pi[self.s] == self.a  # the policy's transitions
+                d = np.bincount(self.s2[on], weights=(d[self.s] * stay)[on],
+                                minlength=self.n_states)
+            order = np.argsort(-gain, axis=None)
+            improved = False
+            for flat in order[:64]:
+                s, a = divmod(int(flat), self.n_actions)
+                if gain[s, a] <= 1e-12:
+                    break
+                trial = pi.copy()
+                trial[s] = a
+                v = self.evaluate(trial, horizon)
+                if v > best_v + 1e-12:
+                    pi, best_v, improved = trial, v, True
+                    break
+            if not improved:
+                break
+        return float(best_v), pi
 
     def evaluate(self, policy: np.ndarray, horizon: int) -> float:
         """The expected return of ``policy`` (S × A action probabilities, or S action

@@ -81,7 +81,7 @@ def markdown(rep: dict) -> str:
              f"Optimum (value iteration on the environment's transition table, "
              f"{'within the time limit' if rep['optimum'] is not None else 'none: no table'}): "
              f"**{_num(rep['optimum'])}**"
-             + (f"; best stationary policy {_num(rep['best_stationary'])}"
+             + (f"; best stationary policy found {_num(rep['best_stationary'])}"
                 if rep.get("best_stationary") is not None else "") + ".",
              "", "| | exact greedy return (mean, min–max) | optimal at the end | episodes until "
              "optimal (median, max) | environment steps (mean) | illegal actions | CPU s |",

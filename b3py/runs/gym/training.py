@@ -249,6 +249,18 @@ def _first_optimal(curve: list[tuple[int, float]], optimum: float) -> int | None
     return None
 
 
+_STATIONARY: dict[tuple[str, int], float] = {}
+
+
+def _best_stationary(env: str, table: Table, horizon: int) -> float:
+    """``Table.best_stationary``'s value, searched once per environment and process."""
+    key = (env, horizon)
+    v = _STATIONARY.get(key)
+    if v is None:
+        v = _STATIONARY[key] = table.best_stationary(horizon)[0]
+    return v
+
+
 def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) -> dict:
     """One trial; ``ticker(tree, blackboard)``: the session that ticks the learning episodes
     (``b3py trials --debug``; the exact scores tick the tree itself)."""
@@ -268,9 +280,8 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
     marks = _checkpoints(settings.episodes, settings.eval_every)
     optimum = table.optimum(layout.max_steps) if table is not None else None
     out: dict[str, Any] = {"trial": index}
-    if isinstance(table, Table):  # the best stationary policy (γ = 1), within the time limit
-        out["stationary"] = table.evaluate(greedy_policy(table.stationary_optimum()),
-                                           layout.max_steps)
+    if isinstance(table, Table):  # the best stationary policy found, within the time limit
+        out["stationary"] = _best_stationary(settings.env, table, layout.max_steps)
     curve: list[tuple[int, float]] = []
     returns = []
     steps = 0
