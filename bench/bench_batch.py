@@ -9,6 +9,8 @@ Rows (agent ticks per second, best of 4 rounds; the machine is shared):
   agents, 30 % of them seeing an enemy and 30 % hungry. b3py.batch with vectorised leaves
   (``tick_batch``); b3py's scalar tick agent by agent (one Blackboard each, leaves with
   ``tick``); behavior3js 0.2.2 on Node.js agent by agent (bench/b3js_agents.js).
+  The batch runs twice: first with ``heap_pad=0`` (the C allocator untouched), then as a
+  BatchTree of that size does by default (a pad at the top of the C heap, b3py.batch.heap).
 - sequence-1101: a Sequence of 100 Sequences of 10 leaves of the user's own class, every node
   visited, 10,000 agents: agent ticks/s and the cost of one node for one agent.
 """
@@ -28,6 +30,7 @@ import numpy as np
 
 import b3py
 import b3py.batch
+import b3py.batch.heap
 
 HERE = Path(__file__).resolve().parent
 ROUNDS = 4
@@ -101,8 +104,8 @@ def best_rate(step, per_step: int, seconds: float) -> float:
     return best
 
 
-def batch_rate(make, n: int, world, seconds: float) -> float:
-    bt = b3py.batch.BatchTree(make(), n)
+def batch_rate(make, n: int, world, seconds: float, heap_pad: int | None = None) -> float:
+    bt = b3py.batch.BatchTree(make(), n, heap_pad=heap_pad)
     return best_rate(lambda: bt.tick(world), n, seconds)
 
 
@@ -147,15 +150,20 @@ def main() -> None:
     n = args.agents
     world = World(n)
     js = None if args.skip_js else js_rate("npc-7", n, args.seconds)
+    # first with the C allocator as the process found it (the pad, once set, stays set)
+    untouched = batch_rate(npc_tree, n, world, args.seconds, heap_pad=0)
     batch = batch_rate(npc_tree, n, world, args.seconds)
     scalar = scalar_rate(npc_tree, min(n, 20_000), world, args.seconds)
     print(f"\nnpc-7, {n:,} agents (agent ticks/s)")
-    print(f"  b3py.batch (tick_batch leaves)   {batch / 1e6:8.2f} M")
+    print(f"  b3py.batch, heap_pad=0           {untouched / 1e6:8.2f} M   (the C heap as "
+          "glibc leaves it)")
+    print(f"  b3py.batch (tick_batch leaves)   {batch / 1e6:8.2f} M   (heap pad "
+          f"{b3py.batch.heap.pad() / 2 ** 20:.0f} MiB, b3py.batch.heap)")
     print(f"  b3py scalar, agent by agent      {scalar / 1e6:8.2f} M   batch / scalar "
           f"{batch / scalar:6.1f}×")
     if js:
         print(f"  behavior3js 0.2.2, agent by agent {js / 1e6:7.2f} M   batch / behavior3js "
-              f"{batch / js:6.1f}×")
+              f"{batch / js:6.1f}× (heap_pad=0: {untouched / js:.1f}×)")
     m = 10_000
     js2 = None if args.skip_js else js_rate("sequence-1101", m, args.seconds)
     b2 = batch_rate(seq_tree, m, None, args.seconds)

@@ -455,3 +455,88 @@ def test_learning_nodes_of_a_per_agent_batch_learn_what_separate_agents_learn(ag
             assert alone[a].memory(boards[a]).nodes.get(key) == got, (key, a)
         assert made > 0, key  # (the node did learn)
     assert bt.tree.find("eat").q == {}  # (the tree's own table is each agent's start)
+
+
+# ---- the C heap under the batch's arrays (b3py.batch.heap) ------------------------------------
+_FAULTS = r"""
+import json, resource, sys
+import numpy as np
+import b3py, b3py.batch
+from b3py.batch import heap
+
+class Seen(b3py.Condition):
+    def tick_batch(self, tick):
+        return b3py.batch.status(tick.target[0][tick.agents])
+
+class Hungry(b3py.Condition):
+    def tick_batch(self, tick):
+        return b3py.batch.status(tick.target[1][tick.agents])
+
+class Busy(b3py.Action):
+    def tick_batch(self, tick):
+        return np.full(len(tick.agents), int(b3py.RUNNING), np.int8)
+
+n, pad = int(sys.argv[1]), (None if sys.argv[2] == "auto" else int(sys.argv[2]))
+rng = np.random.default_rng(1)
+world = (rng.random(n) < 0.3, rng.random(n) < 0.3)
+tree = b3py.BehaviorTree(b3py.Priority([b3py.Sequence([Seen(), Busy()]),
+                                        b3py.Sequence([Hungry(), Busy()]), Busy()]))
+bt = b3py.batch.BatchTree(tree, n, heap_pad=pad)
+for _ in range(20):
+    last = bt.tick(world)
+f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+for _ in range(40):  # (each result freed by the next: no memory kept from tick to tick)
+    last = bt.tick(world)
+faults = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0) / 40
+print(json.dumps({"faults": faults, "pad": heap.pad(), "glibc": bool(heap._mallopt()),
+                  "statuses": np.bincount(last, minlength=4).tolist()}))
+"""
+
+
+def _faults(n: int, pad: str) -> dict:
+    import subprocess
+    import sys
+    env = {k: v for k, v in __import__("os").environ.items() if not k.startswith("MALLOC_")}
+    r = subprocess.run([sys.executable, "-c", _FAULTS, str(n), pad], capture_output=True,
+                       text=True, timeout=300, env=env, check=True)
+    return json.loads(r.stdout)
+
+
+def test_a_large_batch_keeps_its_freed_arrays_pages_instead_of_faulting_them_in_again():
+    # 10^5 agents: each tick makes and frees arrays of the agents' size; with glibc's defaults
+    # the heap's top went back to the system and came back page by page (~490 faults a tick)
+    auto = _faults(100_000, "auto")
+    if not auto["glibc"]:
+        pytest.skip("the C library is not glibc: b3py.batch.heap changes nothing there")
+    off = _faults(100_000, "0")
+    assert auto["pad"] == b3py.batch.heap.pad_for(100_000) > 0 and off["pad"] == 0
+    assert auto["statuses"] == off["statuses"]  # (the pad changes no result)
+    assert auto["faults"] < 5, (auto, off)
+    print("page faults a tick: heap_pad=0", off["faults"], "default", auto["faults"])
+
+
+def test_heap_pad_reserve_never_lowers_and_leaves_the_environment_s_choice(monkeypatch):
+    from b3py.batch import heap
+    calls = []
+    monkeypatch.setattr(heap, "_state", {"pad": 0, "mallopt": lambda p, v: calls.append(
+        (p, v)) or 1})
+    monkeypatch.delenv("MALLOC_TOP_PAD_", raising=False)
+    assert heap.reserve(32 * heap.MIB) and heap.pad() == 32 * heap.MIB
+    assert heap.reserve(16 * heap.MIB) and heap.pad() == 32 * heap.MIB  # not lowered
+    assert calls == [(heap.M_TOP_PAD, 32 * heap.MIB)]
+    monkeypatch.setenv("MALLOC_TOP_PAD_", "0")
+    assert not heap.reserve(64 * heap.MIB) and heap.pad() == 32 * heap.MIB
+    assert len(calls) == 1
+    assert heap.pad_for(heap.AUTO_AGENTS - 1) == 0
+    assert heap.pad_for(100_000) == 16 * heap.MIB and heap.pad_for(10 ** 7) == 64 * heap.MIB
+    monkeypatch.delenv("MALLOC_TOP_PAD_")
+    BatchTree(b3py.BehaviorTree(b3py.Succeeder()), heap.AUTO_AGENTS, heap_pad=0)
+    assert len(calls) == 1  # heap_pad=0: the allocator left alone
+    heap._state["pad"] = 0  # (as in a fresh process)
+    BatchTree(b3py.BehaviorTree(b3py.Succeeder()), heap.AUTO_AGENTS - 1)
+    assert len(calls) == 1  # a small batch: its arrays stay below glibc's thresholds
+    BatchTree(b3py.BehaviorTree(b3py.Succeeder()), heap.AUTO_AGENTS)
+    assert calls[-1] == (heap.M_TOP_PAD, heap.pad_for(heap.AUTO_AGENTS)) and len(calls) == 2
+    for bad in (-1, 1.5, True, "1"):
+        with pytest.raises(b3py.TreeError, match="heap_pad"):
+            BatchTree(b3py.BehaviorTree(b3py.Succeeder()), 3, heap_pad=bad)

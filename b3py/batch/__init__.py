@@ -13,13 +13,14 @@ from b3py.batch.tree import AgentTick, BatchTick, BatchTree
 
 
 def load(source: Any, names: Any = None, *, agents: int, all_flags: bool = False,
-         learning: str | None = None, **kw: Any) -> BatchTree:
+         learning: str | None = None, heap_pad: int | None = None, **kw: Any) -> BatchTree:
     """Load a classic tree (``b3py.load``'s arguments) as a batch of ``agents`` agents.
     ``learning="per-agent"``: each agent's learning actions learn on their own Q-table and
-    generator (agent ``a``'s seeded with ``SeedSequence(seed, spawn_key=(a,))``)."""
+    generator (agent ``a``'s seeded with ``SeedSequence(seed, spawn_key=(a,))``).
+    ``heap_pad``: see ``BatchTree``."""
     from b3py.classic.loader import load as load_tree
     return BatchTree(load_tree(source, names, **kw), agents, all_flags=all_flags,
-                     learning=learning, seed=kw.get("seed"))
+                     learning=learning, seed=kw.get("seed"), heap_pad=heap_pad)
 
 
 __all__ = ["AgentTick", "BatchTick", "BatchTree", "load", "status"]

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from b3py.base.errors import TreeError
+from b3py.batch import heap as _heap
 from b3py.batch import nodes as _nodes
 from b3py.batch.seeds import agent_generators
 from b3py.core.blackboard import Blackboard
@@ -116,10 +117,15 @@ class BatchTree:
     ``SeedSequence(seed, spawn_key=(a,))``): ``"per-agent"``, agent by agent through the
     node's own hooks (any sources); ``"vectorised"``, on arrays, with the sources read as
     arrays from the target (``b3py.batch.learning``).
+
+    ``heap_pad``: bytes of freed memory the C heap keeps for the next tick's arrays (glibc,
+    process-wide, ``b3py.batch.heap``); None: ``heap.pad_for(agents)`` (from 8,192 agents on:
+    at 10^5 agents it ends some 490 page faults a tick), 0: the allocator is left alone.
     """
 
     def __init__(self, tree: BehaviorTree, agents: int, *, all_flags: bool = False,
-                 learning: str | None = None, seed: Any = None) -> None:
+                 learning: str | None = None, seed: Any = None,
+                 heap_pad: int | None = None) -> None:
         if tree.compat is not None:
             raise TreeError("b3py.batch ticks trees in the default mode only: compat="
                             f"{tree.compat!r} is not batched (tick that tree agent by agent)")
@@ -139,9 +145,16 @@ class BatchTree:
                 problems.append(f"{where + ': ' if where else ''}{n!r}: {why}")
         if problems:
             raise TreeError("this tree cannot be ticked as a batch:\n  " + "\n  ".join(problems))
+        if heap_pad is not None and (not isinstance(heap_pad, (int, np.integer)) or
+                                     isinstance(heap_pad, bool) or heap_pad < 0):
+            raise TreeError(f"heap_pad must be a number of bytes ≥ 0 (or None), got "
+                            f"{heap_pad!r}")
         self.tree = tree
         self.agents = int(agents)
         self.all_flags = all_flags
+        pad = _heap.pad_for(self.agents) if heap_pad is None else int(heap_pad)
+        if pad:
+            _heap.reserve(pad)
         n = self.agents
         nodes = list(tree.nodes())
         size = [1] * len(nodes)
