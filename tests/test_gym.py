@@ -231,11 +231,36 @@ def test_trials_command_writes_the_report(tmp_path):
     (["--scenario", "gym:Pendulum-v1"], "b3py ships no tree for Pendulum-v1"),
     (["--scenario", "gym:Taxi-v4", "--iterations", "5"], "--iterations: not available with a"),
     (["--scenario", "fire-2", "--episodes", "5"], "--episodes, --eval-every and --flat-episodes are"),
+    # a keyword argument of the wrong type is refused, not handed on (Taxi took "maybe" as rainy)
+    (["--scenario", "gym:Taxi-v4,is_rainy=maybe"],
+     'is_rainy expects true or false (its default: false), got "maybe"'),
+    (["--scenario", "gym:Taxi-v4,is_raony=true"], "takes no argument 'is_raony' (did you mean "
+     "'is_rainy'?)"),
 ])
 def test_bad_gym_arguments_are_one_clear_line(args, message, tmp_path):
     p = run_cli("trials", *args, "--out", str(tmp_path / "o"))
     assert p.returncode == 2, p.stdout + p.stderr
     assert message in p.stderr and "Traceback" not in p.stderr
+
+
+def test_keyword_arguments_are_checked_against_the_environment_s_defaults():
+    # every problem in one message, each against its default's type (constructor, the id's
+    # registered kwargs, gym.make's own time limit)
+    with pytest.raises(b3py.ScenarioError) as e:
+        EnvSpec.parse("FrozenLake-v1,is_slippery=1,map_name=8,success_rate=high,"
+                      "max_episode_steps=2.5").make()
+    msg = str(e.value)
+    for part in ('is_slippery expects true or false (its default: true), got 1',
+                 'map_name expects a string (its default: "4x4"), got 8',
+                 'success_rate expects a number', 'got "high"',
+                 'max_episode_steps expects a whole number (its default: 100), got 2.5'):
+        assert part in msg, msg
+    ok = EnvSpec.parse("FrozenLake-v1,is_slippery=false,map_name=8x8,success_rate=1,"
+                       "max_episode_steps=50")
+    assert ok.checked_kwargs(gym) == {"is_slippery": False, "map_name": "8x8",
+                                      "success_rate": 1, "max_episode_steps": 50}
+    env = ok.make()
+    assert env.spec.max_episode_steps == 50 and env.unwrapped.desc.shape == (8, 8)
 
 
 def test_a_continuous_action_space_is_refused():

@@ -67,6 +67,64 @@ class EnvSpec:
         return ",".join([self.env_id, *(f"{k}={json.dumps(v) if not isinstance(v, str) else v}"
                                         for k, v in self.kwargs.items())])
 
+    def checked_kwargs(self, gym: Any) -> dict[str, Any]:
+        """The keyword arguments, each checked against the type of its default (the
+        environment's constructor, the id's registered kwargs, ``gym.make``'s own): a flag
+        takes true or false (JSON's), a number a number, a name a string. Every
+        problem in one message; an argument the environment does not take, with the names it
+        does take. An id Gymnasium does not know is left to ``make`` (its own message)."""
+        import inspect
+        try:
+            reg = gym.spec(self.env_id)
+            from gymnasium.envs.registration import load_env_creator
+            creator = load_env_creator(reg.entry_point) if isinstance(reg.entry_point, str) \
+                else reg.entry_point
+            params = inspect.signature(creator).parameters
+        except Exception:  # (an unknown id, an entry point that will not load: make says why)
+            return dict(self.kwargs)
+        empty = inspect.Parameter.empty
+        open_ended = any(p.kind is p.VAR_KEYWORD for p in params.values())
+        defaults = {k: p.default for k, p in params.items()
+                    if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
+        defaults.update(reg.kwargs or {})
+        defaults.update(max_episode_steps=reg.max_episode_steps, disable_env_checker=False)
+        like = {"max_episode_steps": 0}  # (make's own time limit: a whole number, or none)
+        out: dict[str, Any] = {}
+        problems = []
+        for key, value in self.kwargs.items():
+            if key not in defaults:
+                if open_ended:
+                    out[key] = value
+                    continue
+                takes = sorted(k for k in defaults if k != "render_mode")
+                close = difflib.get_close_matches(key, takes, n=1, cutoff=0.6)
+                problems.append(f"{self.env_id} takes no argument {key!r}"
+                                + (f" (did you mean {close[0]!r}?)" if close else "")
+                                + f"; it takes: {', '.join(takes)}")
+                continue
+            d = defaults[key]
+            kind = like.get(key, d)
+            if isinstance(kind, bool):
+                ok, want = isinstance(value, bool), "true or false"
+            elif isinstance(kind, int):
+                ok, want = isinstance(value, int) and not isinstance(value, bool), "a whole number"
+            elif isinstance(kind, float):
+                ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+                want = "a number"
+            elif isinstance(kind, str):
+                ok, want = isinstance(value, str), "a string"
+            else:  # (no default, None or a structure: the environment checks it)
+                ok, want = True, ""
+            if ok:
+                out[key] = value
+            else:
+                shown = d if d is not empty else ""
+                problems.append(f"{key} expects {want} (its default: {json.dumps(shown)}), "
+                                f"got {json.dumps(value)}")
+        if problems:
+            raise ScenarioError(f"gym:{self}: " + "; ".join(problems))
+        return out
+
     @property
     def family(self) -> str | None:
         base = self.env_id.split("-")[0]
@@ -78,8 +136,9 @@ class EnvSpec:
     def make(self) -> Any:
         """The environment (Gymnasium's ``make``), with a clear error for a bad id or kwarg."""
         gym = _need_gymnasium()
+        kwargs = self.checked_kwargs(gym)
         try:
-            env = gym.make(self.env_id, **self.kwargs)
+            env = gym.make(self.env_id, **kwargs)
         except gym.error.Error as e:
             known = [k for k in gym.envs.registry if "/" not in k]
             close = difflib.get_close_matches(self.env_id, known, n=3, cutoff=0.6)
