@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import time
 from pathlib import Path
 
 import click
@@ -26,9 +25,10 @@ def shipped_tree(env: str) -> str:
 def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None,
             eval_every: int | None, flat_episodes: int | None, seed: int | None,
             baseline: str | None, out: str | None, force: bool, no_plot: bool, quiet: bool,
-            unsupported: dict, overrides: dict | None = None, debug: tuple | None = None
-            ) -> None:
-    """``debug``: (trial, port, breakpoints): that trial under the debugger instead."""
+            unsupported: dict, overrides: dict | None = None, debug: tuple | None = None,
+            jobs: int = 1, cluster: str | None = None) -> None:
+    """``debug``: (trial, port, breakpoints): that trial under the debugger instead. ``jobs``,
+    ``cluster``: where the trials run (``b3py.runs.pool``; the report is the same)."""
     from b3py.runs.gym import report
     from b3py.runs.gym.training import GymSettings, run
     from b3py.runs.outdir import OutputDir
@@ -45,12 +45,15 @@ def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None
                            overrides=overrides or {})
     if flat_episodes is not None and baseline != "flat-q":
         raise click.UsageError("--flat-episodes goes with --baseline flat-q")
+    if debug is not None and (jobs > 1 or cluster):
+        raise click.UsageError("--debug runs one trial here: not with --jobs or --cluster")
     if debug is not None:
         from .debugging import debug_gym_trial
         debug_gym_trial(settings, *debug)
         return
+    from b3py.runs.trials import _cpu  # (this process and its finished worker processes)
     out_dir = Path(os.path.normpath(out or Path("out") / ("gym-" + env.split(",")[0])))
-    t0 = time.process_time()
+    t0 = _cpu()
     with OutputDir(out_dir, force) as od:
         done = [0]
 
@@ -58,10 +61,10 @@ def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None
             done[0] += n
             if not quiet:
                 click.echo(f"trials: {done[0]}/{settings.trials} done", err=True)
-        result = run(settings, progress)
+        result = run(settings, progress, jobs=jobs, cluster=cluster)
         rep, written = report.write(result, out_dir, plots=not no_plot)
         od.finish(written)
     click.echo(report.markdown(rep), nl=False)
     plots = ", curves.png, curves.svg" if len(written) > 3 else ""
     click.echo(f"\nwrote {out_dir}/report.json, report.md, curves.csv{plots}  ·  "
-               f"{time.process_time() - t0:.2f} s CPU")
+               f"{_cpu() - t0:.2f} s CPU")

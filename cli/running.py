@@ -184,13 +184,13 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
                 flat_episodes or cfg.get("flat_episodes"),
                 seed if seed is not None else cfg.get("seed"), baseline or cfg.get("baseline"),
                 out or (str(base / cfg["out"]) if "out" in cfg else None), force, no_plot, quiet,
-                {"--iterations": iterations, "--jobs": jobs or cfg.get("jobs"),
-                 "--cluster": cluster,
+                {"--iterations": iterations,
                  "--trace-trial": trace_trial is not None and debug_port is None,
                  "--tick-budget": tick_budget, "--max-nodes": max_nodes,
                  "--tree": tree_name or cfg.get("tree_name"), "--nodes": nodes,
                  "--declared": declared}, cfg.get("overrides") or {},
-                (trace_trial or 0, debug_port, breakpoints) if debug_port is not None else None)
+                (trace_trial or 0, debug_port, breakpoints) if debug_port is not None else None,
+                jobs=jobs or cfg.get("jobs") or 1, cluster=cluster)
         return
     if episodes is not None or eval_every is not None or flat_episodes is not None:
         raise click.UsageError("--episodes, --eval-every and --flat-episodes are for "

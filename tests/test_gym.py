@@ -282,18 +282,18 @@ def test_the_shipped_trees_are_what_tools_gym_trees_writes():
     spec = importlib.util.spec_from_file_location("gym_trees", ROOT / "tools" / "gym_trees.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    made = {"taxi-maxq.json": mod.taxi_tree(), "blackjack.json": mod.blackjack_tree(),
-            "taxi-maxq-rainy.json": mod.rainy_taxi_tree()}
-    for name, (env, a, g, e) in {"frozenlake.json": ("FrozenLake-v1", 0.2808, 0.999, 0.4793),
-                                 "frozenlake8x8.json": ("FrozenLake8x8-v1", 0.05, 0.999, 0.2),
-                                 "cliffwalking.json": ("CliffWalking-v1", 1.0, 1.0, 0.1)}.items():
+    made = mod.trees()
+    assert sorted(made) == sorted(p.name for p in TREES.glob("*.json")
+                                  if json.loads(p.read_text()).get("properties", {}).get("env"))
+    for name, tree in made.items():  # (each file exactly as the tool writes it)
+        assert json.loads((TREES / name).read_text()) == tree.dump(), name
+    # every gym tree's learning actions bootstrap: an episode is many steps
+    for name in made:
         shipped = json.loads((TREES / name).read_text())
-        la = next(n for n in shipped["nodes"].values() if n["name"] == "LearningAction")
-        assert (la["properties"]["alpha"], la["properties"]["gamma"],
-                la["properties"]["epsilon"], la["properties"]["episodic"]) == (a, g, e, False)
-        assert shipped["properties"]["env"] == env
-    for name, tree in made.items():
-        assert json.loads((TREES / name).read_text()) == tree.dump()
+        assert shipped["properties"]["env"]
+        for n in shipped["nodes"].values():
+            if n["name"] == "LearningAction":
+                assert n["properties"]["episodic"] is False, (name, n["title"])
     for name in ("taxi-maxq.json", "blackjack.json", "frozenlake.json", "frozenlake8x8.json",
                  "cliffwalking.json", "taxi-maxq-rainy.json"):
         errors, _warnings, _fmt = b3py.validate(TREES / name, b3py.gym.training.registry())
@@ -394,3 +394,32 @@ def test_the_flat_baseline_takes_the_trees_step_size_schedule():
     for r in (1.0, 2.0, 6.0):
         plain.update(0, 1, r, 0, True)
     assert plain.q[0, 1] == pytest.approx((0.5 * 0.5 + 1.0) * 0.5 + 3.0)
+
+
+def test_gym_trials_give_one_report_here_in_two_workers_and_on_a_cluster(tmp_path):
+    # a trial's draws come from its seed and index: where it runs changes nothing of the report
+    import distributed  # (the sweep extra is part of the test set-up)
+    reports = {}
+    c = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                 dashboard_address=None)
+    try:
+        for label, extra in (("j1", []), ("j2", ["--jobs", "2"]),
+                             ("dask", ["--cluster", c.scheduler_address])):
+            out = tmp_path / label
+            p = run_cli("trials", "--scenario", "gym:FrozenLake-v1", "--episodes", "60",
+                        "--trials", "3", "--eval-every", "30", "--baseline", "flat-q",
+                        "--no-plot", "-q", "--out", str(out), *extra)
+            assert p.returncode == 0, p.stderr
+            rep = json.loads((out / "report.json").read_text())
+            for a in rep["arms"].values():
+                a.pop("cpu_seconds")
+            reports[label] = rep
+    finally:
+        c.close()
+    assert reports["j1"] == reports["j2"] == reports["dask"]
+    assert len(reports["j1"]["arms"]["tree"]["trials"]) == 3
+
+
+def test_gym_debugging_is_one_trial_here():
+    p = run_cli("trials", "--scenario", "gym:FrozenLake-v1", "--jobs", "2", "--debug", "0")
+    assert p.returncode == 2 and "not with --jobs or --cluster" in p.stderr, p.stderr

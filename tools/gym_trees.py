@@ -132,21 +132,29 @@ ACTIONS = {"FrozenLake": "left,down,right,up", "FrozenLake8x8": "left,down,right
            "CliffWalking": "up,right,down,left"}
 
 
-def main() -> None:
-    trees = {
+def trees() -> dict[str, b3py.BehaviorTree]:
+    """Every gym tree b3py ships, by file name under trees/."""
+    return {
         "taxi-maxq.json": taxi_tree(),
         "taxi-maxq-rainy.json": rainy_taxi_tree(),
         # (b3py sweep trees/frozenlake-discounted-sweep.yaml, point 8 of 16 on training seed 0)
         "frozenlake.json": grid_tree("FrozenLake-v1", "FrozenLake 4×4 (slippery)", 0.2808, 0.999,
                                      0.4793, "frozenlake", alphaSchedule="visits",
                                      alphaMin=0.0256),
+        # (a step size of 1/visits down to 0.03 and ε 0.5: chosen on training seeds 0-19 with
+        # a plain-Python stand-in of the same Q-learning, then b3py trials on training seed 0:
+        # 18 of 20 trials at ≥ 0.88 there, 12 of 20 for the earlier α 0.05, ε 0.2)
         "frozenlake8x8.json": grid_tree("FrozenLake8x8-v1", "FrozenLake 8×8 (slippery)", 0.05,
-                                        0.999, 0.2, "frozenlake8x8"),
+                                        0.999, 0.5, "frozenlake8x8", alphaSchedule="visits",
+                                        alphaMin=0.03),
         "blackjack.json": blackjack_tree(),
         "cliffwalking.json": grid_tree("CliffWalking-v1", "CliffWalking", 1.0, 1.0, 0.1,
                                        "cliffwalking"),
     }
-    for name, tree in trees.items():
+
+
+def main() -> None:
+    for name, tree in trees().items():
         path = ROOT / "trees" / name
         path.write_text(json.dumps(tree.dump(), indent=2, ensure_ascii=False) + "\n",
                         encoding="utf-8")

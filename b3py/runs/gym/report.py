@@ -99,7 +99,9 @@ def markdown(rep: dict) -> str:
     every = s["eval_every"]
     lines += ["", f"The greedy policy is scored exactly every {every} episodes and at the end "
               "(`docs/gym.md`: how); \"episodes until optimal\" is the first such checkpoint "
-              "where it is optimal. Illegal actions: Taxi's −10 steps during learning.", ""]
+              "where it is optimal."
+              + (" Illegal actions: Taxi's −10 steps during learning."
+                 if rep["env"].startswith("Taxi") else ""), ""]
     return "\n".join(lines)
 
 

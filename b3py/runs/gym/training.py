@@ -357,14 +357,25 @@ def prepare(settings: GymSettings) -> Any:
     return data
 
 
-def run(settings: GymSettings, progress: Any = None) -> dict:
-    """Every trial; the summary the report shows."""
+def _job(args: tuple) -> dict:
+    settings, index, data = args
+    return run_trial(settings, index, data)
+
+
+def run(settings: GymSettings, progress: Any = None, jobs: int = 1,
+        cluster: str | None = None) -> dict:
+    """Every trial; the summary the report shows. The trials run here, in ``jobs`` local
+    worker processes or on the Dask scheduler ``cluster`` (``b3py.runs.pool``): the results
+    are the same whatever runs them, since a trial's draws come from its seed and index."""
+    from b3py.runs.pool import Pool
     data = prepare(settings)
     spec = EnvSpec.parse(settings.env)
-    results = []
-    for i in range(settings.trials):
-        results.append(run_trial(settings, i, data))
-        if progress is not None:
-            progress(1)
+    done: dict[int, dict] = {}
+    with Pool.open(jobs, cluster) as where:
+        for i, r in where.run(_job, [(settings, i, data) for i in range(settings.trials)]):
+            done[i] = r
+            if progress is not None:
+                progress(1)
+    results = [done[i] for i in sorted(done)]
     return {"settings": settings.__dict__, "env": str(spec), "results": results,
             "optimum": results[0]["optimum"] if results else None}
