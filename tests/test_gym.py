@@ -275,6 +275,12 @@ def test_tick_shows_each_step_and_the_episodes_end():
     assert lines[0] == "tick 1: SUCCESS" and " → " in lines[1] and "return so far -" in lines[1]
     steps = [ln for ln in lines if " → " in ln]
     assert len(steps) == 40  # one step a tick
+    # each step with the observation's named parts, as a tree reads them (cell 36 is row 3,
+    # column 0: CliffWalking's start)
+    import re
+    for ln in steps:
+        m = re.search(r"→ (\d+) \(row (\d+), col (\d+)\)", ln)
+        assert m and divmod(int(m[1]), 12) == (int(m[2]), int(m[3])), ln
 
 
 def test_the_shipped_trees_are_what_tools_gym_trees_writes():

@@ -67,7 +67,12 @@ class GymWorld:
         return (the tree is closed and the environment reset)."""
         out = []
         if self.chosen is not None:
-            out.append(f"  {self._layout.actions[self.chosen]} → {self.observation!r}, "
+            obs = self.observation
+            parts = ""
+            if self._parts != ("obs",):  # (the named parts a tree reads, e.g. Taxi's four)
+                parts = " (" + ", ".join(f"{k} {v}" for k, v in zip(
+                    self._parts, self._decode(obs))) + ")"
+            out.append(f"  {self._layout.actions[self.chosen]} → {obs!r}{parts}, "
                        f"return so far {self.episode_return:g}")
         if self.done:
             self.episodes = getattr(self, "episodes", 0) + 1
