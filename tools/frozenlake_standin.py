@@ -33,17 +33,21 @@ from b3py.runs.gym.exact import Table, greedy_policy  # noqa: E402
 
 def trial(P: dict, n_states: int, n_actions: int, moves: list[list[int]], seed: int,
           episodes: int, alpha: float, schedule: str, alpha_min: float, gamma: float,
-          epsilon: float, horizon: int) -> np.ndarray:
-    """One trial's Q-table after ``episodes`` episodes from state 0."""
+          epsilon: float, horizon: int, decay: float = 0.0, floor: float = 0.0) -> np.ndarray:
+    """One trial's Q-table after ``episodes`` episodes from state 0 (``decay``: ε falls by
+    that much a decision down to ``floor``, the node's linear schedule)."""
     rng = np.random.default_rng(seed)
     rand, ints = rng.random, rng.integers
     q = [[0.0] * n_actions for _ in range(n_states)]
     visits = [[0] * n_actions for _ in range(n_states)]
+    decisions = 0
     for _ in range(episodes):
         s = 0
         for _t in range(horizon):
             m = moves[s]
-            if rand() < epsilon:
+            e = epsilon - decay * decisions if decay else epsilon
+            decisions += 1
+            if rand() < (e if e > floor else floor):
                 a = m[int(ints(len(m)))]
             else:
                 row = q[s]
@@ -82,6 +86,9 @@ def main() -> None:
     ap.add_argument("--alpha-min", type=float, default=0.03)
     ap.add_argument("--gamma", type=float, default=0.999)
     ap.add_argument("--epsilon", type=float, default=0.5)
+    ap.add_argument("--epsilon-decay", type=float, default=0.0,
+                    help="ε falls by this much a decision (the linear schedule)")
+    ap.add_argument("--epsilon-min", type=float, default=0.0)
     ap.add_argument("--safe-moves", action="store_true",
                     help="in each cell only the moves none of whose slips ends in a hole")
     a = ap.parse_args()
@@ -101,9 +108,13 @@ def main() -> None:
     first, n = a.seeds
     scores = np.array([table.evaluate(greedy_policy(trial(
         P, n_s, n_a, moves, seed, a.episodes, a.alpha, a.schedule, a.alpha_min, a.gamma,
-        a.epsilon, horizon)), horizon) for seed in range(first, first + n)])
+        a.epsilon, horizon, a.epsilon_decay, a.epsilon_min)), horizon)
+        for seed in range(first, first + n)])
     print(f"{a.env} {a.schedule} α {a.alpha:g} (floor {a.alpha_min:g}) γ {a.gamma:g} "
-          f"ε {a.epsilon:g}{' safe moves' if a.safe_moves else ''}, seeds {first}-"
+          f"ε {a.epsilon:g}"
+          + (f" (−{a.epsilon_decay:g} a decision, floor {a.epsilon_min:g})"
+             if a.epsilon_decay else "")
+          + f"{' safe moves' if a.safe_moves else ''}, seeds {first}-"
           f"{first + n - 1}: mean {scores.mean():.4f}, min {scores.min():.4f}, "
           f"≥ 0.88: {(scores >= 0.88).sum()} of {n}  ({time.perf_counter() - t0:.0f} s)")
 
