@@ -65,6 +65,6 @@ def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None
         rep, written = report.write(result, out_dir, plots=not no_plot)
         od.finish(written)
     click.echo(report.markdown(rep), nl=False)
-    plots = ", curves.png, curves.svg" if len(written) > 3 else ""
-    click.echo(f"\nwrote {out_dir}/report.json, report.md, curves.csv{plots}  ·  "
+    plots = ", curves.png, curves.svg" if any(p.suffix == ".png" for p in written) else ""
+    click.echo(f"\nwrote {out_dir}/report.json, report.md, curves.csv{plots}, qtables/  ·  "
                f"{_cpu() - t0:.2f} s CPU")

@@ -429,3 +429,75 @@ def test_gym_trials_give_one_report_here_in_two_workers_and_on_a_cluster(tmp_pat
 def test_gym_debugging_is_one_trial_here():
     p = run_cli("trials", "--scenario", "gym:FrozenLake-v1", "--jobs", "2", "--debug", "0")
     assert p.returncode == 2 and "not with --jobs or --cluster" in p.stderr, p.stderr
+
+
+def test_a_trial_s_learned_tables_are_written_and_reload_to_its_greedy_return(tmp_path):
+    # qtables/trial-NNN.json: what each trial learned; the tree loaded with one of them, frozen,
+    # scores exactly that trial's final greedy return, whatever its generators (every tie it
+    # meets is broken every way: the score does not depend on the draws)
+    out = tmp_path / "o"
+    p = run_cli("trials", "--scenario", "gym:FrozenLake-v1", "--episodes", "400", "--trials",
+                "2", "--eval-every", "200", "--no-plot", "-q", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    assert sorted(x.name for x in (out / "qtables").iterdir()) == ["trial-000.json",
+                                                                 "trial-001.json"]
+    rep = json.loads((out / "report.json").read_text())
+    trials = rep["arms"]["tree"]["trials"]
+    assert [t["tie_draws"] for t in trials] == [0, 0]
+    env, lay = layout_of("FrozenLake-v1")
+    table = as_table(env)
+    from b3py.runs.gym.scenario import shipped_tree
+    for i, t in enumerate(trials):
+        for seed in (1, 2):
+            tree = b3py.gym.load(shipped_tree("FrozenLake-v1"), seed=seed,
+                                 qtables=out / "qtables" / f"trial-{i:03d}.json")
+            got = exact_return(tree, env, lay, table)
+            assert got["return"] == pytest.approx(t["final"], abs=1e-12), (i, seed)
+            assert got["sampled"] == 0
+    assert trials[0]["final"] != trials[1]["final"]  # (two trials, two tables)
+    fresh = b3py.gym.load(shipped_tree("FrozenLake-v1"))
+    assert exact_return(fresh, env, lay, table)["return"] < min(t["final"] for t in trials)
+
+
+def test_exact_scoring_breaks_a_frozen_tree_s_ties_every_way():
+    # a partly trained Taxi tree meets ties on its way from a start state: run with its ties
+    # drawn, the return depends on the draws; broken every way (every_tie_break), the start's
+    # return is the mean over the ways weighted by their chances, whatever the generators
+    from b3py.learning.nodes import learning_nodes
+    from b3py.runs.gym.scenario import shipped_tree
+    from b3py.runs.gym.training import _ModelEnv, every_tie_break, frozen
+    env, lay = layout_of("Taxi-v4")
+    table = as_table(env)
+    tree = b3py.gym.load(shipped_tree("Taxi-v4"), seed=3)
+    world = GymWorld(lay, env)
+    bb = Blackboard()
+    for e in range(20):  # (early: some ties on the way change the return)
+        run_episode(tree, world, e, bb)
+    nodes = learning_nodes(tree)
+    model = _ModelEnv(env, lay.max_steps)
+    mw = GymWorld(lay, model)
+    found = None
+    with frozen(tree):
+        for s in table.starts():
+            def one(s=s):
+                model.start(s)
+                return run_episode(tree, mw, None, stuck=[])
+            leaves = every_tie_break(nodes, one, 64)
+            if leaves is not None and len({v for _p, v in leaves}) > 1:
+                found = (s, one, leaves)
+                break
+        assert found, "no start state with ties that matter (the test needs one)"
+        s, one, leaves = found
+        assert sum(p for p, _v in leaves) == pytest.approx(1.0, abs=1e-12)
+        mean = sum(p * v for p, v in leaves)
+        drawn = set()
+        for k in range(40):  # with the generators: one of the ways each time
+            for n in nodes:
+                n.rng = np.random.default_rng(k)
+            drawn.add(one())
+        assert drawn <= {v for _p, v in leaves} and len(drawn) > 1
+        for k in (7, 8):  # broken every way: the same whatever the generators
+            for n in nodes:
+                n.rng = np.random.default_rng(100 + k)
+            again = every_tie_break(nodes, one, 64)
+            assert sum(p * v for p, v in again) == pytest.approx(mean, abs=1e-12)

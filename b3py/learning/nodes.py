@@ -278,6 +278,9 @@ class _Learner:
     qtable: str
 
     _tracer: Any = None  # the tree's Tracer while one is attached (updates go to the trace)
+    #: while set, ties are broken by ``_ties.pick(node, k)`` (an index among the k tied
+    #: choices), not by the generator: exact scoring enumerates a frozen tree's tie-breaks
+    _ties: Any = None
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -383,7 +386,9 @@ class _Learner:
                 a = q.index(best)
             else:
                 ties = [i for i, v in enumerate(q) if v == best]
-                a = ties[int(rng.integers(len(ties)))]
+                forced = self._ties
+                a = ties[int(rng.integers(len(ties)))] if forced is None else \
+                    ties[forced.pick(self, len(ties))]
         self.decisions += 1
         if self.listeners or tick.tracer is not None:
             shown = self._shown.get(s)  # a state's plain form, made once per state

@@ -53,7 +53,8 @@ def _arm(results: list[dict], key: str, optimum: float | None) -> dict | None:
         "trials": [{"final": r["final"], "first_optimal": r["first_optimal"],
                     "steps": r["steps"], "illegal": r["illegal"],
                     "curve": [[int(e), float(v)] for e, v in r["curve"]],
-                    **({"markov": bool(r["markov"])} if r.get("markov") is not None else {})}
+                    **({"markov": bool(r["markov"])} if r.get("markov") is not None else {}),
+                    **({"tie_draws": int(r["tie_draws"])} if "tie_draws" in r else {})}
                    for r in rows],
     }
 
@@ -97,9 +98,16 @@ def markdown(rep: dict) -> str:
                      f"{_num(a['final_max'])}) | {a['optimal_at_end']} of {n} | {first} | "
                      f"{a['steps_mean']:,.0f} | {a['illegal_total']:,} | {a['cpu_seconds']:.1f} |")
     every = s["eval_every"]
+    tree_arm = rep["arms"].get("tree") or {"trials": []}
+    drawn = sum(1 for t in tree_arm["trials"] if t.get("tie_draws"))
     lines += ["", f"The greedy policy is scored exactly every {every} episodes and at the end "
               "(`docs/gym.md`: how); \"episodes until optimal\" is the first such checkpoint "
-              "where it is optimal."
+              "where it is optimal. At the end every tie the frozen tree meets is broken every "
+              "way it can be; at the checkpoints before, once, by the nodes' generators"
+              + (f"; in {drawn} of {len(tree_arm['trials'])} trials some start states had "
+                 "more ways than the end's limit and are one draw (`tie_draws`)" if drawn
+                 else "") + ". The tree's learned Q-tables: `qtables/trial-NNN.json` "
+              "(`b3py.gym.load(tree, qtables=...)`)."
               + (" Illegal actions: Taxi's −10 steps during learning."
                  if rep["env"].startswith("Taxi") else ""), ""]
     return "\n".join(lines)
@@ -158,4 +166,10 @@ def write(run: dict, out: str | Path, plots: bool = True) -> tuple[dict, list[Pa
     drawn = plot(rep, out) if plots else []
     write_text(out / "report.md", markdown(rep))
     write_text(out / "curves.csv", curves_csv(rep))
-    return rep, [out / "report.json", *drawn, out / "report.md", out / "curves.csv"]
+    written = [out / "report.json", *drawn, out / "report.md", out / "curves.csv"]
+    for r in run["results"]:  # each trial's learned tables, for b3py.gym.load(qtables=...)
+        if "qtable" in r:
+            q = out / "qtables" / f"trial-{r['trial']:03d}.json"
+            write_json(q, r["qtable"])
+            written.append(q)
+    return rep, written

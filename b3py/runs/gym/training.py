@@ -11,6 +11,7 @@ the tree and the flat baseline), the tree's learning nodes and the baseline's ge
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
@@ -123,31 +124,118 @@ def run_episode(tree: Any, world: GymWorld, seed: int | None, bb: Blackboard | N
     return world.episode_return
 
 
-def probe_policy(tree: Any, layout: Layout, observations: Any) -> np.ndarray:
-    """The frozen tree's action at each observation, read by ticking a fresh agent once there
-    (more ticks while it takes none); -1 where it takes none in FROZEN_IDLE ticks."""
+class _TieScript:
+    """The tie-breaks of one run of frozen learning nodes: the i-th tie takes choice
+    ``script[i]`` (the first past the script's end); ``seen`` records each tie's size."""
+
+    __slots__ = ("script", "seen")
+
+    def __init__(self) -> None:
+        self.script: list[int] = []
+        self.seen: list[int] = []
+
+    def pick(self, node: Any, k: int) -> int:
+        i = len(self.seen)
+        self.seen.append(k)
+        return self.script[i] if i < len(self.script) else 0
+
+
+class _TieCount:
+    """Ties broken as usual (the node's generator), and counted."""
+
+    __slots__ = ("n",)
+
+    def __init__(self) -> None:
+        self.n = 0
+
+    def pick(self, node: Any, k: int) -> int:
+        self.n += 1
+        return int(node.rng.integers(k))
+
+
+#: the most runs ``every_tie_break`` makes of one state probed, and of one episode from a start
+#: state (an episode's ties multiply: a partly trained tree breaks thousands of ways)
+TIE_RUNS = 512
+TIE_EPISODES = 32
+
+
+def every_tie_break(nodes: list, run: Callable[[], Any], limit: int = TIE_RUNS
+                    ) -> list[tuple[float, Any]] | None:
+    """``run()`` once for every way the frozen ``nodes`` can break the ties they meet (each
+    tie uniform among its choices, as the generator would break it), with that way's
+    probability: [(probability, result)], the probabilities summing to 1. None when that
+    takes more than ``limit`` runs. ``run`` must start from the same state each time (the
+    world and a fresh agent): the ties met then depend only on the choices before them."""
+    rec = _TieScript()
+    for n in nodes:
+        n._ties = rec
+    out: list[tuple[float, Any]] = []
+    script: list[int] = []
+    try:
+        while True:
+            rec.script, rec.seen = script, []
+            v = run()
+            p = 1.0
+            for k in rec.seen:
+                p /= k
+            out.append((p, v))
+            seen = rec.seen
+            nxt = [script[i] if i < len(script) else 0 for i in range(len(seen))]
+            while nxt and nxt[-1] + 1 >= seen[len(nxt) - 1]:  # (an odometer over the ties)
+                nxt.pop()
+            if not nxt:
+                return out
+            if len(out) >= limit:
+                return None
+            nxt[-1] += 1
+            script = nxt
+    finally:
+        for n in nodes:
+            n._ties = None
+
+
+def probe_policy(tree: Any, layout: Layout, observations: Any) -> tuple[np.ndarray, int]:
+    """The frozen tree's action distribution at each observation (rows: observations, columns:
+    actions; a row sums to less than 1 by the chance it takes no action in FROZEN_IDLE ticks),
+    read by ticking a fresh agent there, once for every way its ties can be broken
+    (``every_tie_break``); and how many observations had more tie-breaks than TIE_RUNS (read
+    with one draw of the nodes' generators instead)."""
     world = GymWorld(layout)
     obs = list(observations)
-    out = np.full(len(obs), -1, np.int64)
-    for s, o in enumerate(obs):
-        world.show(o)
+    out = np.zeros((len(obs), len(layout.actions)))
+    nodes = learning_nodes(tree)
+    sampled = 0
+
+    def one() -> int:
         bb = Blackboard()
+        chosen = -1
         for _ in range(FROZEN_IDLE):
             world.begin_tick()
             tree.tick(world, bb)
             if world.chosen is not None:
-                out[s] = world.chosen
+                chosen = world.chosen
                 break
         tree.close(world, bb)
-    return out
+        return chosen
+    for s, o in enumerate(obs):
+        world.show(o)
+        leaves = every_tie_break(nodes, one)
+        if leaves is None:
+            sampled += 1
+            leaves = [(1.0, one())]
+        for p, a in leaves:
+            if a >= 0:
+                out[s, a] += p
+    return out, sampled
 
 
 def _follows(tree: Any, world: GymWorld, starts: list, policy: Any, start: Any = None) -> bool:
     """Does the frozen tree, run for an episode from each start (a reset seed, or a state given
-    to ``start``), take ``policy``'s action at every observation? (Is the read policy its own?)
-    Where it takes no action for FROZEN_IDLE ticks in a row the episode ends (greedy and
-    learning nothing, it would tick there for ever): the same as the read policy if that has
-    no action there either (None or -1)."""
+    to ``start``), take an action the read policy gives a chance at every observation? (Is the
+    read policy its own?) ``policy(o)``: the actions it may take there, -1 for none. Where it
+    takes no action for FROZEN_IDLE ticks in a row the episode ends (greedy and learning
+    nothing, it would tick there for ever): the same as the read policy if that may take none
+    there either."""
     for s in starts:
         if start is not None:
             start(s)
@@ -161,12 +249,11 @@ def _follows(tree: Any, world: GymWorld, starts: list, policy: Any, start: Any =
             tree.tick(world, bb)
             if world.chosen is not None:
                 idle = 0
-                same = world.chosen == policy(o)
+                same = world.chosen in policy(o)
                 continue
             idle += 1
             if idle >= FROZEN_IDLE:
-                p = policy(o)
-                same = p is None or p < 0
+                same = -1 in policy(o)
                 break
         tree.close(world, bb)
         if not same:
@@ -174,45 +261,77 @@ def _follows(tree: Any, world: GymWorld, starts: list, policy: Any, start: Any =
     return True
 
 
-def exact_return(tree: Any, env: Any, layout: Layout, table: Table) -> dict:
-    """The frozen greedy tree's expected return, exactly. Deterministic environment: the tree
-    runs from every start state (weighted by the start distribution). Stochastic: its policy
-    read state by state (``probe_policy``) evaluated on the table; ``markov`` says whether the
-    tree's actions in 5 sampled episodes were that policy's."""
+def _support(row: np.ndarray) -> set[int]:
+    """The actions a probed row gives a chance, and -1 when it may take none."""
+    out = {int(a) for a in np.flatnonzero(row > 0)}
+    if row.sum() < 1 - 1e-12:
+        out.add(-1)
+    return out
+
+
+def exact_return(tree: Any, env: Any, layout: Layout, table: Table,
+                 enumerate_episodes: bool = True) -> dict:
+    """The frozen greedy tree's expected return, exactly: every tie a learning node meets is
+    broken every way it can be, each weighted by its chance (``every_tie_break``).
+    Stochastic environment: its action distribution read state by state (``probe_policy``)
+    evaluated on the table; ``markov`` says whether the tree's actions in 5 sampled episodes
+    were that policy's. Deterministic: the tree runs from every start state (weighted by the
+    start distribution), each start's episode once for every way its ties break, up to
+    TIE_EPISODES ways (``enumerate_episodes``; False: once, the ties drawn by the nodes'
+    generators, for the checkpoints of a curve). ``sampled``: the starts (or states probed)
+    whose result is one draw of their tie-breaks, not all of them."""
     horizon = layout.max_steps
     from b3py.runs.gym.blackjack import Score
     with frozen(tree):
         if isinstance(table, Score):  # Blackjack: its rules, as probabilities
-            pi = probe_policy(tree, layout, table.obs)
-            acts = {o: int(a) for o, a in zip(table.obs, pi) if a >= 0}
+            pi, sampled = probe_policy(tree, layout, table.obs)
+            acts = {o: {int(a): float(row[a]) for a in np.flatnonzero(row > 0)}
+                    for o, row in zip(table.obs, pi) if row.sum() > 0}
             # the real environment, on seeds apart from training's
             markov = _follows(tree, GymWorld(layout, env), [2 ** 31 + i for i in range(5)],
-                              lambda o: acts.get(tuple(int(x) for x in o)))
+                              lambda o: _support(pi[table.index[tuple(int(x) for x in o)]]))
             return {"return": table.evaluate_actions(acts), "how": "Blackjack's rules as "
                     "probabilities, the policy read state by state", "markov": markov,
-                    "stuck": int((pi < 0).sum())}
+                    "stuck": int((pi.sum(axis=1) < 1 - 1e-12).sum()), "sampled": sampled}
+        nodes = learning_nodes(tree)
         if table.deterministic:
             model = _ModelEnv(env, horizon)
             world = GymWorld(layout, model)
             total = 0.0
-            stuck: list = []
+            stuck_at = 0
+            sampled = 0
             for s in table.starts():
-                model.start(s)
-                total += table.isd[s] * run_episode(tree, world, None, stuck=stuck)
+                stuck: list = []
+
+                def one(s: int = s, stuck: list = stuck) -> float:
+                    model.start(s)
+                    return run_episode(tree, world, None, stuck=stuck)
+                leaves = every_tie_break(nodes, one, TIE_EPISODES) if enumerate_episodes \
+                    else None
+                if leaves is None:  # one run, its ties drawn (and counted)
+                    count = _TieCount()
+                    for n in nodes:
+                        n._ties = count
+                    try:
+                        leaves = [(1.0, one())]
+                    finally:
+                        for n in nodes:
+                            n._ties = None
+                    sampled += count.n > 0
+                total += table.isd[s] * sum(p * v for p, v in leaves)
+                stuck_at += bool(stuck)
             return {"return": total, "how": "every start state run", "markov": True,
-                    "stuck": len(stuck)}
-        pi = probe_policy(tree, layout, range(table.n_states))
-        acts = np.zeros((table.n_states, table.n_actions))  # a state where it takes no action
-        moving = np.flatnonzero(pi >= 0)  # is a row of zeros: nothing more happens there
-        acts[moving, pi[moving]] = 1.0
-        value = table.evaluate(acts, horizon)
-        model = _ModelEnv(env, horizon, np.random.default_rng(12345))
+                    "stuck": stuck_at, "sampled": sampled}
+        pi, sampled = probe_policy(tree, layout, range(table.n_states))
+        value = table.evaluate(pi, horizon)  # (a state where it takes no action: a row of
+        model = _ModelEnv(env, horizon, np.random.default_rng(12345))  # zeros, nothing more)
         rng = np.random.default_rng(2)
         starts = [int(rng.choice(table.n_states, p=table.isd)) for _ in range(5)]
-        markov = _follows(tree, GymWorld(layout, model), starts, lambda o: pi[o],
+        markov = _follows(tree, GymWorld(layout, model), starts, lambda o: _support(pi[o]),
                           model.start)
         return {"return": value, "how": "the policy read state by state, evaluated on P",
-                "markov": markov, "stuck": int((pi < 0).sum())}
+                "markov": markov, "stuck": int((pi.sum(axis=1) < 1 - 1e-12).sum()),
+                "sampled": sampled}
 
 
 @dataclass
@@ -289,14 +408,22 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
     for e, seed in enumerate(seeds[:settings.episodes], 1):
         returns.append(run_episode(tree, world, seed, bb, session=session))
         steps += world.steps
-        if table is not None and e in marks:
-            curve.append((e, exact_return(tree, env, layout, table)["return"]))
+        if table is not None and e in marks and e < settings.episodes:
+            # (a checkpoint's episodes run once each, their ties drawn: the final score breaks
+            # them every way)
+            curve.append((e, exact_return(tree, env, layout, table,
+                                          enumerate_episodes=False)["return"]))
     final = exact_return(tree, env, layout, table) if table is not None else None
+    if final is not None and settings.episodes in marks:
+        curve.append((settings.episodes, final["return"]))
     out["tree"] = {"curve": curve, "returns": returns, "steps": steps, "illegal": world.illegal,
                    "final": final["return"] if final else None,
                    "markov": final["markov"] if final else None,
+                   "tie_draws": final.get("sampled", 0) if final else 0,
                    "first_optimal": _first_optimal(curve, optimum) if optimum is not None
                    else None, "cpu": time.process_time() - t0}
+    from b3py.learning.qtable import to_document
+    out["qtable"] = to_document(tree)  # (what the trial learned: qtables/trial-NNN.json)
     if settings.baseline == "flat-q":
         out["flat"] = _flat_trial(tree, env, table, layout, seeds[:flat_n],
                                   _checkpoints(flat_n, settings.eval_every), flat_ss, optimum)
