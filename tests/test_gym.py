@@ -501,3 +501,7 @@ def test_exact_scoring_breaks_a_frozen_tree_s_ties_every_way():
                 n.rng = np.random.default_rng(100 + k)
             again = every_tie_break(nodes, one, 64)
             assert sum(p * v for p, v in again) == pytest.approx(mean, abs=1e-12)
+        # tick by tick, the ways that meet again merged: the same expectation
+        from b3py.runs.gym.training import merged_episode
+        assert merged_episode(tree, mw, model, nodes, int(s)) == pytest.approx(mean, abs=1e-9)
+        assert merged_episode(tree, mw, model, nodes, int(s), budget=2) is None  # (too many)

@@ -194,6 +194,153 @@ def every_tie_break(nodes: list, run: Callable[[], Any], limit: int = TIE_RUNS
             n._ties = None
 
 
+#: the most tick-start states ``merged_episode`` visits for one start state
+TIE_STATES = 20_000
+
+
+class _TooMany(Exception):
+    pass
+
+
+def _freeze(v: Any) -> Any:
+    """A hashable stand-in for an agent's memory value (TypeError where there is none)."""
+    t = type(v)
+    if t in (int, float, str, bool) or v is None:
+        return v
+    if t is tuple or t is list:
+        return (t is list, *map(_freeze, v))
+    if t is dict:
+        return ("d", *sorted((k, _freeze(x)) for k, x in v.items()))
+    if t in (bytes, bytearray):
+        return bytes(v)
+    idx = getattr(v, "_idx", None)  # a node (the open-node stack holds them)
+    if isinstance(idx, int) and getattr(v, "_tree", None) is not None:
+        return ("node", idx)
+    raise TypeError(t.__name__)
+
+
+def _copy_board(bb: Blackboard, keep: dict) -> Blackboard:
+    """An agent's blackboard copied, its nodes and the tree's own tables shared (``keep``)."""
+    import copy
+    out = Blackboard()
+    out._base = copy.deepcopy(bb._base, dict(keep))
+    for tid, m in bb._trees.items():
+        c = out._tree(tid)
+        c.values = copy.deepcopy(m.values, dict(keep))
+        c.nodes = copy.deepcopy(m.nodes, dict(keep))
+        c.flags = bytearray(m.flags)
+        c.open_nodes = list(m.open_nodes)
+        c.index, c.coded = m.index, m.coded
+    return out
+
+
+#: a learning node's memory of its last choice, dead once the choice ended (the next decision
+#: sets it again): left out of the state, so that ways which met again are merged
+_DEAD = frozenset(("R", "k", "s", "sk"))
+
+
+def _board_key(bb: Blackboard, learners: frozenset) -> Any:
+    def node_mem(nid: str, m: dict) -> Any:
+        if nid in learners and m.get("choice", 0) is None:
+            m = {k: v for k, v in m.items() if k not in _DEAD}
+        return _freeze(m)
+    return (_freeze(bb._base), *((tid, _freeze(m.values),
+                                  tuple(sorted((nid, node_mem(nid, nm))
+                                               for nid, nm in m.nodes.items())),
+                                  bytes(m.flags), tuple(n._idx for n in m.open_nodes))
+                                 for tid, m in sorted(bb._trees.items())))
+
+
+_WORLD_KEY = ("observation", "steps", "terminated", "truncated")
+
+
+def merged_episode(tree: Any, world: GymWorld, model: Any, nodes: list, start: int,
+                   budget: int = TIE_STATES) -> float | None:
+    """The frozen tree's expected return from ``start`` in a deterministic environment, every
+    tie broken every way, each weighted by its chance: ``every_tie_break`` made tick by tick,
+    the ways that reach the same state (the environment's, the agent's memory, the step count)
+    merged, so that two shortest ways round a block cost two ticks, not two episodes. None when
+    that visits more than ``budget`` states."""
+    import sys
+    keep = {id(n): n for n in tree.nodes()}
+    learners = frozenset(n.id for n in nodes)
+    memo: dict = {}
+    visited = [0]
+    rec = _TieScript()
+
+    def world_state() -> tuple:
+        d = dict(world.__dict__)
+        return d, dict(world._chan), world._box[0]
+
+    def restore(ws: tuple) -> None:
+        d, chan, box = ws
+        for k, v in d.items():
+            if k not in ("_chan", "_box"):
+                world.__dict__[k] = v
+        world._chan.clear()  # (in place: a reward_<name> reader holds these very objects)
+        world._chan.update(chan)
+        world._box[0] = box
+
+    def value(bb: Blackboard, ws: tuple, ms: tuple, idle: int) -> float:
+        try:
+            key: Any = (ms, idle, tuple(ws[0].get(k) for k in _WORLD_KEY),
+                        _freeze(ws[1]), ws[2], _board_key(bb, learners))
+            hash(key)
+        except TypeError:
+            key = None
+        if key is not None and key in memo:
+            return memo[key]
+        visited[0] += 1
+        if visited[0] > budget:
+            raise _TooMany
+        total = 0.0
+        script: list[int] = []
+        while True:
+            b = _copy_board(bb, keep)
+            restore(ws)
+            model.s, model.t = ms
+            r0 = world.episode_return
+            rec.script, rec.seen = script, []
+            for n in nodes:
+                n._ties = rec
+            try:
+                world.begin_tick()
+                tree.tick(world, b)
+            finally:
+                for n in nodes:
+                    n._ties = None
+            seen = rec.seen
+            p = 1.0
+            for k in seen:
+                p /= k
+            v = world.episode_return - r0
+            nxt_idle = idle + 1 if world.chosen is None else 0
+            if not world.done and nxt_idle < FROZEN_IDLE:
+                v += value(b, world_state(), (model.s, model.t), nxt_idle)
+            total += p * v
+            nxt = [script[i] if i < len(script) else 0 for i in range(len(seen))]
+            while nxt and nxt[-1] + 1 >= seen[len(nxt) - 1]:
+                nxt.pop()
+            if not nxt:
+                break
+            nxt[-1] += 1
+            script = nxt
+        if key is not None:
+            memo[key] = total
+        return total
+
+    old = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(old, 20 * world._max_steps + 1000))
+    try:
+        model.start(start)
+        world.reset(None)
+        return value(Blackboard(), world_state(), (model.s, model.t), 0)
+    except _TooMany:
+        return None
+    finally:
+        sys.setrecursionlimit(old)
+
+
 def probe_policy(tree: Any, layout: Layout, observations: Any) -> tuple[np.ndarray, int]:
     """The frozen tree's action distribution at each observation (rows: observations, columns:
     actions; a row sums to less than 1 by the chance it takes no action in FROZEN_IDLE ticks),
@@ -308,6 +455,10 @@ def exact_return(tree: Any, env: Any, layout: Layout, table: Table,
                     return run_episode(tree, world, None, stuck=stuck)
                 leaves = every_tie_break(nodes, one, TIE_EPISODES) if enumerate_episodes \
                     else None
+                if leaves is None and enumerate_episodes:  # many ways: merged where they meet
+                    v = merged_episode(tree, world, model, nodes, int(s))
+                    if v is not None:
+                        leaves = [(1.0, v)]
                 if leaves is None:  # one run, its ties drawn (and counted)
                     count = _TieCount()
                     for n in nodes:
