@@ -82,7 +82,6 @@ class EnvSpec:
             params = inspect.signature(creator).parameters
         except Exception:  # (an unknown id, an entry point that will not load: make says why)
             return dict(self.kwargs)
-        empty = inspect.Parameter.empty
         open_ended = any(p.kind is p.VAR_KEYWORD for p in params.values())
         defaults = {k: p.default for k, p in params.items()
                     if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
@@ -118,8 +117,7 @@ class EnvSpec:
             if ok:
                 out[key] = value
             else:
-                shown = d if d is not empty else ""
-                problems.append(f"{key} expects {want} (its default: {json.dumps(shown)}), "
+                problems.append(f"{key} expects {want} (its default: {json.dumps(d)}), "
                                 f"got {json.dumps(value)}")
         if problems:
             raise ScenarioError(f"gym:{self}: " + "; ".join(problems))

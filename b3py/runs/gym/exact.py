@@ -18,9 +18,10 @@ class Table:
         self.sa = self.s * self.n_actions + self.a
         self.deterministic = bool(np.all(self.p == 1.0))
 
-    def _backup(self, v: np.ndarray) -> np.ndarray:
-        """Q(s, a) = Σ p (r + V(s') unless terminal), as an (S, A) array."""
-        q = np.bincount(self.sa, weights=self.p * (self.r + np.where(self.term, 0.0, v[self.s2])),
+    def _backup(self, v: np.ndarray, gamma: float = 1.0) -> np.ndarray:
+        """Q(s, a) = Σ p (r + γ V(s') unless terminal), as an (S, A) array."""
+        nxt = v[self.s2] if gamma == 1.0 else gamma * v[self.s2]
+        q = np.bincount(self.sa, weights=self.p * (self.r + np.where(self.term, 0.0, nxt)),
                         minlength=self.n_states * self.n_actions)
         return q.reshape(self.n_states, self.n_actions)
 
@@ -35,24 +36,14 @@ class Table:
     def stationary_optimum(self, tol: float = 1e-12, most: int = 100_000) -> np.ndarray:
         """Q* without a horizon (γ = 1, episodic): its greedy policy is the best one when no
         time limit binds (``best_stationary`` searches further when one does)."""
-        v = np.zeros(self.n_states)
-        for _ in range(most):
-            q = self._backup(v)
-            nv = q.max(axis=1)
-            if np.max(np.abs(nv - v)) < tol:
-                return q
-            v = nv
-        return q
+        return self.discounted_optimum(1.0, tol, most)
 
     def discounted_optimum(self, gamma: float, tol: float = 1e-12, most: int = 100_000
                            ) -> np.ndarray:
         """Q*_γ without a horizon: its greedy policy is one stationary candidate."""
         v = np.zeros(self.n_states)
-        q = self._backup(v)
-        for _ in range(most):
-            q = np.bincount(self.sa, weights=self.p * (self.r + np.where(
-                self.term, 0.0, gamma * v[self.s2])), minlength=self.n_states * self.n_actions
-            ).reshape(self.n_states, self.n_actions)
+        for _ in range(max(most, 1)):
+            q = self._backup(v, gamma)
             nv = q.max(axis=1)
             if np.max(np.abs(nv - v)) < tol:
                 break
@@ -71,7 +62,7 @@ class Table:
         gain: the time-indexed occupancy of the state times the action's advantage there)."""
         best_v, best_pi = -np.inf, None
         for g in (1.0, 0.999, 0.995, 0.99, 0.98, 0.95, 0.9):
-            q = self.stationary_optimum() if g == 1.0 else self.discounted_optimum(g)
+            q = self.discounted_optimum(g)
             pi = q.argmax(axis=1)
             v = self.evaluate(pi, horizon)
             if v > best_v + 1e-12:

@@ -159,7 +159,21 @@ TIE_RUNS = 512
 TIE_EPISODES = 32
 
 
-def every_tie_break(nodes: list, run: Callable[[], Any], limit: int = TIE_RUNS
+@contextmanager
+def _ties_broken_by(nodes: list, breaker: Any):
+    """The nodes' ties broken by ``breaker.pick`` meanwhile (whatever broke them before, after:
+    a search may run inside another's run)."""
+    before = [n._ties for n in nodes]
+    for n in nodes:
+        n._ties = breaker
+    try:
+        yield
+    finally:
+        for n, b in zip(nodes, before):
+            n._ties = b
+
+
+def every_tie_break(nodes: list, run: Callable[[], Any], limit: int | None = TIE_RUNS
                     ) -> list[tuple[float, Any]] | None:
     """``run()`` once for every way the frozen ``nodes`` can break the ties they meet (each
     tie uniform among its choices, as the generator would break it), with that way's
@@ -167,31 +181,26 @@ def every_tie_break(nodes: list, run: Callable[[], Any], limit: int = TIE_RUNS
     takes more than ``limit`` runs. ``run`` must start from the same state each time (the
     world and a fresh agent): the ties met then depend only on the choices before them."""
     rec = _TieScript()
-    for n in nodes:
-        n._ties = rec
     out: list[tuple[float, Any]] = []
     script: list[int] = []
-    try:
-        while True:
-            rec.script, rec.seen = script, []
+    while True:
+        rec.script, rec.seen = script, []
+        with _ties_broken_by(nodes, rec):
             v = run()
-            p = 1.0
-            for k in rec.seen:
-                p /= k
-            out.append((p, v))
-            seen = rec.seen
-            nxt = [script[i] if i < len(script) else 0 for i in range(len(seen))]
-            while nxt and nxt[-1] + 1 >= seen[len(nxt) - 1]:  # (an odometer over the ties)
-                nxt.pop()
-            if not nxt:
-                return out
-            if len(out) >= limit:
-                return None
-            nxt[-1] += 1
-            script = nxt
-    finally:
-        for n in nodes:
-            n._ties = None
+        seen = rec.seen
+        p = 1.0
+        for k in seen:
+            p /= k
+        out.append((p, v))
+        nxt = [script[i] if i < len(script) else 0 for i in range(len(seen))]
+        while nxt and nxt[-1] + 1 >= seen[len(nxt) - 1]:  # (an odometer over the ties)
+            nxt.pop()
+        if not nxt:
+            return out
+        if limit is not None and len(out) >= limit:
+            return None
+        nxt[-1] += 1
+        script = nxt
 
 
 #: the most tick-start states ``merged_episode`` visits for one start state
@@ -266,7 +275,6 @@ def merged_episode(tree: Any, world: GymWorld, model: Any, nodes: list, start: i
     learners = frozenset(n.id for n in nodes)
     memo: dict = {}
     visited = [0]
-    rec = _TieScript()
 
     def world_state() -> tuple:
         d = dict(world.__dict__)
@@ -293,38 +301,22 @@ def merged_episode(tree: Any, world: GymWorld, model: Any, nodes: list, start: i
         visited[0] += 1
         if visited[0] > budget:
             raise _TooMany
-        total = 0.0
-        script: list[int] = []
-        while True:
+
+        def tick() -> float:  # one tick from this state, and what the episode gains after it
             b = _copy_board(bb, keep)
             restore(ws)
             model.s, model.t = ms
             r0 = world.episode_return
-            rec.script, rec.seen = script, []
-            for n in nodes:
-                n._ties = rec
-            try:
-                world.begin_tick()
-                tree.tick(world, b)
-            finally:
-                for n in nodes:
-                    n._ties = None
-            seen = rec.seen
-            p = 1.0
-            for k in seen:
-                p /= k
+            world.begin_tick()
+            tree.tick(world, b)
             v = world.episode_return - r0
             nxt_idle = idle + 1 if world.chosen is None else 0
             if not world.done and nxt_idle < FROZEN_IDLE:
                 v += value(b, world_state(), (model.s, model.t), nxt_idle)
-            total += p * v
-            nxt = [script[i] if i < len(script) else 0 for i in range(len(seen))]
-            while nxt and nxt[-1] + 1 >= seen[len(nxt) - 1]:
-                nxt.pop()
-            if not nxt:
-                break
-            nxt[-1] += 1
-            script = nxt
+            return v
+        ways = every_tie_break(nodes, tick, None)
+        assert ways is not None
+        total = sum(p * v for p, v in ways)
         if key is not None:
             memo[key] = total
         return total
@@ -461,13 +453,8 @@ def exact_return(tree: Any, env: Any, layout: Layout, table: Table,
                         leaves = [(1.0, v)]
                 if leaves is None:  # one run, its ties drawn (and counted)
                     count = _TieCount()
-                    for n in nodes:
-                        n._ties = count
-                    try:
+                    with _ties_broken_by(nodes, count):
                         leaves = [(1.0, one())]
-                    finally:
-                        for n in nodes:
-                            n._ties = None
                     sampled += count.n > 0
                 total += table.isd[s] * sum(p * v for p, v in leaves)
                 stuck_at += bool(stuck)
