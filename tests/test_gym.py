@@ -505,3 +505,40 @@ def test_exact_scoring_breaks_a_frozen_tree_s_ties_every_way():
         from b3py.runs.gym.training import merged_episode
         assert merged_episode(tree, mw, model, nodes, int(s)) == pytest.approx(mean, abs=1e-9)
         assert merged_episode(tree, mw, model, nodes, int(s), budget=2) is None  # (too many)
+
+
+def test_a_checkpoint_whose_drawn_ties_reach_the_optimum_is_scored_exactly():
+    # an untrained tree on non-slippery FrozenLake breaks every tie at random: a rare draw walks
+    # to the goal (return 1, the optimum), while its exact score is the chance of that walk. The
+    # checkpoint's score is the exact one then, so it does not count as optimal; a draw short of
+    # the optimum is kept as it is (every way scores at most the optimum)
+    from b3py.learning.nodes import learning_nodes
+    from b3py.runs.gym.scenario import shipped_tree
+    from b3py.runs.gym.training import _first_optimal, checkpoint_score
+    env, lay = layout_of("FrozenLake-v1", is_slippery=False)
+    table = as_table(env)
+    assert table.deterministic
+    optimum = table.optimum(lay.max_steps)
+    assert optimum == pytest.approx(1.0)
+    tree = b3py.gym.load(shipped_tree("FrozenLake-v1"))
+    exact = exact_return(tree, env, lay, table)
+    assert 0 < exact["return"] < 0.1 and exact["sampled"] == 0
+
+    def reseed(k):
+        for n in learning_nodes(tree):
+            n.rng = np.random.default_rng(k)
+    drawn = {}
+    for k in range(2000):
+        reseed(k)
+        drawn[k] = exact_return(tree, env, lay, table, enumerate_episodes=False)["return"]
+        if drawn[k] == 1.0:
+            break
+    lucky = [k for k, v in drawn.items() if v == 1.0]
+    unlucky = [k for k, v in drawn.items() if v == 0.0]
+    assert lucky and unlucky, drawn
+    reseed(lucky[0])
+    score, draws = checkpoint_score(tree, env, lay, table, optimum)
+    assert score == pytest.approx(exact["return"], abs=1e-12) and draws == 0
+    assert _first_optimal([(10, score)], optimum) is None
+    reseed(unlucky[0])
+    assert checkpoint_score(tree, env, lay, table, optimum) == (0.0, 0)

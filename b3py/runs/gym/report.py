@@ -54,7 +54,9 @@ def _arm(results: list[dict], key: str, optimum: float | None) -> dict | None:
                     "steps": r["steps"], "illegal": r["illegal"],
                     "curve": [[int(e), float(v)] for e, v in r["curve"]],
                     **({"markov": bool(r["markov"])} if r.get("markov") is not None else {}),
-                    **({"tie_draws": int(r["tie_draws"])} if "tie_draws" in r else {})}
+                    **({"tie_draws": int(r["tie_draws"])} if "tie_draws" in r else {}),
+                    **({"checkpoint_draws": int(r["checkpoint_draws"])}
+                       if "checkpoint_draws" in r else {})}
                    for r in rows],
     }
 
@@ -65,6 +67,7 @@ def build(run: dict) -> dict:
     return {"format": FORMAT, "version": VERSION, "env": run["env"],
             "settings": run["settings"], "optimum": _f(opt),
             "best_stationary": _f(res[0].get("stationary")) if res else None,
+            "deterministic": bool(res[0].get("deterministic")) if res else False,
             "arms": {key: a for key, _ in ARMS
                      for a in [_arm(res, key, opt)] if a is not None}}
 
@@ -100,13 +103,23 @@ def markdown(rep: dict) -> str:
     every = s["eval_every"]
     tree_arm = rep["arms"].get("tree") or {"trials": []}
     drawn = sum(1 for t in tree_arm["trials"] if t.get("tie_draws"))
-    lines += ["", f"The greedy policy is scored exactly every {every} episodes and at the end "
-              "(`docs/gym.md`: how); \"episodes until optimal\" is the first such checkpoint "
-              "where it is optimal. At the end every tie the frozen tree meets is broken every "
-              "way it can be; at the checkpoints before, once, by the nodes' generators"
+    cdrawn = sum(1 for t in tree_arm["trials"] if t.get("checkpoint_draws"))
+    lines += ["", f"The greedy policy is scored on the environment's own model every {every} "
+              "episodes and at the end (`docs/gym.md`: how); \"episodes until optimal\" is the "
+              "first such checkpoint where it is optimal. At the end, and at any checkpoint that "
+              "may be optimal, every tie the frozen tree meets is broken every way it can be, "
+              "each way weighted by its chance, so a checkpoint counts as optimal only if its "
+              "exact score is"
               + (f"; in {drawn} of {len(tree_arm['trials'])} trials some start states had "
-                 "more ways than the end's limit and are one draw (`tie_draws`)" if drawn
-                 else "") + ". The tree's learned Q-tables: `qtables/trial-NNN.json` "
+                 "more ways than the limit and are one draw at the end (`tie_draws`)" if drawn
+                 else "")
+              + (f"; in {cdrawn} trials, at some checkpoint (`checkpoint_draws`)" if cdrawn
+                 else "")
+              + (". A checkpoint first runs each start once with its ties drawn; where that "
+                 "falls short of the optimum the curve shows that draw (every way scores at "
+                 "most the optimum, so the exact score is short of it too)"
+                 if rep.get("deterministic") else "")
+              + ". The tree's learned Q-tables: `qtables/trial-NNN.json` "
               "(`b3py.gym.load(tree, qtables=...)`)."
               + (" Illegal actions: Taxi's −10 steps during learning."
                  if rep["env"].startswith("Taxi") else ""), ""]

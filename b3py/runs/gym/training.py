@@ -492,6 +492,30 @@ class GymSettings:
             raise ConfigError(f"baseline must be 'flat-q' or absent, got {self.baseline!r}")
 
 
+def checkpoint_score(tree: Any, env: Any, layout: Layout, table: Any,
+                     optimum: float | None) -> tuple[float, int]:
+    """A curve checkpoint's score, and whether a start of it is still one draw of its ties.
+
+    In a deterministic environment the starts run once each, their ties drawn: cheap, and
+    enough where that falls short of the optimum, since every way of breaking the ties scores
+    at most the optimum, so one way below it puts the expectation below it too. Where the draw
+    reaches the optimum, the ties are broken every way (``exact_return``), so a checkpoint
+    counts as optimal only if its exact score is: "episodes until optimal" is exact. (A
+    stochastic environment's probed policy breaks every tie every way at each checkpoint.)"""
+    if not isinstance(table, Table) or not table.deterministic or optimum is None:
+        r = exact_return(tree, env, layout, table)
+        return r["return"], int(r.get("sampled", 0) > 0)
+    drawn = exact_return(tree, env, layout, table, enumerate_episodes=False)["return"]
+    if not _is_optimal(drawn, optimum):
+        return drawn, 0
+    r = exact_return(tree, env, layout, table)
+    return r["return"], int(r["sampled"] > 0)
+
+
+def _is_optimal(ret: float, optimum: float) -> bool:
+    return abs(ret - optimum) <= OPTIMAL_TOL * max(1.0, abs(optimum))
+
+
 def _checkpoints(episodes: int, every: int) -> list[int]:
     marks = list(range(every, episodes + 1, every))
     if not marks or marks[-1] != episodes:
@@ -501,7 +525,7 @@ def _checkpoints(episodes: int, every: int) -> list[int]:
 
 def _first_optimal(curve: list[tuple[int, float]], optimum: float) -> int | None:
     for ep, ret in curve:
-        if abs(ret - optimum) <= OPTIMAL_TOL * max(1.0, abs(optimum)):
+        if _is_optimal(ret, optimum):
             return ep
     return None
 
@@ -540,6 +564,7 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
     if isinstance(table, Table):  # the best stationary policy found, within the time limit
         out["stationary"] = _best_stationary(settings.env, table, layout.max_steps)
     curve: list[tuple[int, float]] = []
+    checkpoint_draws = 0
     returns = []
     steps = 0
     t0 = time.process_time()
@@ -547,10 +572,9 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
         returns.append(run_episode(tree, world, seed, bb, session=session))
         steps += world.steps
         if table is not None and e in marks and e < settings.episodes:
-            # (a checkpoint's episodes run once each, their ties drawn: the final score breaks
-            # them every way)
-            curve.append((e, exact_return(tree, env, layout, table,
-                                          enumerate_episodes=False)["return"]))
+            score, drawn = checkpoint_score(tree, env, layout, table, optimum)
+            curve.append((e, score))
+            checkpoint_draws += drawn
     final = exact_return(tree, env, layout, table) if table is not None else None
     if final is not None and settings.episodes in marks:
         curve.append((settings.episodes, final["return"]))
@@ -558,6 +582,7 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
                    "final": final["return"] if final else None,
                    "markov": final["markov"] if final else None,
                    "tie_draws": final.get("sampled", 0) if final else 0,
+                   "checkpoint_draws": checkpoint_draws,
                    "first_optimal": _first_optimal(curve, optimum) if optimum is not None
                    else None, "cpu": time.process_time() - t0}
     from b3py.learning.qtable import to_document
@@ -566,6 +591,7 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
         out["flat"] = _flat_trial(tree, env, table, layout, seeds[:flat_n],
                                   _checkpoints(flat_n, settings.eval_every), flat_ss, optimum)
     out["optimum"] = optimum
+    out["deterministic"] = isinstance(table, Table) and table.deterministic
     return out
 
 
