@@ -110,6 +110,8 @@ def test_the_taxi_tree_learns_the_optimum_without_an_illegal_move():
     tree, flat = res["tree"], res["flat"]
     assert tree["final"] == pytest.approx(7.93, abs=1e-9), tree["curve"]
     assert tree["illegal"] == 0 and tree["markov"]
+    # optimal at some checkpoint, proved so (every way its ties break)
+    assert tree["first_optimal"] is not None and tree["checkpoint_draws"] == 0
     assert flat["illegal"] > 0 and flat["final"] < 7.93 - 1e-6  # the same episodes, flat
 
 
@@ -537,8 +539,33 @@ def test_a_checkpoint_whose_drawn_ties_reach_the_optimum_is_scored_exactly():
     unlucky = [k for k, v in drawn.items() if v == 0.0]
     assert lucky and unlucky, drawn
     reseed(lucky[0])
-    score, draws = checkpoint_score(tree, env, lay, table, optimum)
-    assert score == pytest.approx(exact["return"], abs=1e-12) and draws == 0
+    score, ok, reads = checkpoint_score(tree, env, lay, table, optimum)
+    assert score == pytest.approx(exact["return"], abs=1e-12) and not ok and not reads
     assert _first_optimal([(10, score)], optimum) is None
     reseed(unlucky[0])
-    assert checkpoint_score(tree, env, lay, table, optimum) == (0.0, 0)
+    assert checkpoint_score(tree, env, lay, table, optimum) == (0.0, False, False)
+
+
+def test_a_tree_that_steps_optimally_every_way_is_proved_optimal():
+    # proves_optimal follows every way the frozen tree's ties break, step by step, and stops at
+    # the first step that loses against the optimum: a CliffWalking tree trained for 60
+    # episodes is optimal (every way), an untrained one is not; the proof's verdict agrees
+    # with the full exact score
+    from b3py.runs.gym.scenario import shipped_tree
+    from b3py.runs.gym.training import checkpoint_score, proves_optimal
+    env, lay = layout_of("CliffWalking-v1")
+    table = as_table(env)
+    optimum = table.optimum(lay.max_steps)
+    assert optimum == -13
+    fresh = b3py.gym.load(shipped_tree("CliffWalking-v1"), seed=4)
+    assert proves_optimal(fresh, env, lay, table) is False
+    tree = b3py.gym.load(shipped_tree("CliffWalking-v1"), seed=4)
+    world = GymWorld(lay, env)
+    bb = Blackboard()
+    for e in range(60):
+        run_episode(tree, world, e, bb)
+    assert proves_optimal(tree, env, lay, table) is True
+    exact = exact_return(tree, env, lay, table)
+    assert exact["sampled"] == 0 and exact["return"] == pytest.approx(-13, abs=1e-9)
+    assert checkpoint_score(tree, env, lay, table, optimum) == (-13, True, False)
+    assert proves_optimal(tree, env, lay, table, budget=3) is None  # (too many states)

@@ -282,49 +282,40 @@ def rule_root(t: _TreeCheck) -> None:
 def rule_no_cycle(t: _TreeCheck) -> None:
     """No node is its own ancestor (the cycle is named); walks the tree from the root once,
     iteratively (a deep tree cannot exhaust the stack), and notes what the builder needs: the
-    nodes in walk order, the deepest level, the subtree blocks and their levels."""
+    nodes in walk order (preorder), the deepest level, the subtree blocks and their levels.
+
+    ``rule_links_resolve`` gave every node one parent at most, so a walk from the root meets
+    no node twice, except the root itself when a descendant names it as a child: the only
+    cycle the walk can find, named by following the parents back up."""
     info, err = t.info, t.col.error
-    seen: set[str] = set()
     order: list[str] = []
     classes, refs = info.classes, info.refs
     root = t.root
     if root is not None:
-        on_path: set[str] = {root}
-        stack: list[tuple[str, int]] = [(root, 0)]
-        seen.add(root)
-        order.append(root)
-        deepest = 1
-        cls = classes.get(root)
-        if type(cls) is tuple:
-            refs.append((cls[1], 1))
         kids_of = info.kids
+        get = kids_of.get
+        deepest = 1
+        stack: list[tuple[str, int]] = [(root, 1)]
+        pop, push, add = stack.pop, stack.extend, order.append
         while stack:
-            k, j = stack[-1]
-            kids = kids_of.get(k, [])
-            if j >= len(kids):
-                stack.pop()
-                on_path.discard(k)
-                continue
-            stack[-1] = (k, j + 1)
-            c = kids[j]
-            if c in on_path:
-                ring = [e for e, _ in stack]
-                ring = ring[ring.index(c):] + [c]
-                err(t.ref_at(t.parents[c]), f"cycle: node {c!r} is its own ancestor ("
-                    + " → ".join(repr(e) for e in ring) + ")")
-                continue
-            if c in seen:
-                continue
-            seen.add(c)
-            on_path.add(c)
-            order.append(c)
-            stack.append((c, 0))
-            level = len(stack)
+            k, level = pop()
+            add(k)
             if level > deepest:
                 deepest = level
-            cls = classes.get(c)
+            cls = classes.get(k)
             if type(cls) is tuple:
                 refs.append((cls[1], level))
+            kids = get(k)
+            if kids:
+                if root in kids:
+                    ring = [k]
+                    while ring[-1] != root:
+                        ring.append(t.parents[ring[-1]][0])
+                    ring = [root, *reversed(ring[:-1]), root]
+                    err(t.ref_at(t.parents[root]), f"cycle: node {root!r} is its own ancestor ("
+                        + " → ".join(repr(e) for e in ring) + ")")
+                    kids = [c for c in kids if c != root]
+                push([(c, level + 1) for c in reversed(kids)])
         info.deepest = deepest
     info.reachable = order
 

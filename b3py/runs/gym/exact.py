@@ -33,6 +33,20 @@ class Table:
             v = self._backup(v).max(axis=1)
         return float(self.isd @ v)
 
+    def q_by_steps_left(self, horizon: int) -> np.ndarray:
+        """Q* by the steps left: ``[h, s, a]`` with h + 1 steps left (kept per horizon)."""
+        cache = self.__dict__.setdefault("_q_by_h", {})
+        q = cache.get(horizon)
+        if q is None:
+            out, v = [], np.zeros(self.n_states)
+            for _ in range(horizon):
+                qh = self._backup(v)
+                out.append(qh)
+                v = qh.max(axis=1)
+            q = cache[horizon] = np.stack(out) if out else np.zeros((0, self.n_states,
+                                                                    self.n_actions))
+        return q
+
     def stationary_optimum(self, tol: float = 1e-12, most: int = 100_000) -> np.ndarray:
         """Q* without a horizon (γ = 1, episodic): its greedy policy is the best one when no
         time limit binds (``best_stationary`` searches further when one does)."""

@@ -35,9 +35,10 @@ def _arm(results: list[dict], key: str, optimum: float | None) -> dict | None:
     finals = [r["final"] for r in rows if r["final"] is not None]
     firsts = [r["first_optimal"] for r in rows]
     from b3py.runs.gym.training import OPTIMAL_TOL
-    optimal = [optimum is not None and f is not None and
-               abs(f - optimum) <= OPTIMAL_TOL * max(1.0, abs(optimum))
-               for f in (r["final"] for r in rows)]
+    # (a final score holding a draw of some ties may read as the optimum by luck: not counted)
+    optimal = [optimum is not None and r["final"] is not None and not r.get("tie_draws") and
+               abs(r["final"] - optimum) <= OPTIMAL_TOL * max(1.0, abs(optimum))
+               for r in rows]
     reached = [f for f in firsts if f is not None]
     return {
         "final_mean": statistics.fmean(finals) if finals else None,
@@ -111,9 +112,11 @@ def markdown(rep: dict) -> str:
               "each way weighted by its chance, so a checkpoint counts as optimal only if its "
               "exact score is"
               + (f"; in {drawn} of {len(tree_arm['trials'])} trials some start states had "
-                 "more ways than the limit and are one draw at the end (`tie_draws`)" if drawn
+                 "more ways than the limit and are one draw at the end (`tie_draws`; such a "
+                 "final score is not counted as optimal)" if drawn
                  else "")
-              + (f"; in {cdrawn} trials, at some checkpoint (`checkpoint_draws`)" if cdrawn
+              + (f"; in {cdrawn} trials a checkpoint whose score reads as the optimum holds "
+                 "such a draw and is not counted as optimal (`checkpoint_draws`)" if cdrawn
                  else "")
               + (". A checkpoint first runs each start once with its ties drawn; where that "
                  "falls short of the optimum the curve shows that draw (every way scores at "

@@ -264,12 +264,14 @@ _WORLD_KEY = ("observation", "steps", "terminated", "truncated")
 
 
 def merged_episode(tree: Any, world: GymWorld, model: Any, nodes: list, start: int,
-                   budget: int = TIE_STATES) -> float | None:
+                   budget: int = TIE_STATES, step_check: Any = None) -> float | None:
     """The frozen tree's expected return from ``start`` in a deterministic environment, every
     tie broken every way, each weighted by its chance: ``every_tie_break`` made tick by tick,
     the ways that reach the same state (the environment's, the agent's memory, the step count)
     merged, so that two shortest ways round a block cost two ticks, not two episodes. None when
-    that visits more than ``budget`` states."""
+    that visits more than ``budget`` states. ``step_check(s, t, a)``: called for each action
+    ``a`` the tree takes in state ``s`` at step ``t`` (``a`` None: it is stuck there), and may
+    raise to end the search."""
     import sys
     keep = {id(n): n for n in tree.nodes()}
     learners = frozenset(n.id for n in nodes)
@@ -285,6 +287,8 @@ def merged_episode(tree: Any, world: GymWorld, model: Any, nodes: list, start: i
         for k, v in d.items():
             if k not in ("_chan", "_box"):
                 world.__dict__[k] = v
+        for k in [k for k in world.__dict__ if k not in d]:  # a reward channel made since:
+            del world.__dict__[k]  # made again on its first read, as it was then
         world._chan.clear()  # (in place: a reward_<name> reader holds these very objects)
         world._chan.update(chan)
         world._box[0] = box
@@ -311,6 +315,9 @@ def merged_episode(tree: Any, world: GymWorld, model: Any, nodes: list, start: i
             tree.tick(world, b)
             v = world.episode_return - r0
             nxt_idle = idle + 1 if world.chosen is None else 0
+            if step_check is not None and (world.chosen is not None or
+                                           nxt_idle >= FROZEN_IDLE):
+                step_check(ms[0], ms[1], world.chosen)
             if not world.done and nxt_idle < FROZEN_IDLE:
                 v += value(b, world_state(), (model.s, model.t), nxt_idle)
             return v
@@ -492,24 +499,72 @@ class GymSettings:
             raise ConfigError(f"baseline must be 'flat-q' or absent, got {self.baseline!r}")
 
 
-def checkpoint_score(tree: Any, env: Any, layout: Layout, table: Any,
-                     optimum: float | None) -> tuple[float, int]:
-    """A curve checkpoint's score, and whether a start of it is still one draw of its ties.
+class _Suboptimal(Exception):
+    pass
 
-    In a deterministic environment the starts run once each, their ties drawn: cheap, and
-    enough where that falls short of the optimum, since every way of breaking the ties scores
-    at most the optimum, so one way below it puts the expectation below it too. Where the draw
-    reaches the optimum, the ties are broken every way (``exact_return``), so a checkpoint
-    counts as optimal only if its exact score is: "episodes until optimal" is exact. (A
-    stochastic environment's probed policy breaks every tie every way at each checkpoint.)"""
+
+def proves_optimal(tree: Any, env: Any, layout: Layout, table: Table,
+                   budget: int = TIE_STATES) -> bool | None:
+    """Does the frozen tree take an optimal action at every step of every episode, every tie
+    broken every way, from every start of a deterministic environment? Then its exact
+    return is the optimum. A return within the horizon is the optimum exactly when every step
+    loses nothing against the optimum (its advantage, r + V*(s') - V*(s) with the steps left,
+    is 0), so the search (``merged_episode``) ends at the first step that loses: False. None
+    when a start needs more than ``budget`` states (a proof along optimal paths rarely does)."""
+    horizon = layout.max_steps
+    q = table.q_by_steps_left(horizon)  # q[h]: h + 1 steps left
+    v = q.max(axis=2)
+    tol = OPTIMAL_TOL * max(1.0, float(np.abs(v[-1]).max()))
+
+    def check(s: int, t: int, a: Any) -> None:
+        h = horizon - t
+        if a is None:  # stuck: the episode's scoring ends here, with nothing more to gain
+            if h > 0 and abs(v[h - 1, s]) > tol:
+                raise _Suboptimal
+            return
+        if h <= 0 or q[h - 1, s, a] < v[h - 1, s] - tol:
+            raise _Suboptimal
+    model = _ModelEnv(env, horizon)
+    world = GymWorld(layout, model)
+    nodes = learning_nodes(tree)
+    with frozen(tree):
+        for s in table.starts():
+            try:
+                if merged_episode(tree, world, model, nodes, int(s), budget, check) is None:
+                    return None
+            except _Suboptimal:
+                return False
+    return True
+
+
+def checkpoint_score(tree: Any, env: Any, layout: Layout, table: Any,
+                     optimum: float | None) -> tuple[float, bool, bool]:
+    """A curve checkpoint's score; whether it is optimal, exactly; and whether the score reads
+    as the optimum without being it, or without that being known: some start's ties had too
+    many ways to break them all, and its part of the score is one draw of them.
+
+    In a deterministic environment the starts first run once each, their ties drawn: cheap,
+    and enough where that falls short of the optimum, since every way of breaking the ties
+    scores at most the optimum, so one way below it puts the expectation below it too. Where
+    the draw reaches the optimum, ``proves_optimal`` follows every way, and is cheap where the
+    tree is optimal (it follows optimal steps only); where it finds a way that loses, the score
+    is ``exact_return``'s. A stochastic environment's probed policy breaks every tie every way
+    at each checkpoint. So "episodes until optimal" is exact."""
     if not isinstance(table, Table) or not table.deterministic or optimum is None:
         r = exact_return(tree, env, layout, table)
-        return r["return"], int(r.get("sampled", 0) > 0)
-    drawn = exact_return(tree, env, layout, table, enumerate_episodes=False)["return"]
-    if not _is_optimal(drawn, optimum):
-        return drawn, 0
+        drawn = r.get("sampled", 0) > 0
+        ok = optimum is not None and _is_optimal(r["return"], optimum)
+        return r["return"], ok and not drawn, ok and drawn
+    drawn_score = exact_return(tree, env, layout, table, enumerate_episodes=False)["return"]
+    if not _is_optimal(drawn_score, optimum):
+        return drawn_score, False, False
+    proof = proves_optimal(tree, env, layout, table)
+    if proof:
+        return optimum, True, False
     r = exact_return(tree, env, layout, table)
-    return r["return"], int(r["sampled"] > 0)
+    reads = _is_optimal(r["return"], optimum)  # (with some starts drawn it may read so)
+    ok = reads and not r["sampled"] and proof is None  # (False: a way loses somewhere)
+    return r["return"], ok, reads and not ok
 
 
 def _is_optimal(ret: float, optimum: float) -> bool:
@@ -523,9 +578,12 @@ def _checkpoints(episodes: int, every: int) -> list[int]:
     return marks
 
 
-def _first_optimal(curve: list[tuple[int, float]], optimum: float) -> int | None:
+def _first_optimal(curve: list[tuple[int, float]], optimum: float,
+                   not_optimal: Any = ()) -> int | None:
+    """The first checkpoint whose score is the optimum, leaving out those ``not_optimal``
+    says are not (a score holding a draw of the ties may be a lucky one)."""
     for ep, ret in curve:
-        if _is_optimal(ret, optimum):
+        if _is_optimal(ret, optimum) and ep not in not_optimal:
             return ep
     return None
 
@@ -564,7 +622,8 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
     if isinstance(table, Table):  # the best stationary policy found, within the time limit
         out["stationary"] = _best_stationary(settings.env, table, layout.max_steps)
     curve: list[tuple[int, float]] = []
-    checkpoint_draws = 0
+    not_optimal: set[int] = set()  # checkpoints not optimal, exactly
+    undecided_at = 0  # checkpoints of those whose score reads as the optimum (a draw in it)
     returns = []
     steps = 0
     t0 = time.process_time()
@@ -572,19 +631,27 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
         returns.append(run_episode(tree, world, seed, bb, session=session))
         steps += world.steps
         if table is not None and e in marks and e < settings.episodes:
-            score, drawn = checkpoint_score(tree, env, layout, table, optimum)
+            score, ok, undecided = checkpoint_score(tree, env, layout, table, optimum)
             curve.append((e, score))
-            checkpoint_draws += drawn
+            if not ok:
+                not_optimal.add(e)
+            undecided_at += undecided
     final = exact_return(tree, env, layout, table) if table is not None else None
+    if final is not None and final["sampled"] and optimum is not None and \
+            isinstance(table, Table) and table.deterministic and \
+            _is_optimal(final["return"], optimum) and proves_optimal(tree, env, layout, table):
+        final = {**final, "return": optimum, "sampled": 0}  # (every way optimal: exact)
     if final is not None and settings.episodes in marks:
         curve.append((settings.episodes, final["return"]))
+        if final.get("sampled"):
+            not_optimal.add(settings.episodes)
     out["tree"] = {"curve": curve, "returns": returns, "steps": steps, "illegal": world.illegal,
                    "final": final["return"] if final else None,
                    "markov": final["markov"] if final else None,
                    "tie_draws": final.get("sampled", 0) if final else 0,
-                   "checkpoint_draws": checkpoint_draws,
-                   "first_optimal": _first_optimal(curve, optimum) if optimum is not None
-                   else None, "cpu": time.process_time() - t0}
+                   "checkpoint_draws": undecided_at,
+                   "first_optimal": _first_optimal(curve, optimum, not_optimal)
+                   if optimum is not None else None, "cpu": time.process_time() - t0}
     from b3py.learning.qtable import to_document
     out["qtable"] = to_document(tree)  # (what the trial learned: qtables/trial-NNN.json)
     if settings.baseline == "flat-q":
