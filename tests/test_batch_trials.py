@@ -141,7 +141,7 @@ _SETTINGS = {
                    "q0": 0.5, "ready": "target.ready"},
                   {"epsilon": 0.8, "epsilonSchedule": "exponential", "epsilonDecay": 0.97,
                    "gamma": 0.5, "episodic": False},
-                  {"epsilon": 0.0, "q0": 1.0, "alphaSchedule": "visits"}),
+                  {"epsilon": 0.0, "q0": 1.0, "alphaSchedule": "visits", "alphaPower": 0.6}),
 }
 
 

@@ -402,6 +402,24 @@ def test_the_flat_baseline_takes_the_trees_step_size_schedule():
     for r in (1.0, 2.0, 6.0):
         plain.update(0, 1, r, 0, True)
     assert plain.q[0, 1] == pytest.approx((0.5 * 0.5 + 1.0) * 0.5 + 3.0)
+    # alphaPower: a step size of 1/visits**power, the learning node's and the baseline's
+    root = FlatQ(2, 2, 0.5, 0.9, 0.0, 0, alpha_schedule="visits", alpha_min=0.0,
+                 alpha_power=0.5)
+    want = 0.0
+    for n, r in enumerate((1.0, 2.0, 6.0), 1):
+        root.update(0, 1, r, 0, True)
+        want += n ** -0.5 * (r - want)
+    assert root.q[0, 1] == pytest.approx(want) and want != pytest.approx(3.0)
+    node = b3py.LearningAction(actions="a,b", alphaSchedule="visits", alphaMin=0.0,
+                               alphaPower=0.5)
+    assert node._configure(False) == []
+    assert [node._alpha(("s",), 1) for _ in range(3)] == [1.0, 2 ** -0.5, 3 ** -0.5]
+    node = b3py.LearningAction(actions="a,b", alphaSchedule="visits", alphaMin=0.6,
+                               alphaPower=0.5)
+    node._configure(False)
+    assert [node._alpha(("s",), 1) for _ in range(3)] == [1.0, 2 ** -0.5, 0.6]
+    bad = b3py.LearningAction(actions="a,b", alphaPower=1.5)
+    assert [k for k, _m in bad._configure(False)] == ["alphaPower"]
 
 
 def test_gym_trials_give_one_report_here_in_two_workers_and_on_a_cluster(tmp_path):

@@ -712,7 +712,7 @@ def _random_learner_tree(rng, channel, compat=None):
                  epsilonSchedule=str(rng.choice(["constant", "linear", "exponential"])),
                  epsilonDecay=float(rng.choice([0.0, 0.01, 0.9])), epsilonMin=0.05,
                  alphaSchedule=str(rng.choice(["constant", "visits"])), reward=channel,
-                 frozen=bool(rng.random() < 0.1))
+                 frozen=bool(rng.random() < 0.1), alphaPower=float(rng.choice([1.0, 0.5])))
         if rng.random() < 0.5:
             p["episodic"] = bool(rng.random() < 0.5)
         return p

@@ -33,7 +33,8 @@ from b3py.runs.gym.exact import Table, greedy_policy  # noqa: E402
 
 def trial(P: dict, n_states: int, n_actions: int, moves: list[list[int]], seed: int,
           episodes: int, alpha: float, schedule: str, alpha_min: float, gamma: float,
-          epsilon: float, horizon: int, decay: float = 0.0, floor: float = 0.0) -> np.ndarray:
+          epsilon: float, horizon: int, decay: float = 0.0, floor: float = 0.0,
+          power: float = 1.0) -> np.ndarray:
     """One trial's Q-table after ``episodes`` episodes from state 0 (``decay``: ε falls by
     that much a decision down to ``floor``, the node's linear schedule)."""
     rng = np.random.default_rng(seed)
@@ -62,7 +63,7 @@ def trial(P: dict, n_states: int, n_actions: int, moves: list[list[int]], seed: 
             _p, s2, r, done = outcome
             if schedule == "visits":
                 visits[s][a] += 1
-                step = max(1.0 / visits[s][a], alpha_min)
+                step = max(visits[s][a] ** -power, alpha_min)
             else:
                 step = alpha
             target = r if done else r + gamma * max(q[s2][x] for x in moves[s2])
@@ -89,6 +90,8 @@ def main() -> None:
     ap.add_argument("--epsilon-decay", type=float, default=0.0,
                     help="ε falls by this much a decision (the linear schedule)")
     ap.add_argument("--epsilon-min", type=float, default=0.0)
+    ap.add_argument("--power", type=float, default=1.0,
+                    help="the visits schedule's step size: visits ** -power (1: 1/visits)")
     ap.add_argument("--safe-moves", action="store_true",
                     help="in each cell only the moves none of whose slips ends in a hole")
     a = ap.parse_args()
@@ -108,9 +111,10 @@ def main() -> None:
     first, n = a.seeds
     scores = np.array([table.evaluate(greedy_policy(trial(
         P, n_s, n_a, moves, seed, a.episodes, a.alpha, a.schedule, a.alpha_min, a.gamma,
-        a.epsilon, horizon, a.epsilon_decay, a.epsilon_min)), horizon)
+        a.epsilon, horizon, a.epsilon_decay, a.epsilon_min, a.power)), horizon)
         for seed in range(first, first + n)])
-    print(f"{a.env} {a.schedule} α {a.alpha:g} (floor {a.alpha_min:g}) γ {a.gamma:g} "
+    print(f"{a.env} {a.schedule}{f' ^{a.power:g}' if a.power != 1 else ''} α {a.alpha:g} "
+          f"(floor {a.alpha_min:g}) γ {a.gamma:g} "
           f"ε {a.epsilon:g}"
           + (f" (−{a.epsilon_decay:g} a decision, floor {a.epsilon_min:g})"
              if a.epsilon_decay else "")

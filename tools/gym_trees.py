@@ -141,12 +141,13 @@ def trees() -> dict[str, b3py.BehaviorTree]:
         "frozenlake.json": grid_tree("FrozenLake-v1", "FrozenLake 4×4 (slippery)", 0.2808, 0.999,
                                      0.4793, "frozenlake", alphaSchedule="visits",
                                      alphaMin=0.0256),
-        # (a step size of 1/visits down to 0.03 and ε 0.5: chosen on training seeds 0-19 with
-        # a plain-Python stand-in of the same Q-learning, then b3py trials on training seed 0:
-        # 18 of 20 trials at ≥ 0.88 there, 12 of 20 for the earlier α 0.05, ε 0.2)
+        # (a step size of 1/sqrt(visits) and ε 0.5: chosen on training seeds 0-19 and 20-39
+        # with a plain-Python stand-in of the same Q-learning (20 of 20 trials at ≥ 0.88 on
+        # each; 1/visits down to 0.03, shipped before, 18 of 20), then b3py trials on training
+        # seed 0: docs/benchmarks.md)
         "frozenlake8x8.json": grid_tree("FrozenLake8x8-v1", "FrozenLake 8×8 (slippery)", 0.05,
                                         0.999, 0.5, "frozenlake8x8", alphaSchedule="visits",
-                                        alphaMin=0.03),
+                                        alphaMin=0.0, alphaPower=0.5),
         "blackjack.json": blackjack_tree(),
         "cliffwalking.json": grid_tree("CliffWalking-v1", "CliffWalking", 1.0, 1.0, 0.1,
                                        "cliffwalking"),

@@ -369,7 +369,9 @@ class ArrayLearner:
         cnt = self._v_cells.take(cell) + 1
         self._v_cells[cell] = cnt
         if node.alphaSchedule == "visits":
-            alpha = np.maximum(node.alphaMin, 1.0 / cnt)
+            power = node.alphaPower  # (1: the scalar node's 1.0 / n, bit for bit)
+            alpha = np.maximum(node.alphaMin, 1.0 / cnt if power == 1.0 else
+                               cnt.astype(np.float64) ** -power)
         else:
             alpha = node.alpha
         old = self._q_cells.take(cell)

@@ -142,6 +142,10 @@ class BehaviorTree:
         compat = self.compat == "behavior3js"
         tracer = self.tracer
         compiled = tracer is None and self.compiled
+        # only a tree wired with a tracer before gave its nodes closers of their own
+        traced_before = self.__dict__.get("_traced", False)
+        if tracer is not None:
+            self._traced = True
         from b3py.core.compiled import compilable, compile_node, inlined
         lazy: set[int] = set()  # run inline by a compiled parent: driver made on first use
         for n in self._nodes:  # parents before their children
@@ -152,10 +156,11 @@ class BehaviorTree:
                     del n._execute
                 except AttributeError:
                     pass
-                try:
-                    del n._closer  # a traced closer no longer: the class's method
-                except AttributeError:
-                    pass
+                if traced_before:  # (a raised AttributeError per node costs ~1 µs)
+                    try:
+                        del n._closer  # a traced closer no longer: the class's method
+                    except AttributeError:
+                        pass
             else:
                 wire(n, compat, tracer)
         for n in reversed(self._nodes):  # children before their parents

@@ -230,8 +230,11 @@ _COMMON_PROPS = (
          "blackboard.<key> or tree.<key> (a blackboard key is reset to 0 once read)"),
     Prop("alpha", Number(), 0.3, "learning rate (the first value of its schedule)", min=0, max=1),
     Prop("alphaSchedule", Choice("constant", "visits"), "constant",
-         "constant, or visits: max(alphaMin, 1/n(s,o))"),
+         "constant, or visits: max(alphaMin, 1/n(s,o)^alphaPower)"),
     Prop("alphaMin", Number(), 0.01, "floor of the visits schedule", min=0, max=1),
+    Prop("alphaPower", Number(), 1.0, "the visits schedule's exponent: 1 gives 1/n(s,o); "
+         "below 1 (0.5 to 1) the step size falls more slowly, and early, wrong estimates are "
+         "forgotten faster", min=0, max=1),
     Prop("gamma", Number(), 0.9, "discount per tick", min=0, max=1),
     Prop("epsilon", Number(), 0.1, "exploration rate (first value of its schedule)", min=0, max=1),
     Prop("epsilonSchedule", Choice("constant", "linear", "exponential"), "constant",
@@ -266,6 +269,7 @@ class _Learner:
     alpha: float
     alphaSchedule: str
     alphaMin: float
+    alphaPower: float
     gamma: float
     epsilon: float
     epsilonSchedule: str
@@ -408,7 +412,8 @@ class _Learner:
             cnt = self.n[s] = [0] * len(self.choices)
         cnt[a] += 1
         if self.alphaSchedule == "visits":
-            return max(self.alphaMin, 1.0 / cnt[a])
+            power = self.alphaPower
+            return max(self.alphaMin, 1.0 / cnt[a] if power == 1.0 else cnt[a] ** -power)
         return self.alpha
 
     def update(self, s: tuple, a: int, ret: float, k: int, s_next: tuple | None) -> None:
@@ -477,7 +482,7 @@ class _Learner:
     # ---- persistence support ---------------------------------------------------------
     def hyperparameters(self) -> dict:
         return {p.key: getattr(self, p.key) for p in type(self).props  # type: ignore[attr-defined]
-                if p.key in ("alpha", "alphaSchedule", "alphaMin", "gamma", "epsilon",
+                if p.key in ("alpha", "alphaSchedule", "alphaMin", "alphaPower", "gamma", "epsilon",
                              "epsilonSchedule", "epsilonDecay", "epsilonMin", "episodic",
                              "intraOption", "q0")}
 

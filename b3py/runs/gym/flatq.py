@@ -13,13 +13,15 @@ class FlatQ:
 
     def __init__(self, n_states: int, n_actions: int, alpha: float, gamma: float,
                  epsilon: float, seed: Any, key: Any = int, alpha_schedule: str = "constant",
-                 alpha_min: float = 0.0) -> None:
+                 alpha_min: float = 0.0, alpha_power: float = 1.0) -> None:
         self.key = key  # observation -> row (Blackjack's tuples have one each)
         self.q = np.zeros((n_states, n_actions))
         self.alpha, self.gamma, self.epsilon = alpha, gamma, epsilon
-        # "visits": α = max(alpha_min, 1/visits of (s, a)), as a learning node's schedule
+        # "visits": α = max(alpha_min, 1/visits of (s, a) ** alpha_power), as a learning
+        # node's schedule
         self.visits = np.zeros((n_states, n_actions)) if alpha_schedule == "visits" else None
         self.alpha_min = alpha_min
+        self.alpha_power = alpha_power
         self.rng = np.random.default_rng(seed)
         self.n_actions = n_actions
 
@@ -37,7 +39,9 @@ class FlatQ:
         alpha = self.alpha
         if self.visits is not None:
             self.visits[s, a] += 1
-            alpha = max(self.alpha_min, 1.0 / self.visits[s, a])
+            n = float(self.visits[s, a])
+            power = self.alpha_power
+            alpha = max(self.alpha_min, 1.0 / n if power == 1.0 else n ** -power)
         self.q[s, a] += alpha * (target - self.q[s, a])
 
     def episode(self, env: Any, seed: int, counter: dict) -> float:

@@ -683,7 +683,7 @@ def _flat_trial(tree: Any, env: Any, table: Table | None, layout: Layout, seeds:
         def key(o: Any) -> int:
             return index[(int(o[0]), int(o[1]), int(o[2]))]
     agent = FlatQ(n_states, int(env.action_space.n), ref.alpha, ref.gamma, ref.epsilon, flat_ss,
-                  key, ref.alphaSchedule, ref.alphaMin)
+                  key, ref.alphaSchedule, ref.alphaMin, ref.alphaPower)
     counter: dict[str, Any] = {"max_steps": layout.max_steps}
     curve, returns = [], []
     t0 = time.process_time()
@@ -697,6 +697,7 @@ def _flat_trial(tree: Any, env: Any, table: Table | None, layout: Layout, seeds:
             "final": curve[-1][1] if curve else None,
             "first_optimal": _first_optimal(curve, optimum) if optimum is not None else None,
             "alpha": ref.alpha, "alphaSchedule": ref.alphaSchedule, "alphaMin": ref.alphaMin,
+            "alphaPower": ref.alphaPower,
             "gamma": ref.gamma, "epsilon": ref.epsilon,
             "cpu": time.process_time() - t0}
 
