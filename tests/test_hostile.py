@@ -335,3 +335,22 @@ def test_validate_checks_qtables_as_loading_does():
     p = run("validate", h("qtable-deep-state.json"))
     assert p.returncode == 2 and "/nodes/la/states/0/state: the state nests lists more than" \
         in p.stdout
+
+
+@pytest.mark.parametrize("text, dups", [
+    ('{"a": 1, "b": {"c": 2, "c": 3}}', ["/b/c"]),  # the usual layout
+    ('{"a" : 1, "a": 2}', ["/a"]),  # blanks before a colon
+    ('{"d": "x\\":y", "k": 1, "k": 2}', ["/k"]),  # '":' inside a string, and a duplicate
+    ('{"d": "x\\":y", "k": 1}', []),  # '":' inside a string only
+    ('{"a" :1, "b":\n2, "c": {"e" \t: 3}}', []),
+    ('{"a": [{"x": 1}, {"x": 2, "x": 3}], "b": 0}', ["/a/1/x"]),
+    ('{"a": [{"x": 2, "x": 3}], "a": 0}', ["/a"]),  # (the first "a", with its own, is gone)
+])
+def test_duplicate_keys_are_found_however_the_text_is_laid_out(text, dups):
+    # duplicates are found by counting the objects' entries against the keys in the text,
+    # and by a second parse where that cannot tell: the same warnings either way
+    from b3py.base.jsonfile import parse_json
+    warnings: list = []
+    data = parse_json(text, "f.json", warnings)
+    assert data == json.loads(text)
+    assert sorted(w.pointer for w in warnings) == dups, warnings

@@ -57,6 +57,7 @@ class _OutOfRange(float):
 
 _SURROGATE = re.compile(r"\\u[dD][89a-fA-F][0-9a-fA-F]{2}")
 # a float literal that may exceed a float's range: a 3-digit exponent or 300 digits in a row
+_SPACED_COLON = re.compile(r'"[ \t\n\r]+:')  # a key with blanks before its colon
 _HUGE = re.compile(r"[eE]\+?\d{3}|\d{300}")
 
 
@@ -120,10 +121,26 @@ def parse_json(text: str, name: str, warnings: list | None = None) -> Any:
     hooks: dict[str, Any] = {}
     if _HUGE.search(text):
         hooks["parse_float"] = number
+    entries = [0]
     if warnings is not None:
-        hooks["object_pairs_hook"] = pairs
+        # duplicate keys, cheaply: the objects' entries counted as they are made (a dict's
+        # hook costs little; object_pairs_hook doubles the parse) against the keys written in
+        # the text. Where no key has blanks before its colon, every key ends in '":', and a
+        # '":' that is no key's end lies inside a string: so when the entries equal the '":'
+        # there are no duplicates. Otherwise (or when unsure) the text is parsed again with
+        # object_pairs_hook, which finds them.
+        def counted(d: dict, entries: list = entries) -> dict:
+            entries[0] += len(d)
+            return d
+        hooks["object_hook"] = counted
     try:
         data = json.loads(text, parse_constant=no_constants, **hooks)
+        if warnings is not None and (entries[0] != text.count('":') or
+                                     _SPACED_COLON.search(text)):
+            del hooks["object_hook"]
+            big.clear()
+            data = json.loads(text, parse_constant=no_constants, object_pairs_hook=pairs,
+                              **hooks)
     except json.JSONDecodeError as e:
         raise LoadError([Problem(name, "", f"invalid JSON at line {e.lineno}, column {e.colno}: "
                                  f"{e.msg}")]) from None
