@@ -208,6 +208,12 @@ def _slim_source(doc: Document, checker: _Checker, sel: int, root: BaseNode | No
 def _structure_checks(checker: _Checker, root: BaseNode, ptr: str,
                       subtrees: dict[str, frozenset] | None = None) -> None:
     # (the depth was checked before building: ``_too_big`` on the expanded reference graph)
+    from b3py.core.decorators import Repeater, RepeatUntilFailure, RepeatUntilSuccess
+    kinds: set = set()
+    for info in checker.infos.values():
+        kinds.update(info.classes.values())
+    if kinds.isdisjoint((Repeater, RepeatUntilFailure, RepeatUntilSuccess)):
+        return  # (only these loop for ever: no walk of a tree without one)
     for node, key, msg in loop_problems(root, checker.compat, subtrees):
         p = getattr(node, "_source_ptr", "") or ptr
         checker.col.error(f"{p}/properties/{key}", msg)
