@@ -31,23 +31,29 @@ MOVES = "south,north,east,west"
 RAINY = {"lc": (0.0547, 0.99, 0.0555),
          "nav": {"R": (0.1795, 0.1316), "G": (0.1363, 0.0871), "Y": (0.166, 0.0339),
                  "B": (0.3889, 0.2448)}}
+#: ... and the step size every learning node of it takes instead of those constant α: 1/√visits
+#: (training seed 0, 10 trials × 3,000 episodes: mean 3.70, 9 of 10 at ≥ 3.68, against 1.32 and
+#: 3 of 10 for the sweep's constant step sizes; seed 1: 3.91, 10 of 10, against 1.23, 5 of 10)
+RAINY_STEPS = {"alphaSchedule": "visits", "alphaPower": 0.5, "alphaMin": 0.0}
 
 
 def rainy_taxi_tree() -> b3py.BehaviorTree:
     """The MAXQ tree with the settings chosen for rainy Taxi (moves that slip)."""
     a, g, e = RAINY["lc"]
-    return taxi_tree(a, g, e, nav=RAINY["nav"], rainy=True)
+    return taxi_tree(a, g, e, nav=RAINY["nav"], rainy=True, steps=RAINY_STEPS)
 
 
 def taxi_tree(lc_alpha: float = 0.1, lc_gamma: float = 0.99, lc_epsilon: float = 0.1,
               nav_alpha: float = 1.0, nav_epsilon: float = 0.1,
               nav: dict[str, tuple[float, float]] | None = None,
-              rainy: bool = False) -> b3py.BehaviorTree:
+              rainy: bool = False, steps: dict | None = None) -> b3py.BehaviorTree:
     """The MAXQ hierarchy as a designer draws it: a learning composite choosing which landmark
     to drive to next (its state: where the passenger is, 4 = in the taxi, and where they go),
     each option a Navigate (a learning action over the four moves, ending at its landmark)
     followed by the pickup or the dropoff, each guarded: the tree never makes an illegal one.
-    ``nav``: each Navigate's own α and ε, by landmark."""
+    ``nav``: each Navigate's own α and ε, by landmark; ``steps``: the step-size schedule of
+    every learning node (default: the constant α)."""
+    steps = steps or {}
     alpha0, epsilon0 = nav_alpha, nav_epsilon
     def navigate(place: str) -> b3py.BaseNode:
         nav_alpha, nav_epsilon = (nav or {}).get(place, (alpha0, epsilon0))
@@ -55,7 +61,7 @@ def taxi_tree(lc_alpha: float = 0.1, lc_gamma: float = 0.99, lc_epsilon: float =
             id=nid(place, "moves"), title=f"Drive to {place}", actions=MOVES,
             perform="target.step", state="target.taxi_row,target.taxi_col",
             reward=f"target.reward_{place}", alpha=nav_alpha, gamma=1.0, epsilon=nav_epsilon,
-            episodic=False)
+            episodic=False, **steps)
         return b3py.Priority([TaxiAt(id=nid(place, "there"), place=place),
                               b3py.Sequence([learn, b3py.Runner(id=nid(place, "on"))],
                                             id=nid(place, "drive"))],
@@ -78,7 +84,7 @@ def taxi_tree(lc_alpha: float = 0.1, lc_gamma: float = 0.99, lc_epsilon: float =
     root = b3py.LearningComposite(
         [option(p) for p in "RGYB"], id=nid("choose"), title="Where next?",
         state="target.passenger,target.destination", reward="target.reward_where",
-        alpha=lc_alpha, gamma=lc_gamma, epsilon=lc_epsilon, episodic=False)
+        alpha=lc_alpha, gamma=lc_gamma, epsilon=lc_epsilon, episodic=False, **steps)
     about = ("Get the passenger, then put them down: a learning composite chooses the landmark "
              "to drive to next, each Navigate is a learning action over the four moves ending "
              "at its landmark, shared by both phases; pickup and dropoff only where they are "
@@ -87,9 +93,10 @@ def taxi_tree(lc_alpha: float = 0.1, lc_gamma: float = 0.99, lc_epsilon: float =
         return b3py.BehaviorTree(
             root, title="Taxi (rainy): MAXQ as a behaviour tree",
             description=about + " Settings for rainy Taxi (is_rainy=true: a move goes to "
-            "either side 10 % of the time each), chosen with b3py sweep "
-            "trees/taxi-rainy-sweep.yaml on training seed 0: small step sizes where the dry "
-            "tree's Navigate actions use α 1.", properties={"env": "Taxi-v4,is_rainy=true"},
+            "either side 10 % of the time each), chosen on training seeds: every learning "
+            "node's step size 1/√visits (the dry tree's Navigate actions use α 1), the "
+            "exploration rates from b3py sweep trees/taxi-rainy-sweep.yaml.",
+            properties={"env": "Taxi-v4,is_rainy=true"},
             id=nid("rainy tree"))
     return b3py.BehaviorTree(root, title="Taxi: MAXQ as a behaviour tree", description=about,
                              properties={"env": "Taxi-v4"}, id=nid("tree"))
