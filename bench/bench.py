@@ -239,11 +239,13 @@ def load_time(groups: int = 1000) -> tuple[float, float, int, float, float]:
         t0 = time.perf_counter()
         json.loads(text)
         t_json = min(t_json, time.perf_counter() - t0)
-    gc.collect()
-    t0 = time.perf_counter()
-    loaded = b3py.load(text, warn=False)
-    t_load = time.perf_counter() - t0
-    del loaded
+    t_load = float("inf")
+    for _ in range(3):  # best of three too: both sides of the ratio measured alike
+        gc.collect()
+        t0 = time.perf_counter()
+        loaded = b3py.load(text, warn=False)
+        t_load = min(t_load, time.perf_counter() - t0)
+        del loaded
     gc.collect()  # (tracemalloc slows a load tenfold: timed above, measured here)
     tracemalloc.start()
     loaded = b3py.load(text, warn=False)
