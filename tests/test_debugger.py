@@ -617,3 +617,42 @@ def test_polling_a_running_agent_is_safe():
     finally:
         th.join(30)
         s.debugger.close()
+
+
+def test_a_closing_server_answers_the_request_in_flight_before_the_process_ends():
+    # the debugger's handlers are daemon threads: a process that ends right after a command
+    # (continue at a run's end) cut the command's answer short (IncompleteRead in a client).
+    # Closing drains the requests in flight first.
+    import subprocess
+    import sys
+    import urllib.request
+    script = (
+        "import os, threading, time\n"
+        "from b3py.traces.http import Handler, make_server\n"
+        "busy = threading.Event()\n"
+        "class H(Handler):\n"
+        "    def do_GET(self):\n"
+        "        self.send_response(200)\n"
+        "        self.send_header('Content-Length', '12')\n"
+        "        self.end_headers()\n"
+        "        busy.set()\n"
+        "        time.sleep(2)  # (the headers are out, the body is not)\n"
+        "        self.wfile.write(b'twelve bytes')\n"
+        "srv = make_server(0, H)\n"
+        "threading.Thread(target=srv.serve_forever, daemon=True).start()\n"
+        "print(srv.server_address[1], flush=True)\n"
+        "busy.wait(60)\n"
+        "srv.shutdown()\n"
+        "srv.drain()\n"
+        "srv.server_close()\n"
+        "os._exit(0)\n")  # (the process ends at once: what is not sent by now is lost)
+    p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True,
+                         cwd=ROOT)
+    try:
+        port = int(p.stdout.readline())
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=60) as r:
+            assert r.read() == b"twelve bytes"
+        assert p.wait(timeout=60) == 0
+    finally:
+        if p.poll() is None:
+            p.kill()

@@ -710,9 +710,11 @@ class Debugger:
             self._closed = True
             for s in self.sessions.values():
                 s.paused = None
+            self._version += 1  # (a long poll in flight answers now, not at its timeout)
             self._cond.notify_all()
         if self.server is not None:
             self.server.shutdown()
+            self.server.drain()  # (the answer to the command that ended the run, say)
             self.server.server_close()
             self.server = None
         for s in list(self.sessions.values()):

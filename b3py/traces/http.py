@@ -7,11 +7,13 @@ from __future__ import annotations
 import http.server
 import socketserver
 import threading
+import time
 from typing import Any
 
 #: most requests a server handles at once (each its own thread); past it a connection waits
 #: in the listen queue, so a flood of connections cannot start unbounded threads
 MAX_CONNECTIONS = 8
+DRAIN_SECONDS = 5.0  # the longest a closing server waits for its answers in flight
 #: seconds a connection may stay idle before the server drops it
 CONNECTION_TIMEOUT = 10
 
@@ -81,5 +83,21 @@ def make_server(port: int, handler: type[Handler]) -> Any:
                 super().process_request_thread(request, client_address)
             finally:
                 slots.release()
+
+        def drain(self, timeout: float = DRAIN_SECONDS) -> None:
+            """After ``shutdown()``: wait (at most ``timeout``) for the requests in flight to be
+            answered. Their threads are daemons, so a process that ends right after a command
+            (``continue`` at a run's end) would otherwise cut the command's answer short."""
+            end = time.monotonic() + timeout
+            got = 0
+            try:
+                while got < MAX_CONNECTIONS:
+                    left = end - time.monotonic()
+                    if left <= 0 or not slots.acquire(timeout=left):
+                        break
+                    got += 1
+            finally:
+                for _ in range(got):
+                    slots.release()
 
     return Server(("127.0.0.1", port), handler)
