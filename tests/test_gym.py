@@ -587,3 +587,10 @@ def test_a_tree_that_steps_optimally_every_way_is_proved_optimal():
     assert exact["sampled"] == 0 and exact["return"] == pytest.approx(-13, abs=1e-9)
     assert checkpoint_score(tree, env, lay, table, optimum) == (-13, True, False)
     assert proves_optimal(tree, env, lay, table, budget=3) is None  # (too many states)
+    from b3py.runs.gym import training
+    old, training.PROOF_CELLS = training.PROOF_CELLS, 100  # (Q* by steps left too big to keep)
+    try:
+        assert proves_optimal(tree, env, lay, table) is None
+        assert checkpoint_score(tree, env, lay, table, optimum) == (-13, True, False)
+    finally:
+        training.PROOF_CELLS = old

@@ -503,6 +503,10 @@ class _Suboptimal(Exception):
     pass
 
 
+#: the most Q* values by steps left (horizon × states × actions) a proof keeps (160 MB)
+PROOF_CELLS = 20_000_000
+
+
 def proves_optimal(tree: Any, env: Any, layout: Layout, table: Table,
                    budget: int = TIE_STATES) -> bool | None:
     """Does the frozen tree take an optimal action at every step of every episode, every tie
@@ -512,6 +516,8 @@ def proves_optimal(tree: Any, env: Any, layout: Layout, table: Table,
     is 0), so the search (``merged_episode``) ends at the first step that loses: False. None
     when a start needs more than ``budget`` states (a proof along optimal paths rarely does)."""
     horizon = layout.max_steps
+    if horizon * table.n_states * table.n_actions > PROOF_CELLS:
+        return None  # (Q* by the steps left would not fit: the full exact score instead)
     q = table.q_by_steps_left(horizon)  # q[h]: h + 1 steps left
     v = q.max(axis=2)
     tol = OPTIMAL_TOL * max(1.0, float(np.abs(v[-1]).max()))
