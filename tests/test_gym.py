@@ -594,3 +594,30 @@ def test_a_tree_that_steps_optimally_every_way_is_proved_optimal():
         assert checkpoint_score(tree, env, lay, table, optimum) == (-13, True, False)
     finally:
         training.PROOF_CELLS = old
+
+
+def test_a_checkpoint_with_the_greedy_choices_of_one_proved_optimal_is_not_scored_again(
+        monkeypatch):
+    # a frozen tree's behaviour depends only on each learning node's greedy (tied-best)
+    # choices by state; once a checkpoint is proved optimal, the next ones with the same
+    # choices are optimal too: the curve is the same as when every checkpoint is scored anew
+    from b3py.runs.gym import training
+    st = GymSettings(env="CliffWalking-v1", tree=str(TREES / "cliffwalking.json"), episodes=80,
+                     trials=1, seed=1000, eval_every=10)
+    data = training.prepare(st)
+    calls = []
+    real = training.checkpoint_score
+
+    def counted(*a):
+        calls.append(1)
+        return real(*a)
+    monkeypatch.setattr(training, "checkpoint_score", counted)
+    cached = training.run_trial(st, 0, data)["tree"]
+    n_cached = len(calls)
+    monkeypatch.setattr(training, "policy_key", lambda nodes: object())  # (never the same)
+    calls.clear()
+    fresh = training.run_trial(st, 0, data)["tree"]
+    assert len(calls) == 7 and n_cached < 7
+    for k in ("curve", "first_optimal", "final", "checkpoint_draws"):
+        assert cached[k] == fresh[k], k
+    assert cached["first_optimal"] is not None

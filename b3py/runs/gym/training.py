@@ -573,6 +573,21 @@ def checkpoint_score(tree: Any, env: Any, layout: Layout, table: Any,
     return r["return"], ok, reads and not ok
 
 
+def policy_key(nodes: list) -> tuple:
+    """What a frozen tree's behaviour depends on: each learning node's greedy choices (the
+    choices tied at its best Q-value) in each state it has values for. Two checkpoints with
+    the same key score the same, exactly (the composite's values, for one, keep moving while
+    its choices stay)."""
+    out = []
+    for n in nodes:
+        rows = []
+        for s, row in n.q.items():
+            best = max(row)
+            rows.append((s, tuple(i for i, x in enumerate(row) if x == best)))
+        out.append((n.id, n.q0, frozenset(rows)))
+    return tuple(out)
+
+
 def _is_optimal(ret: float, optimum: float) -> bool:
     return abs(ret - optimum) <= OPTIMAL_TOL * max(1.0, abs(optimum))
 
@@ -629,6 +644,8 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
         out["stationary"] = _best_stationary(settings.env, table, layout.max_steps)
     curve: list[tuple[int, float]] = []
     not_optimal: set[int] = set()  # checkpoints not optimal, exactly
+    nodes = learning_nodes(tree)
+    proved: list = [None]  # the policy_key of the last checkpoint proved optimal
     undecided_at = 0  # checkpoints of those whose score reads as the optimum (a draw in it)
     returns = []
     steps = 0
@@ -637,7 +654,12 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
         returns.append(run_episode(tree, world, seed, bb, session=session))
         steps += world.steps
         if table is not None and e in marks and e < settings.episodes:
-            score, ok, undecided = checkpoint_score(tree, env, layout, table, optimum)
+            key = policy_key(nodes) if optimum is not None else None
+            if key is not None and key == proved[0]:  # the same greedy policy, proved optimal
+                score, ok, undecided = optimum, True, False
+            else:
+                score, ok, undecided = checkpoint_score(tree, env, layout, table, optimum)
+                proved[0] = key if ok else None
             curve.append((e, score))
             if not ok:
                 not_optimal.add(e)
