@@ -25,7 +25,7 @@ import numpy as np
 
 from b3py.base.errors import TreeError
 from b3py.batch.streams import Streams
-from b3py.learning.nodes import FALSE, TRUE, LearningAction
+from b3py.learning.nodes import FALSE, TRUE, LearningAction, visits_step
 
 if TYPE_CHECKING:
     from b3py.batch.tree import BatchTree
@@ -369,9 +369,7 @@ class ArrayLearner:
         cnt = self._v_cells.take(cell) + 1
         self._v_cells[cell] = cnt
         if node.alphaSchedule == "visits":
-            power = node.alphaPower  # (1: the scalar node's 1.0 / n, bit for bit)
-            alpha = np.maximum(node.alphaMin, 1.0 / cnt if power == 1.0 else
-                               cnt.astype(np.float64) ** -power)
+            alpha = np.maximum(node.alphaMin, visits_step(cnt, node.alphaPower))
         else:
             alpha = node.alpha
         old = self._q_cells.take(cell)

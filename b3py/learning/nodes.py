@@ -250,6 +250,12 @@ _COMMON_PROPS = (
 )
 
 
+def visits_step(n: Any, power: float) -> Any:
+    """The visits schedule's step size before its floor, 1/n^power, for a count or an array of
+    counts (power 1: exactly ``1.0 / n``, as before the schedule had a power)."""
+    return 1.0 / n if power == 1.0 else n ** -power
+
+
 def _started(mem: dict, a: int, s: tuple) -> None:
     """A choice starts: the node's memory for the agent holds it until it terminates."""
     mem["choice"] = a
@@ -412,8 +418,7 @@ class _Learner:
             cnt = self.n[s] = [0] * len(self.choices)
         cnt[a] += 1
         if self.alphaSchedule == "visits":
-            power = self.alphaPower
-            return max(self.alphaMin, 1.0 / cnt[a] if power == 1.0 else cnt[a] ** -power)
+            return max(self.alphaMin, visits_step(cnt[a], self.alphaPower))
         return self.alpha
 
     def update(self, s: tuple, a: int, ret: float, k: int, s_next: tuple | None) -> None:

@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 
+from b3py.learning.nodes import visits_step
+
 
 class FlatQ:
     """Q[obs, action]; ε-greedy with uniform tie-breaking; one seeded Generator."""
@@ -39,9 +41,7 @@ class FlatQ:
         alpha = self.alpha
         if self.visits is not None:
             self.visits[s, a] += 1
-            n = float(self.visits[s, a])
-            power = self.alpha_power
-            alpha = max(self.alpha_min, 1.0 / n if power == 1.0 else n ** -power)
+            alpha = max(self.alpha_min, visits_step(float(self.visits[s, a]), self.alpha_power))
         self.q[s, a] += alpha * (target - self.q[s, a])
 
     def episode(self, env: Any, seed: int, counter: dict) -> float:
