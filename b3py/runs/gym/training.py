@@ -416,7 +416,7 @@ def _support(row: np.ndarray) -> set[int]:
 
 
 def exact_return(tree: Any, env: Any, layout: Layout, table: Table,
-                 enumerate_episodes: bool = True) -> dict:
+                 enumerate_episodes: bool = True, prove: bool = True) -> dict:
     """The frozen greedy tree's expected return, exactly: every tie a learning node meets is
     broken every way it can be, each weighted by its chance (``every_tie_break``).
     Stochastic environment: its action distribution read state by state (``probe_policy``)
@@ -424,8 +424,11 @@ def exact_return(tree: Any, env: Any, layout: Layout, table: Table,
     were that policy's. Deterministic: the tree runs from every start state (weighted by the
     start distribution), each start's episode once for every way its ties break, up to
     TIE_EPISODES ways (``enumerate_episodes``; False: once, the ties drawn by the nodes'
-    generators, for the checkpoints of a curve). ``sampled``: the starts (or states probed)
-    whose result is one draw of their tie-breaks, not all of them."""
+    generators, for the checkpoints of a curve), past that searched tick by tick
+    (``merged_episode``), past that proved optimal if it can be (``prove``: every way it
+    breaks its ties steps optimally, so the start scores the optimum from it). ``sampled``:
+    the starts (or states probed) whose result is one draw of their tie-breaks, not all of
+    them."""
     horizon = layout.max_steps
     from b3py.runs.gym.blackjack import Score
     with frozen(tree):
@@ -446,6 +449,8 @@ def exact_return(tree: Any, env: Any, layout: Layout, table: Table,
             total = 0.0
             stuck_at = 0
             sampled = 0
+            prove = prove and _Proof.fits(table, horizon)
+            proof = None
             for s in table.starts():
                 stuck: list = []
 
@@ -458,6 +463,11 @@ def exact_return(tree: Any, env: Any, layout: Layout, table: Table,
                     v = merged_episode(tree, world, model, nodes, int(s))
                     if v is not None:
                         leaves = [(1.0, v)]
+                if leaves is None and enumerate_episodes and prove:  # still too many: every
+                    if proof is None:  # way optimal, if it can be proved
+                        proof = _Proof(table, horizon)
+                    if proof.start(tree, world, model, nodes, int(s)):
+                        leaves = [(1.0, proof.value(int(s)))]
                 if leaves is None:  # one run, its ties drawn (and counted)
                     count = _TieCount()
                     with _ties_broken_by(nodes, count):
@@ -507,39 +517,66 @@ class _Suboptimal(Exception):
 PROOF_CELLS = 20_000_000
 
 
+class _Proof:
+    """Optimality proofs from single start states of a deterministic environment: a return
+    within the horizon is the optimum exactly when no step loses against it (its advantage,
+    r + V*(s') - V*(s) with the steps left, is 0), so a search of every way the frozen tree's
+    ties break (``merged_episode``) can end at the first step that loses."""
+
+    def __init__(self, table: Table, horizon: int) -> None:
+        self.horizon = horizon
+        self.q = table.q_by_steps_left(horizon)  # q[h]: h + 1 steps left
+        self.v = self.q.max(axis=2)
+        self.tol = OPTIMAL_TOL * max(1.0, float(np.abs(self.v[-1]).max()))
+
+    @staticmethod
+    def fits(table: Table, horizon: int) -> bool:
+        """Does Q* by the steps left fit (else no proof: the full exact score instead)?"""
+        return horizon * table.n_states * table.n_actions <= PROOF_CELLS
+
+    def check(self, s: int, t: int, a: Any) -> None:
+        h = self.horizon - t
+        v = self.v
+        if a is None:  # stuck: the episode's scoring ends here, with nothing more to gain
+            if h > 0 and abs(v[h - 1, s]) > self.tol:
+                raise _Suboptimal
+            return
+        if h <= 0 or self.q[h - 1, s, a] < v[h - 1, s] - self.tol:
+            raise _Suboptimal
+
+    def value(self, s: int) -> float:
+        """The optimum from ``s``: the start's exact score once it is proved."""
+        return float(self.v[-1, s])
+
+    def start(self, tree: Any, world: GymWorld, model: Any, nodes: list, s: int,
+              budget: int = TIE_STATES) -> bool | None:
+        """Does the frozen tree step optimally from ``s``, every way? None past ``budget``."""
+        try:
+            v = merged_episode(tree, world, model, nodes, s, budget, self.check)
+        except _Suboptimal:
+            return False
+        return None if v is None else True
+
+
 def proves_optimal(tree: Any, env: Any, layout: Layout, table: Table,
                    budget: int = TIE_STATES) -> bool | None:
     """Does the frozen tree take an optimal action at every step of every episode, every tie
     broken every way, from every start of a deterministic environment? Then its exact
-    return is the optimum. A return within the horizon is the optimum exactly when every step
-    loses nothing against the optimum (its advantage, r + V*(s') - V*(s) with the steps left,
-    is 0), so the search (``merged_episode``) ends at the first step that loses: False. None
-    when a start needs more than ``budget`` states (a proof along optimal paths rarely does)."""
+    return is the optimum (``_Proof``). False at the first step that loses; None when a start
+    needs more than ``budget`` states (a proof along optimal paths rarely does), or Q* by the
+    steps left is too big to keep."""
     horizon = layout.max_steps
-    if horizon * table.n_states * table.n_actions > PROOF_CELLS:
-        return None  # (Q* by the steps left would not fit: the full exact score instead)
-    q = table.q_by_steps_left(horizon)  # q[h]: h + 1 steps left
-    v = q.max(axis=2)
-    tol = OPTIMAL_TOL * max(1.0, float(np.abs(v[-1]).max()))
-
-    def check(s: int, t: int, a: Any) -> None:
-        h = horizon - t
-        if a is None:  # stuck: the episode's scoring ends here, with nothing more to gain
-            if h > 0 and abs(v[h - 1, s]) > tol:
-                raise _Suboptimal
-            return
-        if h <= 0 or q[h - 1, s, a] < v[h - 1, s] - tol:
-            raise _Suboptimal
+    if not _Proof.fits(table, horizon):
+        return None
+    proof = _Proof(table, horizon)
     model = _ModelEnv(env, horizon)
     world = GymWorld(layout, model)
     nodes = learning_nodes(tree)
     with frozen(tree):
         for s in table.starts():
-            try:
-                if merged_episode(tree, world, model, nodes, int(s), budget, check) is None:
-                    return None
-            except _Suboptimal:
-                return False
+            ok = proof.start(tree, world, model, nodes, int(s), budget)
+            if not ok:
+                return ok
     return True
 
 
@@ -567,7 +604,7 @@ def checkpoint_score(tree: Any, env: Any, layout: Layout, table: Any,
     proof = proves_optimal(tree, env, layout, table)
     if proof:
         return optimum, True, False
-    r = exact_return(tree, env, layout, table)
+    r = exact_return(tree, env, layout, table, prove=proof is False)  # (None: it gave up)
     reads = _is_optimal(r["return"], optimum)  # (with some starts drawn it may read so)
     ok = reads and not r["sampled"] and proof is None  # (False: a way loses somewhere)
     return r["return"], ok, reads and not ok
@@ -665,10 +702,6 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
                 not_optimal.add(e)
             undecided_at += undecided
     final = exact_return(tree, env, layout, table) if table is not None else None
-    if final is not None and final["sampled"] and optimum is not None and \
-            isinstance(table, Table) and table.deterministic and \
-            _is_optimal(final["return"], optimum) and proves_optimal(tree, env, layout, table):
-        final = {**final, "return": optimum, "sampled": 0}  # (every way optimal: exact)
     if final is not None and settings.episodes in marks:
         curve.append((settings.episodes, final["return"]))
         if final.get("sampled"):
