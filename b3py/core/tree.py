@@ -69,6 +69,7 @@ class BehaviorTree:
         self.exhausted: str | None = None  # why the last tick ended with ERROR (budget)
         #: built-in Sequence/Priority run compiled (b3py.compiled); False: the generic drivers
         self.compiled = True
+        self._traced = False  # wired with a tracer once: its nodes may hold closers of their own
         self._nodes: list[BaseNode] = []
         self._index: dict[str, int] = {}
         self._coded: dict[str, int] = {}
@@ -142,8 +143,7 @@ class BehaviorTree:
         compat = self.compat == "behavior3js"
         tracer = self.tracer
         compiled = tracer is None and self.compiled
-        # only a tree wired with a tracer before gave its nodes closers of their own
-        traced_before = self.__dict__.get("_traced", False)
+        traced_before = self._traced
         if tracer is not None:
             self._traced = True
         from b3py.core.compiled import compilable, compile_node, inlined

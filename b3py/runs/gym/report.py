@@ -34,11 +34,10 @@ def _arm(results: list[dict], key: str, optimum: float | None) -> dict | None:
         return None
     finals = [r["final"] for r in rows if r["final"] is not None]
     firsts = [r["first_optimal"] for r in rows]
-    from b3py.runs.gym.training import OPTIMAL_TOL
+    from b3py.runs.gym.training import is_optimal
     # (a final score holding a draw of some ties may read as the optimum by luck: not counted)
     optimal = [optimum is not None and r["final"] is not None and not r.get("tie_draws") and
-               abs(r["final"] - optimum) <= OPTIMAL_TOL * max(1.0, abs(optimum))
-               for r in rows]
+               is_optimal(r["final"], optimum) for r in rows]
     reached = [f for f in firsts if f is not None]
     return {
         "final_mean": statistics.fmean(finals) if finals else None,

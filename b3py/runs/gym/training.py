@@ -596,16 +596,16 @@ def checkpoint_score(tree: Any, env: Any, layout: Layout, table: Any,
     if not isinstance(table, Table) or not table.deterministic or optimum is None:
         r = exact_return(tree, env, layout, table)
         drawn = r.get("sampled", 0) > 0
-        ok = optimum is not None and _is_optimal(r["return"], optimum)
+        ok = optimum is not None and is_optimal(r["return"], optimum)
         return r["return"], ok and not drawn, ok and drawn
     drawn_score = exact_return(tree, env, layout, table, enumerate_episodes=False)["return"]
-    if not _is_optimal(drawn_score, optimum):
+    if not is_optimal(drawn_score, optimum):
         return drawn_score, False, False
     proof = proves_optimal(tree, env, layout, table)
     if proof:
         return optimum, True, False
     r = exact_return(tree, env, layout, table, prove=proof is False)  # (None: it gave up)
-    reads = _is_optimal(r["return"], optimum)  # (with some starts drawn it may read so)
+    reads = is_optimal(r["return"], optimum)  # (with some starts drawn it may read so)
     ok = reads and not r["sampled"] and proof is None  # (False: a way loses somewhere)
     return r["return"], ok, reads and not ok
 
@@ -625,7 +625,8 @@ def policy_key(nodes: list) -> tuple:
     return tuple(out)
 
 
-def _is_optimal(ret: float, optimum: float) -> bool:
+def is_optimal(ret: float, optimum: float) -> bool:
+    """Is a score the optimum (to rounding)?"""
     return abs(ret - optimum) <= OPTIMAL_TOL * max(1.0, abs(optimum))
 
 
@@ -641,7 +642,7 @@ def _first_optimal(curve: list[tuple[int, float]], optimum: float,
     """The first checkpoint whose score is the optimum, leaving out those ``not_optimal``
     says are not (a score holding a draw of the ties may be a lucky one)."""
     for ep, ret in curve:
-        if _is_optimal(ret, optimum) and ep not in not_optimal:
+        if is_optimal(ret, optimum) and ep not in not_optimal:
             return ep
     return None
 
