@@ -11,7 +11,6 @@ the tree and the flat baseline), the tree's learning nodes and the baseline's ge
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
@@ -24,13 +23,19 @@ from b3py.learning.nodes import LearningAction, learning_nodes
 from b3py.runs.gym.envs import EnvSpec, Layout
 from b3py.runs.gym.exact import Table, as_table, greedy_policy
 from b3py.runs.gym.flatq import FlatQ
+from b3py.runs.gym.ties import (  # noqa: F401  (every_tie_break, merged_episode: their old place)
+    FROZEN_IDLE,
+    TIE_EPISODES,
+    TIE_STATES,
+    _TieCount,
+    _ties_broken_by,
+    every_tie_break,
+    merged_episode,
+)
 from b3py.runs.gym.world import GymWorld
 
 #: ticks in a row without an environment step before a trial stops with an error
 IDLE_TICKS = 1000
-#: ... before a frozen tree being scored counts as stuck there (greedy and learning nothing,
-#: it loops for ever; only tie-breaking draws could get it out, at 2^-100 odds or less)
-FROZEN_IDLE = 100
 #: a tolerance for "exactly optimal" (the sums of a few hundred doubles)
 OPTIMAL_TOL = 1e-9
 
@@ -122,222 +127,6 @@ def run_episode(tree: Any, world: GymWorld, seed: int | None, bb: Blackboard | N
             idle = 0
     (tree if session is None else session).close(world, bb)
     return world.episode_return
-
-
-class _TieScript:
-    """The tie-breaks of one run of frozen learning nodes: the i-th tie takes choice
-    ``script[i]`` (the first past the script's end); ``seen`` records each tie's size."""
-
-    __slots__ = ("script", "seen")
-
-    def __init__(self) -> None:
-        self.script: list[int] = []
-        self.seen: list[int] = []
-
-    def pick(self, node: Any, k: int) -> int:
-        i = len(self.seen)
-        self.seen.append(k)
-        return self.script[i] if i < len(self.script) else 0
-
-
-class _TieCount:
-    """Ties broken as usual (the node's generator), and counted."""
-
-    __slots__ = ("n",)
-
-    def __init__(self) -> None:
-        self.n = 0
-
-    def pick(self, node: Any, k: int) -> int:
-        self.n += 1
-        return int(node.rng.integers(k))
-
-
-#: the most runs ``every_tie_break`` makes of one state probed, and of one episode from a start
-#: state (an episode's ties multiply: a partly trained tree breaks thousands of ways)
-TIE_RUNS = 512
-TIE_EPISODES = 32
-
-
-@contextmanager
-def _ties_broken_by(nodes: list, breaker: Any):
-    """The nodes' ties broken by ``breaker.pick`` meanwhile (whatever broke them before, after:
-    a search may run inside another's run)."""
-    before = [n._ties for n in nodes]
-    for n in nodes:
-        n._ties = breaker
-    try:
-        yield
-    finally:
-        for n, b in zip(nodes, before):
-            n._ties = b
-
-
-def every_tie_break(nodes: list, run: Callable[[], Any], limit: int | None = TIE_RUNS
-                    ) -> list[tuple[float, Any]] | None:
-    """``run()`` once for every way the frozen ``nodes`` can break the ties they meet (each
-    tie uniform among its choices, as the generator would break it), with that way's
-    probability: [(probability, result)], the probabilities summing to 1. None when that
-    takes more than ``limit`` runs. ``run`` must start from the same state each time (the
-    world and a fresh agent): the ties met then depend only on the choices before them."""
-    rec = _TieScript()
-    out: list[tuple[float, Any]] = []
-    script: list[int] = []
-    while True:
-        rec.script, rec.seen = script, []
-        with _ties_broken_by(nodes, rec):
-            v = run()
-        seen = rec.seen
-        p = 1.0
-        for k in seen:
-            p /= k
-        out.append((p, v))
-        nxt = [script[i] if i < len(script) else 0 for i in range(len(seen))]
-        while nxt and nxt[-1] + 1 >= seen[len(nxt) - 1]:  # (an odometer over the ties)
-            nxt.pop()
-        if not nxt:
-            return out
-        if limit is not None and len(out) >= limit:
-            return None
-        nxt[-1] += 1
-        script = nxt
-
-
-#: the most tick-start states ``merged_episode`` visits for one start state
-TIE_STATES = 20_000
-
-
-class _TooMany(Exception):
-    pass
-
-
-def _freeze(v: Any) -> Any:
-    """A hashable stand-in for an agent's memory value (TypeError where there is none)."""
-    t = type(v)
-    if t in (int, float, str, bool) or v is None:
-        return v
-    if t is tuple or t is list:
-        return (t is list, *map(_freeze, v))
-    if t is dict:
-        return ("d", *sorted((k, _freeze(x)) for k, x in v.items()))
-    if t in (bytes, bytearray):
-        return bytes(v)
-    idx = getattr(v, "_idx", None)  # a node (the open-node stack holds them)
-    if isinstance(idx, int) and getattr(v, "_tree", None) is not None:
-        return ("node", idx)
-    raise TypeError(t.__name__)
-
-
-def _copy_board(bb: Blackboard, keep: dict) -> Blackboard:
-    """An agent's blackboard copied, its nodes and the tree's own tables shared (``keep``)."""
-    import copy
-    out = Blackboard()
-    out._base = copy.deepcopy(bb._base, dict(keep))
-    for tid, m in bb._trees.items():
-        c = out._tree(tid)
-        c.values = copy.deepcopy(m.values, dict(keep))
-        c.nodes = copy.deepcopy(m.nodes, dict(keep))
-        c.flags = bytearray(m.flags)
-        c.open_nodes = list(m.open_nodes)
-        c.index, c.coded = m.index, m.coded
-    return out
-
-
-#: a learning node's memory of its last choice, dead once the choice ended (the next decision
-#: sets it again): left out of the state, so that ways which met again are merged
-_DEAD = frozenset(("R", "k", "s", "sk"))
-
-
-def _board_key(bb: Blackboard, learners: frozenset) -> Any:
-    def node_mem(nid: str, m: dict) -> Any:
-        if nid in learners and m.get("choice", 0) is None:
-            m = {k: v for k, v in m.items() if k not in _DEAD}
-        return _freeze(m)
-    return (_freeze(bb._base), *((tid, _freeze(m.values),
-                                  tuple(sorted((nid, node_mem(nid, nm))
-                                               for nid, nm in m.nodes.items())),
-                                  bytes(m.flags), tuple(n._idx for n in m.open_nodes))
-                                 for tid, m in sorted(bb._trees.items())))
-
-
-_WORLD_KEY = ("observation", "steps", "terminated", "truncated")
-
-
-def merged_episode(tree: Any, world: GymWorld, model: Any, nodes: list, start: int,
-                   budget: int = TIE_STATES, step_check: Any = None) -> float | None:
-    """The frozen tree's expected return from ``start`` in a deterministic environment, every
-    tie broken every way, each weighted by its chance: ``every_tie_break`` made tick by tick,
-    the ways that reach the same state (the environment's, the agent's memory, the step count)
-    merged, so that two shortest ways round a block cost two ticks, not two episodes. None when
-    that visits more than ``budget`` states. ``step_check(s, t, a)``: called for each action
-    ``a`` the tree takes in state ``s`` at step ``t`` (``a`` None: it is stuck there), and may
-    raise to end the search."""
-    import sys
-    keep = {id(n): n for n in tree.nodes()}
-    learners = frozenset(n.id for n in nodes)
-    memo: dict = {}
-    visited = [0]
-
-    def world_state() -> tuple:
-        d = dict(world.__dict__)
-        return d, dict(world._chan), world._box[0]
-
-    def restore(ws: tuple) -> None:
-        d, chan, box = ws
-        for k, v in d.items():
-            if k not in ("_chan", "_box"):
-                world.__dict__[k] = v
-        for k in [k for k in world.__dict__ if k not in d]:  # a reward channel made since:
-            del world.__dict__[k]  # made again on its first read, as it was then
-        world._chan.clear()  # (in place: a reward_<name> reader holds these very objects)
-        world._chan.update(chan)
-        world._box[0] = box
-
-    def value(bb: Blackboard, ws: tuple, ms: tuple, idle: int) -> float:
-        try:
-            key: Any = (ms, idle, tuple(ws[0].get(k) for k in _WORLD_KEY),
-                        _freeze(ws[1]), ws[2], _board_key(bb, learners))
-            hash(key)
-        except TypeError:
-            key = None
-        if key is not None and key in memo:
-            return memo[key]
-        visited[0] += 1
-        if visited[0] > budget:
-            raise _TooMany
-
-        def tick() -> float:  # one tick from this state, and what the episode gains after it
-            b = _copy_board(bb, keep)
-            restore(ws)
-            model.s, model.t = ms
-            r0 = world.episode_return
-            world.begin_tick()
-            tree.tick(world, b)
-            v = world.episode_return - r0
-            nxt_idle = idle + 1 if world.chosen is None else 0
-            if step_check is not None and (world.chosen is not None or
-                                           nxt_idle >= FROZEN_IDLE):
-                step_check(ms[0], ms[1], world.chosen)
-            if not world.done and nxt_idle < FROZEN_IDLE:
-                v += value(b, world_state(), (model.s, model.t), nxt_idle)
-            return v
-        ways = every_tie_break(nodes, tick, None)
-        assert ways is not None
-        total = sum(p * v for p, v in ways)
-        if key is not None:
-            memo[key] = total
-        return total
-
-    old = sys.getrecursionlimit()
-    sys.setrecursionlimit(max(old, 20 * world._max_steps + 1000))
-    try:
-        model.start(start)
-        world.reset(None)
-        return value(Blackboard(), world_state(), (model.s, model.t), 0)
-    except _TooMany:
-        return None
-    finally:
-        sys.setrecursionlimit(old)
 
 
 def probe_policy(tree: Any, layout: Layout, observations: Any) -> tuple[np.ndarray, int]:
