@@ -229,6 +229,19 @@ def test_learning_nodes_on_arrays_learn_what_one_tree_per_agent_learns(agents, s
         assert made > 0 or key == "w2", key  # (the node did learn)
 
 
+@pytest.mark.parametrize("power", [0.5, 0.6, 0.85])
+def test_the_visits_step_on_arrays_is_pythons_bit_for_bit(power):
+    # numpy's vectorised power (AVX-512 builds) differs from C's pow in the last bit for some
+    # counts: a batch's step sizes must be the scalar node's, 1/n**power as Python computes it
+    data = _tree("actions", "plain")
+    data["nodes"]["w"]["properties"].update(alphaSchedule="visits", alphaPower=power)
+    bt = b3py.batch.load(data, {"IsHungry": IsHungry}, agents=2, learning="vectorised")
+    lr = next(lr for lr in bt.learners.values() if lr.node.id == "w")
+    for counts in (np.arange(1, 3000), np.array([5, 70_000, 2, 69_999]), np.arange(1, 3000)):
+        got = lr._visits_steps(counts).tolist()
+        assert got == [b3py.learning.nodes.visits_step(int(c), power) for c in counts.tolist()]
+
+
 def test_what_learning_on_arrays_cannot_read_is_refused_with_the_reason():
     data = _tree("actions", "plain")
     data["nodes"]["eat"]["properties"]["state"] = "blackboard.s"

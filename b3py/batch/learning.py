@@ -35,6 +35,46 @@ I8 = np.int8
 _SPAN = 1 << 16  # a state value's room in a state's code, with several sources
 _OFF = 1 << 15
 _LUT_MAX = 1 << 22  # codes below this are looked up in a table
+_NARROW = 16  # rows up to this wide are reduced column by column
+
+
+def row_max(q: np.ndarray) -> np.ndarray:
+    """Each row's largest value. numpy's ``max(axis=1)`` over a short last axis costs some
+    10× what a few ``np.maximum`` of its columns cost (33 µs against 3 µs for 1,000 rows of 3);
+    a maximum is exact either way."""
+    w = q.shape[1]
+    if w > _NARROW or w < 2:
+        return q.max(axis=1)
+    m = np.maximum(q[:, 0], q[:, 1])
+    for j in range(2, w):
+        np.maximum(m, q[:, j], out=m)
+    return m
+
+
+def _tie_counts(top: np.ndarray) -> np.ndarray:
+    """How many True each row of ``top`` has (column by column, as ``row_max``)."""
+    w = top.shape[1]
+    if w > _NARROW or w < 2:
+        return top.sum(axis=1)
+    c = top[:, 0].astype(np.int64)
+    for j in range(1, w):
+        c += top[:, j]
+    return c
+
+
+def _nth_true(top: np.ndarray, pick: np.ndarray) -> np.ndarray:
+    """The column of the (pick+1)-th True of each row of ``top``."""
+    w = top.shape[1]
+    if w > _NARROW:
+        rank = top.cumsum(axis=1)
+        return (top & (rank == (pick + 1)[:, None])).argmax(axis=1)
+    out = np.zeros(len(pick), np.int64)
+    seen = np.zeros(len(pick), np.int64)
+    for j in range(w):
+        col = top[:, j]
+        out[col & (seen == pick)] = j
+        seen += col
+    return out
 
 
 def refusal(node: Any) -> str | None:
@@ -239,6 +279,7 @@ class ArrayLearner:
         self._gk = [1.0]  # gamma ** k, as Python computes it (the scalar node's numbers)
         self._gk_arr = np.ones(1)
         self._afters = 0  # calls of ``after``: no agent's k is above it
+        self._steps = np.empty(0)  # the visits schedule's step size by count (_visits_steps)
         self._longer(2)
         #: f(learner, agents, source values, choices) per decision
         self.listeners: list[Any] = []
@@ -339,21 +380,36 @@ class ArrayLearner:
             go = (eps > 0).nonzero()[0]
             if len(go):
                 explored[go] = st.random(agents[go]) < eps[go]
-        best = q.max(axis=1)
+        best = row_max(q)
         top = q == best[:, None]
         a = top.argmax(axis=1)
-        count = top.sum(axis=1)
+        count = _tie_counts(top)
         tie = ~explored & (count > 1)
         if np.count_nonzero(tie):
             pick = st.integers(agents[tie], count[tie])
-            rank = top[tie].cumsum(axis=1)
-            a[tie] = (top[tie] & (rank == (pick + 1)[:, None])).argmax(axis=1)
+            a[tie] = _nth_true(top[tie], pick)
         if np.count_nonzero(explored):
             a[explored] = st.integers(agents[explored], self.width)
         self.decisions[agents] += 1
         for f in self.listeners:
             f(self, agents, values, a)
         return a
+
+    def _visits_steps(self, cnt: np.ndarray) -> np.ndarray:
+        """The visits schedule's step size for each count, as the scalar node computes it.
+        ``1/n`` is exact in numpy too; ``n ** -power`` is not: numpy's vectorised ``power``
+        (AVX-512 builds) differs from C's ``pow``, which Python uses, in the last bit for some
+        5 % of counts, so the steps come from a table made by Python, grown as counts grow."""
+        power = self.node.alphaPower
+        if power == 1.0:
+            return visits_step(cnt, power)
+        top = int(cnt.max()) if len(cnt) else 0
+        table = self._steps
+        if top >= len(table):
+            have = len(table)
+            more = [visits_step(i, power) for i in range(max(have, 1), max(top + 1, 2 * have))]
+            self._steps = table = np.concatenate([table if have else [1.0], more])
+        return table.take(cnt)
 
     def update(self, agents: np.ndarray, s: np.ndarray, a: np.ndarray, ret: np.ndarray,
                k: np.ndarray, s_next: np.ndarray | None) -> None:
@@ -363,13 +419,13 @@ class ArrayLearner:
         if s_next is None:
             target = ret
         else:
-            target = ret + self.gamma_k(k) * self._q_rows.take(
-                self._rows(agents, s_next), axis=0).max(axis=1)
+            target = ret + self.gamma_k(k) * row_max(self._q_rows.take(
+                self._rows(agents, s_next), axis=0))
         cell = (agents * self.cap + s) * self.width + a
         cnt = self._v_cells.take(cell) + 1
         self._v_cells[cell] = cnt
         if node.alphaSchedule == "visits":
-            alpha = np.maximum(node.alphaMin, visits_step(cnt, node.alphaPower))
+            alpha = np.maximum(node.alphaMin, self._visits_steps(cnt))
         else:
             alpha = node.alpha
         old = self._q_cells.take(cell)
