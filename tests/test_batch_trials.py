@@ -246,11 +246,13 @@ def test_what_learning_on_arrays_cannot_read_is_refused_with_the_reason():
     data = _tree("actions", "plain")
     data["nodes"]["eat"]["properties"]["state"] = "blackboard.s"
     data["nodes"]["w"]["properties"]["intraOption"] = True
+    data["nodes"]["w"]["properties"]["allowed"] = "target.mask"
     with pytest.raises(b3py.TreeError) as e:
         b3py.batch.load(data, {"IsHungry": IsHungry}, agents=2, learning="vectorised")
     msg = str(e.value)
     assert "/nodes/eat" in msg and "its state blackboard.s (only target sources" in msg
     assert "/nodes/w" in msg and "intra-option learning" in msg
+    assert "its allowed actions (an action mask)" in msg
     assert "learning='per-agent' runs it" in msg
 
 

@@ -88,6 +88,22 @@ def test_observations_and_actions_have_names():
         layout_of("Taxi-v4")[1].action("pikup")
 
 
+def test_the_allowed_actions_are_the_environments_action_mask():
+    env, lay = layout_of("Taxi-v4")
+    w = GymWorld(lay, env)
+    for seed in range(30):
+        obs = w.reset(seed)
+        mask = env.unwrapped.action_mask(obs)
+        assert w.allowed_actions == {a for a, m in zip(lay.actions, mask) if m}
+    w.show(int(env.unwrapped.encode(4, 1, 0, 1)))  # row 4, column 1: a wall to the west
+    assert w.allowed_actions == {"north", "east"}
+    env, lay = layout_of("FrozenLake-v1")
+    w = GymWorld(lay, env)
+    w.reset(0)
+    with pytest.raises(b3py.TreeError, match=r"gym:FrozenLake-v1 has no action mask"):
+        _ = w.allowed_actions
+
+
 def test_reward_channels_are_apart_and_one_tick_is_one_step():
     env, lay = layout_of("CliffWalking-v1")
     w = GymWorld(lay, env)
@@ -491,7 +507,7 @@ def test_exact_scoring_breaks_a_frozen_tree_s_ties_every_way():
     tree = b3py.gym.load(shipped_tree("Taxi-v4"), seed=3)
     world = GymWorld(lay, env)
     bb = Blackboard()
-    for e in range(20):  # (early: some ties on the way change the return)
+    for e in range(10):  # (early: some ties on the way change the return)
         run_episode(tree, world, e, bb)
     nodes = learning_nodes(tree)
     model = _ModelEnv(env, lay.max_steps)

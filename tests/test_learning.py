@@ -663,6 +663,7 @@ class Room:
         self.channel = channel
         self.x = 0
         self.r = 0.0
+        self.allowed_now = None  # (set by the test: what the mask allowed at the decision)
 
     @property
     def phase(self):
@@ -684,7 +685,13 @@ class Room:
             tick.blackboard.set("r", (tick.blackboard.get("r", tick.tree.id) or 0) + v,
                                 tick.tree.id)
 
+    @property
+    def allowed(self):  # an action mask that changes with the state: sometimes nothing
+        return (frozenset("ABC"), frozenset("A"), frozenset("BCZ"), frozenset(), ("C", "A"),
+                ["B"])[self.x % 6]
+
     def act(self, a):
+        assert self.allowed_now is None or a in self.allowed_now, (a, self.allowed_now)
         self.x += 1 + "ABC".index(a)
         return [SUCCESS, b3py.FAILURE, RUNNING][int(self.rng.integers(3))]
 
@@ -718,11 +725,71 @@ def _random_learner_tree(rng, channel, compat=None):
         return p
     la = LearningAction(id="la", actions=["A", "B", "C"], perform="target.act",
                         state=["target.phase"], ready="target.ready" if rng.random() < 0.5 else "",
+                        allowed="target.allowed" if rng.random() < 0.5 else "",  # (a mask)
                         **props())
     kids = [Step(id="s1"), la, Step(id="s2")][: int(rng.integers(2, 4))]
     lc = LearningComposite(kids, id="lc", state=["target.phase", "blackboard.m"], **props())
     return b3py.BehaviorTree(b3py.Priority([Gate(id="gate"), lc], id="root"), id="t",
                              compat=compat)
+
+
+class Masked:
+    """A target with an action mask and a state, recording the actions performed."""
+
+    def __init__(self, allowed, s=0):
+        self.allowed, self.s, self.done, self.r = allowed, s, [], 0.0
+
+    def act(self, a):
+        self.done.append(a)
+        return SUCCESS
+
+    def take(self):
+        r, self.r = self.r, 0.0
+        return r
+
+
+def test_an_action_mask_limits_the_choices_and_the_bootstrap():
+    la = LearningAction(id="la", actions="a,b,c", perform="target.act", state="target.s",
+                        reward="target.take", allowed="target.allowed", epsilon=1.0, alpha=1.0,
+                        gamma=0.5, episodic=False)
+    tree = b3py.BehaviorTree(la, id="t")
+    b3py.learning.seed_tree(tree, 3)
+    bb = b3py.Blackboard()
+    masks = [frozenset("bc"), ("a",), ["c", "zz"], {"a", "b"}]
+    for i in range(400):  # exploring: every choice among the allowed ones, each of them taken
+        w = Masked(masks[i % 4])
+        assert tree.tick(w, bb) == SUCCESS
+        assert w.done[0] in w.allowed
+    assert la.decisions == 400
+    # greedy: the best allowed value, whatever the others hold
+    la.epsilon = 0.0
+    la.q[(1,)] = [5.0, -2.0, -3.0]
+    w = Masked(frozenset("bc"), s=1)
+    tree.tick(w, bb)
+    assert w.done == ["b"]
+    # the update bootstraps from the best value allowed in the next state (not a's 5.0)
+    la.q[(0,)] = [0.0, 0.0, 0.0]
+    la.q[(1,)] = [5.0, -2.0, -3.0]
+    w = Masked(frozenset("b"), s=0)
+    la.frozen = False
+    mem = tree.memory(bb).node(la.id)
+    assert mem.get("choice") is None
+    w.act = lambda a: (w.done.append(a), setattr(w, "s", 1), setattr(w, "r", 1.0),
+                       setattr(w, "allowed", frozenset("bc")))[0] or SUCCESS
+    tree.tick(w, bb)
+    assert w.done == ["b"] and la.q[(0,)] == [0.0, 1.0 + 0.5 * -2.0, 0.0]
+    # nothing allowed: FAILURE without a decision, the reward left on its channel
+    w = Masked(frozenset("xyz"))
+    w.r = 7.0
+    before = la.decisions
+    assert tree.tick(w, bb) == b3py.FAILURE
+    assert la.decisions == before and w.r == 7.0 and not w.done
+    # a mask that is not a collection of names is an error naming the node and the source
+    with pytest.raises(b3py.TreeError, match=r"allowed \(target.allowed\) read 'abc': expected "
+                       r"a collection of action names"):
+        tree.tick(Masked("abc"), bb)
+    with pytest.raises(b3py.TreeError, match=r"read 1 among the names"):
+        tree.tick(Masked([1, "a"]), bb)
 
 
 def test_the_inline_tick_is_the_hooks_tick():
@@ -750,8 +817,13 @@ def test_the_inline_tick_is_the_hooks_tick():
                     n._tick_by_hooks = None
             agents = [(Room(case * 10 + i, channel), b3py.Blackboard()) for i in range(2)]
             trail = []
+            masked = nodes[-1].allowed != ""  # (the learning action is the last node, if any)
             for t in range(80):
                 world, bb = agents[t % 2]
+                if masked:
+                    mem = tree.memory(bb).nodes.get("la", {})
+                    if mem.get("choice") is None:  # a decision this tick sees this mask
+                        world.allowed_now = world.allowed
                 bb.set("m", t % 4 < 2)
                 trail.append((tree.tick(world, bb), world.r, bb.get("r"), bb.get("r", tree.id),
                               [dict(tree.memory(bb).nodes.get(n.id, {})) for n in nodes]))

@@ -40,19 +40,21 @@ RAINY_STEPS = {"alphaSchedule": "visits", "alphaPower": 0.5, "alphaMin": 0.0}
 def rainy_taxi_tree() -> b3py.BehaviorTree:
     """The MAXQ tree with the settings chosen for rainy Taxi (moves that slip)."""
     a, g, e = RAINY["lc"]
-    return taxi_tree(a, g, e, nav=RAINY["nav"], rainy=True, steps=RAINY_STEPS)
+    return taxi_tree(a, g, e, nav=RAINY["nav"], rainy=True, steps=RAINY_STEPS, masked=False)
 
 
 def taxi_tree(lc_alpha: float = 0.1, lc_gamma: float = 0.99, lc_epsilon: float = 0.1,
               nav_alpha: float = 1.0, nav_epsilon: float = 0.1,
               nav: dict[str, tuple[float, float]] | None = None,
-              rainy: bool = False, steps: dict | None = None) -> b3py.BehaviorTree:
+              rainy: bool = False, steps: dict | None = None,
+              masked: bool = True) -> b3py.BehaviorTree:
     """The MAXQ hierarchy as a designer draws it: a learning composite choosing which landmark
     to drive to next (its state: where the passenger is, 4 = in the taxi, and where they go),
     each option a Navigate (a learning action over the four moves, ending at its landmark)
     followed by the pickup or the dropoff, each guarded: the tree never makes an illegal one.
     ``nav``: each Navigate's own α and ε, by landmark; ``steps``: the step-size schedule of
-    every learning node (default: the constant α)."""
+    every learning node (default: the constant α); ``masked``: each Navigate chooses only among
+    the moves Taxi's action mask allows (none into a wall)."""
     steps = steps or {}
     alpha0, epsilon0 = nav_alpha, nav_epsilon
     def navigate(place: str) -> b3py.BaseNode:
@@ -61,7 +63,8 @@ def taxi_tree(lc_alpha: float = 0.1, lc_gamma: float = 0.99, lc_epsilon: float =
             id=nid(place, "moves"), title=f"Drive to {place}", actions=MOVES,
             perform="target.step", state="target.taxi_row,target.taxi_col",
             reward=f"target.reward_{place}", alpha=nav_alpha, gamma=1.0, epsilon=nav_epsilon,
-            episodic=False, **steps)
+            episodic=False, **({"allowed": "target.allowed_actions"} if masked else {}),
+            **steps)
         return b3py.Priority([TaxiAt(id=nid(place, "there"), place=place),
                               b3py.Sequence([learn, b3py.Runner(id=nid(place, "on"))],
                                             id=nid(place, "drive"))],
@@ -98,6 +101,9 @@ def taxi_tree(lc_alpha: float = 0.1, lc_gamma: float = 0.99, lc_epsilon: float =
             "exploration rates from b3py sweep trees/taxi-rainy-sweep.yaml.",
             properties={"env": "Taxi-v4,is_rainy=true"},
             id=nid("rainy tree"))
+    if masked:
+        about += (" Each Navigate chooses only among the moves Taxi's action mask allows "
+                  "(allowed: target.allowed_actions, none into a wall).")
     return b3py.BehaviorTree(root, title="Taxi: MAXQ as a behaviour tree", description=about,
                              properties={"env": "Taxi-v4"}, id=nid("tree"))
 

@@ -89,6 +89,8 @@ def refusal(node: Any) -> str | None:
         srcs.append(("perform", node._perform_src))
         if node._ready_src is not None:
             srcs.append(("ready", node._ready_src))
+        if node._allowed_src is not None:
+            why.append("its allowed actions (an action mask)")
     for prop, (kind, name) in srcs:
         if kind != "target":
             why.append(f"its {prop} {kind}.{name} (only target sources are read as arrays)")

@@ -16,9 +16,8 @@ the next activation. Use the default mode for learning.
 
 from __future__ import annotations
 
-import math
 import zlib
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -26,202 +25,25 @@ import numpy as np
 from b3py.base.errors import TreeError
 from b3py.core.node import Action, BaseNode, Composite
 from b3py.core.properties import Boolean, Choice, Names, Number, Prop, String
-from b3py.core.status import ERROR, FAILURE, RUNNING, SUCCESS
+from b3py.core.status import ERROR, FAILURE, RUNNING
+from b3py.learning.sources import (  # noqa: F401  (their names were this module's)
+    _BOOL,
+    _FLOAT,
+    FALSE,
+    SOURCE_KINDS,
+    TRUE,
+    _Mark,
+    _mark,
+    _scalar,
+    parse_source,
+    performer,
+    plain,
+    reader,
+    state_key,
+)
 
 if TYPE_CHECKING:
     from b3py.core.tick import Tick
-
-SOURCE_KINDS = ("target", "blackboard", "tree")
-
-
-def parse_source(spec: str, allow_empty: bool = False) -> tuple[str, str] | None:
-    """``target.x`` / ``blackboard.x`` / ``tree.x`` → (kind, name); raises ValueError."""
-    if not spec:
-        if allow_empty:
-            return None
-        raise ValueError("expected target.<name>, blackboard.<name> or tree.<name>, got nothing")
-    kind, dot, name = spec.partition(".")
-    if not dot or kind not in SOURCE_KINDS or not name:
-        raise ValueError(f"expected target.<name>, blackboard.<name> or tree.<name>, got {spec!r}")
-    if kind == "target" and (name.startswith("_") or not name.isidentifier()):
-        # a file may name the world's attributes and methods, never its internals
-        # (target.__init__, target.__class__ ...)
-        raise ValueError(f"target.{name}: a target name must be a plain attribute or method name "
-                         "(letters, digits, _; not starting with _)")
-    return kind, name
-
-
-def _how(src: tuple[str, str], tt: type) -> tuple[str, Any]:
-    """How a source is read on targets of type ``tt``: a kind of read and what it needs (the
-    name, or a property's getter). A target is read as a key of a mapping or as an attribute
-    (a property's getter is called directly: a data descriptor no instance attribute can
-    shadow, unless the class defines ``__getattribute__``)."""
-    kind, name = src
-    if kind != "target":
-        return kind, name
-    if issubclass(tt, Mapping):
-        return "key", name
-    found = next((k.__dict__[name] for k in tt.__mro__ if name in k.__dict__), None)
-    if type(found) is property and found.fget is not None and \
-            tt.__getattribute__ is object.__getattribute__:
-        return "prop", found.fget
-    return "attr", name
-
-
-#: the read of each kind: ``{v}`` the value, ``{a}`` what it needs, ``{i}`` the source's place
-_READ = {
-    "blackboard": ["{v} = tick.blackboard.get({a})"],
-    "tree": ["{v} = tick.blackboard.get({a}, tick.tree.id)"],
-    "key": ["try:", "    {v} = t[{a}]", "except KeyError:", "    raise missing({i}, t) from None",
-            "if callable({v}):", "    {v} = {v}()"],
-    "prop": ["try:", "    {v} = {a}(t)", "except AttributeError:",
-             "    raise missing({i}, t) from None", "if callable({v}):", "    {v} = {v}()"],
-    "attr": ["try:", "    {v} = getattr(t, {a})", "except AttributeError:",
-             "    raise missing({i}, t) from None", "if callable({v}):", "    {v} = {v}()"],
-}
-_READERS: dict[tuple, Callable] = {}
-
-
-#: a reward read: a channel on the blackboard is reset to 0 once it read a value (rule 4)
-_RESET = {"blackboard": ["if v0:", "    tick.blackboard.set(a0, 0)"],
-          "tree": ["if v0:", "    tick.blackboard.set(a0, 0, tick.tree.id)"]}
-
-
-def reader(node: BaseNode, srcs: list[tuple[str, str]], tt: type,
-           mode: str) -> Callable[[Tick, Any], Any]:
-    """``read(tick, target)`` of the sources for ``node`` on targets of type ``tt``, made once
-    per node and target type (one code object per combination of kinds): the hot path makes
-    no decisions about the kind of source and calls no getter per source. ``mode`` "state":
-    the values as a state key (a tuple of JSON scalars); "reward": the one source's value as
-    a float (0.0 when false; a blackboard channel is reset); "value": the one source's value.
-    A callable value read from the target is called."""
-    hows = [_how(s, tt) for s in srcs]
-    kinds = tuple(h[0] for h in hows)
-    make = _READERS.get((kinds, mode))
-    if make is None:
-        body = []
-        for i, k in enumerate(kinds):
-            body += ["    " + ln.format(v=f"v{i}", a=f"a{i}", i=i) for ln in _READ[k]]
-            if mode == "state":  # a state value: ints and strings as they are, the rest as JSON
-                body += [f"    c = type(v{i})", "    if not (c is int or c is str):",
-                         f"        v{i} = TRUE if v{i} is True else FALSE if v{i} is False "
-                         f"else _scalar(v{i})"]
-        if mode == "reward":
-            body += ["    " + ln for ln in _RESET.get(kinds[0], ())]
-        out = {"state": "(" + "".join(f"v{i}, " for i in range(len(kinds))) + ")",
-               "reward": "float(v0) if v0 else 0.0", "value": "v0"}[mode]
-        args = "".join(f"a{i}, " for i in range(len(kinds)))
-        code = [f"def make({args}missing):", "    def read(tick, t):",
-                *("    " + ln for ln in body), f"        return {out}", "    return read"]
-        ns: dict[str, Any] = {"TRUE": TRUE, "FALSE": FALSE, "_scalar": _scalar}
-        exec(compile("\n".join(code), f"<b3py source reader {kinds} {mode}>",  # noqa: S102
-                     "exec"), ns)
-        make = _READERS[kinds, mode] = ns["make"]
-
-    def missing(i: int, t: Any) -> TreeError:
-        return TreeError(f"{node!r}: the target ({type(t).__name__}) has no {srcs[i][1]!r} "
-                         f"(read as target.{srcs[i][1]})")
-    return make(*(h[1] for h in hows), missing)
-
-
-def performer(node: BaseNode, src: tuple[str, str]) -> Callable[[Tick, str], Any]:
-    """A function carrying a chosen action out on ``src`` (``perform``), built once at load."""
-    kind, name = src
-    if kind == "target":
-        methods: dict[type, bool] = {}  # target type -> is it a Mapping
-
-        def call(tick: Tick, action: str) -> Any:
-            t = tick.target
-            m = methods.get(type(t))
-            if m is None:
-                m = methods[type(t)] = isinstance(t, Mapping)
-            f = t.get(name) if m else getattr(t, name, None)
-            if not callable(f):
-                raise TreeError(f"{node!r}: target.{name} is not a method of the target")
-            s = f(action)
-            if s is True or s is None:
-                return SUCCESS
-            if s is False:
-                return FAILURE
-            return s
-        return call
-    if kind == "blackboard":
-        def put(tick: Tick, action: str) -> Any:
-            tick.blackboard.set(name, action)
-            return SUCCESS
-        return put
-
-    def put_tree(tick: Tick, action: str) -> Any:
-        tick.blackboard.set(name, action, tick.tree.id)
-        return SUCCESS
-    return put_tree
-
-
-class _Mark:
-    """Tags JSON types in state keys; no JSON value can produce one."""
-
-    __slots__ = ("name",)
-
-    def __init__(self, name: str) -> None:
-        self.name = name
-
-    def __repr__(self) -> str:
-        return self.name
-
-    def __reduce__(self) -> Any:  # worker processes get the same singletons
-        return (_mark, (self.name,))
-
-
-_BOOL, _FLOAT = _Mark("bool"), _Mark("float")
-
-
-def _mark(name: str) -> _Mark:
-    return _BOOL if name == "bool" else _FLOAT
-
-
-# ``true`` and ``false`` in a state: keys apart from the numbers 1 and 0 (Python's True == 1
-# would merge them); a tuple with a marker hashes and compares in C
-TRUE, FALSE = (_BOOL, 1), (_BOOL, 0)
-
-
-def _scalar(v: Any) -> Any:
-    if type(v) is tuple and len(v) == 2 and type(v[0]) is _Mark:
-        return v  # already a typed key (a subclass returning its parent's observe())
-    if v is True:
-        return TRUE
-    if v is False:
-        return FALSE
-    t = type(v)
-    if t is int or t is str or v is None:
-        return v
-    if isinstance(v, np.generic):
-        return _scalar(v.item())
-    if isinstance(v, float):
-        if not math.isfinite(v):
-            raise TreeError(f"state values must be finite, got {v!r}")
-        # an integral float (1.0) is a key apart from the integer 1, as in JSON
-        return (_FLOAT, float(v)) if v.is_integer() else float(v)
-    if isinstance(v, int):
-        return int(v)
-    if isinstance(v, (list, tuple)):
-        return tuple(_scalar(x) for x in v)
-    raise TreeError(f"state values must be JSON scalars (bool, number, string, null), got {v!r}")
-
-
-def state_key(values: Any) -> tuple:
-    """The Q-table key of a state given as plain values (a list or tuple): JSON types stay
-    apart, so ``true``, ``1`` and ``1.0`` are three states, as they are three JSON values."""
-    return tuple(_scalar(v) for v in values)
-
-
-def plain(v: Any) -> Any:
-    """A state key (or one of its values) back as plain JSON-ready values."""
-    if type(v) is tuple:
-        if len(v) == 2 and type(v[0]) is _Mark:
-            return bool(v[1]) if v[0] is _BOOL else float(v[1])
-        return [plain(x) for x in v]
-    return v
-
 
 _COMMON_PROPS = (
     Prop("state", Names(), "", "state sources, comma-separated: target.<name>, blackboard.<name> "
@@ -335,11 +157,13 @@ class _Learner:
         got = self._getters.get(tt)
         if got is None:
             ready = getattr(self, "_ready_src", None)
+            allowed = getattr(self, "_allowed_src", None)
             got = self._getters[tt] = (
                 reader(self, self._state_src, tt, "state"),  # type: ignore[arg-type]
                 reader(self, [self._reward_src], tt, "reward"),  # type: ignore[list-item]
-                None if ready is None else reader(self, [ready], tt, "value"))
-        self._state_get, self._reward_get, self._ready_get = got
+                None if ready is None else reader(self, [ready], tt, "value"),
+                None if allowed is None else reader(self, [allowed], tt, "value"))
+        self._state_get, self._reward_get, self._ready_get, self._allowed_get = got
         self._bound_to = tt
 
     # ---- hooks a subclass may override ---------------------------------------------------
@@ -349,6 +173,11 @@ class _Learner:
         if type(target) is not self._bound_to:
             self._bind(type(target))
         return self._state_get(tick, target)
+
+    def allowed_now(self, tick: Tick) -> tuple[int, ...] | None:
+        """The choices that may be taken now (indices), or None: every choice (a learning
+        action's ``allowed`` source; a learning composite has none)."""
+        return None
 
     def reward_of(self, tick: Tick) -> float:
         """The reward on the node's channel for this tick (read after the choice ran)."""
@@ -382,13 +211,24 @@ class _Learner:
         floor = self.epsilonMin
         return e if e > floor else floor  # max(floor, e), without the call
 
-    def decide(self, tick: Tick, s: tuple) -> int:
-        """ε-greedy with uniform random tie-breaking among the maximal Q-values."""
+    def decide(self, tick: Tick, s: tuple, allowed: tuple[int, ...] | None = None) -> int:
+        """ε-greedy with uniform random tie-breaking among the maximal Q-values (among the
+        ``allowed`` choices only, when given: greedy and exploring)."""
         q = self.q.get(s) or self.values(s)
         rng = self.rng
         eps = 1.0 if self.random_policy else self.current_epsilon()
         explored = eps > 0 and rng.random() < eps
-        if explored:
+        if allowed is not None:
+            if explored:
+                a = allowed[int(rng.integers(len(allowed)))]
+            else:
+                best = max([q[i] for i in allowed])
+                ties = [i for i in allowed if q[i] == best]
+                forced = self._ties
+                a = ties[0] if len(ties) == 1 else \
+                    ties[int(rng.integers(len(ties)))] if forced is None else \
+                    ties[forced.pick(self, len(ties))]
+        elif explored:
             a = int(rng.integers(len(q)))
         else:
             best = max(q)
@@ -406,6 +246,8 @@ class _Learner:
                 shown = self._shown[s] = plain(s)
             info = {"state": list(shown), "choice": self.choices[a], "q": list(q),
                     "explored": explored}
+            if allowed is not None:
+                info["allowed"] = [self.choices[i] for i in allowed]
             if tick.tracer is not None:
                 tick.tracer.decision(self.id, info)
             for f in self.listeners:
@@ -421,25 +263,32 @@ class _Learner:
             return max(self.alphaMin, visits_step(cnt[a], self.alphaPower))
         return self.alpha
 
-    def update(self, s: tuple, a: int, ret: float, k: int, s_next: tuple | None) -> None:
-        """Q(s,a) ← Q(s,a) + α[R + γ^k max Q(s',·) − Q(s,a)]; no bootstrap when s' is None."""
+    def update(self, s: tuple, a: int, ret: float, k: int, s_next: tuple | None,
+               allowed: tuple[int, ...] | None = None) -> None:
+        """Q(s,a) ← Q(s,a) + α[R + γ^k max Q(s',·) − Q(s,a)]; no bootstrap when s' is None;
+        the max over the ``allowed`` choices in s' when given (a choice never allowed keeps
+        its initial value, which is no estimate of anything)."""
         if self.frozen or self.random_policy:
             return
         q = self.q.get(s) or self.values(s)
-        target = ret if s_next is None else \
-            ret + (self.gamma ** k) * max(self.q.get(s_next) or self.values(s_next))
+        target = ret if s_next is None else ret + (self.gamma ** k) * self._best(s_next, allowed)
         old = q[a]
         q[a] += self._alpha(s, a) * (target - q[a])
         if self._tracer is not None:
             self._tracer.update(self.id, {"state": plain(s), "choice": self.choices[a],
                                           "target": target, "old": old, "new": q[a]})
 
-    def _begin(self, tick: Tick, mem: dict) -> int:
+    def _best(self, s: tuple, allowed: tuple[int, ...] | None) -> float:
+        """max Q(s,·), over the ``allowed`` choices when given (all of them where none is)."""
+        row = self.q.get(s) or self.values(s)
+        return max([row[i] for i in allowed]) if allowed else max(row)
+
+    def _begin(self, tick: Tick, mem: dict, allowed: tuple[int, ...] | None = None) -> int:
         # rule 4: a reward written while the node held no running choice belongs to no choice
         # of this node; read the channel once and drop it (a blackboard key is reset to 0)
         self.reward_of(tick)
         s = self.observe(tick)
-        a = self.decide(tick, s)
+        a = self.decide(tick, s) if allowed is None else self.decide(tick, s, allowed)
         _started(mem, a, s)
         return a
 
@@ -458,7 +307,8 @@ class _Learner:
                 if done and self.episodic:
                     u = 0.0
                 else:
-                    u = max(self.values(s_next)) if done else self.values(s_next)[a]
+                    u = self._best(s_next, self.allowed_now(tick)) if done else \
+                        self.values(s_next)[a]
                 old = q[a]
                 q[a] += self._alpha(mem["sk"], a) * (r + self.gamma * u - q[a])
                 if self._tracer is not None:
@@ -471,8 +321,11 @@ class _Learner:
                 mem["choice"] = None
             return
         if done:
-            s_next = None if self.episodic else self.observe(tick)
-            self.update(mem["s"], mem["choice"], mem["R"], mem["k"], s_next)
+            if self.episodic:
+                self.update(mem["s"], mem["choice"], mem["R"], mem["k"], None)
+            else:
+                self.update(mem["s"], mem["choice"], mem["R"], mem["k"], self.observe(tick),
+                            self.allowed_now(tick))
             mem["choice"] = None
 
     def close(self, tick: Tick) -> None:
@@ -481,7 +334,8 @@ class _Learner:
         if mem.get("choice") is None:
             return
         if mem["k"] > 0 and not self.intraOption:
-            self.update(mem["s"], mem["choice"], mem["R"], mem["k"], self.observe(tick))
+            self.update(mem["s"], mem["choice"], mem["R"], mem["k"], self.observe(tick),
+                        self.allowed_now(tick))
         mem["choice"] = None
 
     # ---- persistence support ---------------------------------------------------------
@@ -514,8 +368,8 @@ class _Classic(_Learner):
     _composite = False  # its choices are its children (else primitive actions)
     #: the hooks ``tick`` runs the code of inline: a subclass that overrides one of them is
     #: ticked by the hooks (``_tick_by_hooks``)
-    _inline_hooks = ("observe", "reward_of", "_begin", "_after_tick", "_tick_by_hooks",
-                     "is_ready", "do")
+    _inline_hooks = ("observe", "reward_of", "allowed_now", "_begin", "_after_tick",
+                     "_tick_by_hooks", "is_ready", "do")
 
     def _init_learning(self) -> None:
         super()._init_learning()
@@ -541,13 +395,22 @@ class _Classic(_Learner):
         t = tick.target
         if type(t) is not self._bound_to:
             self._bind(type(t))
+        allow = self._allowed_get
         if a is None:
             ready = self._ready_get
             if ready is not None and not ready(tick, t):
                 return FAILURE  # (a learning action's precondition)
-            self._reward_get(tick, t)  # rule 4: dropped (a blackboard channel is reset)
-            s = self._state_get(tick, t)
-            a = self.decide(tick, s)
+            if allow is None:
+                self._reward_get(tick, t)  # rule 4: dropped (a blackboard channel is reset)
+                s = self._state_get(tick, t)
+                a = self.decide(tick, s)
+            else:
+                allowed = self._allowed_of(allow(tick, t))
+                if not allowed:
+                    return FAILURE  # (no action allowed: as not ready)
+                self._reward_get(tick, t)
+                s = self._state_get(tick, t)
+                a = self.decide(tick, s, allowed)
             _started(mem, a, s)
         if composite:
             status = self._execs[a](tick)  # type: ignore[attr-defined]
@@ -559,8 +422,13 @@ class _Classic(_Learner):
             mem["R"] += (self.gamma ** k) * r
         mem["k"] = k = k + 1
         if status != RUNNING:
-            self.update(mem["s"], a, mem["R"], k,
-                        None if self.episodic else self._state_get(tick, t))
+            if self.episodic:
+                self.update(mem["s"], a, mem["R"], k, None)
+            elif allow is None:
+                self.update(mem["s"], a, mem["R"], k, self._state_get(tick, t))
+            else:
+                self.update(mem["s"], a, mem["R"], k, self._state_get(tick, t),
+                            self._allowed_of(allow(tick, t)))
             mem["choice"] = None
         return status
 
@@ -585,6 +453,11 @@ class LearningAction(_Classic, Action):
              "target.<method>(action) returns a status; blackboard.<key> is set to it"),
         Prop("ready", String(), "", "optional precondition: target.<name>, blackboard.<name> or "
              "tree.<name>; when false, FAILURE without a decision"),
+        Prop("allowed", String(), "", "optional: the actions that may be chosen now, a "
+             "collection of action names read from target.<name>, blackboard.<name> or "
+             "tree.<name> (an action mask); a decision takes only those, an update "
+             "bootstraps from the best of those allowed in the next state; none allowed: "
+             "FAILURE without a decision"),
         *_COMMON_PROPS,
         Prop("episodic", Boolean(), True, "one activation is one episode: no bootstrap on "
              "termination"),
@@ -592,6 +465,7 @@ class LearningAction(_Classic, Action):
     actions: tuple[str, ...]
     perform: str  # type: ignore[assignment]
     ready: str  # type: ignore[assignment]
+    allowed: str  # type: ignore[assignment]
 
     def __init__(self, **kw: Any) -> None:
         super().__init__(**kw)
@@ -612,7 +486,43 @@ class LearningAction(_Classic, Action):
             self._ready_src = parse_source(self.ready, allow_empty=True)
         except ValueError as e:
             errs.append(("ready", str(e)))
+        try:
+            self._allowed_src = parse_source(self.allowed, allow_empty=True)
+        except ValueError as e:
+            errs.append(("allowed", str(e)))
+        self._allowed_cache: dict = {}
         return errs
+
+    def allowed_now(self, tick: Tick) -> tuple[int, ...] | None:
+        if self._allowed_src is None:
+            return None
+        t = tick.target
+        if type(t) is not self._bound_to:
+            self._bind(type(t))
+        return self._allowed_of(self._allowed_get(tick, t))
+
+    def _allowed_of(self, names: Any) -> tuple[int, ...]:
+        """The indices of the allowed actions, in the node's order, from the names read (a set,
+        frozenset, list or tuple of strings; names that are not this node's actions are
+        ignored: an environment's mask names all its actions)."""
+        cache = self._allowed_cache
+        try:
+            got = cache.get(names)
+        except TypeError:  # (a list: not hashable)
+            got = None
+        if got is None:
+            if isinstance(names, (str, bytes)) or not isinstance(names, (set, frozenset, list,
+                                                                            tuple)):
+                raise TreeError(f"{self!r}: allowed ({self.allowed}) read {names!r}: expected "
+                                "a collection of action names (a set, list or tuple)")
+            bad = [x for x in names if not isinstance(x, str)]
+            if bad:
+                raise TreeError(f"{self!r}: allowed ({self.allowed}) read {bad[0]!r} among the "
+                                "names: action names are strings")
+            got = tuple(i for i, a in enumerate(self.actions) if a in names)
+            if isinstance(names, (frozenset, tuple)) and len(cache) < 4096:
+                cache[names] = got
+        return got
 
     def is_ready(self, tick: Tick) -> bool:
         if self._ready_src is None:
@@ -632,7 +542,13 @@ class LearningAction(_Classic, Action):
         if a is None:
             if not self.is_ready(tick):
                 return FAILURE
-            a = self._begin(tick, mem)
+            allowed = self.allowed_now(tick)
+            if allowed is None:
+                a = self._begin(tick, mem)
+            elif not allowed:
+                return FAILURE
+            else:
+                a = self._begin(tick, mem, allowed)
         status = self.do(tick, self.actions[a])
         self._after_tick(tick, mem, status)
         return status

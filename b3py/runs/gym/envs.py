@@ -13,7 +13,7 @@ import json
 from dataclasses import dataclass, field
 from typing import Any
 
-from b3py.base.errors import ScenarioError
+from b3py.base.errors import ScenarioError, TreeError
 
 #: the environments b3py knows by name: their actions and how an observation splits into parts
 FAMILIES: dict[str, dict[str, Any]] = {
@@ -181,6 +181,26 @@ class Layout:
             self.decode = lambda s: (_plain(s),)
         limit = env.spec.max_episode_steps if env.spec is not None else None
         self.max_steps: int = int(limit) if limit else DEFAULT_MAX_STEPS
+        mask = getattr(u, "action_mask", None)
+        self._mask = mask if callable(mask) else None
+        self._allowed: dict[Any, frozenset[str]] = {}
+
+    def allowed(self, observation: Any) -> frozenset[str]:
+        """The names of the actions the environment's action mask allows at ``observation``
+        (Taxi's ``action_mask``: the moves that do not run into a wall, a pickup where the
+        passenger waits, a dropoff with the passenger aboard at a landmark)."""
+        o = _plain(observation)
+        got = self._allowed.get(o)
+        if got is None:
+            if self._mask is None:
+                raise TreeError(f"gym:{self.spec} has no action mask (target.allowed_actions "
+                                "reads the environment's action_mask, as Taxi's): leave the "
+                                "learning action's allowed empty")
+            m = self._mask(o)
+            got = frozenset(a for a, ok in zip(self.actions, m) if ok)
+            if len(self._allowed) < 1 << 16:
+                self._allowed[o] = got
+        return got
 
     def action(self, name: Any) -> int:
         i = self.index.get(str(name))

@@ -401,13 +401,19 @@ def checkpoint_score(tree: Any, env: Any, layout: Layout, table: Any,
 
 def policy_key(nodes: list) -> tuple:
     """What a frozen tree's behaviour depends on: each learning node's greedy choices (the
-    choices tied at its best Q-value) in each state it has values for. Two checkpoints with
+    choices tied at its best Q-value; with an action mask, the order of its values) in each
+    state it has values for. Two checkpoints with
     the same key score the same, exactly (the composite's values, for one, keep moving while
     its choices stay)."""
     out = []
     for n in nodes:
         rows = []
+        masked = getattr(n, "_allowed_src", None) is not None
         for s, row in n.q.items():
+            if masked:  # (its best allowed choice depends on the whole order of the values)
+                order = sorted(set(row))
+                rows.append((s, tuple(order.index(x) for x in row)))
+                continue
             best = max(row)
             rows.append((s, tuple(i for i, x in enumerate(row) if x == best)))
         out.append((n.id, n.q0, frozenset(rows)))

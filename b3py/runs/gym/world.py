@@ -130,6 +130,13 @@ class GymWorld:
             self.__dict__.update(zip(self._parts, self._decode(obs)))  # (show)
         return SUCCESS
 
+    @property
+    def allowed_actions(self) -> frozenset[str]:
+        """The actions the environment's action mask allows in the observation shown (Taxi:
+        the moves that do not run into a wall, pickup and dropoff where they are legal), for a
+        learning action's ``allowed``."""
+        return self._layout.allowed(self.observation)
+
     def reward(self) -> float:
         """The reward since the last read of this channel (then 0)."""
         box = self._box
@@ -149,4 +156,5 @@ class GymWorld:
         parts = self.__dict__.get("_layout")
         known = ", ".join(parts.parts) if parts is not None else ""
         raise AttributeError(f"the gym target has no {name!r} (its observation parts: {known};"
-                             " reward channels: reward, reward_<name>; action: step)")
+                             " reward channels: reward, reward_<name>; action: step; "
+                             "allowed_actions)")
