@@ -7,13 +7,17 @@ Options: --trials N (default 1,000), --iterations N (default 400), --rounds N (d
 Each row runs ``trials.run`` (what ``b3py trials`` runs, without writing the report) on the
 shipped tree of the scenario, once trial by trial in this process (``--jobs 1``) and once as
 one batch (``--batch``), alternating, best of the rounds; it checks that both gave the same
-results, trial for trial, and prints the seconds and their ratio. The machine is shared: the
+results, trial for trial (kept as JSON text, so that no run's objects are alive while the
+other is timed: the collector's passes grow with them), and prints the seconds and their
+ratio. The machine is shared: the
 ratio is the figure to compare, both measured in the same run.
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
+import json
 import math
 import platform
 import time
@@ -35,11 +39,13 @@ def row(scenario: str, n: int, iterations: int, rounds: int) -> tuple[float, flo
         for batch in (False, True):
             st = trials.Settings(tree=tree, scenario=scenario, trials=n, iterations=iterations,
                                  seed=0, batch=batch)
+            gc.collect()  # (each run with only its own objects alive, as in a user's process)
             t = time.perf_counter()
             res = trials.run(st)
             best[batch] = min(best[batch], time.perf_counter() - t)
-            got[batch] = res["results"]
-    same = _clean(got[False]) == _clean(got[True])
+            got[batch] = json.dumps(_clean(res["results"]), sort_keys=True)
+            del res
+    same = got[False] == got[True]
     return best[False], best[True], same
 
 

@@ -179,6 +179,8 @@ class Layout:
             self.decode = lambda s: tuple(int(x) for x in s)
         else:
             self.decode = lambda s: (_plain(s),)
+        if isinstance(space, (spaces.Discrete, spaces.Tuple)):  # (hashable observations)
+            self.decode = _remembered(self.decode)
         limit = env.spec.max_episode_steps if env.spec is not None else None
         self.max_steps: int = int(limit) if limit else DEFAULT_MAX_STEPS
         mask = getattr(u, "action_mask", None)
@@ -189,7 +191,7 @@ class Layout:
         """The names of the actions the environment's action mask allows at ``observation``
         (Taxi's ``action_mask``: the moves that do not run into a wall, a pickup where the
         passenger waits, a dropoff with the passenger aboard at a landmark)."""
-        o = _plain(observation)
+        o = observation if type(observation) is int else _plain(observation)
         got = self._allowed.get(o)
         if got is None:
             if self._mask is None:
@@ -210,6 +212,24 @@ class Layout:
             raise ScenarioError(f"gym:{self.spec}: no action {name!r}{hint} (its actions: "
                                 f"{', '.join(self.actions)})")
         return i
+
+
+def _remembered(decode: Any) -> Any:
+    """``decode`` with each observation's parts kept once made (a discrete environment has a
+    few hundred observations; Taxi's own decode is a Python loop, some 2 µs a step)."""
+    seen: dict[Any, tuple] = {}
+
+    def remembered(s: Any) -> tuple:
+        try:
+            got = seen.get(s)
+        except TypeError:  # (an unhashable observation: a tuple holding an array)
+            return decode(s)
+        if got is None:
+            got = decode(s)
+            if len(seen) < 1 << 16:
+                seen[s] = got
+        return got
+    return remembered
 
 
 def _plain(v: Any) -> Any:
