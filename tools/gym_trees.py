@@ -40,7 +40,7 @@ RAINY_STEPS = {"alphaSchedule": "visits", "alphaPower": 0.5, "alphaMin": 0.0}
 def rainy_taxi_tree() -> b3py.BehaviorTree:
     """The MAXQ tree with the settings chosen for rainy Taxi (moves that slip)."""
     a, g, e = RAINY["lc"]
-    return taxi_tree(a, g, e, nav=RAINY["nav"], rainy=True, steps=RAINY_STEPS, masked=False)
+    return taxi_tree(a, g, e, nav=RAINY["nav"], rainy=True, steps=RAINY_STEPS)
 
 
 def taxi_tree(lc_alpha: float = 0.1, lc_gamma: float = 0.99, lc_epsilon: float = 0.1,
@@ -92,6 +92,9 @@ def taxi_tree(lc_alpha: float = 0.1, lc_gamma: float = 0.99, lc_epsilon: float =
              "to drive to next, each Navigate is a learning action over the four moves ending "
              "at its landmark, shared by both phases; pickup and dropoff only where they are "
              "legal.")
+    if masked:
+        about += (" Each Navigate chooses only among the moves Taxi's action mask allows "
+                  "(allowed: target.allowed_actions, none into a wall).")
     if rainy:
         return b3py.BehaviorTree(
             root, title="Taxi (rainy): MAXQ as a behaviour tree",
@@ -101,9 +104,6 @@ def taxi_tree(lc_alpha: float = 0.1, lc_gamma: float = 0.99, lc_epsilon: float =
             "exploration rates from b3py sweep trees/taxi-rainy-sweep.yaml.",
             properties={"env": "Taxi-v4,is_rainy=true"},
             id=nid("rainy tree"))
-    if masked:
-        about += (" Each Navigate chooses only among the moves Taxi's action mask allows "
-                  "(allowed: target.allowed_actions, none into a wall).")
     return b3py.BehaviorTree(root, title="Taxi: MAXQ as a behaviour tree", description=about,
                              properties={"env": "Taxi-v4"}, id=nid("tree"))
 
