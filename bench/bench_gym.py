@@ -2,6 +2,7 @@
 the same Gymnasium environment, side by side (b3py[gym]).
 
 Run from the repository root:  .venv/bin/python bench/bench_gym.py [--episodes N] [--rounds R]
+[--floor]
 
 Each row trains from scratch for N episodes (the same episode seeds for both) and reports the
 microseconds per environment step, best of R rounds; the environment's own step (Gymnasium's
@@ -87,11 +88,113 @@ def tree_steps(env_id: str, tree_file: str, episodes: int) -> float:
     return (time.perf_counter() - t0) / steps * 1e6
 
 
+class StubWalk:
+    """A stand-in for CliffWalking that costs almost nothing a step (48 states, 60 steps an
+    episode, a deterministic walk): what is left is the learner's own cost."""
+
+    def __init__(self) -> None:
+        self.s, self.t = 36, 0
+        self.action_space = gym.spaces.Discrete(4)
+        self.observation_space = gym.spaces.Discrete(48)
+        self.spec, self.unwrapped = None, self
+
+    def reset(self, seed=None):
+        self.s, self.t = 36, 0
+        return 36, {}
+
+    def step(self, a):
+        self.t += 1
+        self.s = (self.s + a + 1) % 48
+        return self.s, -1.0, self.t >= 60, False, {}
+
+
+def floor(episodes: int) -> dict[str, float]:
+    """µs a step on the stand-in: its step alone, the plain loop, the learning action's own
+    work written out by hand on the same GymWorld and numpy Generator (no tree), and the tree."""
+    import numpy as np
+    spec = EnvSpec.parse("CliffWalking-v1")
+    stub = StubWalk()
+    layout = Layout(spec, spec.make())
+    out = {}
+    t0, n = time.perf_counter(), 0
+    for _ in range(episodes):
+        stub.reset()
+        while True:
+            n += 1
+            if stub.step(1)[2]:
+                break
+    out["stand-in step alone"] = (time.perf_counter() - t0) / n * 1e6
+    q = [[0.0] * 4 for _ in range(48)]
+    rnd = random.Random(0)
+    t0, n = time.perf_counter(), 0
+    for _ in range(episodes):
+        s, _ = stub.reset()
+        while True:
+            row = q[s]
+            if rnd.random() < 0.1:
+                a = rnd.randrange(4)
+            else:
+                best = max(row)
+                ties = [i for i, v in enumerate(row) if v == best]
+                a = ties[0] if len(ties) == 1 else ties[rnd.randrange(len(ties))]
+            s2, r, term, _, _ = stub.step(a)
+            row[a] += (r if term else r + max(q[s2])) - row[a]
+            s, n = s2, n + 1
+            if term:
+                break
+    out["plain Q loop"] = (time.perf_counter() - t0) / n * 1e6
+    names = layout.actions
+    world, qd, rng = GymWorld(layout, stub), {}, np.random.default_rng(0)
+    t0, n = time.perf_counter(), 0
+    for _ in range(episodes):
+        world.reset(None)
+        while not world.done:
+            world.begin_tick()
+            world.reward()  # (rule 4: what came before the choice is dropped)
+            s = (world.row, world.col)
+            row = qd.get(s) or qd.setdefault(s, [0.0] * 4)
+            if rng.random() < 0.1:
+                a = int(rng.integers(4))
+            else:
+                best = max(row)
+                ties = [i for i, v in enumerate(row) if v == best]
+                a = ties[0] if len(ties) == 1 else ties[int(rng.integers(len(ties)))]
+            world.step(names[a])
+            r = world.reward()
+            s2 = (world.row, world.col)
+            nxt = qd.get(s2) or qd.setdefault(s2, [0.0] * 4)
+            row[a] += (r + max(nxt)) - row[a]
+        n += world.steps
+    out["the node's work by hand"] = (time.perf_counter() - t0) / n * 1e6
+    tree = b3py.gym.load(TREES / "cliffwalking.json", seed=0)
+    world, bb = GymWorld(layout, stub), Blackboard()
+    run_episode(tree, world, 0, bb)
+    t0, n = time.perf_counter(), 0
+    for e in range(episodes):
+        run_episode(tree, world, e, bb)
+        n += world.steps
+    out["b3py tree"] = (time.perf_counter() - t0) / n * 1e6
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--episodes", type=int, default=300)
     ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--floor", action="store_true",
+                    help="on a stand-in environment that costs almost nothing a step: the plain "
+                    "loop, the learning action's work by hand and the tree")
     args = ap.parse_args()
+    if args.floor:
+        best: dict[str, float] = {}
+        for _ in range(args.rounds):
+            for k, v in floor(args.episodes).items():
+                best[k] = min(best.get(k, 1e9), v)
+        print(f"µs per step on a stand-in environment, best of {args.rounds} rounds of "
+              f"{args.episodes} episodes (CliffWalking's tree and settings)")
+        for k, v in best.items():
+            print(f"  {k:<26}{v:6.2f}")
+        return
     print(f"µs per environment step, best of {args.rounds} rounds of {args.episodes} episodes")
     print(f"{'environment':<18}{'env.step alone':>16}{'plain Q loop':>14}{'b3py tree':>12}"
           f"{'tree ÷ plain':>14}")
