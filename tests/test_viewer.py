@@ -13,6 +13,8 @@ import pytest
 from b3py.cli.main import cli
 from click.testing import CliRunner
 
+import b3py
+
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -409,3 +411,36 @@ def test_record_traces_a_v2_tree_with_its_learning_decisions(tmp_path):
     updates = [u for x in lines[1:] for u in x.get("updates", [])]
     assert len(updates) == 5
     assert tree.tracer is None  # detached after the block
+
+
+def test_a_masked_decision_shows_which_actions_were_not_allowed(tmp_path, page_of):
+    class World:
+        n = 0
+
+        @property
+        def allowed(self):
+            return ("b",) if self.n % 2 else frozenset("ac")
+
+        def act(self, a):
+            self.n += 1
+            return b3py.SUCCESS
+    la = b3py.LearningAction(id="la", actions="a,b,c", perform="target.act",
+                             allowed="target.allowed", episodic=False)
+    tree = b3py.BehaviorTree(la, id="t")
+    trace = tmp_path / "t.jsonl"
+    world = World()
+    with b3py.record(tree, str(trace)) as rec:
+        for _ in range(2):
+            rec.tick(world)
+    html = tmp_path / "view.html"
+    r = CliRunner().invoke(cli, ["view", str(trace), "-o", str(html)])
+    assert r.exit_code == 0, r.output
+    page, _requests, errors = page_of(html)
+    rows = {1: ["a", "b (not allowed)", "c"], 2: ["a (not allowed)", "b", "c (not allowed)"]}
+    for t, want in rows.items():
+        page.evaluate(f"b3pyViewer.show({t})")
+        got = page.locator("#learning .decision > div").evaluate_all(
+            r"els => els.map(e => e.textContent.replace(/ -?[0-9.]+/, '')"
+            r".replace(/\s+/g, ' ').trim())")
+        assert got == want, (t, got)
+    assert not errors, errors
