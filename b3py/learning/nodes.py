@@ -514,7 +514,8 @@ class LearningAction(_Classic, Action):
             if isinstance(names, (str, bytes)) or not isinstance(names, (set, frozenset, list,
                                                                             tuple)):
                 raise TreeError(f"{self!r}: allowed ({self.allowed}) read {names!r}: expected "
-                                "a collection of action names (a set, list or tuple)")
+                                "a collection of action names (a set, list or tuple; an array "
+                                "of 0/1 flags is not read: name the actions)")
             bad = [x for x in names if not isinstance(x, str)]
             if bad:
                 raise TreeError(f"{self!r}: allowed ({self.allowed}) read {bad[0]!r} among the "
