@@ -138,6 +138,31 @@ def run_v2_oracle(script: str, payload: object, timeout: float = 600) -> object:
     return json.loads(p.stdout)
 
 
+class MaskedWorld:
+    """A target whose action mask allows a and c, then b, turn about (``target.allowed``)."""
+
+    def __init__(self) -> None:
+        self.n = 0
+
+    @property
+    def allowed(self):
+        return ("b",) if self.n % 2 else frozenset("ac")
+
+    def act(self, a: str):
+        self.n += 1
+        return b3py.SUCCESS
+
+
+def masked_trace(path: Path, ticks: int, **props) -> None:
+    """Record ``ticks`` ticks of one masked learning action over a, b, c into ``path``."""
+    la = b3py.LearningAction(id="la", actions="a,b,c", perform="target.act",
+                             allowed="target.allowed", episodic=False, **props)
+    world = MaskedWorld()
+    with b3py.record(b3py.BehaviorTree(la, id="t"), str(path)) as rec:
+        for _ in range(ticks):
+            rec.tick(world)
+
+
 def draw(node: b3py.BaseNode, indent: str = "") -> str:
     """The tree as text, printed by failing tests."""
     kids = node.children or ([node.child] if node.child is not None else [])

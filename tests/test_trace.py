@@ -8,7 +8,7 @@ import json
 
 from b3py.cli.main import cli
 from click.testing import CliRunner
-from helpers import sample
+from helpers import masked_trace, sample
 
 import b3py
 from b3py import schemas
@@ -129,30 +129,10 @@ def test_validate_reports_bad_trace_lines(tmp_path):
     assert f"{bad} line 3:" in r.output and "invalid JSON" in r.output
 
 
-class _Masked:
-    """A target whose action mask allows one action, then the other."""
-
-    def __init__(self):
-        self.n = 0
-
-    @property
-    def allowed(self):
-        return ("b",) if self.n % 2 else frozenset("ac")
-
-    def act(self, a):
-        self.n += 1
-        return b3py.SUCCESS
-
 
 def test_a_masked_decision_is_traced_with_what_the_mask_allowed(tmp_path):
-    la = b3py.LearningAction(id="la", actions="a,b,c", perform="target.act",
-                             allowed="target.allowed", epsilon=0.5, episodic=False)
-    tree = b3py.BehaviorTree(la, id="t")
     path = tmp_path / "t.jsonl"
-    world = _Masked()
-    with b3py.record(tree, str(path)) as rec:
-        for _ in range(6):
-            rec.tick(world)
+    masked_trace(path, 6, epsilon=0.5)
     head, *ticks = lines(path)
     seen = [d for t in ticks for d in t["decisions"]]
     assert [d["allowed"] for d in seen] == [["a", "c"], ["b"]] * 3

@@ -12,8 +12,7 @@ from pathlib import Path
 import pytest
 from b3py.cli.main import cli
 from click.testing import CliRunner
-
-import b3py
+from helpers import masked_trace
 
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
@@ -414,24 +413,8 @@ def test_record_traces_a_v2_tree_with_its_learning_decisions(tmp_path):
 
 
 def test_a_masked_decision_shows_which_actions_were_not_allowed(tmp_path, page_of):
-    class World:
-        n = 0
-
-        @property
-        def allowed(self):
-            return ("b",) if self.n % 2 else frozenset("ac")
-
-        def act(self, a):
-            self.n += 1
-            return b3py.SUCCESS
-    la = b3py.LearningAction(id="la", actions="a,b,c", perform="target.act",
-                             allowed="target.allowed", episodic=False)
-    tree = b3py.BehaviorTree(la, id="t")
     trace = tmp_path / "t.jsonl"
-    world = World()
-    with b3py.record(tree, str(trace)) as rec:
-        for _ in range(2):
-            rec.tick(world)
+    masked_trace(trace, 2)
     html = tmp_path / "view.html"
     r = CliRunner().invoke(cli, ["view", str(trace), "-o", str(html)])
     assert r.exit_code == 0, r.output
