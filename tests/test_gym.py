@@ -637,3 +637,19 @@ def test_a_checkpoint_with_the_greedy_choices_of_one_proved_optimal_is_not_score
     for k in ("curve", "first_optimal", "final", "checkpoint_draws"):
         assert cached[k] == fresh[k], k
     assert cached["first_optimal"] is not None
+
+
+def test_a_masked_nodes_policy_key_holds_the_order_of_its_values():
+    # with an action mask, the best allowed choice depends on the whole order of a state's
+    # values: two tables with the same best choice but another order are two policies
+    from b3py.runs.gym.training import policy_key
+    plain = b3py.LearningAction(id="p", actions="a,b,c")
+    masked = b3py.LearningAction(id="m", actions="a,b,c", allowed="target.allowed")
+    b3py.BehaviorTree(b3py.Sequence([plain, masked]))  # (the nodes' properties are set)
+    for node, apart in ((plain, False), (masked, True)):
+        node.q[(0,)] = [0.0, -1.0, -2.0]
+        one = policy_key([node])
+        node.q[(0,)] = [0.0, -2.0, -1.0]
+        assert (policy_key([node]) != one) is apart, node
+        node.q[(0,)] = [5.0, -3.0, -4.0]  # (the same order as the first: the same key)
+        assert policy_key([node]) == one
