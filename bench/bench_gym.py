@@ -29,9 +29,11 @@ ROWS = [("CliffWalking-v1", "cliffwalking.json"), ("FrozenLake-v1", "frozenlake.
         ("Taxi-v4", "taxi-maxq.json")]
 
 
-def plain_q(env_id: str, episodes: int, alpha: float, gamma: float, epsilon: float) -> float:
-    """The loop everyone writes: a list of lists, random.random, max over a row."""
-    env = gym.make(env_id)
+def plain_q(env_id: str, episodes: int, alpha: float, gamma: float, epsilon: float,
+            env=None) -> float:
+    """The loop everyone writes: a list of lists, random.random, max over a row (``env``: the
+    environment stepped, default the registered one)."""
+    env = env or gym.make(env_id)
     n_a = env.action_space.n
     q = [[0.0] * n_a for _ in range(env.observation_space.n)]
     rnd = random.Random(0)
@@ -56,8 +58,8 @@ def plain_q(env_id: str, episodes: int, alpha: float, gamma: float, epsilon: flo
     return (time.perf_counter() - t0) / steps * 1e6
 
 
-def env_only(env_id: str, episodes: int) -> float:
-    env = gym.make(env_id)
+def env_only(env_id: str, episodes: int, env=None) -> float:
+    env = env or gym.make(env_id)
     rnd = random.Random(0)
     n_a = env.action_space.n
     steps = 0
@@ -72,13 +74,14 @@ def env_only(env_id: str, episodes: int) -> float:
     return (time.perf_counter() - t0) / steps * 1e6
 
 
-def tree_steps(env_id: str, tree_file: str, episodes: int) -> float:
+def tree_steps(env_id: str, tree_file: str, episodes: int, env=None) -> float:
     spec = EnvSpec.parse(env_id)
-    env = spec.make()
+    layout = Layout(spec, spec.make())  # (the names of the registered environment's parts)
+    env = env or spec.make()
     warm = b3py.gym.load(TREES / tree_file, seed=1)  # b3py makes its tick code on first use
-    run_episode(warm, GymWorld(Layout(spec, env), env), 0)
+    run_episode(warm, GymWorld(layout, env), 0)
     tree = b3py.gym.load(TREES / tree_file, seed=0)
-    world = GymWorld(Layout(spec, env), env)
+    world = GymWorld(layout, env)
     bb = Blackboard()
     steps = 0
     t0 = time.perf_counter()
@@ -110,39 +113,14 @@ class StubWalk:
 
 def floor(episodes: int) -> dict[str, float]:
     """µs a step on the stand-in: its step alone, the plain loop, the learning action's own
-    work written out by hand on the same GymWorld and numpy Generator (no tree), and the tree."""
+    work written out by hand on the same GymWorld and numpy Generator (no tree), and the tree
+    (CliffWalking's tree and settings)."""
     import numpy as np
-    spec = EnvSpec.parse("CliffWalking-v1")
-    stub = StubWalk()
+    env_id, stub = "CliffWalking-v1", StubWalk()
+    out = {"stand-in step alone": env_only(env_id, episodes, stub),
+           "plain Q loop": plain_q(env_id, episodes, 1.0, 1.0, 0.1, stub)}
+    spec = EnvSpec.parse(env_id)
     layout = Layout(spec, spec.make())
-    out = {}
-    t0, n = time.perf_counter(), 0
-    for _ in range(episodes):
-        stub.reset()
-        while True:
-            n += 1
-            if stub.step(1)[2]:
-                break
-    out["stand-in step alone"] = (time.perf_counter() - t0) / n * 1e6
-    q = [[0.0] * 4 for _ in range(48)]
-    rnd = random.Random(0)
-    t0, n = time.perf_counter(), 0
-    for _ in range(episodes):
-        s, _ = stub.reset()
-        while True:
-            row = q[s]
-            if rnd.random() < 0.1:
-                a = rnd.randrange(4)
-            else:
-                best = max(row)
-                ties = [i for i, v in enumerate(row) if v == best]
-                a = ties[0] if len(ties) == 1 else ties[rnd.randrange(len(ties))]
-            s2, r, term, _, _ = stub.step(a)
-            row[a] += (r if term else r + max(q[s2])) - row[a]
-            s, n = s2, n + 1
-            if term:
-                break
-    out["plain Q loop"] = (time.perf_counter() - t0) / n * 1e6
     names = layout.actions
     world, qd, rng = GymWorld(layout, stub), {}, np.random.default_rng(0)
     t0, n = time.perf_counter(), 0
@@ -166,14 +144,7 @@ def floor(episodes: int) -> dict[str, float]:
             row[a] += (r + max(nxt)) - row[a]
         n += world.steps
     out["the node's work by hand"] = (time.perf_counter() - t0) / n * 1e6
-    tree = b3py.gym.load(TREES / "cliffwalking.json", seed=0)
-    world, bb = GymWorld(layout, stub), Blackboard()
-    run_episode(tree, world, 0, bb)
-    t0, n = time.perf_counter(), 0
-    for e in range(episodes):
-        run_episode(tree, world, e, bb)
-        n += world.steps
-    out["b3py tree"] = (time.perf_counter() - t0) / n * 1e6
+    out["b3py tree"] = tree_steps(env_id, "cliffwalking.json", episodes, stub)
     return out
 
 

@@ -46,15 +46,14 @@ def rainy_taxi_tree() -> b3py.BehaviorTree:
 def taxi_tree(lc_alpha: float = 0.1, lc_gamma: float = 0.99, lc_epsilon: float = 0.1,
               nav_alpha: float = 1.0, nav_epsilon: float = 0.1,
               nav: dict[str, tuple[float, float]] | None = None,
-              rainy: bool = False, steps: dict | None = None,
-              masked: bool = True) -> b3py.BehaviorTree:
+              rainy: bool = False, steps: dict | None = None) -> b3py.BehaviorTree:
     """The MAXQ hierarchy as a designer draws it: a learning composite choosing which landmark
     to drive to next (its state: where the passenger is, 4 = in the taxi, and where they go),
     each option a Navigate (a learning action over the four moves, ending at its landmark)
-    followed by the pickup or the dropoff, each guarded: the tree never makes an illegal one.
+    followed by the pickup or the dropoff, each guarded: the tree never makes an illegal one;
+    each Navigate chooses only among the moves Taxi's action mask allows (none into a wall).
     ``nav``: each Navigate's own α and ε, by landmark; ``steps``: the step-size schedule of
-    every learning node (default: the constant α); ``masked``: each Navigate chooses only among
-    the moves Taxi's action mask allows (none into a wall)."""
+    every learning node (default: the constant α)."""
     steps = steps or {}
     alpha0, epsilon0 = nav_alpha, nav_epsilon
     def navigate(place: str) -> b3py.BaseNode:
@@ -63,8 +62,7 @@ def taxi_tree(lc_alpha: float = 0.1, lc_gamma: float = 0.99, lc_epsilon: float =
             id=nid(place, "moves"), title=f"Drive to {place}", actions=MOVES,
             perform="target.step", state="target.taxi_row,target.taxi_col",
             reward=f"target.reward_{place}", alpha=nav_alpha, gamma=1.0, epsilon=nav_epsilon,
-            episodic=False, **({"allowed": "target.allowed_actions"} if masked else {}),
-            **steps)
+            episodic=False, allowed="target.allowed_actions", **steps)
         return b3py.Priority([TaxiAt(id=nid(place, "there"), place=place),
                               b3py.Sequence([learn, b3py.Runner(id=nid(place, "on"))],
                                             id=nid(place, "drive"))],
@@ -91,10 +89,8 @@ def taxi_tree(lc_alpha: float = 0.1, lc_gamma: float = 0.99, lc_epsilon: float =
     about = ("Get the passenger, then put them down: a learning composite chooses the landmark "
              "to drive to next, each Navigate is a learning action over the four moves ending "
              "at its landmark, shared by both phases; pickup and dropoff only where they are "
-             "legal.")
-    if masked:
-        about += (" Each Navigate chooses only among the moves Taxi's action mask allows "
-                  "(allowed: target.allowed_actions, none into a wall).")
+             "legal. Each Navigate chooses only among the moves Taxi's action mask allows "
+             "(allowed: target.allowed_actions, none into a wall).")
     if rainy:
         return b3py.BehaviorTree(
             root, title="Taxi (rainy): MAXQ as a behaviour tree",

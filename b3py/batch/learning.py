@@ -25,7 +25,8 @@ import numpy as np
 
 from b3py.base.errors import TreeError
 from b3py.batch.streams import Streams
-from b3py.learning.nodes import FALSE, TRUE, LearningAction, visits_step
+from b3py.learning.nodes import LearningAction, visits_step
+from b3py.learning.sources import FALSE, TRUE
 
 if TYPE_CHECKING:
     from b3py.batch.tree import BatchTree

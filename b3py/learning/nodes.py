@@ -26,21 +26,7 @@ from b3py.base.errors import TreeError
 from b3py.core.node import Action, BaseNode, Composite
 from b3py.core.properties import Boolean, Choice, Names, Number, Prop, String
 from b3py.core.status import ERROR, FAILURE, RUNNING
-from b3py.learning.sources import (  # noqa: F401  (their names were this module's)
-    _BOOL,
-    _FLOAT,
-    FALSE,
-    SOURCE_KINDS,
-    TRUE,
-    _Mark,
-    _mark,
-    _scalar,
-    parse_source,
-    performer,
-    plain,
-    reader,
-    state_key,
-)
+from b3py.learning.sources import parse_source, performer, plain, reader, state_key
 
 if TYPE_CHECKING:
     from b3py.core.tick import Tick
@@ -218,24 +204,19 @@ class _Learner:
         rng = self.rng
         eps = 1.0 if self.random_policy else self.current_epsilon()
         explored = eps > 0 and rng.random() < eps
-        if allowed is not None:
-            if explored:
-                a = allowed[int(rng.integers(len(allowed)))]
+        if explored:
+            a = int(rng.integers(len(q))) if allowed is None else \
+                allowed[int(rng.integers(len(allowed)))]
+        else:
+            if allowed is None:
+                best = max(q)
+                ties = None if q.count(best) == 1 else [i for i, v in enumerate(q) if v == best]
+                a = q.index(best)
             else:
                 best = max([q[i] for i in allowed])
                 ties = [i for i in allowed if q[i] == best]
-                forced = self._ties
-                a = ties[0] if len(ties) == 1 else \
-                    ties[int(rng.integers(len(ties)))] if forced is None else \
-                    ties[forced.pick(self, len(ties))]
-        elif explored:
-            a = int(rng.integers(len(q)))
-        else:
-            best = max(q)
-            if q.count(best) == 1:
-                a = q.index(best)
-            else:
-                ties = [i for i, v in enumerate(q) if v == best]
+                a = ties[0]
+            if ties is not None and len(ties) > 1:
                 forced = self._ties
                 a = ties[int(rng.integers(len(ties)))] if forced is None else \
                     ties[forced.pick(self, len(ties))]
@@ -271,7 +252,12 @@ class _Learner:
         if self.frozen or self.random_policy:
             return
         q = self.q.get(s) or self.values(s)
-        target = ret if s_next is None else ret + (self.gamma ** k) * self._best(s_next, allowed)
+        if s_next is None:
+            target = ret
+        elif allowed is None:
+            target = ret + (self.gamma ** k) * max(self.q.get(s_next) or self.values(s_next))
+        else:
+            target = ret + (self.gamma ** k) * self._best(s_next, allowed)
         old = q[a]
         q[a] += self._alpha(s, a) * (target - q[a])
         if self._tracer is not None:
@@ -400,17 +386,13 @@ class _Classic(_Learner):
             ready = self._ready_get
             if ready is not None and not ready(tick, t):
                 return FAILURE  # (a learning action's precondition)
-            if allow is None:
-                self._reward_get(tick, t)  # rule 4: dropped (a blackboard channel is reset)
-                s = self._state_get(tick, t)
-                a = self.decide(tick, s)
-            else:
-                allowed = self._allowed_of(allow(tick, t))
-                if not allowed:
-                    return FAILURE  # (no action allowed: as not ready)
-                self._reward_get(tick, t)
-                s = self._state_get(tick, t)
-                a = self.decide(tick, s, allowed)
+            allowed = None if allow is None else self._allowed_of(allow(tick, t))
+            if allowed == ():
+                return FAILURE  # (no action allowed: as not ready)
+            self._reward_get(tick, t)  # rule 4: dropped (a blackboard channel is reset)
+            s = self._state_get(tick, t)
+            # (a subclass's decide(tick, s) of its own is called as it always was)
+            a = self.decide(tick, s) if allowed is None else self.decide(tick, s, allowed)
             _started(mem, a, s)
         if composite:
             status = self._execs[a](tick)  # type: ignore[attr-defined]
@@ -426,7 +408,7 @@ class _Classic(_Learner):
                 self.update(mem["s"], a, mem["R"], k, None)
             elif allow is None:
                 self.update(mem["s"], a, mem["R"], k, self._state_get(tick, t))
-            else:
+            else:  # (the mask of the next state, for its bootstrap)
                 self.update(mem["s"], a, mem["R"], k, self._state_get(tick, t),
                             self._allowed_of(allow(tick, t)))
             mem["choice"] = None

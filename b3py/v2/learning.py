@@ -27,7 +27,8 @@ from typing import Any
 import numpy as np
 
 from b3py.core.properties import Names
-from b3py.learning.nodes import _COMMON_PROPS, _Learner, _scalar
+from b3py.learning.nodes import _COMMON_PROPS, _Learner
+from b3py.learning.sources import _scalar
 from b3py.v2.palette import EXTRA_ENTRIES
 from b3py.v2.runtime import NODE_CLASSES, RUNNING, Tree, V2Error, V2Node
 

@@ -185,24 +185,17 @@ class Layout:
         self.max_steps: int = int(limit) if limit else DEFAULT_MAX_STEPS
         mask = getattr(u, "action_mask", None)
         self._mask = mask if callable(mask) else None
-        self._allowed: dict[Any, frozenset[str]] = {}
+        #: the names of the actions the environment's action mask allows at an observation
+        #: (Taxi's ``action_mask``: the moves that do not run into a wall, a pickup where the
+        #: passenger waits, a dropoff with the passenger aboard at a landmark), made once each
+        self.allowed = _remembered(self._allowed)
 
-    def allowed(self, observation: Any) -> frozenset[str]:
-        """The names of the actions the environment's action mask allows at ``observation``
-        (Taxi's ``action_mask``: the moves that do not run into a wall, a pickup where the
-        passenger waits, a dropoff with the passenger aboard at a landmark)."""
-        o = observation if type(observation) is int else _plain(observation)
-        got = self._allowed.get(o)
-        if got is None:
-            if self._mask is None:
-                raise TreeError(f"gym:{self.spec} has no action mask (target.allowed_actions "
-                                "reads the environment's action_mask, as Taxi's): leave the "
-                                "learning action's allowed empty")
-            m = self._mask(o)
-            got = frozenset(a for a, ok in zip(self.actions, m) if ok)
-            if len(self._allowed) < 1 << 16:
-                self._allowed[o] = got
-        return got
+    def _allowed(self, observation: Any) -> frozenset[str]:
+        if self._mask is None:
+            raise TreeError(f"gym:{self.spec} has no action mask (target.allowed_actions reads "
+                            "the environment's action_mask, as Taxi's): leave the learning "
+                            "action's allowed empty")
+        return frozenset(a for a, ok in zip(self.actions, self._mask(_plain(observation))) if ok)
 
     def action(self, name: Any) -> int:
         i = self.index.get(str(name))
@@ -215,11 +208,12 @@ class Layout:
 
 
 def _remembered(decode: Any) -> Any:
-    """``decode`` with each observation's parts kept once made (a discrete environment has a
-    few hundred observations; Taxi's own decode is a Python loop, some 2 µs a step)."""
-    seen: dict[Any, tuple] = {}
+    """``decode`` (a function of an observation) with each observation's result kept once made
+    (a discrete environment has a few hundred observations; Taxi's own decode is a Python loop,
+    some 2 µs a step)."""
+    seen: dict[Any, Any] = {}
 
-    def remembered(s: Any) -> tuple:
+    def remembered(s: Any) -> Any:
         try:
             got = seen.get(s)
         except TypeError:  # (an unhashable observation: a tuple holding an array)

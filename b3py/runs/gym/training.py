@@ -408,7 +408,7 @@ def policy_key(nodes: list) -> tuple:
     out = []
     for n in nodes:
         rows = []
-        masked = getattr(n, "_allowed_src", None) is not None
+        masked = bool(getattr(n, "allowed", ""))  # (a learning action with an action mask)
         for s, row in n.q.items():
             if masked:  # (its best allowed choice depends on the whole order of the values)
                 order = sorted(set(row))
