@@ -17,6 +17,7 @@ from b3py.core.node import BaseNode
 from b3py.core.status import ERROR
 from b3py.core.tick import Tick
 from b3py.core.tree import BehaviorTree
+from b3py.learning.draws import Draws
 
 
 class BatchTick:
@@ -98,7 +99,7 @@ def _own_learners(tree: BehaviorTree, agents: int, seed: Any) -> dict[int, list[
         if not hasattr(type(n), "_init_learning"):
             continue
         out[n._idx] = [{"q": copy.deepcopy(n.q), "n": copy.deepcopy(n.n),
-                        "decisions": n.decisions, "rng": g}
+                        "decisions": n.decisions, "_draws": Draws(g)}
                        for g in agent_generators(n, agents, seed)]
     return out
 
@@ -203,14 +204,16 @@ class BatchTree:
 
         def call(t: Any, *args: Any) -> Any:
             st = own[t.agent]
-            base = node.q, node.n, node.rng, node.decisions  # (the tree's own, put back)
-            node.q, node.n, node.rng, node.decisions = st["q"], st["n"], st["rng"], \
+            # (the tree's own, put back; the agent's draws read ahead of its generator until
+            # ``learner`` gives the generator out)
+            base = node.q, node.n, node._draws, node.decisions
+            node.q, node.n, node._draws, node.decisions = st["q"], st["n"], st["_draws"], \
                 st["decisions"]
             try:
                 return fn(t, *args)
             finally:
                 st["decisions"] = node.decisions
-                node.q, node.n, node.rng, node.decisions = base
+                node.q, node.n, node._draws, node.decisions = base
         return call
 
     def learner(self, node_id: str, agent: int) -> dict:
@@ -226,7 +229,9 @@ class BatchTree:
         if own is None:
             raise TreeError(f"{node!r} is not a learning node of a per-agent or vectorised "
                             "batch")
-        return own[agent]
+        st = own[agent]
+        return {"q": st["q"], "n": st["n"], "decisions": st["decisions"],
+                "rng": st["_draws"].generator()}
 
     # ---- state the executors keep ---------------------------------------------------------
     def _flags_row(self, idx: int) -> np.ndarray:

@@ -26,6 +26,7 @@ from b3py.base.errors import TreeError
 from b3py.core.node import Action, BaseNode, Composite
 from b3py.core.properties import Boolean, Choice, Names, Number, Prop, String
 from b3py.core.status import ERROR, FAILURE, RUNNING
+from b3py.learning.draws import Draws
 from b3py.learning.sources import parse_source, performer, plain, reader, state_key
 
 if TYPE_CHECKING:
@@ -152,6 +153,20 @@ class _Learner:
         self._state_get, self._reward_get, self._ready_get, self._allowed_get = got
         self._bound_to = tt
 
+    @property
+    def rng(self) -> np.random.Generator:
+        """The node's generator, where its draws left it. Its decisions draw from it through
+        ``_draws``, which reads ahead (``b3py.learning.draws``): each read of ``rng`` gives
+        back what was read ahead and not used, so that a caller drawing from it, or reading
+        or setting its state, sees the stream as if every draw had been made on it. (Take it
+        from ``node.rng`` each time: a generator kept from before the node's next decision
+        has had outputs read ahead of it.)"""
+        return self._draws.generator()
+
+    @rng.setter
+    def rng(self, generator: np.random.Generator) -> None:
+        self._draws = Draws(generator)
+
     # ---- hooks a subclass may override ---------------------------------------------------
     def observe(self, tick: Tick) -> tuple:
         """The node's discrete state: a tuple of JSON scalars."""
@@ -201,12 +216,12 @@ class _Learner:
         """ε-greedy with uniform random tie-breaking among the maximal Q-values (among the
         ``allowed`` choices only, when given: greedy and exploring)."""
         q = self.q.get(s) or self.values(s)
-        rng = self.rng
+        rng = self._draws  # (the generator's draws, read ahead)
         eps = 1.0 if self.random_policy else self.current_epsilon()
         explored = eps > 0 and rng.random() < eps
         if explored:
-            a = int(rng.integers(len(q))) if allowed is None else \
-                allowed[int(rng.integers(len(allowed)))]
+            a = rng.integers(len(q)) if allowed is None else \
+                allowed[rng.integers(len(allowed))]
         else:
             if allowed is None:
                 best = max(q)
@@ -218,7 +233,7 @@ class _Learner:
                 a = ties[0]
             if ties is not None and len(ties) > 1:
                 forced = self._ties
-                a = ties[int(rng.integers(len(ties)))] if forced is None else \
+                a = ties[rng.integers(len(ties))] if forced is None else \
                     ties[forced.pick(self, len(ties))]
         self.decisions += 1
         if self.listeners or tick.tracer is not None:

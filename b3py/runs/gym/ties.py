@@ -48,7 +48,7 @@ class _TieCount:
 
     def pick(self, node: Any, k: int) -> int:
         self.n += 1
-        return int(node.rng.integers(k))
+        return node._draws.integers(k)  # (node.rng's draw, read ahead)
 
 
 #: the most runs ``every_tie_break`` makes of one state probed, and of one episode from a start
