@@ -792,11 +792,13 @@ def test_an_action_mask_limits_the_choices_and_the_bootstrap():
         tree.tick(Masked([1, "a"]), bb)
 
 
-def test_the_inline_tick_is_the_hooks_tick():
+@pytest.mark.parametrize("listen", [True, False])
+def test_the_inline_tick_is_the_hooks_tick(listen):
     # the built-in learning nodes' tick runs _begin, _after_tick, observe, reward_of, is_ready
-    # and do inline; ticked through those hooks instead (what a subclass gets), every random
-    # tree gives the same statuses, decisions, node memory and Q-tables, tick for tick, in
-    # both modes
+    # and do inline (the generated tick of b3py.learning.fused: decide and update too, where
+    # no listener asks for the decisions); ticked through those hooks instead (what a
+    # subclass gets), every random tree gives the same statuses, decisions, node memory,
+    # Q-tables and generator states, tick for tick, in both modes
     cases = 0
     for case in range(80):
         channel = ["target.take", "blackboard.r", "tree.r"][case % 3]
@@ -809,7 +811,8 @@ def test_the_inline_tick_is_the_hooks_tick():
             seen = []
             for n in nodes:
                 assert n._by_hooks is False
-                n.listeners.append(lambda n, info, seen=seen: seen.append((n.id, info)))
+                if listen:
+                    n.listeners.append(lambda n, info, seen=seen: seen.append((n.id, info)))
                 n.random_policy = case % 7 == 0
                 if by_hooks:
                     n._by_hooks = True
@@ -830,7 +833,10 @@ def test_the_inline_tick_is_the_hooks_tick():
             for world, bb in agents:
                 tree.close(world, bb)
                 trail.append([dict(tree.memory(bb).nodes.get(n.id, {})) for n in nodes])
-            runs.append((trail, seen, [(n.q, n.n, n.decisions) for n in nodes]))
+            if not by_hooks and compat is None:  # (the generated tick ran)
+                assert all(n._fused is not None for n in nodes if n.decisions), case
+            runs.append((trail, seen, [(n.q, n.n, n.decisions, n.rng.bit_generator.state)
+                                       for n in nodes]))
         assert runs[0] == runs[1], f"case {case}:\n{draw(tree.root)}"
-        cases += bool(runs[0][1])
+        cases += any(d for *_, d, _ in runs[0][2])
     assert cases > 70  # (decisions were made)

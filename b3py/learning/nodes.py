@@ -27,6 +27,7 @@ from b3py.core.node import Action, BaseNode, Composite
 from b3py.core.properties import Boolean, Choice, Names, Number, Prop, String
 from b3py.core.status import ERROR, FAILURE, RUNNING
 from b3py.learning.draws import Draws
+from b3py.learning.fused import fused_tick
 from b3py.learning.sources import parse_source, performer, plain, reader, state_key
 
 if TYPE_CHECKING:
@@ -124,6 +125,7 @@ class _Learner:
         self.random_policy = False  # the random baseline: uniform choices, no learning
         self._getters: dict[type, tuple] = {}  # target type -> the sources' getters for it
         self._bound_to: type | None = None
+        self._fused: Any = None
 
     def _learning_check(self) -> list[tuple[str, str]]:
         errs = []
@@ -137,6 +139,7 @@ class _Learner:
             errs.append(("reward", str(e)))
         self._getters.clear()  # (made from the sources just parsed, when first needed)
         self._bound_to = None  # the target type the getters below were made for
+        self._fused = None  # (a classic node's generated tick for that type: ``_bind``)
         return errs
 
     def _bind(self, tt: type) -> None:
@@ -149,9 +152,16 @@ class _Learner:
                 reader(self, self._state_src, tt, "state"),  # type: ignore[arg-type]
                 reader(self, [self._reward_src], tt, "reward"),  # type: ignore[list-item]
                 None if ready is None else reader(self, [ready], tt, "value"),
-                None if allowed is None else reader(self, [allowed], tt, "value"))
-        self._state_get, self._reward_get, self._ready_get, self._allowed_get = got
+                None if allowed is None else reader(self, [allowed], tt, "value"),
+                self._make_fused(tt))
+        self._state_get, self._reward_get, self._ready_get, self._allowed_get, \
+            self._fused = got
         self._bound_to = tt
+
+    def _make_fused(self, tt: type) -> Any:
+        """The node's tick generated for targets of type ``tt`` (``b3py.learning.fused``), or
+        None: ticked by its own methods."""
+        return None
 
     @property
     def rng(self) -> np.random.Generator:
@@ -370,7 +380,7 @@ class _Classic(_Learner):
     #: the hooks ``tick`` runs the code of inline: a subclass that overrides one of them is
     #: ticked by the hooks (``_tick_by_hooks``)
     _inline_hooks = ("observe", "reward_of", "allowed_now", "_begin", "_after_tick",
-                     "_tick_by_hooks", "is_ready", "do")
+                     "_tick_by_hooks", "is_ready", "do", "_tick_general")
 
     def _init_learning(self) -> None:
         super()._init_learning()
@@ -379,9 +389,24 @@ class _Classic(_Learner):
         self._by_hooks = any(getattr(cls, h, None) is not getattr(base, h, None)
                              for h in self._inline_hooks)
 
+    def _make_fused(self, tt: type) -> Any:
+        if self._by_hooks:
+            return None
+        return fused_tick(self, tt, LearningComposite if self._composite else LearningAction,
+                          visits_step)
+
     def tick(self, tick: Tick) -> Any:
         """Decide when no choice runs (rule 1), run the choice, credit its reward (rule 2),
-        update when it terminates (rule 3). This is ``_tick_by_hooks`` with the code of
+        update when it terminates (rule 3): by the tick generated for the target's type
+        (``b3py.learning.fused``: every rule's code in one function) once the node has been
+        ticked against it, else ``_tick_general``."""
+        f = self._fused
+        if f is not None:
+            return f(tick)  # (which sends another target type or a traced tick back here)
+        return self._tick_general(tick)
+
+    def _tick_general(self, tick: Tick) -> Any:
+        """``_tick_by_hooks`` with the code of
         ``_begin``, ``_after_tick``, ``observe``, ``reward_of`` (and a learning action's
         ``is_ready`` and ``do``) inline: the same reads, writes and draws, a few calls less on
         the hot path. Traced ticks, intra-option learning and subclasses that override one of

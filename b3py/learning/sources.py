@@ -4,6 +4,7 @@ keys (``true``, ``1`` and ``1.0`` are three states, as they are three JSON value
 
 from __future__ import annotations
 
+import keyword
 import math
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
@@ -73,6 +74,63 @@ _RESET = {"blackboard": ["if v0:", "    tick.blackboard.set(a0, 0)"],
           "tree": ["if v0:", "    tick.blackboard.set(a0, 0, tick.tree.id)"]}
 
 
+def inline_name(kind: str, need: Any) -> str | None:
+    """The attribute name a generated read may write out (``t.name``), or None."""
+    if kind == "attr" and isinstance(need, str) and need.isidentifier() and \
+            not keyword.iskeyword(need):
+        return need
+    return None
+
+
+def read_code(kinds: tuple[str, ...], mode: str, tag: str = "",
+              names: Any = None) -> tuple[list[str], str]:
+    """The lines that read sources of ``kinds`` (unindented; the target is ``t``, the tick
+    ``tick``) and the expression of their value in ``mode`` (see ``reader``). Names are
+    prefixed with ``tag``: values ``{tag}v0``..., what each read needs ``{tag}a0``..., the
+    missing-source error ``{tag}missing(i, t)``. ``names``: per source, an attribute name to
+    write out in the code (``inline_name``) instead of reading the one its argument holds."""
+    body = []
+    for i, k in enumerate(kinds):
+        v, a = f"{tag}v{i}", f"{tag}a{i}"
+        read = [ln.format(v=v, a=a, i=i).replace("missing(", f"{tag}missing(")
+                for ln in _READ[k]]
+        name = names[i] if names is not None else None
+        if name is not None:  # (attr) t.name: no getattr call
+            read[1] = f"    {v} = t.{name}"
+        if mode == "state":
+            # a state value: ints and strings as they are, the rest (a method's result too)
+            # as JSON; a value that is an int or a str is not callable, so is not called
+            call = read[-2:] if k in ("key", "prop", "attr") else []
+            body += read[:len(read) - len(call)] + [
+                f"c = type({v})", "if not (c is int or c is str):",
+                *("    " + ln for ln in call), f"    {v} = _scalar({v})"]
+        else:
+            body += read
+    if mode == "reward":
+        body += [ln.replace("v0", f"{tag}v0").replace("a0", f"{tag}a0")
+                 for ln in _RESET.get(kinds[0], ())]
+    v0 = f"{tag}v0"
+    out = {"state": "(" + "".join(f"{tag}v{i}, " for i in range(len(kinds))) + ")",
+           "reward": f"float({v0}) if {v0} else 0.0", "value": v0}[mode]
+    return body, out
+
+
+#: what generated reads use besides their arguments
+READ_NAMES: dict[str, Any] = {}
+
+
+def read_needs(node: BaseNode, srcs: list[tuple[str, str]], tt: type
+               ) -> tuple[tuple[str, ...], list[Any], Callable[[int, Any], TreeError]]:
+    """For reading ``srcs`` on targets of type ``tt``: the kinds of read, what each needs and
+    the error a missing target source raises."""
+    hows = [_how(s, tt) for s in srcs]
+
+    def missing(i: int, t: Any) -> TreeError:
+        return TreeError(f"{node!r}: the target ({type(t).__name__}) has no {srcs[i][1]!r} "
+                         f"(read as target.{srcs[i][1]})")
+    return tuple(h[0] for h in hows), [h[1] for h in hows], missing
+
+
 def reader(node: BaseNode, srcs: list[tuple[str, str]], tt: type,
            mode: str) -> Callable[[Tick, Any], Any]:
     """``read(tick, target)`` of the sources for ``node`` on targets of type ``tt``, made once
@@ -81,33 +139,18 @@ def reader(node: BaseNode, srcs: list[tuple[str, str]], tt: type,
     the values as a state key (a tuple of JSON scalars); "reward": the one source's value as
     a float (0.0 when false; a blackboard channel is reset); "value": the one source's value.
     A callable value read from the target is called."""
-    hows = [_how(s, tt) for s in srcs]
-    kinds = tuple(h[0] for h in hows)
+    kinds, needs, missing = read_needs(node, srcs, tt)
     make = _READERS.get((kinds, mode))
     if make is None:
-        body = []
-        for i, k in enumerate(kinds):
-            body += ["    " + ln.format(v=f"v{i}", a=f"a{i}", i=i) for ln in _READ[k]]
-            if mode == "state":  # a state value: ints and strings as they are, the rest as JSON
-                body += [f"    c = type(v{i})", "    if not (c is int or c is str):",
-                         f"        v{i} = TRUE if v{i} is True else FALSE if v{i} is False "
-                         f"else _scalar(v{i})"]
-        if mode == "reward":
-            body += ["    " + ln for ln in _RESET.get(kinds[0], ())]
-        out = {"state": "(" + "".join(f"v{i}, " for i in range(len(kinds))) + ")",
-               "reward": "float(v0) if v0 else 0.0", "value": "v0"}[mode]
+        body, out = read_code(kinds, mode)
         args = "".join(f"a{i}, " for i in range(len(kinds)))
         code = [f"def make({args}missing):", "    def read(tick, t):",
-                *("    " + ln for ln in body), f"        return {out}", "    return read"]
-        ns: dict[str, Any] = {"TRUE": TRUE, "FALSE": FALSE, "_scalar": _scalar}
+                *("        " + ln for ln in body), f"        return {out}", "    return read"]
+        ns: dict[str, Any] = dict(READ_NAMES)
         exec(compile("\n".join(code), f"<b3py source reader {kinds} {mode}>",  # noqa: S102
                      "exec"), ns)
         make = _READERS[kinds, mode] = ns["make"]
-
-    def missing(i: int, t: Any) -> TreeError:
-        return TreeError(f"{node!r}: the target ({type(t).__name__}) has no {srcs[i][1]!r} "
-                         f"(read as target.{srcs[i][1]})")
-    return make(*(h[1] for h in hows), missing)
+    return make(*needs, missing)
 
 
 def performer(node: BaseNode, src: tuple[str, str]) -> Callable[[Tick, str], Any]:
@@ -192,6 +235,9 @@ def _scalar(v: Any) -> Any:
     if isinstance(v, (list, tuple)):
         return tuple(_scalar(x) for x in v)
     raise TreeError(f"state values must be JSON scalars (bool, number, string, null), got {v!r}")
+
+
+READ_NAMES.update(TRUE=TRUE, FALSE=FALSE, _scalar=_scalar)
 
 
 def state_key(values: Any) -> tuple:

@@ -1,0 +1,216 @@
+"""A learning node's tick as one generated function for the target type it is ticked against.
+
+``_Classic.tick`` runs the learning rules through calls: the state, reward, ready and mask
+sources each through a reader, ``decide``, ``current_epsilon``, the performer, ``update`` and
+``_alpha``, about a dozen Python calls a tick. For a node whose class overrides none of those
+rules (``FUSED_HOOKS``) the code of all of them is written out in one function, with each
+source's read generated for the target type in place (``sources.read_code``): the same reads,
+writes, draws and errors in the same order, a dozen calls less. One code object is made per
+combination of node kind and kinds of source, shared by every node of that combination.
+
+What the function leaves to the node's own methods, where it is rare or needs more than the
+rules: a decision with listeners, a tie-break ``_ties`` forces (exact scoring), the random
+baseline (``random_policy``), an update a Tracer sees, intra-option learning. A traced tick or
+another type of target goes through ``_Classic.tick``'s own path.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from b3py.base.errors import TreeError
+from b3py.core.status import ERROR, FAILURE, RUNNING, SUCCESS
+from b3py.learning.sources import READ_NAMES, inline_name, read_code, read_needs
+
+#: the rules a class overrides to keep its node off the generated tick (besides
+#: ``_Classic._inline_hooks``, which keep it off the inline tick too)
+FUSED_HOOKS = ("decide", "current_epsilon", "values", "update", "_alpha", "_best",
+               "_allowed_of", "choices", "tick")
+
+_CODE: dict[tuple, Callable] = {}
+
+
+def _indent(lines: list[str], n: int) -> list[str]:
+    return [" " * n + ln for ln in lines]
+
+
+def _decide(masked: bool) -> list[str]:
+    """ε-greedy on the row ``q`` of state ``s`` (``_Learner.decide``, its common case)."""
+    lines = [
+        "if node.listeners or node._ties is not None or node.random_policy:",
+        "    a = node.decide(tick, s, allowed)" if masked else "    a = node.decide(tick, s)",
+        "else:",
+        "    q = node.q.get(s) or node.values(s)",
+        "    rng = node._draws",
+        "    if node.frozen:",
+        "        eps = 0.0",
+        "    else:",
+        "        eps = node.epsilon",
+        "        sch = node.epsilonSchedule",
+        "        if sch != 'constant':",
+        "            if sch == 'linear':",
+        "                eps = eps - node.epsilonDecay * node.decisions",
+        "            else:",
+        "                eps = eps * (node.epsilonDecay ** node.decisions)",
+        "        fl = node.epsilonMin",
+        "        if not eps > fl:",
+        "            eps = fl",
+        "    if eps > 0 and rng.random() < eps:",
+    ]
+    if masked:
+        lines += [
+            "        a = allowed[rng.integers(len(allowed))]",
+            "    else:",
+            "        best = max([q[i] for i in allowed])",
+            "        ties = [i for i in allowed if q[i] == best]",
+            "        a = ties[0]",
+            "        if len(ties) > 1:",
+            "            a = ties[rng.integers(len(ties))]",
+        ]
+    else:
+        lines += [
+            "        a = rng.integers(len(q))",
+            "    else:",
+            "        best = max(q)",
+            "        a = q.index(best)",
+            "        if q.count(best) != 1:",
+            "            ties = [i for i, v in enumerate(q) if v == best]",
+            "            if len(ties) > 1:",
+            "                a = ties[rng.integers(len(ties))]",
+        ]
+    return lines + ["    node.decisions += 1"]
+
+
+def _update(state: list[str], state_out: str, mask: list[str] | None, mask_out: str
+            ) -> list[str]:
+    """``_Learner.update(mem['s'], a, mem['R'], k, s', allowed')`` written out: s' (and its
+    mask) are read first, as the call's arguments were, then the rule runs unless frozen."""
+    lines = ["s0 = mem['s']", "if node.episodic:", "    s2 = al2 = None", "else:",
+             *_indent(state, 4), f"    s2 = {state_out}"]
+    if mask is not None:
+        lines += [*_indent(mask, 4), f"    al2 = node._allowed_of({mask_out})"]
+    lines += [
+        "if node._tracer is not None:",
+        "    node.update(s0, a, mem['R'], k, s2, al2)" if mask is not None else
+        "    node.update(s0, a, mem['R'], k, s2)",
+        "elif not (node.frozen or node.random_policy):",
+        "    Q = node.q",
+        "    q = Q.get(s0) or node.values(s0)",
+        "    if s2 is None:",
+        "        target = mem['R']",
+        "    else:",
+        "        row = Q.get(s2) or node.values(s2)",
+    ]
+    if mask is not None:
+        lines += ["        best = max([row[i] for i in al2]) if al2 else max(row)"]
+    else:
+        lines += ["        best = max(row)"]
+    lines += [
+        "        target = mem['R'] + (node.gamma ** k) * best",
+        "    cnt = node.n.get(s0)",
+        "    if cnt is None:",
+        "        cnt = node.n[s0] = [0] * len(node.choices)",
+        "    cnt[a] += 1",
+        "    if node.alphaSchedule == 'visits':",
+        "        al = visits_step(cnt[a], node.alphaPower)",
+        "        if not al > node.alphaMin:",
+        "            al = node.alphaMin",
+        "    else:",
+        "        al = node.alpha",
+        "    q[a] += al * (target - q[a])",
+    ]
+    return lines
+
+
+def _perform(kind: str, mapping: bool, method: str | None) -> list[str]:
+    """``sources.performer``'s call written out (its status in ``status``; ``method``: the
+    target's method name, written out)."""
+    if kind == "blackboard":
+        return ["tick.blackboard.set(pname, node.actions[a])", "status = SUCCESS"]
+    if kind == "tree":
+        return ["tick.blackboard.set(pname, node.actions[a], tick.tree.id)", "status = SUCCESS"]
+    get = ["f = t.get(pname)"] if mapping else [
+        "try:", f"    f = t.{method}" if method else "    f = getattr(t, pname)",
+        "except AttributeError:", "    f = None"]
+    return [*get, "if not callable(f):", "    raise not_method()", "status = f(node.actions[a])",
+            "if status is True or status is None:", "    status = SUCCESS",
+            "elif status is False:", "    status = FAILURE"]
+
+
+def fused_tick(node: Any, tt: type, base: type, visits_step: Callable
+               ) -> Callable[[Any], Any] | None:
+    """The generated tick of ``node`` for targets of type ``tt``, or None when its class
+    overrides one of the rules of ``base`` (the built-in class of its kind); ``visits_step``:
+    the visits schedule's step size."""
+    cls = type(node)
+    composite = node._composite
+    if any(getattr(cls, h, None) is not getattr(base, h, None)
+           for h in (*cls._inline_hooks, *FUSED_HOOKS)):
+        return None
+    skinds, sneeds, smissing = read_needs(node, node._state_src, tt)
+    rkinds, rneeds, rmissing = read_needs(node, [node._reward_src], tt)
+    ready = None if composite else node._ready_src
+    allowed = None if composite else node._allowed_src
+    ykinds, yneeds, ymissing = read_needs(node, [ready], tt) if ready else ((), [], None)
+    mkinds, mneeds, mmissing = read_needs(node, [allowed], tt) if allowed else ((), [], None)
+    pkind, pname = ("", "") if composite else node._perform_src
+    mapping = issubclass(tt, Mapping)
+    names = tuple(tuple(inline_name(k, v) for k, v in zip(kinds, needs)) for kinds, needs in
+                  ((skinds, sneeds), (rkinds, rneeds), (ykinds, yneeds), (mkinds, mneeds)))
+    method = inline_name("attr", pname) if pkind == "target" and not mapping else None
+    key = (composite, skinds, rkinds, ykinds, mkinds, pkind, mapping, names, method)
+    make = _CODE.get(key)
+    if make is None:
+        make = _CODE[key] = _generate(key)
+    args = dict(node=node, NID=node.id, TT=tt, slow=node._tick_general,
+                smissing=smissing, rmissing=rmissing, ymissing=ymissing, mmissing=mmissing,
+                pname=pname,
+                visits_step=visits_step, not_method=lambda: TreeError(
+                    f"{node!r}: target.{pname} is not a method of the target"))
+    for tag, needs in (("s", sneeds), ("r", rneeds), ("y", yneeds), ("m", mneeds)):
+        for i, v in enumerate(needs):
+            args[f"{tag}a{i}"] = v
+    return make(**args)
+
+
+def _generate(key: tuple) -> Callable:
+    composite, skinds, rkinds, ykinds, mkinds, pkind, mapping, names, method = key
+    state, state_out = read_code(skinds, "state", "s", names[0])
+    reward, reward_out = read_code(rkinds, "reward", "r", names[1])
+    mask, mask_out = read_code(mkinds, "value", "m", names[3]) if mkinds else (None, "")
+    body = ["t = tick.target", "if type(t) is not TT or tick.tracer is not None or "
+            "node.intraOption:", "    return slow(tick)"]
+    if composite:
+        body += ["execs = node._execs", "if not execs:", "    return ERROR"]
+    body += ["nodes = tick._mem.nodes", "mem = nodes.get(NID)", "if mem is None:",
+             "    mem = nodes[NID] = {}", "a = mem.get('choice')", "if a is None:"]
+    start = []
+    if ykinds:
+        yread, yout = read_code(ykinds, "value", "y", names[2])
+        start += [*yread, f"if not {yout}:", "    return FAILURE"]
+    if mask is not None:
+        start += [*mask, f"allowed = node._allowed_of({mask_out})", "if allowed == ():",
+                  "    return FAILURE"]
+    start += [*reward, f"{reward_out}", *state, f"s = {state_out}", *_decide(mask is not None),
+              "mem['choice'] = a", "mem['s'] = s", "mem['sk'] = s", "mem['R'] = 0.0",
+              "mem['k'] = 0"]
+    body += _indent(start, 4)
+    if composite:
+        body += ["status = execs[a](tick)"]
+    else:
+        body += _perform(pkind, mapping, method)
+    body += [*reward, f"r = {reward_out}", "k = mem['k']", "if r:",
+             "    mem['R'] += (node.gamma ** k) * r", "mem['k'] = k = k + 1",
+             "if status != RUNNING:", *_indent(_update(state, state_out, mask, mask_out), 4),
+             "    mem['choice'] = None", "return status"]
+    names = ["node", "NID", "TT", "slow", "smissing", "rmissing", "ymissing", "mmissing",
+             "pname", "visits_step", "not_method"]
+    for tag, kinds in (("s", skinds), ("r", rkinds), ("y", ykinds), ("m", mkinds)):
+        names += [f"{tag}a{i}" for i in range(len(kinds))]
+    code = [f"def make({', '.join(names)}):", "    def tick(tick):", *_indent(body, 8),
+            "    return tick"]
+    ns: dict[str, Any] = dict(READ_NAMES, ERROR=ERROR, FAILURE=FAILURE, RUNNING=RUNNING,
+                              SUCCESS=SUCCESS)
+    exec(compile("\n".join(code), f"<b3py learning tick {key}>", "exec"), ns)  # noqa: S102
+    return ns["make"]
