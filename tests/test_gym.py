@@ -110,11 +110,14 @@ def test_reward_channels_are_apart_and_one_tick_is_one_step():
     w.reset(0)
     w.begin_tick()
     w.step("up")
-    assert w.reward_a() == -1 and w.reward_a() == 0
+    assert w.channel("a")() == -1 and w.reward_a() == 0
     w.begin_tick()
     w.step("right")
     # each channel holds what came since its last read (since the world began at its first)
-    assert w.reward_b() == -2 and w.reward_a() == -1 and w.reward() == -2 and w.reward() == 0
+    assert w.channel("b")() == -2 and w.reward_a() == -1 and w.reward() == -2 and \
+        w.reward() == 0
+    with pytest.raises(b3py.TreeError, match="reward_<identifier>"):
+        w.channel("a-b")
     with pytest.raises(b3py.TreeError, match="second environment step in one tick"):
         w.step("up")
 

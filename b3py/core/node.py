@@ -126,7 +126,7 @@ class BaseNode:
         if tree is None:
             return None
         wire(self, tree.compat == "behavior3js", tree.tracer)
-        return self.__dict__["_execute"]
+        return self._execute  # (the instance's own now: wire set it)
 
     def _execs_on_use(self) -> tuple:
         self._execs = tuple(c._execute for c in self.children)
@@ -443,7 +443,10 @@ def wire(node: BaseNode, compat: bool, tracer: Any) -> None:
         if key[3] and idle and idle == (type(node).close, type(node).tick):  # does nothing
             key = (*key[:3], False, key[4])  # when its tick finishes: not called then
         execute = _factory(key)(node, idx, tick_fn, enter, open_, close, exit_)
-        node.__dict__.pop("_closer", None)  # a traced closer no longer: the class's method
+        try:  # a traced closer no longer: the class's method (del, not __dict__.pop: on
+            del node._closer  # CPython 3.11 reading __dict__ makes every later read slower)
+        except AttributeError:
+            pass
     node._execute = execute
 
 

@@ -42,12 +42,17 @@ def _how(src: tuple[str, str], tt: type) -> tuple[str, Any]:
     """How a source is read on targets of type ``tt``: a kind of read and what it needs (the
     name, or a property's getter). A target is read as a key of a mapping or as an attribute
     (a property's getter is called directly: a data descriptor no instance attribute can
-    shadow, unless the class defines ``__getattribute__``)."""
+    shadow, unless the class defines ``__getattribute__``). A target class may define a
+    classmethod ``__b3py_source__(name)``, called here with each name a tree reads from it, to
+    make attributes it provides on demand (the gym target's reward channels)."""
     kind, name = src
     if kind != "target":
         return kind, name
     if issubclass(tt, Mapping):
         return "key", name
+    hook = getattr(tt, "__b3py_source__", None)
+    if hook is not None:  # (a target class that makes some attributes on first use)
+        hook(name)
     found = next((k.__dict__[name] for k in tt.__mro__ if name in k.__dict__), None)
     if type(found) is property and found.fget is not None and \
             tt.__getattribute__ is object.__getattribute__:

@@ -9,11 +9,28 @@ first read, then resets it), so two learning nodes never take each other's rewar
 
 from __future__ import annotations
 
+import keyword
 from typing import Any
 
 from b3py.base.errors import TreeError
 from b3py.core.status import SUCCESS
 from b3py.runs.gym.envs import Layout
+
+_PUTTERS: dict[tuple[str, ...], Any] = {}
+
+
+def _putter(parts: tuple[str, ...]) -> Any:
+    """``put(world, values)``: the observation's parts set as attributes, one generated
+    assignment (the parts are identifiers: the layout's names or obs0, obs1 ...)."""
+    f = _PUTTERS.get(parts)
+    if f is None:
+        if not all(p.isidentifier() and not keyword.iskeyword(p) for p in parts):
+            raise ValueError(f"observation parts must be identifiers, got {parts!r}")
+        ns: dict[str, Any] = {}
+        exec(f"def put(w, v):\n    {', '.join('w.' + p for p in parts)}, = v",  # noqa: S102
+             ns)
+        f = _PUTTERS[parts] = ns["put"]
+    return f
 
 
 class GymWorld:
@@ -35,6 +52,8 @@ class GymWorld:
         self.chosen: int | None = None  # the action of this tick
         self._taxi = layout.spec.family == "Taxi"  # (its -10 steps are illegal actions)
         self._parts = layout.parts
+        self._put = _putter(layout.parts)  # (sets the parts: no __dict__, see __b3py_source__)
+        self._nones = (None,) * len(layout.parts)
         self._decode = layout.decode
         self._index = layout.index  # action name -> number
         self._max_steps = layout.max_steps
@@ -43,13 +62,12 @@ class GymWorld:
     def show(self, observation: Any) -> None:
         """Set the observation the tree sees (its parts become attributes)."""
         self.observation = observation
-        self.__dict__.update(zip(self._parts, self._decode(observation)))
+        self._put(self, self._decode(observation))
 
     def show_terminal(self) -> None:
         """The episode terminated: every part reads None, a state no node decides in, so a
         learning node's last update bootstraps from its initial value q0 (0: nothing)."""
-        for k in self._layout.parts:
-            setattr(self, k, None)
+        self._put(self, self._nones)
 
     def reset(self, seed: int | None) -> Any:
         obs, _info = self._env.reset(seed=seed)
@@ -127,7 +145,7 @@ class GymWorld:
         if term:
             self.show_terminal()
         else:
-            self.__dict__.update(zip(self._parts, self._decode(obs)))  # (show)
+            self._put(self, self._decode(obs))  # (show)
         return SUCCESS
 
     @property
@@ -143,18 +161,45 @@ class GymWorld:
         r, box[0] = box[0], 0.0
         return r
 
-    def __getattr__(self, name: str) -> Any:
-        if name.startswith("reward_") and name[7:].isidentifier():
-            chan = self.__dict__["_chan"]
-            chan.setdefault(name, self.__dict__["_total"])
+    def channel(self, name: str) -> Any:
+        """The reader of the reward channel ``reward_<name>`` (what a tree reads as
+        ``target.reward_<name>``; from Python, ``world.reward_<name>`` once a tree or this
+        made it)."""
+        attr = f"reward_{name}"
+        if not attr[7:].isidentifier():
+            raise TreeError(f"a reward channel is named reward_<identifier>, got {attr!r}")
+        type(self).__b3py_source__(attr)
+        return getattr(self, attr)
 
-            def read() -> float:
-                r, chan[name] = chan[name], 0.0
-                return r
-            self.__dict__[name] = read  # found directly from now on
-            return read
-        parts = self.__dict__.get("_layout")
-        known = ", ".join(parts.parts) if parts is not None else ""
-        raise AttributeError(f"the gym target has no {name!r} (its observation parts: {known};"
-                             " reward channels: reward, reward_<name>; action: step; "
-                             "allowed_actions)")
+    @classmethod
+    def __b3py_source__(cls, name: str) -> None:
+        """A tree reads ``target.<name>`` (``b3py.learning.sources``, when it binds its
+        sources): a reward channel ``reward_<name>`` is made on first use, as an attribute of
+        the class (no ``__getattr__``: on CPython 3.11 a class with one reads every attribute
+        of its instances the slow way, which cost a step about 1 µs)."""
+        if name.startswith("reward_") and name[7:].isidentifier() and name not in cls.__dict__:
+            setattr(cls, name, _Channel(name))
+
+
+class _Channel:
+    """``target.reward_<name>``: the reward since this channel's last read (then 0), or since
+    the world began at its first read. Read once on a world, its reader is kept as the world's
+    own attribute (found directly from then on)."""
+
+    __slots__ = ("name",)
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    def __get__(self, world: Any, owner: Any = None) -> Any:
+        if world is None:
+            return self
+        name = self.name
+        chan = world._chan
+        chan.setdefault(name, world._total)
+
+        def read() -> float:
+            r, chan[name] = chan[name], 0.0
+            return r
+        setattr(world, name, read)
+        return read
