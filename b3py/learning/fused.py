@@ -61,12 +61,17 @@ def _decide(masked: bool) -> list[str]:
     if masked:
         lines += [
             "        a = allowed[rng.integers(len(allowed))]",
-            "    else:",
-            "        best = max([q[i] for i in allowed])",
-            "        ties = [i for i in allowed if q[i] == best]",
-            "        a = ties[0]",
-            "        if len(ties) > 1:",
-            "            a = ties[rng.integers(len(ties))]",
+            "    else:",  # (max, its first maximal and the count of ties, in one loop)
+            "        a = -1",
+            "        for i in allowed:",
+            "            v = q[i]",
+            "            if a < 0 or v > best:",
+            "                best, a, nt = v, i, 1",
+            "            elif v == best:",
+            "                nt += 1",
+            "        if nt > 1:",
+            "            ties = [i for i in allowed if q[i] == best]",
+            "            a = ties[rng.integers(nt)]",
         ]
     else:
         lines += [
@@ -103,7 +108,9 @@ def _update(state: list[str], state_out: str, mask: list[str] | None, mask_out: 
         "        row = Q.get(s2) or node.values(s2)",
     ]
     if mask is not None:
-        lines += ["        best = max([row[i] for i in al2]) if al2 else max(row)"]
+        lines += ["        if al2:", "            best = row[al2[0]]", "            for i in al2:",
+                  "                v = row[i]", "                if v > best:",
+                  "                    best = v", "        else:", "            best = max(row)"]
     else:
         lines += ["        best = max(row)"]
     lines += [

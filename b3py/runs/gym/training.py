@@ -108,11 +108,11 @@ def run_episode(tree: Any, world: GymWorld, seed: int | None, bb: Blackboard | N
     bb = bb if bb is not None else Blackboard()
     world.reset(seed)
     idle = 0
-    ticker = tree if session is None else None
-    while not world.done:
-        world.begin_tick()
-        if ticker is not None:
-            ticker.tick(world, bb)
+    tick = tree.tick if session is None else None
+    while not (world.terminated or world.truncated):  # (world.done and begin_tick, inline)
+        world.chosen = None
+        if tick is not None:
+            tick(world, bb)
         else:
             session.tick(world)
         if world.chosen is None:
