@@ -113,16 +113,18 @@ class StubWalk:
 
 def floor(episodes: int) -> dict[str, float]:
     """µs a step on the stand-in: its step alone, the plain loop, the learning action's own
-    work written out by hand on the same GymWorld and numpy Generator (no tree), and the tree
-    (CliffWalking's tree and settings)."""
+    work written out by hand on the same GymWorld and the draws of a numpy Generator read
+    ahead as the node reads them (no tree), and the tree (CliffWalking's tree and settings)."""
     import numpy as np
+
+    from b3py.learning.draws import Draws
     env_id, stub = "CliffWalking-v1", StubWalk()
     out = {"stand-in step alone": env_only(env_id, episodes, stub),
            "plain Q loop": plain_q(env_id, episodes, 1.0, 1.0, 0.1, stub)}
     spec = EnvSpec.parse(env_id)
     layout = Layout(spec, spec.make())
     names = layout.actions
-    world, qd, rng = GymWorld(layout, stub), {}, np.random.default_rng(0)
+    world, qd, rng = GymWorld(layout, stub), {}, Draws(np.random.default_rng(0))
     t0, n = time.perf_counter(), 0
     for _ in range(episodes):
         world.reset(None)
@@ -132,11 +134,11 @@ def floor(episodes: int) -> dict[str, float]:
             s = (world.row, world.col)
             row = qd.get(s) or qd.setdefault(s, [0.0] * 4)
             if rng.random() < 0.1:
-                a = int(rng.integers(4))
+                a = rng.integers(4)
             else:
                 best = max(row)
                 ties = [i for i, v in enumerate(row) if v == best]
-                a = ties[0] if len(ties) == 1 else ties[int(rng.integers(len(ties)))]
+                a = ties[0] if len(ties) == 1 else ties[rng.integers(len(ties))]
             world.step(names[a])
             r = world.reward()
             s2 = (world.row, world.col)

@@ -9,7 +9,7 @@ writes, draws and errors in the same order, a dozen calls less. One code object 
 combination of node kind and kinds of source, shared by every node of that combination.
 
 What the function leaves to the node's own methods, where it is rare or needs more than the
-rules: a decision with listeners, a tie-break ``_ties`` forces (exact scoring), the random
+rules: a tie-break ``_ties`` forces (exact scoring), the random
 baseline (``random_policy``), an update a Tracer sees, intra-option learning. A traced tick or
 another type of target goes through ``_Classic.tick``'s own path.
 """
@@ -26,7 +26,7 @@ from b3py.learning.sources import READ_NAMES, inline_name, read_code, read_needs
 #: the rules a class overrides to keep its node off the generated tick (besides
 #: ``_Classic._inline_hooks``, which keep it off the inline tick too)
 FUSED_HOOKS = ("decide", "current_epsilon", "values", "update", "_alpha", "_best",
-               "_allowed_of", "choices", "tick")
+               "_allowed_of", "choices", "tick", "_tell")
 
 _CODE: dict[tuple, Callable] = {}
 
@@ -38,7 +38,7 @@ def _indent(lines: list[str], n: int) -> list[str]:
 def _decide(masked: bool) -> list[str]:
     """ε-greedy on the row ``q`` of state ``s`` (``_Learner.decide``, its common case)."""
     lines = [
-        "if node.listeners or node._ties is not None or node.random_policy:",
+        "if node._ties is not None or node.random_policy:",
         "    a = node.decide(tick, s, allowed)" if masked else "    a = node.decide(tick, s)",
         "else:",
         "    q = node.q.get(s) or node.values(s)",
@@ -56,7 +56,8 @@ def _decide(masked: bool) -> list[str]:
         "        fl = node.epsilonMin",
         "        if not eps > fl:",
         "            eps = fl",
-        "    if eps > 0 and rng.random() < eps:",
+        "    explored = eps > 0 and rng.random() < eps",
+        "    if explored:",
     ]
     if masked:
         lines += [
@@ -84,7 +85,9 @@ def _decide(masked: bool) -> list[str]:
             "            if len(ties) > 1:",
             "                a = ties[rng.integers(len(ties))]",
         ]
-    return lines + ["    node.decisions += 1"]
+    return lines + ["    node.decisions += 1", "    if node.listeners:",
+                    "        node._tell(tick, s, q, a, explored, allowed)" if masked else
+                    "        node._tell(tick, s, q, a, explored, None)"]
 
 
 def _update(state: list[str], state_out: str, mask: list[str] | None, mask_out: str

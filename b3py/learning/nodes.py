@@ -247,18 +247,23 @@ class _Learner:
                     ties[forced.pick(self, len(ties))]
         self.decisions += 1
         if self.listeners or tick.tracer is not None:
-            shown = self._shown.get(s)  # a state's plain form, made once per state
-            if shown is None:
-                shown = self._shown[s] = plain(s)
-            info = {"state": list(shown), "choice": self.choices[a], "q": list(q),
-                    "explored": explored}
-            if allowed is not None:
-                info["allowed"] = [self.choices[i] for i in allowed]
-            if tick.tracer is not None:
-                tick.tracer.decision(self.id, info)
-            for f in self.listeners:
-                f(self, info)  # type: ignore[arg-type]
+            self._tell(tick, s, q, a, explored, allowed)
         return a
+
+    def _tell(self, tick: Tick, s: tuple, q: list[float], a: int, explored: bool,
+              allowed: tuple[int, ...] | None) -> None:
+        """A decision made: its record to the tracer and the listeners."""
+        shown = self._shown.get(s)  # a state's plain form, made once per state
+        if shown is None:
+            shown = self._shown[s] = plain(s)
+        info = {"state": list(shown), "choice": self.choices[a], "q": list(q),
+                "explored": explored}
+        if allowed is not None:
+            info["allowed"] = [self.choices[i] for i in allowed]
+        if tick.tracer is not None:
+            tick.tracer.decision(self.id, info)
+        for f in self.listeners:
+            f(self, info)  # type: ignore[arg-type]
 
     def _alpha(self, s: tuple, a: int) -> float:
         cnt = self.n.get(s)
