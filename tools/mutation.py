@@ -45,6 +45,8 @@ MODULES = {
     "v2/compiled": "tests/test_mutation_survivors.py tests/test_v2_runtime.py",
     "learning/nodes": "tests/test_mutation_survivors.py tests/test_learning.py tests/test_v2_learning.py",
     "learning/qtable": "tests/test_mutation_survivors.py tests/test_learning.py tests/test_v2_learning.py",
+    "learning/fused": "tests/test_learning.py tests/test_draws.py",
+    "learning/draws": "tests/test_draws.py tests/test_learning.py",
     "classic/formats": "tests/test_mutation_survivors.py tests/test_loader.py tests/test_validity.py",
     "batch/learning": "tests/test_batch_trials.py",
     "batch/streams": "tests/test_batch_trials.py",
