@@ -9,9 +9,10 @@ writes, draws and errors in the same order, a dozen calls less. One code object 
 combination of node kind and kinds of source, shared by every node of that combination.
 
 What the function leaves to the node's own methods, where it is rare or needs more than the
-rules: a tie-break ``_ties`` forces (exact scoring), the random
-baseline (``random_policy``), an update a Tracer sees, intra-option learning. A traced tick or
-another type of target goes through ``_Classic.tick``'s own path.
+rules: a tie-break ``_ties`` forces (exact scoring) and the random baseline
+(``random_policy``) decide through ``decide``; a traced tick or node (its updates go to the
+trace), intra-option learning or another type of target go through ``_Classic.tick``'s own
+path.
 """
 
 from __future__ import annotations
@@ -94,15 +95,12 @@ def _update(state: list[str], state_out: str, mask: list[str] | None, mask_out: 
             ) -> list[str]:
     """``_Learner.update(mem['s'], a, mem['R'], k, s', allowed')`` written out: s' (and its
     mask) are read first, as the call's arguments were, then the rule runs unless frozen."""
-    lines = ["s0 = mem['s']", "if node.episodic:", "    s2 = al2 = None", "else:",
+    lines = ["s0 = mem['s']", "if node.episodic:", "    s2 = None", "else:",
              *_indent(state, 4), f"    s2 = {state_out}"]
     if mask is not None:
         lines += [*_indent(mask, 4), f"    al2 = node._allowed_of({mask_out})"]
     lines += [
-        "if node._tracer is not None:",
-        "    node.update(s0, a, mem['R'], k, s2, al2)" if mask is not None else
-        "    node.update(s0, a, mem['R'], k, s2)",
-        "elif not (node.frozen or node.random_policy):",
+        "if not (node.frozen or node.random_policy):",
         "    Q = node.q",
         "    q = Q.get(s0) or node.values(s0)",
         "    if s2 is None:",
@@ -190,7 +188,7 @@ def _generate(key: tuple) -> Callable:
     reward, reward_out = read_code(rkinds, "reward", "r", names[1])
     mask, mask_out = read_code(mkinds, "value", "m", names[3]) if mkinds else (None, "")
     body = ["t = tick.target", "if type(t) is not TT or tick.tracer is not None or "
-            "node.intraOption:", "    return slow(tick)"]
+            "node.intraOption or node._tracer is not None:", "    return slow(tick)"]
     if composite:
         body += ["execs = node._execs", "if not execs:", "    return ERROR"]
     body += ["nodes = tick._mem.nodes", "mem = nodes.get(NID)", "if mem is None:",
