@@ -840,3 +840,39 @@ def test_the_inline_tick_is_the_hooks_tick(listen):
         assert runs[0] == runs[1], f"case {case}:\n{draw(tree.root)}"
         cases += any(d for *_, d, _ in runs[0][2])
     assert cases > 70  # (decisions were made)
+
+
+def test_a_deep_copied_tree_learns_on_its_own():
+    """``copy.deepcopy(tree)`` after some ticks: the copy goes on from the original's Q-values,
+    counts and generators as they were, and ticking it changes nothing of the original (its
+    drivers and generated ticks are its own, not copies of code made for the original's
+    nodes)."""
+    import copy
+    learned = 0
+    for case in range(12):
+        tree = _random_learner_tree(np.random.default_rng(case), "target.take")
+        b3py.learning.seed_tree(tree, case)
+        world, bb = Room(case, "target.take"), b3py.Blackboard()
+        for t in range(40):
+            bb.set("m", t % 4 < 2)
+            tree.tick(world, bb)
+        twin = copy.deepcopy((tree, world, bb))  # (the agent's world and memory copied too)
+
+        def state(tr):
+            return [(n.q, n.n, n.decisions, n.rng.bit_generator.state) for n in learning_nodes(tr)]
+        before = copy.deepcopy(state(tree))
+        ctree, cworld, cbb = twin
+        assert ctree.root is not tree.root
+        trail_copy = []
+        for t in range(40, 120):
+            cbb.set("m", t % 4 < 2)
+            trail_copy.append(ctree.tick(cworld, cbb))
+        assert state(tree) == before, f"case {case}: ticking the copy changed the original"
+        trail = []
+        for t in range(40, 120):
+            bb.set("m", t % 4 < 2)
+            trail.append(tree.tick(world, bb))
+        assert trail == trail_copy and state(tree) == state(ctree), \
+            f"case {case}:\n{draw(tree.root)}"
+        learned += any(n.decisions > before[i][2] for i, n in enumerate(learning_nodes(tree)))
+    assert learned >= 8  # (the copies went on deciding)

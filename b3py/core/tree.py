@@ -311,6 +311,30 @@ class BehaviorTree:
         from b3py.core.dump import dump_tree
         return dump_tree(self)
 
+    def __deepcopy__(self, memo: dict) -> BehaviorTree:
+        """``copy.deepcopy(tree)``: a tree of its own (its own nodes, with what they hold: a
+        learning node's Q-table, counts and generator, as they are now), untraced. Drivers
+        and other code made for the original's nodes are made again for the copy's (a copied
+        driver would tick the original's nodes)."""
+        import copy
+        new = type(self).__new__(type(self))
+        memo[id(self)] = new
+        for k, v in self.__dict__.items():
+            if k != "tracer":
+                new.__dict__[k] = copy.deepcopy(v, memo)
+        new.tracer = None
+        new._traced = False
+        for n in new._nodes:
+            after = getattr(n, "_after_copy", None)
+            if after is not None:
+                after()
+            try:  # (a traced closer of the original's)
+                del n._closer
+            except AttributeError:
+                pass
+        new._wire()
+        return new
+
     def __repr__(self) -> str:
         mode = f", compat={self.compat!r}" if self.compat else ""
         return f"<BehaviorTree {self.title!r} nodes={len(self._nodes)}{mode}>"

@@ -46,12 +46,17 @@ class Draws:
         self._u32 = 0
         self._block = BLOCK_FIRST
         if self._direct:  # (not read ahead: the generator's own methods)
-            g = generator
-            self.random = g.random
-            self.integers = lambda n: int(g.integers(n))
+            self.random = self._direct_random
+            self.integers = self._direct_integers
         else:
             self.random = self._random
             self.integers = self._integers
+
+    def _direct_random(self) -> float:
+        return self._gen.random()
+
+    def _direct_integers(self, n: int) -> int:
+        return int(self._gen.integers(n))
 
     def _fill(self) -> None:
         """Read the next block (what was not used of the last one has been used: ``_at`` is

@@ -163,6 +163,18 @@ class _Learner:
         None: ticked by its own methods."""
         return None
 
+    def _after_copy(self) -> None:
+        """A deep copy of the node (``copy.deepcopy(tree)``): the code made for the original
+        (its sources' readers, its generated tick, its performer) is made again for this one,
+        and it reports to no tracer."""
+        self._getters = {}
+        self._bound_to = None
+        self._fused = None
+        self._tracer = None
+        src = getattr(self, "_perform_src", None)
+        if src is not None:
+            self._do = performer(self, src)  # type: ignore[arg-type]
+
     @property
     def rng(self) -> np.random.Generator:
         """The node's generator, where its draws left it. Its decisions draw from it through
