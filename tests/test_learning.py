@@ -876,3 +876,31 @@ def test_a_deep_copied_tree_learns_on_its_own():
             f"case {case}:\n{draw(tree.root)}"
         learned += any(n.decisions > before[i][2] for i, n in enumerate(learning_nodes(tree)))
     assert learned >= 8  # (the copies went on deciding)
+
+
+def test_a_target_class_can_make_the_attributes_a_tree_reads():
+    """``__b3py_source__(name)`` is called with each target name the node reads, once it binds
+    to the class; what it makes is then read like any attribute."""
+    asked = []
+
+    class Lazy:
+        @classmethod
+        def __b3py_source__(cls, name):
+            asked.append(name)
+            if name == "pay":
+                cls.pay = property(lambda self: self.total)
+
+        def __init__(self):
+            self.total, self.s = 0.0, 0
+
+        def act(self, a):
+            self.total += 1.0 if a == "B" else 0.0
+            return SUCCESS
+
+    node = LearningAction(actions=["B"], perform="target.act", state=["target.s"],
+                          reward="target.pay", epsilon=0.0, alpha=0.5)
+    tree, world = b3py.BehaviorTree(root=node), Lazy()
+    assert not hasattr(world, "pay")
+    tree.tick(world, b3py.Blackboard())
+    assert sorted(set(asked)) == ["pay", "s"]
+    assert node.q == {(0,): [0.5]}  # (the reward 1.0 read through what the hook made)
