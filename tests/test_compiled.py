@@ -122,3 +122,56 @@ def test_the_paths_are_really_different():
     traced = b3py.BehaviorTree(b3py.Sequence([b3py.Succeeder()]))
     traced.trace(b3py.Tracer())  # a traced tree runs the generic, traced drivers
     assert "compiled" not in traced.root._execute.__code__.co_filename
+
+
+def _statuses(letters: str) -> list[int]:
+    return [int({"S": b3py.SUCCESS, "F": b3py.FAILURE, "R": b3py.RUNNING}[c]) for c in letters]
+
+
+@pytest.mark.parametrize("cls", ["Sequence", "Priority", "MemSequence", "MemPriority"])
+def test_a_composite_wider_than_the_compile_limit_runs_its_loop_exactly(cls):
+    """A composite of more than COMPILE_CHILDREN children is not unrolled (compiling such a
+    function cost most of a big file's load): it runs its class's loop, with the same state
+    after every tick as the generic drivers give; its narrow children are still compiled."""
+    from b3py.core.compiled import COMPILE_CHILDREN
+    rng = np.random.default_rng(7)
+    reg = {"Hooked": Hooked, "Quiet": Quiet}
+    n = COMPILE_CHILDREN + 3
+    for case in range(3):
+        kids = {}
+        for i in range(n):  # mostly leaves that move on, some small compiled composites
+            r = rng.random()
+            if r < 0.05:
+                kids[f"k{i}"] = {"id": f"k{i}", "name": "Sequence",
+                                 "children": [f"k{i}a", f"k{i}b"]}
+                kids[f"k{i}a"] = {"id": f"k{i}a", "name": "Succeeder"}
+                kids[f"k{i}b"] = {"id": f"k{i}b", "name": "Quiet",
+                                  "properties": {"script": _statuses("SF")}}
+            elif r < 0.1:
+                kids[f"k{i}"] = {"id": f"k{i}", "name": "Hooked",
+                                 "properties": {"script": _statuses("RSFR")}}
+            else:
+                kids[f"k{i}"] = {"id": f"k{i}", "name": "Quiet",
+                                 "properties": {"script": _statuses(
+                                     "SSSSR" if cls.endswith("Sequence") else "FFFFR")}}
+        nodes = {"w": {"id": "w", "name": cls, "children": [f"k{i}" for i in range(n)]},
+                 **kids}
+        spec = {"root": "w", "nodes": nodes}
+        runs = []
+        for compiled in (False, True):
+            tree = b3py.load(spec, reg, warn=False)
+            tree.compiled = compiled
+            tree._wire()
+            if compiled:  # the wide one: a generic driver; a narrow child: compiled
+                assert "compiled" not in tree.root._execute.__code__.co_filename
+                small = [c for c in tree.root.children if c.name == "Sequence"]
+                assert not small or "compiled" in small[0]._execute.__code__.co_filename
+            bb = b3py.Blackboard()
+            CALLS.clear()
+            trail = []
+            for _ in range(8):
+                s = tree.tick(None, bb)
+                trail.append((b3py.status.status_name(s), state(tree, bb), list(CALLS)))
+                CALLS.clear()
+            runs.append(trail)
+        assert runs[0] == runs[1], f"{cls} case {case}"

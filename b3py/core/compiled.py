@@ -228,8 +228,14 @@ def _first_use(t: type) -> bool:
                BaseNode.__dict__[a] for a in ("_execute", "_execs"))
 
 
+#: a composite with more children than this runs its class's loop, not an unrolled function:
+#: compiling one of 10,000 child slots took 0.7 s of loading a 100,001-node file, in each new
+#: process; the unrolled function ticks a 1,000-wide Sequence 5–8 % faster than the loop
+COMPILE_CHILDREN = 1024
+
+
 def compilable(node: BaseNode) -> bool:
-    return type(node) in _GO_ON
+    return type(node) in _GO_ON and len(node.children) <= COMPILE_CHILDREN
 
 
 def compile_node(node: BaseNode, compat: bool) -> None:
