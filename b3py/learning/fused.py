@@ -95,7 +95,7 @@ def _update(state: list[str], state_out: str, mask: list[str] | None, mask_out: 
             ) -> list[str]:
     """``_Learner.update(mem['s'], a, mem['R'], k, s', allowed')`` written out: s' (and its
     mask) are read first, as the call's arguments were, then the rule runs unless frozen."""
-    lines = ["s0 = mem['s']", "if node.episodic:", "    s2 = None", "else:",
+    lines = ["if node.episodic:", "    s2 = None", "else:",
              *_indent(state, 4), f"    s2 = {state_out}"]
     if mask is not None:
         lines += [*_indent(mask, 4), f"    al2 = node._allowed_of({mask_out})"]
@@ -104,7 +104,7 @@ def _update(state: list[str], state_out: str, mask: list[str] | None, mask_out: 
         "    Q = node.q",
         "    q = Q.get(s0) or node.values(s0)",
         "    if s2 is None:",
-        "        target = mem['R']",
+        "        target = R",
         "    else:",
         "        row = Q.get(s2) or node.values(s2)",
     ]
@@ -115,7 +115,7 @@ def _update(state: list[str], state_out: str, mask: list[str] | None, mask_out: 
     else:
         lines += ["        best = max(row)"]
     lines += [
-        "        target = mem['R'] + (node.gamma ** k) * best",
+        "        target = R + (node.gamma ** k) * best",
         "    cnt = node.n.get(s0)",
         "    if cnt is None:",
         "        cnt = node.n[s0] = [0] * len(node.choices)",
@@ -200,16 +200,19 @@ def _generate(key: tuple) -> Callable:
     if mask is not None:
         start += [*mask, f"allowed = node._allowed_of({mask_out})", "if allowed == ():",
                   "    return FAILURE"]
+    # (the choice's state, return and step count are read from locals after the choice ran;
+    # the memory holds them all along, as the rules' code keeps them)
     start += [*reward, f"{reward_out}", *state, f"s = {state_out}", *_decide(mask is not None),
-              "mem['choice'] = a", "mem['s'] = s", "mem['sk'] = s", "mem['R'] = 0.0",
-              "mem['k'] = 0"]
+              "mem['choice'] = a", "mem['s'] = s0 = s", "mem['sk'] = s", "mem['R'] = R = 0.0",
+              "mem['k'] = k = 0"]
     body += _indent(start, 4)
+    body += ["else:", "    s0 = mem['s']", "    R = mem['R']", "    k = mem['k']"]
     if composite:
         body += ["status = execs[a](tick)"]
     else:
         body += _perform(pkind, mapping, method)
-    body += [*reward, f"r = {reward_out}", "k = mem['k']", "if r:",
-             "    mem['R'] += (node.gamma ** k) * r", "mem['k'] = k = k + 1",
+    body += [*reward, f"r = {reward_out}", "if r:", "    R += (node.gamma ** k) * r",
+             "k += 1", "mem['R'] = R", "mem['k'] = k",
              "if status != RUNNING:", *_indent(_update(state, state_out, mask, mask_out), 4),
              "    mem['choice'] = None", "return status"]
     names = ["node", "NID", "TT", "slow", "smissing", "rmissing", "ymissing", "mmissing",
