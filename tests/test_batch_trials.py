@@ -93,6 +93,18 @@ class Rooms:
     def ready(self, agents):
         return _noise(agents, self.t, 7) < 0.8
 
+    def allowed(self, agents):
+        """An action mask as a mapping of names to the agents' flags: one, two, three or no
+        actions of x, y, z allowed (and a and b, for a node over those)."""
+        u = _noise(agents, self.t, 11)
+        return {"x": u < 0.6, "y": (u > 0.25) & (u < 0.8), "z": u > 0.9, "a": u < 0.5,
+                "b": u > 0.7, "other": u > 0.0}
+
+    def allowed_ab(self, agents):
+        """The same mask for a node over a, b, as a 2-D array (a column per action)."""
+        m = self.allowed(agents)
+        return np.stack([m["a"], m["b"]], axis=1)
+
     def act(self, agents, names):
         self.calls[agents] += 1
         s = self.s[agents]
@@ -113,6 +125,15 @@ class View:
         v = getattr(self.world, name)
         if callable(v):
             at = np.array([self.i])
+            if name.startswith("allowed"):  # an action mask: the names allowed, as a scalar
+                names = ("a", "b") if name == "allowed_ab" else None  # node reads it
+
+                def mask():
+                    m = v(at)
+                    if names is not None:
+                        return frozenset(n for n, ok in zip(names, m[0]) if ok)
+                    return frozenset(n for n, ok in m.items() if ok[0])
+                return mask
             return lambda *args: v(at, *(np.array([x]) for x in args))[0].item()
         return v[self.i].item()
 
@@ -142,6 +163,10 @@ _SETTINGS = {
                   {"epsilon": 0.8, "epsilonSchedule": "exponential", "epsilonDecay": 0.97,
                    "gamma": 0.5, "episodic": False},
                   {"epsilon": 0.0, "q0": 1.0, "alphaSchedule": "visits", "alphaPower": 0.6}),
+    "masked": ({"epsilon": 0.4, "episodic": False, "allowed": "target.allowed_ab",
+                "ready": "target.ready"},
+               {"epsilon": 0.3, "episodic": False, "allowed": "target.allowed", "q0": 0.5},
+               {"epsilon": 0.2}),
 }
 
 
@@ -246,14 +271,55 @@ def test_what_learning_on_arrays_cannot_read_is_refused_with_the_reason():
     data = _tree("actions", "plain")
     data["nodes"]["eat"]["properties"]["state"] = "blackboard.s"
     data["nodes"]["w"]["properties"]["intraOption"] = True
-    data["nodes"]["w"]["properties"]["allowed"] = "target.mask"
+    data["nodes"]["w"]["properties"]["allowed"] = "blackboard.mask"
     with pytest.raises(b3py.TreeError) as e:
         b3py.batch.load(data, {"IsHungry": IsHungry}, agents=2, learning="vectorised")
     msg = str(e.value)
     assert "/nodes/eat" in msg and "its state blackboard.s (only target sources" in msg
     assert "/nodes/w" in msg and "intra-option learning" in msg
-    assert "its allowed actions (an action mask)" in msg
+    assert "its allowed blackboard.mask (only target sources" in msg
     assert "learning='per-agent' runs it" in msg
+
+
+def test_an_action_mask_on_arrays_is_read_in_each_form_and_a_wrong_one_is_an_error():
+    """``allowed`` on arrays: a method's mapping of names to flags, an attribute's mapping of
+    every agent's flags, or a 2-D array (method or attribute), give the same decisions; an
+    array of the wrong shape is an error naming the node and the forms it may take."""
+    class Forms(Rooms):
+        @property
+        def mask_map(self):  # every agent's flags
+            return self.allowed(np.arange(self.n))
+
+        @property
+        def mask_rows(self):
+            m = self.allowed(np.arange(self.n))
+            return np.stack([m["x"], m["y"], m["z"]], axis=1)
+
+        def bad(self, agents):
+            return np.ones((len(agents), 2), bool)
+    runs = []
+    for src in ("allowed", "mask_map", "mask_rows"):
+        data = _tree("actions", "plain")
+        data["nodes"]["w"]["properties"]["allowed"] = f"target.{src}"
+        bt = b3py.batch.load(data, {"IsHungry": IsHungry}, agents=16, seed=4,
+                             learning="vectorised")
+        w, trail = Forms(16), []
+        for _ in range(30):
+            w.step()
+            trail.append(bt.tick(w).tolist())
+        runs.append((trail, w.acts.tolist(), bt.learner("w", 3)["q"]))
+    assert runs[0] == runs[1] == runs[2]
+    assert any(F in t for t in runs[0][0])  # (no action allowed: FAILURE, somewhere)
+    data = _tree("actions", "plain")
+    data["nodes"]["w"]["properties"]["allowed"] = "target.bad"
+    bt = b3py.batch.load(data, {"IsHungry": IsHungry}, agents=4, learning="vectorised")
+    w = Forms(4)
+    w.step()
+    with pytest.raises(b3py.TreeError, match=r"allowed \(target.bad\) gave bool of shape "
+                       r"\(\d, 2\): on arrays expected a mapping"):
+        for _ in range(5):
+            w.step()
+            bt.tick(w)
 
 
 def test_a_float_state_on_arrays_is_an_error_naming_the_source():

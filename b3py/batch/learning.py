@@ -91,7 +91,7 @@ def refusal(node: Any) -> str | None:
         if node._ready_src is not None:
             srcs.append(("ready", node._ready_src))
         if node._allowed_src is not None:
-            why.append("its allowed actions (an action mask)")
+            srcs.append(("allowed", node._allowed_src))
     for prop, (kind, name) in srcs:
         if kind != "target":
             why.append(f"its {prop} {kind}.{name} (only target sources are read as arrays)")
@@ -125,6 +125,50 @@ def read(target: Any, name: str, agents: np.ndarray) -> np.ndarray:
     if callable(v):
         return np.asarray(v(agents))
     return np.asarray(v).take(agents)
+
+
+def read_mask(node: Any, target: Any, name: str, agents: np.ndarray) -> np.ndarray:
+    """A learning action's ``allowed`` (``target.name``) for ``agents``, as a boolean array of
+    one row per agent and one column per action of the node. The target gives either a
+    mapping of action names to boolean arrays (a name it does not give is not allowed; names
+    that are not the node's actions are ignored, as the scalar node ignores them), or a 2-D
+    boolean array with a column per action of the node, in its order: a method called with
+    the agents gives their rows, an attribute holds every agent's."""
+    try:
+        v = target[name] if _is_mapping(type(target)) else getattr(target, name)
+    except (KeyError, AttributeError):
+        raise TreeError(f"the batch target ({type(target).__name__}) has no {name!r} "
+                        f"(read as target.{name})") from None
+    called = callable(v)
+    if called:
+        v = v(agents)
+    n, acts = len(agents), node.actions
+    if isinstance(v, Mapping):
+        out = np.zeros((n, len(acts)), bool)
+        for j, a in enumerate(acts):
+            col = v.get(a)
+            if col is not None:
+                col = np.asarray(col, bool)
+                out[:, j] = col if called else col.take(agents)
+        return out
+    m = np.asarray(v)
+    if m.ndim == 2 and not called:
+        m = m.take(agents, axis=0)
+    if m.dtype != bool or m.shape != (n, len(acts)):
+        raise TreeError(f"{node!r}: allowed (target.{name}) gave {m.dtype} of shape {m.shape}: "
+                        f"on arrays expected a mapping of action names to boolean arrays, or a "
+                        f"boolean array of one row per agent and one column per action "
+                        f"({', '.join(acts)})")
+    return m
+
+
+def _masked(q: np.ndarray, mask: np.ndarray | None) -> np.ndarray:
+    """The rows with the choices a mask does not allow at -inf (a row with none allowed as
+    it is: the scalar bootstrap takes the best of the whole row then)."""
+    if mask is None:
+        return q
+    keep = mask | ~mask.any(axis=1)[:, None]
+    return np.where(keep, q, -np.inf)
 
 
 class Codes:
@@ -369,10 +413,12 @@ class ArrayLearner:
             ee = np.array([e * (node.epsilonDecay ** int(x)) for x in d.tolist()])
         return np.where(ee > node.epsilonMin, ee, node.epsilonMin)
 
-    def decide(self, agents: np.ndarray, states: np.ndarray, values: list[np.ndarray]
-               ) -> np.ndarray:
+    def decide(self, agents: np.ndarray, states: np.ndarray, values: list[np.ndarray],
+               mask: np.ndarray | None = None) -> np.ndarray:
         """ε-greedy, ties broken uniformly: each agent's draws on its own generator.
-        ``values``: the state sources' values the states were made of (for the listeners)."""
+        ``values``: the state sources' values the states were made of (for the listeners);
+        ``mask``: the choices each agent may take (every agent at least one), greedy and
+        exploring."""
         q = self._q_rows.take(self._rows(agents, states), axis=0)
         st = self.streams
         eps = self.epsilon(agents)
@@ -383,6 +429,8 @@ class ArrayLearner:
             go = (eps > 0).nonzero()[0]
             if len(go):
                 explored[go] = st.random(agents[go]) < eps[go]
+        if mask is not None:
+            q = _masked(q, mask)
         best = row_max(q)
         top = q == best[:, None]
         a = top.argmax(axis=1)
@@ -392,7 +440,11 @@ class ArrayLearner:
             pick = st.integers(agents[tie], count[tie])
             a[tie] = _nth_true(top[tie], pick)
         if np.count_nonzero(explored):
-            a[explored] = st.integers(agents[explored], self.width)
+            if mask is None:
+                a[explored] = st.integers(agents[explored], self.width)
+            else:  # (the pick-th allowed choice: the scalar node's allowed[integers(len)])
+                m = mask[explored]
+                a[explored] = _nth_true(m, st.integers(agents[explored], _tie_counts(m)))
         self.decisions[agents] += 1
         for f in self.listeners:
             f(self, agents, values, a)
@@ -415,15 +467,18 @@ class ArrayLearner:
         return table.take(cnt)
 
     def update(self, agents: np.ndarray, s: np.ndarray, a: np.ndarray, ret: np.ndarray,
-               k: np.ndarray, s_next: np.ndarray | None) -> None:
+               k: np.ndarray, s_next: np.ndarray | None, mask: np.ndarray | None = None
+               ) -> None:
+        """``mask``: the choices allowed in the next state (the bootstrap's best is among
+        them; a row with none allowed bootstraps from its best)."""
         node = self.node
         if node.frozen or node.random_policy or not len(agents):
             return
         if s_next is None:
             target = ret
         else:
-            target = ret + self.gamma_k(k) * row_max(self._q_rows.take(
-                self._rows(agents, s_next), axis=0))
+            target = ret + self.gamma_k(k) * row_max(_masked(self._q_rows.take(
+                self._rows(agents, s_next), axis=0), mask))
         cell = (agents * self.cap + s) * self.width + a
         cnt = self._v_cells.take(cell) + 1
         self._v_cells[cell] = cnt
@@ -434,12 +489,12 @@ class ArrayLearner:
         old = self._q_cells.take(cell)
         self._q_cells[cell] = old + alpha * (target - old)
 
-    def begin(self, agents: np.ndarray) -> np.ndarray:
+    def begin(self, agents: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
         """Decide for the agents without a running choice (the reward read first and dropped,
-        rule 4); returns their choices."""
+        rule 4); returns their choices (``mask``: those each may take)."""
         read(self.bt._target, self.node._reward_src[1], agents)  # (a channel is reset)
         s, values = self.observe(agents)
-        a = self.decide(agents, s, values)
+        a = self.decide(agents, s, values, mask)
         self.choice[agents] = a
         self.start[agents] = s
         self.ret[agents] = 0.0
@@ -461,17 +516,26 @@ class ArrayLearner:
         done = status != R
         n = np.count_nonzero(done)
         if n:
-            nxt = None if self.node.episodic else self.state(agents if n == len(agents)
-                                                            else agents[done])
+            who = agents if n == len(agents) else agents[done]
+            nxt = m = None
+            if not self.node.episodic:
+                nxt = self.state(who)
+                m = self.mask(who)
             if n == len(agents):  # (every choice ended: the arrays at hand are theirs)
                 self.update(agents, self.start.take(agents), self.choice.take(agents), ret, k,
-                            nxt)
+                            nxt, m)
                 self.choice[agents] = -1
                 return
-            who = agents[done]
             self.update(who, self.start.take(who), self.choice.take(who), ret[done], k[done],
-                        nxt)
+                        nxt, m)
             self.choice[who] = -1
+
+    def mask(self, agents: np.ndarray) -> np.ndarray | None:
+        """The choices the agents may take now (a learning action's ``allowed``), or None."""
+        src = getattr(self.node, "_allowed_src", None)
+        if src is None:
+            return None
+        return read_mask(self.node, self.bt._target, src[1], agents)
 
     def close(self, agents: np.ndarray) -> None:
         """Interrupted while a choice runs: update with the partial return (bootstrapped, never
@@ -481,8 +545,9 @@ class ArrayLearner:
             return
         ran = who[self.k.take(who) > 0]
         if len(ran):
+            nxt = self.state(ran)
             self.update(ran, self.start.take(ran), self.choice.take(ran), self.ret.take(ran),
-                        self.k.take(ran), self.state(ran))
+                        self.k.take(ran), nxt, self.mask(ran))
         self.choice[who] = -1
 
     # ---- one agent's table, as the scalar node keeps it ----------------------------------
@@ -513,6 +578,7 @@ def action(bt: BatchTree, node: Any, learner: ArrayLearner) -> Any:
     names = np.array(node.actions)
     perform = node._perform_src[1]
     ready = node._ready_src[1] if node._ready_src is not None else None
+    masked = node._allowed_src is not None
 
     def run(agents: np.ndarray) -> np.ndarray:
         out = np.full(len(agents), F, I8)
@@ -522,17 +588,30 @@ def action(bt: BatchTree, node: Any, learner: ArrayLearner) -> Any:
         keep = None
         if np.count_nonzero(fresh):
             fa = agents[fresh]
-            if ready is not None:
-                ok = read(bt._target, ready, fa).astype(bool)
+            mask = None
+            for gate in ("ready", "allowed"):  # (FAILURE without a decision: not ready, or
+                if gate == "ready":            # no action allowed)
+                    if ready is None:
+                        continue
+                    ok = read(bt._target, ready, fa).astype(bool)
+                else:
+                    if not masked or not len(fa):
+                        continue
+                    mask = learner.mask(fa)
+                    ok = mask.any(axis=1)
                 if np.count_nonzero(ok) != len(ok):
-                    keep = np.ones(len(agents), bool)
-                    keep[fresh.nonzero()[0][~ok]] = False
-                    go = agents[keep]
-                    fresh = fresh[keep]
-                    choice = choice[keep]
+                    if keep is None:
+                        keep = np.ones(len(agents), bool)
+                    keep[(fresh & keep).nonzero()[0][~ok]] = False
                     fa = fa[ok]
+                    if mask is not None:
+                        mask = mask[ok]
+            if keep is not None:
+                go = agents[keep]
+                fresh = fresh[keep]
+                choice = choice[keep]
             if len(fa):
-                choice[fresh] = learner.begin(fa)
+                choice[fresh] = learner.begin(fa, mask)
         if not len(go):
             return out
         s = np.asarray(_call(bt._target, perform, go, names[choice]))
