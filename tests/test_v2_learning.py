@@ -195,3 +195,72 @@ def test_tick_keeps_a_v2_tree_s_q_tables_across_runs(tmp_path):
     r = run(cli, ["tick", str(f), "--ticks", "1", "--qtables", str(q)])
     assert r.exit_code == 2 and "/nodes/5/actions" in r.output and "['A', 'B', 'C']" in r.output
     assert "Traceback" not in r.output and q.read_bytes() == kept  # the file is untouched
+
+
+def test_a_masked_learning_action_in_a_v2_tree_learns_what_a_classic_one_learns():
+    """``args.allowed`` names the blackboard variable holding the allowed actions: a v2
+    learning action and a classic one (``allowed: blackboard.mask``), their generators in the
+    same state and fed the same states, masks and rewards, make the same choices and Q-values;
+    with no action allowed both fail without a decision."""
+    import numpy as np
+
+    import b3py
+
+    def pay(s, act):  # the world: the best action depends on the state
+        return 1.0 if act == "ABC"[s] else -0.5
+
+    def mask_at(t):
+        return [["A", "B", "C"], ["B", "C"], ["A"], [], ["C", "A"]][t % 5]
+
+    class Target:
+        def __init__(self):
+            self.r = 0.0
+
+        def act(self, name):
+            self.r = pay(self.s, name)
+            return True
+
+        def take(self):
+            r, self.r = self.r, 0.0
+            return r
+
+    settings = {"alpha": 0.5, "gamma": 0.9, "epsilon": 0.3, "episodic": False}
+    classic = b3py.LearningAction(actions="A,B,C", perform="target.act", state="target.s",
+                                  reward="target.take", allowed="blackboard.mask", **settings)
+    ctree, world, bb = b3py.BehaviorTree(root=classic), Target(), b3py.Blackboard()
+
+    class World(V2Node):
+        name, children = "World", 0
+
+        def on_tick(self, tree, status):
+            bb2 = tree.blackboard
+            bb2.set("reward", pay(bb2.get("s"), bb2.get("act")))
+            return "success"
+    root = node(1, "Sequence", [
+        node(2, "LearningAction", args={"actions": ["A", "B", "C"], "allowed": "mask",
+                                        **settings}, inp=["reward", "s"], out=["act"]),
+        node(3, "World")])
+    ctx = Context({"World": World}, seed=0)
+    v2 = Tree(ctx, ctx.create(root, "t"), "t")
+    v2node = v2.root.kids[0]
+    classic.rng = np.random.default_rng(9)
+    v2node.rng = np.random.default_rng(9)
+    statuses = []
+    for t in range(400):
+        s = (t * 7 + t // 3) % 3
+        world.s = s
+        bb.set("mask", mask_at(t))
+        v2.blackboard.set("s", s)
+        v2.blackboard.set("mask", mask_at(t))
+        v2.blackboard.set("act", None)
+        cs = ctree.tick(world, bb)
+        vs = v2.tick()
+        statuses.append((b3py.status.status_name(cs).lower(), vs))
+        if mask_at(t) == []:
+            assert cs == b3py.FAILURE and vs == "failure" and v2.blackboard.get("act") is None
+        else:
+            assert v2.blackboard.get("act") in mask_at(t)
+    assert all(a == b for a, b in statuses), statuses[:10]
+    assert classic.decisions == v2node.decisions == 320  # (none where nothing is allowed)
+    assert classic.q == v2node.q and classic.n == v2node.n
+    assert classic.rng.bit_generator.state == v2node.rng.bit_generator.state

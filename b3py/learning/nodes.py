@@ -126,6 +126,7 @@ class _Learner:
         self._getters: dict[type, tuple] = {}  # target type -> the sources' getters for it
         self._bound_to: type | None = None
         self._fused: Any = None
+        self._allowed_cache: dict = {}  # an action mask read -> its choices' indices
 
     def _learning_check(self) -> list[tuple[str, str]]:
         errs = []
@@ -162,6 +163,30 @@ class _Learner:
         """The node's tick generated for targets of type ``tt`` (``b3py.learning.fused``), or
         None: ticked by its own methods."""
         return None
+
+    def _allowed_of(self, names: Any) -> tuple[int, ...]:
+        """The indices of the allowed actions, in the node's order, from the names read (a set,
+        frozenset, list or tuple of strings; names that are not this node's actions are
+        ignored: an environment's mask names all its actions)."""
+        cache = self._allowed_cache
+        try:
+            got = cache.get(names)
+        except TypeError:  # (a list: not hashable)
+            got = None
+        if got is None:
+            if isinstance(names, (str, bytes)) or not isinstance(names, (set, frozenset, list,
+                                                                            tuple)):
+                raise TreeError(f"{self!r}: allowed ({self.allowed}) read {names!r}: expected "
+                                "a collection of action names (a set, list or tuple; an array "
+                                "of 0/1 flags is not read: name the actions)")
+            bad = [x for x in names if not isinstance(x, str)]
+            if bad:
+                raise TreeError(f"{self!r}: allowed ({self.allowed}) read {bad[0]!r} among the "
+                                "names: action names are strings")
+            got = tuple(i for i, a in enumerate(self.actions) if a in names)
+            if isinstance(names, (frozenset, tuple)) and len(cache) < 4096:
+                cache[names] = got
+        return got
 
     def _after_copy(self) -> None:
         """A deep copy of the node (``copy.deepcopy(tree)``): the code made for the original
@@ -539,30 +564,6 @@ class LearningAction(_Classic, Action):
         if type(t) is not self._bound_to:
             self._bind(type(t))
         return self._allowed_of(self._allowed_get(tick, t))
-
-    def _allowed_of(self, names: Any) -> tuple[int, ...]:
-        """The indices of the allowed actions, in the node's order, from the names read (a set,
-        frozenset, list or tuple of strings; names that are not this node's actions are
-        ignored: an environment's mask names all its actions)."""
-        cache = self._allowed_cache
-        try:
-            got = cache.get(names)
-        except TypeError:  # (a list: not hashable)
-            got = None
-        if got is None:
-            if isinstance(names, (str, bytes)) or not isinstance(names, (set, frozenset, list,
-                                                                            tuple)):
-                raise TreeError(f"{self!r}: allowed ({self.allowed}) read {names!r}: expected "
-                                "a collection of action names (a set, list or tuple; an array "
-                                "of 0/1 flags is not read: name the actions)")
-            bad = [x for x in names if not isinstance(x, str)]
-            if bad:
-                raise TreeError(f"{self!r}: allowed ({self.allowed}) read {bad[0]!r} among the "
-                                "names: action names are strings")
-            got = tuple(i for i, a in enumerate(self.actions) if a in names)
-            if isinstance(names, (frozenset, tuple)) and len(cache) < 4096:
-                cache[names] = got
-        return got
 
     def is_ready(self, tick: Tick) -> bool:
         if self._ready_src is None:

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from b3py.core.properties import Names
+from b3py.core.properties import Names, Prop, String
 from b3py.learning.nodes import _COMMON_PROPS, _Learner
 from b3py.learning.sources import _scalar
 from b3py.v2.palette import EXTRA_ENTRIES
@@ -92,13 +92,22 @@ class _V2Learner(_Learner):
             tree.blackboard.set(name, 0)  # read once: a reward is credited to one choice
         return float(v or 0.0)
 
-    def _start(self, tree: Tree) -> int:
+    def mask(self, tree: Tree) -> tuple[int, ...] | None:
+        """The choices allowed now: a learning action's ``allowed`` names a blackboard
+        variable holding the names of the actions that may be chosen (None: every choice)."""
+        var = getattr(self, "allowed", "")
+        if not var:
+            return None
+        return self._allowed_of(tree.blackboard.get(var))
+
+    def _start(self, tree: Tree, allowed: tuple[int, ...] | None = None) -> int:
         if tree.id not in self._hooked:
             tree.after_tick.append(self._after_tree_tick)
             self._hooked.add(tree.id)
         self.take_reward(tree)  # rule 4: what was written before the choice belongs to none
         s = self.observe_v2(tree)
-        a = self.decide(tree if tree.tracer is not None else _SHIM, s)  # type: ignore[arg-type]
+        a = self.decide(tree if tree.tracer is not None else _SHIM, s,  # type: ignore[arg-type]
+                        allowed)
         self._choices_by_tree[tree.id] = _Choice(s, a)
         return a
 
@@ -117,10 +126,14 @@ class _V2Learner(_Learner):
             c.k += 1
             if c.finished is None:
                 return
-            s_next = None if self.episodic else self.observe_v2(tree)
-            self.update(c.s, c.a, c.R, c.k, s_next)
+            if self.episodic:
+                self.update(c.s, c.a, c.R, c.k, None)
+            else:  # (the best of what is allowed in the next state: the mask read after it)
+                s_next = self.observe_v2(tree)
+                self.update(c.s, c.a, c.R, c.k, s_next, self.mask(tree))
         elif c.k > 0:  # interrupted: partial return, never terminal
-            self.update(c.s, c.a, c.R, c.k, self.observe_v2(tree))
+            s_next = self.observe_v2(tree)
+            self.update(c.s, c.a, c.R, c.k, s_next, self.mask(tree))
         del self._choices_by_tree[tree.id]
 
 
@@ -155,8 +168,12 @@ class LearningComposite(_V2Learner, V2Node):
 
 class LearningAction(_V2Learner, V2Node):
     name, type, children = "LearningAction", "Action", 0
-    props = (*_V2Learner.props,)
+    props = (*_V2Learner.props,
+             Prop("allowed", String(), "", "optional: the blackboard variable holding the "
+                  "names of the actions that may be chosen now (an action mask); none "
+                  "allowed: failure without a decision"))
     episodic = True
+    allowed = ""
 
     def __init__(self, *a: Any):
         V2Node.__init__(self, *a)
@@ -183,7 +200,10 @@ class LearningAction(_V2Learner, V2Node):
         if tree.resume(self) is not None and c is not None:
             a = c.a
         else:
-            a = self._start(tree)
+            allowed = self.mask(tree)
+            if allowed == ():
+                return "failure"  # (no action allowed: no decision)
+            a = self._start(tree, allowed)
         st = self.perform(tree, self.actions[a])
         if st == RUNNING:
             return tree.yield_(self, a)
