@@ -264,3 +264,37 @@ def test_a_masked_learning_action_in_a_v2_tree_learns_what_a_classic_one_learns(
     assert classic.decisions == v2node.decisions == 320  # (none where nothing is allowed)
     assert classic.q == v2node.q and classic.n == v2node.n
     assert classic.rng.bit_generator.state == v2node.rng.bit_generator.state
+
+
+def test_an_interrupted_masked_choice_bootstraps_from_what_is_allowed():
+    """A v2 learning action whose choice runs is dropped by a Timeout: its partial update
+    bootstraps from the best value among the actions its mask allows at that moment (A's
+    high value in the next state does not count while only B and C are allowed)."""
+    from b3py.v2.learning import LearningAction
+
+    class Slow(LearningAction):
+        name = "SlowLearn"
+
+        def perform(self, tree, action):
+            return "running"  # (acts until something stops it)
+
+    root = node(9, "Timeout", [node(2, "SlowLearn", args={
+        "actions": ["A", "B", "C"], "allowed": "mask", "alpha": 1.0, "gamma": 0.5,
+        "epsilon": 0.0, "episodic": False}, inp=["reward", "s"])], args={"time": 1.0})
+    for mask, want in ((["B", "C"], 0.0), (["A", "B"], 0.5 * 8.0)):
+        ctx = Context({"SlowLearn": Slow}, seed=0)
+        t = Tree(ctx, ctx.create(root, "t"), "t")
+        la = t.root.kids[0]
+        la.q[(1,)] = [8.0, 0.0, 0.0]  # (the next state: A is worth 8)
+        la.n[(1,)] = [0, 0, 0]
+        t.blackboard.set("s", 0)
+        t.blackboard.set("mask", ["B", "C"])
+        assert t.tick() == "running"
+        t.blackboard.set("s", 1)
+        t.blackboard.set("mask", mask)
+        t.context.update(1.5)  # the Timeout expires: the running choice is dropped
+        t.tick()
+        assert la.decisions == 1
+        chosen = next(i for i, v in enumerate(la.n[(0,)]) if v)
+        assert chosen in (1, 2)  # (B or C: what the first mask allowed)
+        assert la.q[(0,)][chosen] == pytest.approx(want), mask
