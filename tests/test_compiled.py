@@ -63,6 +63,17 @@ def state(tree: b3py.BehaviorTree, bb: b3py.Blackboard) -> tuple:
             {k: dict(v) for k, v in mem.nodes.items()})
 
 
+def _trail(tree: b3py.BehaviorTree, bb: b3py.Blackboard, ticks: int) -> list:
+    """Each tick's status, the agent's state after it and the hook calls it made."""
+    CALLS.clear()
+    trail = []
+    for _ in range(ticks):
+        s = tree.tick(None, bb)
+        trail.append((b3py.status.status_name(s), state(tree, bb), list(CALLS)))
+        CALLS.clear()
+    return trail
+
+
 @pytest.mark.parametrize("compat", [None, "behavior3js"])
 def test_compiled_path_keeps_every_bit_of_state(compat):
     rng = np.random.default_rng(1234)
@@ -82,12 +93,7 @@ def test_compiled_path_keeps_every_bit_of_state(compat):
             tree.compiled = compiled
             tree._wire()
             bb = b3py.Blackboard()
-            CALLS.clear()
-            trail = []
-            for _ in range(6):
-                s = tree.tick(None, bb)
-                trail.append((b3py.status.status_name(s), state(tree, bb), list(CALLS)))
-                CALLS.clear()
+            trail = _trail(tree, bb, 6)
             tree.close(None, bb)
             trail.append(("closed", state(tree, bb), list(CALLS)))
             runs.append(trail)
@@ -166,12 +172,5 @@ def test_a_composite_wider_than_the_compile_limit_runs_its_loop_exactly(cls):
                 assert "compiled" not in tree.root._execute.__code__.co_filename
                 small = [c for c in tree.root.children if c.name == "Sequence"]
                 assert not small or "compiled" in small[0]._execute.__code__.co_filename
-            bb = b3py.Blackboard()
-            CALLS.clear()
-            trail = []
-            for _ in range(8):
-                s = tree.tick(None, bb)
-                trail.append((b3py.status.status_name(s), state(tree, bb), list(CALLS)))
-                CALLS.clear()
-            runs.append(trail)
+            runs.append(_trail(tree, b3py.Blackboard(), 8))
         assert runs[0] == runs[1], f"{cls} case {case}"
