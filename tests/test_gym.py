@@ -192,7 +192,10 @@ def test_a_tree_that_takes_no_action_somewhere_is_scored_not_hung(tmp_path):
     assert out["return"] == 0.0 and out["markov"]  # (it never gets past column 1)
 
 
-def test_agent_in_the_users_loop_learns_as_the_trials_do():
+@pytest.mark.parametrize("threads", [False, True])
+def test_agent_in_the_users_loop_learns_as_the_trials_do(threads):
+    """The tree held at its step in a greenlet (the default) or on a helper thread (without
+    greenlet): the returns and Q-tables of 40 episodes equal the trial loop's."""
     seeds = list(range(40))
     env = gym.make("Taxi-v4")
     lay = Layout(EnvSpec("Taxi-v4"), env)
@@ -202,6 +205,8 @@ def test_agent_in_the_users_loop_learns_as_the_trials_do():
     env2 = gym.make("Taxi-v4")
     t2 = b3py.gym.load(TREES / "taxi-maxq.json")
     agent = b3py.gym.Agent(t2, env2, seed=7)
+    assert agent._threads is False  # (greenlet is installed with the gym extra)
+    agent._threads = threads
     got = []
     for s in seeds:
         obs, _ = env2.reset(seed=s)
@@ -218,10 +223,21 @@ def test_agent_in_the_users_loop_learns_as_the_trials_do():
     from b3py.learning.qtable import to_document
     assert to_document(t1)["nodes"] == to_document(t2)["nodes"]
     frozen = b3py.gym.Agent(b3py.gym.load(TREES / "taxi-maxq.json"), "Taxi-v4", frozen=True)
+    frozen._threads = threads
     obs, _ = env2.reset(seed=1)
     frozen.reset(obs)
     assert 0 <= frozen.act(obs) < 6
     frozen.close()
+    # an error in the tree reaches the loop's call, and the agent can start again
+    broken = b3py.gym.load(TREES / "cliffwalking.json")
+    broken.root.perform = "target.nothing"
+    broken.root.check(False)
+    bad = b3py.gym.Agent(broken, "CliffWalking-v1")
+    bad._threads = threads
+    with pytest.raises(b3py.TreeError, match="target.nothing is not a method"):
+        bad.act(36)
+    with pytest.raises(b3py.TreeError, match="target.nothing is not a method"):
+        bad.act(36)
 
 
 def test_trials_command_writes_the_report(tmp_path):

@@ -13,9 +13,11 @@ In a tree, one tick is one environment step, and a learning node that performs a
 its reward and the next state in the same tick. In the user's loop the reward and the next
 observation come after ``act`` has returned, so the tick is held at its step: ``act`` runs the
 tree up to the step and returns the action; the next ``act`` (with the next observation) or
-``observe`` at the episode's end lets that tick finish. The tree runs on a helper thread for
-this, one of the two threads running at a time: the same calls, in the same order, as
-``b3py trials`` makes.
+``observe`` at the episode's end lets that tick finish. The tree runs in a greenlet for this
+(``greenlet``, in the ``gym`` extra: a switch costs about a microsecond), or, without it, on a
+helper thread, one of the two threads running at a time (a hand-over costs some 20 µs): the
+same calls, in the same order, as ``b3py trials`` makes. In a greenlet, the loop's calls must
+come from the thread that made the agent's first ``act``.
 """
 
 from __future__ import annotations
@@ -29,6 +31,11 @@ from b3py.core.status import SUCCESS
 from b3py.learning.nodes import learning_nodes, seed_tree
 from b3py.runs.gym.envs import EnvSpec, Layout
 from b3py.runs.gym.world import GymWorld
+
+try:  # (the tree's tick held at its step: a greenlet's switch, else a thread's hand-over)
+    import greenlet as _greenlet
+except ImportError:  # pragma: no cover - the gym extra installs it
+    _greenlet = None
 
 
 class _Held(GymWorld):
@@ -76,6 +83,8 @@ class Agent:
         self._why = ""  # why the tree handed back: "action", "closed", "error"
         self._error: BaseException | None = None
         self._thread: threading.Thread | None = None
+        self._glet: Any = None  # the tree's greenlet (greenlet installed)
+        self._threads = _greenlet is None  # hand over between threads instead
         self._held = False  # a tick waits at its step
         self._ending = False
 
@@ -128,6 +137,13 @@ class Agent:
         self._ending = False
 
     def _run_tree(self) -> None:
+        if not self._threads:
+            if self._glet is None:
+                self._glet = _greenlet.greenlet(self._tree_loop)
+            self._glet.parent = _greenlet.getcurrent()  # (the loop, wherever it switched from)
+            self._glet.switch()
+            self._after_turn()
+            return
         if self._thread is None:
             self._thread = threading.Thread(target=self._tree_loop, daemon=True,
                                             name="b3py gym agent")
@@ -140,15 +156,23 @@ class Agent:
         with self._turn:
             while self._who != "loop":
                 self._turn.wait()
+        self._after_turn()
+
+    def _after_turn(self) -> None:
+        """The tree handed the turn back: raise its error, or note whether a tick is held."""
         if self._why == "error":
             err, self._error = self._error, None
-            self._thread = None
+            self._thread = self._glet = None
             self._held = False
             raise err  # type: ignore[misc]
         self._held = self._why == "action"
 
     def _hand_over(self, why: str) -> None:
-        """(The tree's thread) give the turn to the loop and wait for it back."""
+        """(The tree's side) give the turn to the loop and wait for it back."""
+        if not self._threads:
+            self._why = why
+            self._glet.parent.switch()
+            return
         with self._turn:
             self._why = why
             self._who = "loop"
@@ -172,7 +196,13 @@ class Agent:
                 if idle >= IDLE_TICKS:
                     raise TreeError(f"the tree ticked {IDLE_TICKS} times in a row without "
                                     "taking an action (no target.step)")
-        except BaseException as e:  # handed to the loop's thread, raised there
+        except BaseException as e:  # handed to the loop's side, raised there
+            if not self._threads:
+                if isinstance(e, _greenlet.GreenletExit):
+                    raise  # (the agent was dropped with a tick held: nothing to hand over)
+                self._error = e
+                self._why = "error"
+                return  # (the greenlet ends: its parent, the loop, goes on)
             with self._turn:
                 self._error = e
                 self._why = "error"
