@@ -6,7 +6,8 @@ Run from the repository root:  .venv/bin/python bench/bench_gym.py [--episodes N
 
 Each row trains from scratch for N episodes (the same episode seeds for both) and reports the
 microseconds per environment step, best of R rounds; the environment's own step (Gymnasium's
-wrappers included) is timed alone too, so the cost of learning on top of it shows.
+wrappers included) is timed alone too, so the cost of learning on top of it shows. The last
+column is the same tree as ``b3py.gym.Agent`` in a loop of the user's own.
 """
 
 from __future__ import annotations
@@ -91,6 +92,30 @@ def tree_steps(env_id: str, tree_file: str, episodes: int, env=None) -> float:
     return (time.perf_counter() - t0) / steps * 1e6
 
 
+def agent_steps(env_id: str, tree_file: str, episodes: int) -> float:
+    """µs per step of ``b3py.gym.Agent`` in a loop of the user's own (the environment stepped
+    by the loop, the tree's tick held at its step in a greenlet), the same episodes."""
+    env = gym.make(env_id)
+    warm = b3py.gym.Agent(b3py.gym.load(TREES / tree_file), env, seed=1)
+    obs, _ = env.reset(seed=0)
+    warm.reset(obs)
+    warm.act(obs)
+    warm.close()
+    agent = b3py.gym.Agent(b3py.gym.load(TREES / tree_file), env, seed=0)
+    steps = 0
+    t0 = time.perf_counter()
+    for e in range(episodes):
+        obs, _ = env.reset(seed=e)
+        agent.reset(obs)
+        while True:
+            obs, r, term, trunc, _ = env.step(agent.act(obs))
+            agent.observe(r, term, trunc, obs)
+            steps += 1
+            if term or trunc:
+                break
+    return (time.perf_counter() - t0) / steps * 1e6
+
+
 class StubWalk:
     """A stand-in for CliffWalking that costs almost nothing a step (48 states, 60 steps an
     episode, a deterministic walk): what is left is the learner's own cost."""
@@ -170,19 +195,20 @@ def main() -> None:
         return
     print(f"µs per environment step, best of {args.rounds} rounds of {args.episodes} episodes")
     print(f"{'environment':<18}{'env.step alone':>16}{'plain Q loop':>14}{'b3py tree':>12}"
-          f"{'tree ÷ plain':>14}")
+          f"{'tree ÷ plain':>14}{'Agent loop':>12}")
     for env_id, tree_file in ROWS:
         tree = b3py.gym.load(TREES / tree_file)
         first = next(n for n in b3py.learning.learning_nodes(tree)
                      if isinstance(n, b3py.LearningAction))
-        best = {"env": 1e9, "plain": 1e9, "tree": 1e9}
+        best = {"env": 1e9, "plain": 1e9, "tree": 1e9, "agent": 1e9}
         for _ in range(args.rounds):  # interleaved: the machine's load hits all alike
             best["env"] = min(best["env"], env_only(env_id, args.episodes))
             best["plain"] = min(best["plain"], plain_q(env_id, args.episodes, first.alpha,
                                                        first.gamma, first.epsilon))
             best["tree"] = min(best["tree"], tree_steps(env_id, tree_file, args.episodes))
+            best["agent"] = min(best["agent"], agent_steps(env_id, tree_file, args.episodes))
         print(f"{env_id:<18}{best['env']:>16.1f}{best['plain']:>14.1f}{best['tree']:>12.1f}"
-              f"{best['tree'] / best['plain']:>13.2f}×")
+              f"{best['tree'] / best['plain']:>13.2f}×{best['agent']:>12.1f}")
 
 
 if __name__ == "__main__":
