@@ -656,3 +656,33 @@ def test_a_closing_server_answers_the_request_in_flight_before_the_process_ends(
     finally:
         if p.poll() is None:
             p.kill()
+
+
+def test_a_masked_learning_action_under_the_debugger_decides_as_without_it():
+    """The debugger's wrapper of a learning node's decision passes an action mask on (it
+    took the state alone, and a masked node under the debugger raised a TypeError)."""
+    def make():
+        la = b3py.LearningAction(actions="a,b,c", perform="blackboard.act",
+                                 state="blackboard.s", reward="blackboard.r",
+                                 allowed="blackboard.ok", epsilon=0.3, episodic=False, id="la")
+        t = b3py.BehaviorTree(root=la)
+        b3py.learning.seed_tree(t, 5)
+        return t
+    d = b3py.debug.Debugger()
+    try:
+        debugged, plain = make(), make()
+        s = d.attach(debugged, b3py.Blackboard(), name="a")
+        bb = b3py.Blackboard()
+        masks = [["a"], ["b", "c"], ["a", "b", "c"], []]
+        for i in range(40):
+            for board in (s.blackboard, bb):
+                board.set("s", i % 3)
+                board.set("ok", masks[i % 4])
+                board.set("r", float(i % 2))
+            s.tick(None)
+            want = plain.tick(None, bb)
+            assert s.blackboard.get("act") == bb.get("act"), i
+            assert (want == b3py.FAILURE) == (masks[i % 4] == [])
+        assert debugged.root.q == plain.root.q and debugged.root.decisions == 30
+    finally:
+        d.close()

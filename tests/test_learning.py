@@ -904,3 +904,24 @@ def test_a_target_class_can_make_the_attributes_a_tree_reads():
     tree.tick(world, b3py.Blackboard())
     assert sorted(set(asked)) == ["pay", "s"]
     assert node.q == {(0,): [0.5]}  # (the reward 1.0 read through what the hook made)
+
+
+def test_a_rule_set_on_the_node_itself_is_run():
+    """A learning node whose ``decide`` is replaced on the instance (before its first tick)
+    runs that function, not the generated tick's own decision."""
+    node = LearningAction(actions=["A", "B"], perform="blackboard.act", state=["blackboard.s"],
+                          reward="blackboard.r", epsilon=0.0)
+    calls = []
+    real = node.decide
+
+    def decide(tick, s, allowed=None):
+        calls.append(s)
+        real(tick, s)
+        return 1  # (always B)
+    node.decide = decide
+    tree, bb = b3py.BehaviorTree(root=node), b3py.Blackboard()
+    for i in range(5):
+        bb.set("s", i)
+        tree.tick(None, bb)
+        assert bb.get("act") == "B"
+    assert calls == [(i,) for i in range(5)] and node._fused is None

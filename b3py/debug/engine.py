@@ -667,8 +667,8 @@ class Debugger:
     def _wrap_decide(self, node: Any) -> None:
         real = node.decide
 
-        def decide(t: Any, s: tuple) -> int:
-            a = real(t, s)
+        def decide(t: Any, s: tuple, allowed: Any = None) -> int:
+            a = real(t, s) if allowed is None else real(t, s, allowed)  # (allowed: a mask's)
             cur = self._current
             return a if cur is None else cur._decided(node, a)
         node.decide = decide

@@ -27,7 +27,7 @@ from b3py.core.node import Action, BaseNode, Composite
 from b3py.core.properties import Boolean, Choice, Names, Number, Prop, String
 from b3py.core.status import ERROR, FAILURE, RUNNING
 from b3py.learning.draws import Draws
-from b3py.learning.fused import fused_tick
+from b3py.learning.fused import FUSED_HOOKS, fused_tick
 from b3py.learning.sources import parse_source, performer, plain, reader, state_key
 
 if TYPE_CHECKING:
@@ -433,6 +433,9 @@ class _Classic(_Learner):
 
     def _make_fused(self, tt: type) -> Any:
         if self._by_hooks:
+            return None
+        own = vars(self)  # (a rule set on the node itself, not its class: its methods run it)
+        if any(callable(own.get(h)) for h in (*self._inline_hooks, *FUSED_HOOKS)):
             return None
         return fused_tick(self, tt, LearningComposite if self._composite else LearningAction,
                           visits_step)
