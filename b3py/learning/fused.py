@@ -1,9 +1,9 @@
 """A learning node's tick as one generated function for the target type it is ticked against.
 
-``_Classic.tick`` runs the learning rules through calls: the state, reward, ready and mask
-sources each through a reader, ``decide``, ``current_epsilon``, the performer, ``update`` and
+The hooks (``_tick_by_hooks``) run the learning rules through calls: the state, reward, ready
+and mask sources each through a reader, ``decide``, ``current_epsilon``, the performer, ``update`` and
 ``_alpha``, about a dozen Python calls a tick. For a node whose class overrides none of those
-rules (``FUSED_HOOKS``) the code of all of them is written out in one function, with each
+rules (``_Classic._rules``) the code of all of them is written out in one function, with each
 source's read generated for the target type in place (``sources.read_code``): the same reads,
 writes, draws and errors in the same order, a dozen calls less. One code object is made per
 combination of node kind and kinds of source, shared by every node of that combination.
@@ -11,8 +11,8 @@ combination of node kind and kinds of source, shared by every node of that combi
 What the function leaves to the node's own methods, where it is rare or needs more than the
 rules: a tie-break ``_ties`` forces (exact scoring) and the random baseline
 (``random_policy``) decide through ``decide``; a traced tick or node (its updates go to the
-trace), intra-option learning or another type of target go through ``_Classic.tick``'s own
-path.
+trace), intra-option learning or another type of target go through ``_Classic._tick_slow``
+(which binds a new type and comes back, or ticks through the hooks).
 """
 
 from __future__ import annotations
@@ -24,8 +24,8 @@ from b3py.base.errors import TreeError
 from b3py.core.status import ERROR, FAILURE, RUNNING, SUCCESS
 from b3py.learning.sources import READ_NAMES, inline_name, read_code, read_needs
 
-#: the rules a class overrides to keep its node off the generated tick (besides
-#: ``_Classic._inline_hooks``, which keep it off the inline tick too)
+#: the rules written out here (with the hooks of ``_Classic._rules``): a class that overrides
+#: one keeps its node off the generated tick
 FUSED_HOOKS = ("decide", "current_epsilon", "values", "update", "_alpha", "_best",
                "_allowed_of", "choices", "tick", "_tell")
 
@@ -146,16 +146,11 @@ def _perform(kind: str, mapping: bool, method: str | None) -> list[str]:
             "elif status is False:", "    status = FAILURE"]
 
 
-def fused_tick(node: Any, tt: type, base: type, visits_step: Callable
-               ) -> Callable[[Any], Any] | None:
-    """The generated tick of ``node`` for targets of type ``tt``, or None when its class
-    overrides one of the rules of ``base`` (the built-in class of its kind); ``visits_step``:
-    the visits schedule's step size."""
-    cls = type(node)
+def fused_tick(node: Any, tt: type, visits_step: Callable) -> Callable[[Any], Any]:
+    """The generated tick of ``node`` (a built-in learning node's rules: ``_Classic`` asks
+    only for a node that keeps them) for targets of type ``tt``; ``visits_step``: the visits
+    schedule's step size."""
     composite = node._composite
-    if any(getattr(cls, h, None) is not getattr(base, h, None)
-           for h in (*cls._inline_hooks, *FUSED_HOOKS)):
-        return None
     skinds, sneeds, smissing = read_needs(node, node._state_src, tt)
     rkinds, rneeds, rmissing = read_needs(node, [node._reward_src], tt)
     ready = None if composite else node._ready_src
@@ -171,7 +166,7 @@ def fused_tick(node: Any, tt: type, base: type, visits_step: Callable
     make = _CODE.get(key)
     if make is None:
         make = _CODE[key] = _generate(key)
-    args = dict(node=node, NID=node.id, TT=tt, slow=node._tick_general,
+    args = dict(node=node, NID=node.id, TT=tt, slow=node._tick_slow,
                 smissing=smissing, rmissing=rmissing, ymissing=ymissing, mmissing=mmissing,
                 pname=pname,
                 visits_step=visits_step, not_method=lambda: TreeError(

@@ -419,85 +419,49 @@ class _Classic(_Learner):
     """A learning node of classic trees, ticked by its driver (v2 trees run their own)."""
 
     _composite = False  # its choices are its children (else primitive actions)
-    #: the hooks ``tick`` runs the code of inline: a subclass that overrides one of them is
-    #: ticked by the hooks (``_tick_by_hooks``)
-    _inline_hooks = ("observe", "reward_of", "allowed_now", "_begin", "_after_tick",
-                     "_tick_by_hooks", "is_ready", "do", "_tick_general")
+    #: the rules and hooks the generated tick (``b3py.learning.fused``) writes out: a subclass
+    #: that overrides one of them, or a node with one set on itself, is ticked through them
+    #: all (``_tick_by_hooks``), and a batch does not run it on arrays
+    _rules = ("observe", "reward_of", "allowed_now", "_begin", "_after_tick", "_tick_by_hooks",
+              "is_ready", "do", *FUSED_HOOKS)
 
     def _init_learning(self) -> None:
         super()._init_learning()
         cls = type(self)
         base = LearningComposite if self._composite else LearningAction
         self._by_hooks = any(getattr(cls, h, None) is not getattr(base, h, None)
-                             for h in self._inline_hooks)
+                             for h in self._rules)
 
     def _make_fused(self, tt: type) -> Any:
         if self._by_hooks:
             return None
         own = vars(self)  # (a rule set on the node itself, not its class: its methods run it)
-        if any(callable(own.get(h)) for h in (*self._inline_hooks, *FUSED_HOOKS)):
+        if any(callable(own.get(h)) for h in self._rules):
             return None
-        return fused_tick(self, tt, LearningComposite if self._composite else LearningAction,
-                          visits_step)
+        return fused_tick(self, tt, visits_step)
 
     def tick(self, tick: Tick) -> Any:
         """Decide when no choice runs (rule 1), run the choice, credit its reward (rule 2),
         update when it terminates (rule 3): by the tick generated for the target's type
-        (``b3py.learning.fused``: every rule's code in one function) once the node has been
-        ticked against it, else ``_tick_general``."""
+        (``b3py.learning.fused``: every rule's code in one function), else by the hooks."""
         f = self._fused
         if f is not None:
             return f(tick)  # (which sends another target type or a traced tick back here)
-        return self._tick_general(tick)
+        return self._tick_slow(tick)
 
-    def _tick_general(self, tick: Tick) -> Any:
-        """``_tick_by_hooks`` with the code of
-        ``_begin``, ``_after_tick``, ``observe``, ``reward_of`` (and a learning action's
-        ``is_ready`` and ``do``) inline: the same reads, writes and draws, a few calls less on
-        the hot path. Traced ticks, intra-option learning and subclasses that override one of
-        these go through the hooks."""
-        if self._by_hooks or self.intraOption or tick.tracer is not None:
-            return self._tick_by_hooks(tick)
-        composite = self._composite
-        if composite and not self._execs:  # type: ignore[attr-defined]
-            return ERROR
-        mem = tick._mem.node(self.id)
-        a = mem.get("choice")
-        t = tick.target
-        if type(t) is not self._bound_to:
-            self._bind(type(t))
-        allow = self._allowed_get
-        if a is None:
-            ready = self._ready_get
-            if ready is not None and not ready(tick, t):
-                return FAILURE  # (a learning action's precondition)
-            allowed = None if allow is None else self._allowed_of(allow(tick, t))
-            if allowed == ():
-                return FAILURE  # (no action allowed: as not ready)
-            self._reward_get(tick, t)  # rule 4: dropped (a blackboard channel is reset)
-            s = self._state_get(tick, t)
-            # (a subclass's decide(tick, s) of its own is called as it always was)
-            a = self.decide(tick, s) if allowed is None else self.decide(tick, s, allowed)
-            _started(mem, a, s)
-        if composite:
-            status = self._execs[a](tick)  # type: ignore[attr-defined]
-        else:
-            status = self._do(tick, self.actions[a])  # type: ignore[attr-defined]
-        r = self._reward_get(tick, t)
-        k = mem["k"]
-        if r:
-            mem["R"] += (self.gamma ** k) * r
-        mem["k"] = k = k + 1
-        if status != RUNNING:
-            if self.episodic:
-                self.update(mem["s"], a, mem["R"], k, None)
-            elif allow is None:
-                self.update(mem["s"], a, mem["R"], k, self._state_get(tick, t))
-            else:  # (the mask of the next state, for its bootstrap)
-                self.update(mem["s"], a, mem["R"], k, self._state_get(tick, t),
-                            self._allowed_of(allow(tick, t)))
-            mem["choice"] = None
-        return status
+    def _tick_slow(self, tick: Tick) -> Any:
+        """A tick the generated function did not take: a target of a type the node is not
+        bound to yet (bound now, then ticked by the function made for it); a traced tick,
+        intra-option learning or the node's own rules: through the hooks."""
+        if not (self._by_hooks or self.intraOption or tick.tracer is not None or
+                self._tracer is not None):
+            tt = type(tick.target)
+            if tt is not self._bound_to:
+                self._bind(tt)
+            f = self._fused
+            if f is not None:
+                return f(tick)
+        return self._tick_by_hooks(tick)
 
     def _tick_by_hooks(self, tick: Tick) -> Any:
         raise NotImplementedError
