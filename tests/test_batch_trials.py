@@ -539,3 +539,17 @@ def test_long_choices_and_bool_actions_on_arrays_are_one_tree_per_agents():
     assert longest[0] >= 12  # (long choices were made)
     for k in ("lc", "try"):
         _same_tables(alone, bt, k)
+
+
+def test_a_class_with_its_own_decision_rule_is_not_run_on_arrays():
+    """A subclass that overrides ``decide`` (a rule the arrays would run in its place) is
+    refused by a vectorised batch, with the reason (``learning="per-agent"`` runs it)."""
+    class Greedy(b3py.LearningAction):
+        def decide(self, tick, s, allowed=None):
+            return 0
+    data = _tree("actions", "plain")
+    data["nodes"]["w"]["name"] = "Greedy"
+    names = {"IsHungry": IsHungry, "Greedy": Greedy}
+    with pytest.raises(b3py.TreeError, match="its class Greedy overrides the learning hooks"):
+        b3py.batch.load(data, names, agents=2, learning="vectorised")
+    b3py.batch.load(data, names, agents=2, learning="per-agent")
