@@ -125,9 +125,3 @@ class Draws:
         self._at = self._len = 0
         self._half = None  # (whatever is drawn from it now, the next fill starts from its state)
         return self._gen
-
-    @property
-    def pending(self) -> bool:
-        """Are raw outputs read ahead of the generator (or a high half held)?"""
-        return self._half is not None
-

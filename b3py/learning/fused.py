@@ -131,17 +131,13 @@ def _update(state: list[str], state_out: str, mask: list[str] | None, mask_out: 
     return lines
 
 
-def _perform(kind: str, mapping: bool, method: str | None) -> list[str]:
-    """``sources.performer``'s call written out (its status in ``status``; ``method``: the
-    target's method name, written out)."""
-    if kind == "blackboard":
-        return ["tick.blackboard.set(pname, node.actions[a])", "status = SUCCESS"]
-    if kind == "tree":
-        return ["tick.blackboard.set(pname, node.actions[a], tick.tree.id)", "status = SUCCESS"]
-    get = ["f = t.get(pname)"] if mapping else [
-        "try:", f"    f = t.{method}" if method else "    f = getattr(t, pname)",
-        "except AttributeError:", "    f = None"]
-    return [*get, "if not callable(f):", "    raise not_method()", "status = f(node.actions[a])",
+def _perform(method: str | None) -> list[str]:
+    """``sources.performer``'s call on a target's method written out (its status in
+    ``status``; ``method``: the method's name); any other performer is the node's own."""
+    if method is None:
+        return ["status = node._do(tick, node.actions[a])"]
+    return ["try:", f"    f = t.{method}", "except AttributeError:", "    f = None",
+            "if not callable(f):", "    raise not_method()", "status = f(node.actions[a])",
             "if status is True or status is None:", "    status = SUCCESS",
             "elif status is False:", "    status = FAILURE"]
 
@@ -158,17 +154,16 @@ def fused_tick(node: Any, tt: type, visits_step: Callable) -> Callable[[Any], An
     ykinds, yneeds, ymissing = read_needs(node, [ready], tt) if ready else ((), [], None)
     mkinds, mneeds, mmissing = read_needs(node, [allowed], tt) if allowed else ((), [], None)
     pkind, pname = ("", "") if composite else node._perform_src
-    mapping = issubclass(tt, Mapping)
     names = tuple(tuple(inline_name(k, v) for k, v in zip(kinds, needs)) for kinds, needs in
                   ((skinds, sneeds), (rkinds, rneeds), (ykinds, yneeds), (mkinds, mneeds)))
-    method = inline_name("attr", pname) if pkind == "target" and not mapping else None
-    key = (composite, skinds, rkinds, ykinds, mkinds, pkind, mapping, names, method)
+    method = inline_name("attr", pname) if pkind == "target" and \
+        not issubclass(tt, Mapping) else None
+    key = (composite, skinds, rkinds, ykinds, mkinds, names, method)
     make = _CODE.get(key)
     if make is None:
         make = _CODE[key] = _generate(key)
     args = dict(node=node, NID=node.id, TT=tt, slow=node._tick_slow,
                 smissing=smissing, rmissing=rmissing, ymissing=ymissing, mmissing=mmissing,
-                pname=pname,
                 visits_step=visits_step, not_method=lambda: TreeError(
                     f"{node!r}: target.{pname} is not a method of the target"))
     for tag, needs in (("s", sneeds), ("r", rneeds), ("y", yneeds), ("m", mneeds)):
@@ -178,7 +173,7 @@ def fused_tick(node: Any, tt: type, visits_step: Callable) -> Callable[[Any], An
 
 
 def _generate(key: tuple) -> Callable:
-    composite, skinds, rkinds, ykinds, mkinds, pkind, mapping, names, method = key
+    composite, skinds, rkinds, ykinds, mkinds, names, method = key
     state, state_out = read_code(skinds, "state", "s", names[0])
     reward, reward_out = read_code(rkinds, "reward", "r", names[1])
     mask, mask_out = read_code(mkinds, "value", "m", names[3]) if mkinds else (None, "")
@@ -205,13 +200,13 @@ def _generate(key: tuple) -> Callable:
     if composite:
         body += ["status = execs[a](tick)"]
     else:
-        body += _perform(pkind, mapping, method)
+        body += _perform(method)
     body += [*reward, f"r = {reward_out}", "if r:", "    R += (node.gamma ** k) * r",
              "k += 1", "mem['R'] = R", "mem['k'] = k",
              "if status != RUNNING:", *_indent(_update(state, state_out, mask, mask_out), 4),
              "    mem['choice'] = None", "return status"]
     names = ["node", "NID", "TT", "slow", "smissing", "rmissing", "ymissing", "mmissing",
-             "pname", "visits_step", "not_method"]
+             "visits_step", "not_method"]
     for tag, kinds in (("s", skinds), ("r", rkinds), ("y", ykinds), ("m", mkinds)):
         names += [f"{tag}a{i}" for i in range(len(kinds))]
     code = [f"def make({', '.join(names)}):", "    def tick(tick):", *_indent(body, 8),

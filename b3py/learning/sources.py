@@ -120,10 +120,6 @@ def read_code(kinds: tuple[str, ...], mode: str, tag: str = "",
     return body, out
 
 
-#: what generated reads use besides their arguments
-READ_NAMES: dict[str, Any] = {}
-
-
 def read_needs(node: BaseNode, srcs: list[tuple[str, str]], tt: type
                ) -> tuple[tuple[str, ...], list[Any], Callable[[int, Any], TreeError]]:
     """For reading ``srcs`` on targets of type ``tt``: the kinds of read, what each needs and
@@ -242,7 +238,8 @@ def _scalar(v: Any) -> Any:
     raise TreeError(f"state values must be JSON scalars (bool, number, string, null), got {v!r}")
 
 
-READ_NAMES.update(TRUE=TRUE, FALSE=FALSE, _scalar=_scalar)
+#: what generated reads use besides their arguments
+READ_NAMES: dict[str, Any] = {"TRUE": TRUE, "FALSE": FALSE, "_scalar": _scalar}
 
 
 def state_key(values: Any) -> tuple:
