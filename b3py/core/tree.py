@@ -322,16 +322,11 @@ class BehaviorTree:
         for k, v in self.__dict__.items():
             if k != "tracer":
                 new.__dict__[k] = copy.deepcopy(v, memo)
-        new.tracer = None
-        new._traced = False
+        new.tracer = None  # (_wire drops the closers a traced original gave its nodes)
         for n in new._nodes:
             after = getattr(n, "_after_copy", None)
             if after is not None:
                 after()
-            try:  # (a traced closer of the original's)
-                del n._closer
-            except AttributeError:
-                pass
         new._wire()
         return new
 
