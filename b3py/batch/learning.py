@@ -114,14 +114,19 @@ def _is_mapping(t: type) -> bool:
     return m
 
 
-def read(target: Any, name: str, agents: np.ndarray) -> np.ndarray:
-    """``target.name`` for ``agents``: an array attribute (or key) taken at them, or a method
-    called with them."""
+def _lookup(target: Any, name: str) -> Any:
+    """``target.name``: a key of a mapping target, else an attribute; missing: an error."""
     try:
-        v = target[name] if _is_mapping(type(target)) else getattr(target, name)
+        return target[name] if _is_mapping(type(target)) else getattr(target, name)
     except (KeyError, AttributeError):
         raise TreeError(f"the batch target ({type(target).__name__}) has no {name!r} "
                         f"(read as target.{name})") from None
+
+
+def read(target: Any, name: str, agents: np.ndarray) -> np.ndarray:
+    """``target.name`` for ``agents``: an array attribute (or key) taken at them, or a method
+    called with them."""
+    v = _lookup(target, name)
     if callable(v):
         return np.asarray(v(agents))
     return np.asarray(v).take(agents)
@@ -134,11 +139,7 @@ def read_mask(node: Any, target: Any, name: str, agents: np.ndarray) -> np.ndarr
     that are not the node's actions are ignored, as the scalar node ignores them), or a 2-D
     boolean array with a column per action of the node, in its order: a method called with
     the agents gives their rows, an attribute holds every agent's."""
-    try:
-        v = target[name] if _is_mapping(type(target)) else getattr(target, name)
-    except (KeyError, AttributeError):
-        raise TreeError(f"the batch target ({type(target).__name__}) has no {name!r} "
-                        f"(read as target.{name})") from None
+    v = _lookup(target, name)
     called = callable(v)
     if called:
         v = v(agents)
@@ -588,28 +589,25 @@ def action(bt: BatchTree, node: Any, learner: ArrayLearner) -> Any:
         keep = None
         if np.count_nonzero(fresh):
             fa = agents[fresh]
+            # FAILURE without a decision where not ready, or where no action is allowed (the
+            # mask read only for the agents that are ready, as the scalar node reads it)
+            ok = read(bt._target, ready, fa).astype(bool) if ready is not None else None
             mask = None
-            for gate in ("ready", "allowed"):  # (FAILURE without a decision: not ready, or
-                if gate == "ready":            # no action allowed)
-                    if ready is None:
-                        continue
-                    ok = read(bt._target, ready, fa).astype(bool)
+            if masked and (ok is None or ok.any()):
+                m = learner.mask(fa if ok is None else fa[ok])
+                some = m.any(axis=1)
+                mask = m[some]
+                if ok is None:
+                    ok = some
                 else:
-                    if not masked or not len(fa):
-                        continue
-                    mask = learner.mask(fa)
-                    ok = mask.any(axis=1)
-                if np.count_nonzero(ok) != len(ok):
-                    if keep is None:
-                        keep = np.ones(len(agents), bool)
-                    keep[(fresh & keep).nonzero()[0][~ok]] = False
-                    fa = fa[ok]
-                    if mask is not None:
-                        mask = mask[ok]
-            if keep is not None:
+                    ok[ok] = some
+            if ok is not None and np.count_nonzero(ok) != len(ok):
+                keep = np.ones(len(agents), bool)
+                keep[fresh.nonzero()[0][~ok]] = False
                 go = agents[keep]
                 fresh = fresh[keep]
                 choice = choice[keep]
+                fa = fa[ok]
             if len(fa):
                 choice[fresh] = learner.begin(fa, mask)
         if not len(go):
@@ -658,8 +656,8 @@ def composite(bt: BatchTree, node: Any, learner: ArrayLearner, kids: list[Any]) 
 
 def _call(target: Any, name: str, agents: np.ndarray, actions: np.ndarray) -> Any:
     try:
-        f = target[name] if _is_mapping(type(target)) else getattr(target, name)
-    except (KeyError, AttributeError):
+        f = _lookup(target, name)
+    except TreeError:
         f = None
     if not callable(f):
         raise TreeError(f"target.{name} is not a method of the batch target "
