@@ -368,8 +368,66 @@ class TestCustomNodes:
 
 
 class TestTickObjects:
-    """Each tree.tick has its own Tick (one kept in the agent's memory for the next tick would
-    make a cycle with the blackboard), so a node that keeps one keeps it as it was."""
+    """An agent's next tick reuses its Tick when nothing else held it at the end of its tick
+    (cheaper than a new one); a node that keeps one keeps it as it was, a tick inside a tick
+    of the same agent gets its own, and between ticks the Tick holds neither the blackboard
+    (no cycle) nor the target."""
+
+    def test_a_tick_nobody_kept_is_reused(self):
+        ids = []
+
+        class Look(b3py.Action):
+            def tick(self, tick):
+                ids.append((id(tick), tick.target, tick.blackboard is bb, len(tick.open_nodes)))
+                return SUCCESS
+
+        tree = b3py.BehaviorTree(b3py.Sequence([Look()]))
+        bb = b3py.Blackboard()
+        for target in "abc":
+            tree.tick(target, bb)
+        assert len({i for i, *_ in ids}) == 1, ids
+        spare = bb._trees[tree.id].tick  # (ids alone: a new Tick may reuse a freed address)
+        assert id(spare) == ids[0][0] and spare.blackboard is None and spare.target is None
+        assert [rest for _, *rest in ids] == [[t, True, 2] for t in "abc"]
+
+    def test_an_error_in_a_tick_leaves_the_next_tick_whole(self):
+        calls = []
+
+        class Boom(b3py.Action):
+            def tick(self, tick):
+                calls.append((tick.target, tick.blackboard is bb, len(tick.open_nodes)))
+                if tick.target == "boom":
+                    raise RuntimeError("boom")
+                return SUCCESS
+
+        tree = b3py.BehaviorTree(b3py.Sequence([Boom()]))
+        bb = b3py.Blackboard()
+        tree.tick("a", bb)
+        with pytest.raises(RuntimeError):
+            tree.tick("boom", bb)
+        assert tree.tick("b", bb) == SUCCESS
+        assert calls[-1] == ("b", True, 2)
+
+    def test_a_dropped_target_is_freed_after_the_tick(self):
+        import gc
+        import weakref
+
+        class World:
+            pass
+
+        tree = b3py.BehaviorTree(b3py.Sequence([b3py.Succeeder(), b3py.Runner()]))
+        bb = b3py.Blackboard()
+        was = gc.isenabled()
+        gc.disable()
+        try:
+            w = World()
+            tree.tick(w, bb)
+            gone = weakref.ref(w)
+            del w
+            assert gone() is None  # the agent's memory (its spare Tick) does not hold it
+        finally:
+            if was:
+                gc.enable()
 
     def test_a_kept_tick_is_left_as_it_was(self):
         seen, kept = [], []

@@ -18,7 +18,7 @@ WIDE = 254
 class TreeMemory:
     """Everything one tree remembers for one agent."""
 
-    __slots__ = ("values", "nodes", "flags", "open_nodes", "index", "coded")
+    __slots__ = ("values", "nodes", "flags", "open_nodes", "index", "coded", "tick")
 
     def __init__(self) -> None:
         self.values: dict[str, Any] = {}
@@ -28,6 +28,8 @@ class TreeMemory:
         self.index: dict[str, int] | None = None  # the tree's node ids -> flag positions
         #: the Mem composites, whose open flag is 1 + their running child (composites._Mem)
         self.coded: dict[str, int] = {}
+        #: the Tick this agent's ticks of the tree reuse (``BehaviorTree.tick`` renews it)
+        self.tick: Any = None
 
     def running_child(self, node_id: str) -> int | None:
         """A Mem composite's running child while it is open (kept in its flag), else what its

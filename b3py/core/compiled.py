@@ -155,7 +155,7 @@ def _body(shape: tuple, pre: str, ind: str, body: list[str]) -> None:
                 body += [pad + "    stack = tick._stack", pad + "    if stack:",
                          pad + "        stack.pop()"]
             else:
-                body += [pad + "    top = tick._stack.pop()", pad + f"    if top is not {c}:",
+                body += [pad + "    top = pop()", pad + f"    if top is not {c}:",
                          pad + f"        close_above(tick, {c}, top)"]
             body += [pad + f"    flags[{ci}] = 0"]
         else:
@@ -167,7 +167,7 @@ def _body(shape: tuple, pre: str, ind: str, body: list[str]) -> None:
     if compat:  # quirk C: pop whatever is on top
         body += [ind + "    stack = tick._stack", ind + "    if stack:", ind + "        stack.pop()"]
     else:  # fix C: close open descendants first (rare: the popped entry is not the node)
-        body += [ind + "    top = tick._stack.pop()", ind + f"    if top is not {node}:",
+        body += [ind + "    top = pop()", ind + f"    if top is not {node}:",
                  ind + f"        close_above(tick, {node}, top)"]
     body.append(ind + f"    flags[{idx}] = 0")
 
@@ -197,7 +197,7 @@ def _factory(shape: tuple) -> Callable:
     inner: list[str] = []
     _body(shape, "", ind, inner)
     body = [f"def factory({', '.join(params)}):", "    def execute(tick):",
-            ind + "push = tick._push", ind + "flags = tick._flags",
+            ind + "push = tick._push", ind + "pop = tick._stack.pop", ind + "flags = tick._flags",
             *inner, ind + "return s", "    return execute"]
     ns: dict[str, Any] = {"SUCCESS": SUCCESS, "FAILURE": FAILURE, "RUNNING": RUNNING,
                           "ERROR": ERROR, "close_above": close_above}

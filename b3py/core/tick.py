@@ -10,7 +10,10 @@ if TYPE_CHECKING:
 
 
 class Tick:
-    """Made anew for each ``tree.tick()``. ``tick.tree``, ``tick.blackboard``, ``tick.target``.
+    """What a node's hooks get in one ``tree.tick()``: ``tick.tree``, ``tick.blackboard``,
+    ``tick.target``. An agent's next tick reuses it when nothing else held it at the end of the
+    tick (it then drops the blackboard and the target: no cycle through the blackboard); a
+    node that keeps a tick keeps it as it was, and a tick inside a tick gets its own.
 
     ``_stack`` holds the nodes entered and not yet closed in this tick, in entry order;
     ``_flags`` and ``_mem`` are the agent's open flags and node memory for this tree.

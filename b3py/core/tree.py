@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import time
 import uuid
 from collections.abc import Callable, Iterator
@@ -20,6 +21,10 @@ COMPAT_MODES = (None, "behavior3js")
 #: (``tickBudget`` tree property, ``tick_budget=`` / ``--tick-budget``): far above any sane tree,
 #: low enough that a ``Repeater maxLoop 1e308`` cannot hang the process.
 DEFAULT_TICK_BUDGET = 5_000_000
+
+
+#: the reference count of an object (CPython): a Tick is reused only when nothing else holds it
+_refs = getattr(sys, "getrefcount", lambda obj: 0)
 
 
 def monotonic_ms() -> int:
@@ -230,6 +235,7 @@ class BehaviorTree:
                 mem.flags = bytearray(len(self._nodes))
             mem.index = self._index
             mem.coded = self._coded
+            mem.tick = None
         return mem
 
     def tick(self, target: Any = None, blackboard: Blackboard | None = None) -> Status:
@@ -239,56 +245,78 @@ class BehaviorTree:
         mem = blackboard._trees.get(self.id)
         if mem is None or mem.index is not self._index:
             mem = self.memory(blackboard)
-        tick = Tick(self, blackboard, target, mem, self.tracer)
         root = self.root
         if root is None:
             return ERROR
-        state = root._execute(tick)
-        if tick.exhausted is not None:
-            state = self._budget_exhausted(tick)
-        elif self.exhausted is not None:
-            self.exhausted = None
-        last = mem.open_nodes
-        curr = tick._stack
-        if self.compat is None:
-            if not last:
-                pass
-            elif self._one_path and not mem.flags[last[-1]._idx]:
-                # last tick's open nodes were one path and its deepest node was run or closed in
-                # this tick: so was every node above it, and nothing is left to close
-                pass
-            elif last != curr:  # same running path as last tick: nothing to close
-                # nodes on a shared prefix of both paths stay open; only the rest is looked at
-                flags = mem.flags
-                p = len(last) - 1
-                if last[:p] == curr[:p]:  # the usual change: the deepest entry replaced
-                    n = last[p]
-                    if flags[n._idx] and n not in curr:
-                        n._closer(tick)
-                else:
-                    still = None  # the open set, made once: a membership test per node is O(1)
-                    for n in reversed(last[_shared(last, curr):]):  # deepest first
-                        if flags[n._idx]:
-                            if still is None:
-                                still = set(curr)
-                            if n not in still:
-                                n._closer(tick)
-            mem.open_nodes = curr
+        tick = mem.tick
+        if tick is not None and tick.blackboard is None and self.tracer is None:
+            # the agent's Tick of its last tick, which nothing else held at its end (else the
+            # slot is empty) and no tick of this agent is running (it has no blackboard between
+            # ticks): renewed, cheaper than a new one
+            stack = []
+            tick._stack = stack
+            tick._push = stack.append
+            tick.blackboard = blackboard
+            tick.target = target
+            tick.budget = self.tick_budget
+            tick.exhausted = None
         else:
-            curr = list(curr)
-            start = len(last) - 1  # the usual change: the deepest entry replaced
-            if start < 0:
-                start = 0
-            elif last[:start] != curr[:start]:
-                start = _shared(last, curr)
-            for i in range(start, min(len(last), len(curr))):
-                start = i + 1  # quirk A: set before the comparison
-                if last[i] is not curr[i]:
-                    break
-            for i in range(len(last) - 1, start - 1, -1):
-                last[i]._closer(tick)  # quirk B: closed even if already closed
-            mem.open_nodes = curr
-        return state
+            tick = Tick(self, blackboard, target, mem, self.tracer)
+            if self.tracer is None:
+                mem.tick = tick
+        try:
+            state = root._execute(tick)
+            if tick.exhausted is not None:
+                state = self._budget_exhausted(tick)
+            elif self.exhausted is not None:
+                self.exhausted = None
+            last = mem.open_nodes
+            curr = tick._stack
+            if self.compat is None:
+                if not last:
+                    pass
+                elif self._one_path and not mem.flags[last[-1]._idx]:
+                    # last tick's open nodes were one path and its deepest node was run or
+                    # closed in this tick: so was every node above it, nothing is left to close
+                    pass
+                elif last != curr:  # same running path as last tick: nothing to close
+                    # nodes on a shared prefix of both paths stay open; only the rest is seen
+                    flags = mem.flags
+                    p = len(last) - 1
+                    if last[:p] == curr[:p]:  # the usual change: the deepest entry replaced
+                        n = last[p]
+                        if flags[n._idx] and n not in curr:
+                            n._closer(tick)
+                    else:
+                        still = None  # the open set, made once: O(1) a membership test
+                        for n in reversed(last[_shared(last, curr):]):  # deepest first
+                            if flags[n._idx]:
+                                if still is None:
+                                    still = set(curr)
+                                if n not in still:
+                                    n._closer(tick)
+                mem.open_nodes = curr
+            else:
+                curr = list(curr)
+                start = len(last) - 1  # the usual change: the deepest entry replaced
+                if start < 0:
+                    start = 0
+                elif last[:start] != curr[:start]:
+                    start = _shared(last, curr)
+                for i in range(start, min(len(last), len(curr))):
+                    start = i + 1  # quirk A: set before the comparison
+                    if last[i] is not curr[i]:
+                        break
+                for i in range(len(last) - 1, start - 1, -1):
+                    last[i]._closer(tick)  # quirk B: closed even if already closed
+                mem.open_nodes = curr
+            return state
+        finally:
+            if _refs(tick) == 3:  # only the slot, this name and the call's argument hold it:
+                # no cycle blackboard -> memory -> Tick -> blackboard, no world kept alive
+                tick.blackboard = tick.target = None
+            else:  # a node kept it (or this agent's tick runs around this one): as it was
+                mem.tick = None
 
     def close(self, target: Any = None, blackboard: Blackboard | None = None) -> None:
         """Close every node still open for this agent, deepest first (e.g. at an episode's end).
