@@ -11,6 +11,9 @@ Rows (agent ticks per second, best of 4 rounds; the machine is shared):
   ``tick``); behavior3js 0.2.2 on Node.js agent by agent (bench/b3js_agents.js).
   The batch runs twice: first with ``heap_pad=0`` (the C allocator untouched), then as a
   BatchTree of that size does by default (a pad at the top of the C heap, b3py.batch.heap).
+- npc-policy: Priority(Sequence(SeesEnemy, a frozen LearningAction over fight, flee and hide
+  from the agent's hit points and enemy flag), Wander) for N agents sharing the action's
+  trained table (``learning="shared"``), against the one tree ticked agent by agent.
 - sequence-1101: a Sequence of 100 Sequences of 10 leaves of the user's own class, every node
   visited, 10,000 agents: agent ticks/s and the cost of one node for one agent.
 """
@@ -86,6 +89,80 @@ def npc_tree() -> b3py.BehaviorTree:
 def seq_tree() -> b3py.BehaviorTree:
     return b3py.BehaviorTree(b3py.Sequence([b3py.Sequence([Ok() for _ in range(10)])
                                             for _ in range(100)]))
+
+
+class SeesEnemy(b3py.Condition):
+    """npc-policy's condition: the scalar agent holds its own flag, the batch world all."""
+
+    def tick(self, tick):
+        return S if tick.target.enemy else F
+
+    def tick_batch(self, tick):
+        return b3py.batch.status(tick.target.enemy[tick.agents])
+
+
+def policy_tree() -> b3py.BehaviorTree:
+    """npc-policy: Priority(Sequence(SeesEnemy, a frozen LearningAction choosing fight, flee
+    or hide from (hp, enemy)), Wander), its table trained (made up: 8 states, no ties)."""
+    data = {"title": "npc-policy", "root": "p", "nodes": {
+        "p": {"id": "p", "name": "Priority", "children": ["s", "w"]},
+        "s": {"id": "s", "name": "Sequence", "children": ["e", "la"]},
+        "e": {"id": "e", "name": "SeesEnemy"},
+        "la": {"id": "la", "name": "LearningAction", "properties": {
+            "actions": "fight,flee,hide", "state": "target.hp,target.enemy",
+            "reward": "target.reward", "perform": "target.act", "frozen": True}},
+        "w": {"id": "w", "name": "Wander"}}}
+    tree = b3py.load(data, {"SeesEnemy": SeesEnemy, "Wander": Wander}, seed=0)
+    la = tree.find("la")
+    rng = np.random.default_rng(7)
+    for hp in range(4):
+        for enemy in (False, True):
+            key = b3py.learning.state_key([hp, enemy])
+            la.q[key], la.n[key] = rng.random(3).tolist(), [1, 1, 1]
+    return tree
+
+
+class PolicyWorld:
+    """The npc-policy row's world: hit points 0-3 and an enemy flag per agent."""
+
+    def __init__(self, n: int, seed: int = 1) -> None:
+        rng = np.random.default_rng(seed)
+        self.enemy = rng.random(n) < 0.3
+        self.hp = rng.integers(0, 4, n)
+        self.reward = np.zeros(n)
+
+    def act(self, agents, names):
+        return np.full(len(agents), S, np.int8)
+
+
+class PolicyAgent:
+    """One agent of PolicyWorld, as the scalar tree reads it."""
+
+    __slots__ = ("enemy", "hp", "reward")
+
+    def act(self, name):
+        return S
+
+
+def policy_batch_rate(n: int, world: PolicyWorld, seconds: float) -> float:
+    bt = b3py.batch.BatchTree(policy_tree(), n, learning="shared")
+    return best_rate(lambda: bt.tick(world), n, seconds)
+
+
+def policy_scalar_rate(n: int, world: PolicyWorld, seconds: float) -> float:
+    tree = policy_tree()
+    boards = [b3py.Blackboard() for _ in range(n)]
+    targets = []
+    for a in range(n):
+        t = PolicyAgent()
+        t.enemy, t.hp, t.reward = bool(world.enemy[a]), int(world.hp[a]), 0.0
+        targets.append(t)
+    tick = tree.tick
+
+    def step():
+        for t, bb in zip(targets, boards):
+            tick(t, bb)
+    return best_rate(step, n, seconds)
 
 
 def best_rate(step, per_step: int, seconds: float) -> float:
@@ -164,6 +241,14 @@ def main() -> None:
     if js:
         print(f"  behavior3js 0.2.2, agent by agent {js / 1e6:7.2f} M   batch / behavior3js "
               f"{batch / js:6.1f}× (heap_pad=0: {untouched / js:.1f}×)")
+    pw = PolicyWorld(n)
+    pb = policy_batch_rate(n, pw, args.seconds)
+    ps = policy_scalar_rate(min(n, 20_000), pw, args.seconds)
+    print(f"\nnpc-policy (a frozen learning action: a trained policy), {n:,} agents sharing "
+          "its table (agent ticks/s)")
+    print(f"  b3py.batch, learning='shared'    {pb / 1e6:8.2f} M")
+    print(f"  b3py scalar, agent by agent      {ps / 1e6:8.2f} M   batch / scalar "
+          f"{pb / ps:6.1f}×")
     m = 10_000
     js2 = None if args.skip_js else js_rate("sequence-1101", m, args.seconds)
     b2 = batch_rate(seq_tree, m, None, args.seconds)

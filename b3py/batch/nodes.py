@@ -114,8 +114,12 @@ def build(bt: BatchTree, node: BaseNode) -> Run:
     if hasattr(t, "_init_learning") and bt._vectorised:
         from b3py.batch import learning
         from b3py.batch.seeds import agent_generators
-        lr = bt.learners[node._idx] = learning.ArrayLearner(
-            bt, node, agent_generators(node, bt.agents, bt._seed))
+        if bt._shared:
+            from b3py.batch.shared import SharedLearner
+            lr = bt.learners[node._idx] = SharedLearner(bt, node)
+        else:
+            lr = bt.learners[node._idx] = learning.ArrayLearner(
+                bt, node, agent_generators(node, bt.agents, bt._seed))
         body = (learning.composite(bt, node, lr, kids) if isinstance(node, Composite)
                 else learning.action(bt, node, lr))
         # its close does nothing for the agents whose tick of it just finished (that tick

@@ -76,9 +76,16 @@ def _looped_learners(tree: BehaviorTree) -> dict[int, str]:
 def _shared_learner(node: Any, learning: str | None) -> str | None:
     if not hasattr(type(node), "_init_learning"):
         return None
-    if learning == "vectorised":
+    if learning in ("vectorised", "shared"):
+        from b3py.batch import shared
         from b3py.batch.learning import refusal
-        return refusal(node)
+        why = refusal(node)
+        if why is None and learning == "shared":
+            why = shared.refusal(node)
+        if why is None and node.listeners:
+            why = ("its listeners (node.listeners) are not called on arrays: a batch's are "
+                   "f(learner, agents, values, choices) in bt.learners[node._idx].listeners")
+        return why
     if learning is not None:
         return None
     what = "composite" if node.children else "action"
@@ -87,7 +94,8 @@ def _shared_learner(node: Any, learning: str | None) -> str | None:
             "shared by the agents is not batched: in a loop over the agents, agent 2's decision "
             "sees what agent 1's tick updated, including agent 1's interrupted choices, closed "
             "at the end of its tick, after the node has run for every agent in a batch; "
-            "learning='vectorised' runs per-agent tables on arrays")
+            "learning='vectorised' runs per-agent tables on arrays, learning='shared' one "
+            "table for all agents where a node does not learn (frozen: a trained policy)")
 
 
 def _own_learners(tree: BehaviorTree, agents: int, seed: Any) -> dict[int, list[dict]]:
@@ -117,7 +125,10 @@ class BatchTree:
     (agent a's seeded as a tree loaded with ``seed[a]`` when ``seed`` is a list, else with
     ``SeedSequence(seed, spawn_key=(a,))``): ``"per-agent"``, agent by agent through the
     node's own hooks (any sources); ``"vectorised"``, on arrays, with the sources read as
-    arrays from the target (``b3py.batch.learning``).
+    arrays from the target (``b3py.batch.learning``). Or ``"shared"``: every agent on the
+    node's own table and generator (the tree seeded with ``seed``, if given), as one tree
+    ticked for each agent in turn, on arrays, for frozen nodes and the random baseline
+    (``b3py.batch.shared``).
 
     ``heap_pad``: bytes of freed memory the C heap keeps for the next tick's arrays (glibc,
     process-wide, ``b3py.batch.heap``); None: ``heap.pad_for(agents)`` (from 8,192 agents on:
@@ -132,11 +143,13 @@ class BatchTree:
                             f"{tree.compat!r} is not batched (tick that tree agent by agent)")
         if not isinstance(agents, (int, np.integer)) or isinstance(agents, bool) or agents < 1:
             raise TreeError(f"agents must be a whole number ≥ 1, got {agents!r}")
-        if learning not in (None, "per-agent", "vectorised"):
-            raise TreeError(f"learning={learning!r}: expected 'per-agent', 'vectorised' (or "
-                            "None)")
-        if isinstance(seed, (list, tuple)) and len(seed) != agents:
-            raise TreeError(f"seed has {len(seed)} entries for {agents} agents")
+        if learning not in (None, "per-agent", "vectorised", "shared"):
+            raise TreeError(f"learning={learning!r}: expected 'per-agent', 'vectorised', "
+                            "'shared' (or None)")
+        if isinstance(seed, (list, tuple)) and (learning == "shared" or len(seed) != agents):
+            raise TreeError(f"seed has {len(seed)} entries for {agents} agents" if
+                            learning != "shared" else "learning='shared' takes one seed (the "
+                            "tree's: its nodes' generators are every agent's), not a list")
         problems = []
         looped = _looped_learners(tree)
         for n in tree.nodes():
@@ -188,7 +201,11 @@ class BatchTree:
         #: per learning node (by index) of a vectorised batch: its ArrayLearner
         self.learners: dict[int, Any] = {}
         self._seed = seed
-        self._vectorised = learning == "vectorised"
+        self._vectorised = learning in ("vectorised", "shared")
+        self._shared = learning == "shared"
+        if self._shared and seed is not None:  # (one tree loaded with this seed)
+            from b3py.learning.nodes import seed_tree
+            seed_tree(tree, seed)
         self.exhausted = np.arange(0)
         """The agents whose last tick used up its budget (``tree.tick_budget``, per agent)."""
         self._run = (_nodes.build(self, tree.root) if tree.root is not None
