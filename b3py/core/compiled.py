@@ -61,7 +61,9 @@ def _kind(c: BaseNode) -> str:
 #: a compiled composite child is inlined into its parent's function (no call per level) down to
 #: this many levels, and while the function has at most INLINE_SLOTS child slots in all: deep
 #: chains lose most of their calls, wide trees do not get functions thousands of lines long
-INLINE_DEPTH = 6
+#: (12: a 10-level chain is one function, 5 % faster a tick than at 6; the nested ``while``s
+#: stay well under CPython's limit of 20 blocks)
+INLINE_DEPTH = 12
 INLINE_SLOTS = 40
 
 
