@@ -174,3 +174,50 @@ def test_a_composite_wider_than_the_compile_limit_runs_its_loop_exactly(cls):
                 assert not small or "compiled" in small[0]._execute.__code__.co_filename
             runs.append(_trail(tree, b3py.Blackboard(), 8))
         assert runs[0] == runs[1], f"{cls} case {case}"
+
+
+def _deep_chain(rng: np.random.Generator, depth: int) -> dict:
+    """A chain ``depth`` levels deep of compiled composites (each a scripted leaf, built-in
+    leaves at random and the next level, in random order), all inlined into one function."""
+    nodes: dict[str, dict] = {}
+    below = None
+    for d in range(depth):
+        kids = []
+        for j in range(int(rng.integers(1, 3))):
+            nid = f"l{d}_{j}"
+            if rng.random() < 0.7:
+                nodes[nid] = {"id": nid, "name": "Script", "properties": {"script": [
+                    int(x) for x in rng.choice([1, 2, 3], size=int(rng.integers(1, 5)))]}}
+            else:
+                nodes[nid] = {"id": nid, "name": str(rng.choice(["Succeeder", "Failer",
+                                                                   "Runner"]))}
+            kids.append(nid)
+        if below is not None:
+            kids.insert(int(rng.integers(0, len(kids) + 1)), below)
+        nid = f"c{d}"
+        nodes[nid] = {"id": nid, "name": str(rng.choice(["Sequence", "Priority", "MemSequence",
+                                                          "MemPriority"])), "children": kids}
+        below = nid
+    return {"title": "deep", "root": below, "nodes": nodes}
+
+
+@pytest.mark.parametrize("compat", [None, "behavior3js"])
+def test_deep_chains_inlined_into_one_function_keep_every_bit_of_state(compat):
+    # INLINE_DEPTH levels inline: the generated function nests a loop per level
+    from b3py.core.compiled import INLINE_DEPTH
+    rng = np.random.default_rng(77)
+    reg = {"Hooked": Hooked, "Quiet": Quiet}
+    for case in range(60):
+        spec = variant(_deep_chain(rng, int(rng.integers(INLINE_DEPTH - 2, INLINE_DEPTH + 4))),
+                       rng)
+        runs = []
+        for compiled in (False, True):
+            tree = b3py.load(spec, reg, compat=compat, warn=False)
+            tree.compiled = compiled
+            tree._wire()
+            bb = b3py.Blackboard()
+            trail = _trail(tree, bb, 8)
+            tree.close(None, bb)
+            trail.append(("closed", state(tree, bb), list(CALLS)))
+            runs.append(trail)
+        assert runs[0] == runs[1], f"case {case}, compat={compat}:\n{draw(tree.root)}"
