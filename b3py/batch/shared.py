@@ -82,13 +82,19 @@ class SharedLearner(ArrayLearner):
         first agent in it, as the loop over the agents makes them."""
         node, keys = self.node, self.codes.keys
         table = node.q
-        uniq, first, inv = np.unique(states, return_index=True, return_inverse=True)
-        for j in np.argsort(first, kind="stable").tolist():
-            key = keys[int(uniq[j])]
-            if table.get(key) is None:
-                node.values(key)
-        rows = np.array([table[keys[u]] for u in uniq.tolist()], np.float64)
-        return rows.reshape(len(uniq), self.width).take(inv.reshape(-1), axis=0)
+        seen = np.zeros(len(keys), bool)  # (states are small: the codes' numbers)
+        seen[states] = True
+        uniq = seen.nonzero()[0].tolist()
+        if any(table.get(keys[u]) is None for u in uniq):
+            got, first = np.unique(states, return_index=True)
+            for j in np.argsort(first, kind="stable").tolist():
+                key = keys[int(got[j])]
+                if table.get(key) is None:
+                    node.values(key)
+        rows = np.zeros((len(keys), self.width))
+        if uniq:
+            rows[uniq] = [table[keys[u]] for u in uniq]
+        return rows.take(states, axis=0)
 
     def decide(self, agents: np.ndarray, states: np.ndarray, values: list[np.ndarray],
                mask: np.ndarray | None = None) -> np.ndarray:
