@@ -1,5 +1,5 @@
 // behavior3js 0.2.2 (npm) on the same tree shapes as bench.py; prints JSON rates.
-// Usage: node bench/b3js_bench.js SECONDS
+// Usage: node bench/b3js_bench.js SECONDS [ROUNDS [SHAPE]]
 'use strict';
 const path = require('path');
 const b3 = require(path.join(__dirname, '..', 'tests', 'oracle', 'node_modules', 'behavior3js'));
@@ -44,8 +44,10 @@ const shapes = {
   'tree-10001': () => seqOfSeqs(1000, 9, false, 'sequence'),
 };
 
+const only = process.argv[4];  // one shape's name: only its row (bench.py --paired)
 const out = {};
 for (const [name, make] of Object.entries(shapes)) {
+  if (only && name !== only) continue;
   const tree = new b3.BehaviorTree();
   tree.root = make();
   const bb = new b3.Blackboard();

@@ -2,7 +2,8 @@
 
 Run from the repository root after the README's set-up:  .venv/bin/python bench/bench.py
 Options: --seconds S (per tree and runtime, default 3), --skip-js, --skip-py-trees, --only TREE,
---skip-trials.
+--skip-trials; --paired N: N rounds per tree of b3py then behavior3js, one after the other, and
+the spread of the rounds' ratios (with --only TREE, that tree's).
 
 Each rate is the best of 5 rounds (the machine is shared). Rows: b3py default, b3py
 compat="behavior3js", b3py default with a Tracer attached, py_trees (same shapes,
@@ -121,7 +122,7 @@ def b3py_counts(make, compat):
 
 
 def bench_b3py(make, compat, seconds: float, traced: bool = False,
-               limit_of: str | None = None) -> float:
+               limit_of: str | None = None, rounds_of: int = ROUNDS) -> float:
     tree = b3py.BehaviorTree(make(), compat=compat)
     if limit_of is not None:  # the CPython limit drives the same tree (bench/limit.py)
         import limit
@@ -133,10 +134,10 @@ def bench_b3py(make, compat, seconds: float, traced: bool = False,
     tick = tree.tick
     rounds, times = [], []
     gc.collect()
-    for _ in range(ROUNDS):  # best of several rounds: the machine is shared and noisy
+    for _ in range(rounds_of):  # best of several rounds: the machine is shared and noisy
         ticks = 0
         t0 = time.perf_counter()
-        while time.perf_counter() - t0 < seconds / ROUNDS:
+        while time.perf_counter() - t0 < seconds / rounds_of:
             for _ in range(10):
                 tick(None, bb)
             ticks += 10
@@ -219,10 +220,11 @@ def bench_py_trees(name: str, seconds: float) -> float | None:
     return max(n / t for n, t in zip(done, times))
 
 
-def bench_js(seconds: float) -> dict | None:
+def bench_js(seconds: float, rounds: int = ROUNDS, only: str | None = None) -> dict | None:
     if not shutil.which("node") or not (HERE.parent / "tests/oracle/node_modules/behavior3js").is_dir():
         return None
-    out = subprocess.run(["node", str(HERE / "b3js_bench.js"), str(seconds), str(ROUNDS)],
+    out = subprocess.run(["node", str(HERE / "b3js_bench.js"), str(seconds), str(rounds),
+                          *([only] if only else [])],
                          capture_output=True, text=True, check=True)
     return {k: v["nodes_per_s"] for k, v in json.loads(out.stdout).items()}
 
@@ -303,6 +305,26 @@ def small_tree_agents() -> float:
     return best
 
 
+def paired(name: str, make, pairs: int, seconds: float) -> None:
+    """``pairs`` rounds of ``seconds`` each, b3py then behavior3js on one tree, one after the
+    other: each round's ratio compares the two under the same load (the machine's speed
+    drifts over seconds; two best-of-N figures taken minutes apart need not)."""
+    ratios, py, js = [], [], []
+    for _ in range(pairs):
+        p = bench_b3py(make, None, seconds, rounds_of=1)
+        j = bench_js(seconds, 1, name)
+        if j is None:
+            raise SystemExit("--paired needs node and tests/oracle's behavior3js (npm ci)")
+        py.append(p)
+        js.append(j[name])
+        ratios.append(p / j[name])
+    r = sorted(ratios)
+    print(f"{name:<26}{pairs} pairs of {seconds:g} s: b3py ÷ behavior3js {r[0]:.2f}–{r[-1]:.2f}×"
+          f" (median {r[len(r) // 2]:.2f}×; best b3py {max(py):,.0f}, best behavior3js "
+          f"{max(js):,.0f}: {max(py) / max(js):.2f}×)")
+    print("  each pair: " + ", ".join(f"{x:.2f}" for x in ratios))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seconds", type=float, default=3.0)
@@ -311,7 +333,16 @@ def main() -> None:
     ap.add_argument("--only", metavar="TREE", help="only this tree's rows (and no load rows)")
     ap.add_argument("--skip-trials", action="store_true",
                     help="no trials rows (bench_trials.py: whole processes, best of 3)")
+    ap.add_argument("--paired", type=int, metavar="N",
+                    help="N rounds per tree of b3py then behavior3js, one after the other, "
+                    "and the spread of the rounds' ratios (--seconds per round)")
     args = ap.parse_args()
+    if args.paired:
+        sys.path.insert(0, str(HERE))
+        for name, make in SHAPES.items():
+            if not args.only or name == args.only:
+                paired(name, make, args.paired, args.seconds)
+        return
     try:
         from importlib.metadata import version
         ptv = version("py_trees")

@@ -157,12 +157,17 @@ def policy_scalar_rate(n: int, world: PolicyWorld, seconds: float) -> float:
         t = PolicyAgent()
         t.enemy, t.hp, t.reward = bool(world.enemy[a]), int(world.hp[a]), 0.0
         targets.append(t)
+    return one_by_one(tree, targets, boards, seconds)
+
+
+def one_by_one(tree, targets: list, boards: list, seconds: float) -> float:
+    """Best agent ticks/s of ``tree`` ticked for each agent in turn (its target and board)."""
     tick = tree.tick
 
     def step():
         for t, bb in zip(targets, boards):
             tick(t, bb)
-    return best_rate(step, n, seconds)
+    return best_rate(step, len(targets), seconds)
 
 
 def best_rate(step, per_step: int, seconds: float) -> float:
@@ -198,12 +203,7 @@ def scalar_rate(make, n: int, world, seconds: float) -> float:
         t = Agent()
         t.enemy, t.hungry, t.agent = world.enemy, world.hungry, a
         targets.append(t)
-    tick = tree.tick
-
-    def step():
-        for t, bb in zip(targets, boards):
-            tick(t, bb)
-    return best_rate(step, n, seconds)
+    return one_by_one(tree, targets, boards, seconds)
 
 
 def js_rate(shape: str, n: int, seconds: float) -> float | None:

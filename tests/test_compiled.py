@@ -74,30 +74,37 @@ def _trail(tree: b3py.BehaviorTree, bb: b3py.Blackboard, ticks: int) -> list:
     return trail
 
 
+def _runs(spec: dict, compat: str | None, paths: tuple, ticks: int) -> tuple[list, list]:
+    """Each path's trail over ``ticks`` ticks and the close; a path is (compiled, the one-path
+    shortcut of the tick's closing of abandoned nodes)."""
+    runs, trees = [], []
+    for compiled, shortcut in paths:
+        tree = b3py.load(spec, {"Hooked": Hooked, "Quiet": Quiet}, compat=compat, warn=False,
+                         clock=lambda: 0)  # Wait/MaxTime: a fixed clock
+        if not shortcut:
+            tree._one_path = False
+        tree.compiled = compiled
+        tree._wire()
+        bb = b3py.Blackboard()
+        trail = _trail(tree, bb, ticks)
+        tree.close(None, bb)
+        trail.append(("closed", state(tree, bb), list(CALLS)))
+        runs.append(trail)
+        trees.append(tree)
+    return runs, trees
+
+
 @pytest.mark.parametrize("compat", [None, "behavior3js"])
 def test_compiled_path_keeps_every_bit_of_state(compat):
     rng = np.random.default_rng(1234)
-    reg = {"Hooked": Hooked, "Quiet": Quiet}
     checked = one_path = 0
     for case in range(400):
         spec = variant(random_tree(rng, max_depth=int(rng.integers(2, 6))), rng)
-        runs = []
         # the generic drivers, the compiled path, and the compiled path with the tick's closing
         # of abandoned nodes done the general way (the one-path shortcut off)
-        for compiled, shortcut in ((False, True), (True, True), (True, False)):
-            tree = b3py.load(spec, reg, compat=compat, warn=False,
-                             clock=lambda: 0)  # Wait/MaxTime: a fixed clock
-            one_path += tree._one_path and shortcut
-            if not shortcut:
-                tree._one_path = False
-            tree.compiled = compiled
-            tree._wire()
-            bb = b3py.Blackboard()
-            trail = _trail(tree, bb, 6)
-            tree.close(None, bb)
-            trail.append(("closed", state(tree, bb), list(CALLS)))
-            runs.append(trail)
-        assert runs[0] == runs[1] == runs[2], f"case {case}, compat={compat}:\n{draw(tree.root)}"
+        runs, trees = _runs(spec, compat, ((False, True), (True, True), (True, False)), 6)
+        one_path += sum(t._one_path for t in trees[:2])
+        assert runs[0] == runs[1] == runs[2], f"case {case}, compat={compat}:\n{draw(trees[0].root)}"
         checked += 1
     assert checked == 400
     assert one_path > 400  # (most trees have no Parallel: their ticks take the shortcut)
@@ -206,18 +213,8 @@ def test_deep_chains_inlined_into_one_function_keep_every_bit_of_state(compat):
     # INLINE_DEPTH levels inline: the generated function nests a loop per level
     from b3py.core.compiled import INLINE_DEPTH
     rng = np.random.default_rng(77)
-    reg = {"Hooked": Hooked, "Quiet": Quiet}
     for case in range(60):
         spec = variant(_deep_chain(rng, int(rng.integers(INLINE_DEPTH - 2, INLINE_DEPTH + 4))),
                        rng)
-        runs = []
-        for compiled in (False, True):
-            tree = b3py.load(spec, reg, compat=compat, warn=False)
-            tree.compiled = compiled
-            tree._wire()
-            bb = b3py.Blackboard()
-            trail = _trail(tree, bb, 8)
-            tree.close(None, bb)
-            trail.append(("closed", state(tree, bb), list(CALLS)))
-            runs.append(trail)
-        assert runs[0] == runs[1], f"case {case}, compat={compat}:\n{draw(tree.root)}"
+        runs, trees = _runs(spec, compat, ((False, True), (True, True)), 8)
+        assert runs[0] == runs[1], f"case {case}, compat={compat}:\n{draw(trees[0].root)}"
