@@ -7,7 +7,9 @@ the spread of the rounds' ratios (with --only TREE, that tree's).
 
 Each rate is the best of 5 rounds (the machine is shared). Rows: b3py default, b3py
 compat="behavior3js", b3py default with a Tracer attached, py_trees (same shapes,
-root.tick_once()) and behavior3js 0.2.2 on Node.js. The trees whose leaves are built-ins
+root.tick_once()) and behavior3js 0.2.2 on Node.js, each tree in a Node process of its own
+(one process running every tree in turn made V8's call sites polymorphic: the later trees ran
+1.4-1.9 times slower, to b3py's advantage, until this was changed). The trees whose leaves are built-ins
 (Succeeder, Failer) show the compiled path at its best: a built-in leaf that finishes in the
 tick compiles to its status (b3py/compiled.py); the "-own-leaves" trees have the same shape with
 leaves of the user's own class, as real trees have. Counts are node executions (each _execute /
@@ -306,13 +308,13 @@ def small_tree_agents() -> float:
 
 
 def paired(name: str, make, pairs: int, seconds: float) -> None:
-    """``pairs`` rounds of ``seconds`` each, b3py then behavior3js on one tree, one after the
-    other: each round's ratio compares the two under the same load (the machine's speed
+    """``pairs`` rounds of ``seconds`` each (the best of its two halves), b3py then behavior3js
+    (a Node process of its own) on one tree, one after the other: each round's ratio compares the two under the same load (the machine's speed
     drifts over seconds; two best-of-N figures taken minutes apart need not)."""
     ratios, py, js = [], [], []
     for _ in range(pairs):
-        p = bench_b3py(make, None, seconds, rounds_of=1)
-        j = bench_js(seconds, 1, name)
+        p = bench_b3py(make, None, seconds, rounds_of=2)  # (best of two halves: V8's
+        j = bench_js(seconds, 2, name)  # first half warms its compiler up)
         if j is None:
             raise SystemExit("--paired needs node and tests/oracle's behavior3js (npm ci)")
         py.append(p)
@@ -351,7 +353,16 @@ def main() -> None:
     print(f"b3py {b3py.__version__} · Python {platform.python_version()} · py_trees {ptv} · "
           f"node {_node_version()}"
           f" · {os.cpu_count()} cores · {args.seconds:g} s per row")
-    js = None if args.skip_js else bench_js(args.seconds)
+    js = None
+    if not args.skip_js:  # each tree in a process of its own: one process running every tree
+        js = {}  # one after another made V8's call sites polymorphic and the later trees
+        for name in SHAPES:  # 1.4-1.9 times slower (measured on the own-leaves and chain rows)
+            if not args.only or name == args.only:
+                got = bench_js(args.seconds, ROUNDS, name)
+                if got is None:
+                    js = None
+                    break
+                js.update(got)
     print(f"\n{'tree':<26}{'runtime':<26}{'node executions/s':>18}{'vs b3py':>9}"
           f"{'vs behavior3js':>16}{'vs limit':>10}")
     sys.path.insert(0, str(HERE))
