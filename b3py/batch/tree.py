@@ -91,9 +91,10 @@ def _shared_learner(node: Any, learning: str | None) -> str | None:
     what = "composite" if node.children else "action"
     return (f"a learning {what}: batch it with learning='per-agent' (each agent its own "
             "Q-table and generator, exactly as that many trees of one agent each); one Q-table "
-            "shared by the agents is not batched: in a loop over the agents, agent 2's decision "
-            "sees what agent 1's tick updated, including agent 1's interrupted choices, closed "
-            "at the end of its tick, after the node has run for every agent in a batch; "
+            "shared by agents that learn is not batched: in a loop over the agents, agent 2's "
+            "decision sees what agent 1's tick updated, including agent 1's interrupted "
+            "choices, closed at the end of its tick, after the node has run for every agent in "
+            "a batch; "
             "learning='vectorised' runs per-agent tables on arrays, learning='shared' one "
             "table for all agents where a node does not learn (frozen: a trained policy)")
 
