@@ -309,8 +309,9 @@ def small_tree_agents() -> float:
 
 def paired(name: str, make, pairs: int, seconds: float) -> None:
     """``pairs`` rounds of ``seconds`` each (the best of its two halves), b3py then behavior3js
-    (a Node process of its own) on one tree, one after the other: each round's ratio compares the two under the same load (the machine's speed
-    drifts over seconds; two best-of-N figures taken minutes apart need not)."""
+    (a Node process of its own) on one tree, one after the other: each round's ratio compares
+    the two under the same load (the machine's speed drifts over seconds; two best-of-N
+    figures taken minutes apart need not)."""
     ratios, py, js = [], [], []
     for _ in range(pairs):
         p = bench_b3py(make, None, seconds, rounds_of=2)  # (best of two halves: V8's

@@ -500,3 +500,22 @@ class TestTickObjects:
         finally:
             if was:
                 gc.enable()
+
+
+def test_a_copied_agent_memory_makes_its_own_tick():
+    import copy
+
+    tree = b3py.BehaviorTree(b3py.MemSequence([b3py.Runner()]))
+    bb = b3py.Blackboard()
+    tree.tick(None, bb)
+    mem = bb._trees[tree.id]
+    assert mem.tick is not None
+    for c in (copy.copy(mem), copy.deepcopy(mem)):
+        assert c.tick is None and c.flags == mem.flags and c.index == mem.index
+    # a snapshot of the agent: its own flags and memory, naming the tree's own nodes (deep
+    # copying it used to copy the tree's nodes half-way and raise)
+    twin = copy.deepcopy(bb)
+    tm = twin._trees[tree.id]
+    assert tm.tick is None and tm.flags is not mem.flags and tm.nodes is not mem.nodes
+    assert tm.open_nodes == mem.open_nodes and tm.open_nodes[0] is tree.root
+    assert tree.tick(None, twin) == RUNNING and bytes(tm.flags) == bytes(mem.flags)

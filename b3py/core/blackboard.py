@@ -31,6 +31,24 @@ class TreeMemory:
         #: the Tick this agent's ticks of the tree reuse (``BehaviorTree.tick`` renews it)
         self.tick: Any = None
 
+    def __copy__(self) -> TreeMemory:
+        new = TreeMemory.__new__(TreeMemory)
+        for k in self.__slots__:
+            setattr(new, k, getattr(self, k))
+        new.tick = None  # (a Tick made for this memory: the copy makes its own)
+        return new
+
+    def __deepcopy__(self, memo: dict) -> TreeMemory:
+        """The agent's memory copied (``copy.deepcopy(blackboard)``: a snapshot of the agent);
+        the tree's nodes it names (open nodes) and the tree's index stay the tree's."""
+        import copy
+        new = copy.copy(self)
+        new.values = copy.deepcopy(self.values, memo)
+        new.nodes = copy.deepcopy(self.nodes, memo)
+        new.flags = bytearray(self.flags)
+        new.open_nodes = list(self.open_nodes)
+        return new
+
     def running_child(self, node_id: str) -> int | None:
         """A Mem composite's running child while it is open (kept in its flag), else what its
         node memory says (``None``: nothing)."""
