@@ -104,3 +104,37 @@ def test_the_code_blocks_of_the_docs_run(path, clone):
 def test_the_readme_says_what_a_folder_named_b3py_beside_a_script_does():
     text = (ROOT / "README.md").read_text()
     assert "module 'b3py' has no attribute" in text
+
+
+def test_the_trained_policy_example_in_docs_learning(tmp_path, monkeypatch):
+    # docs/learning.md: a saved table, frozen, ticked for 100,000 agents sharing it
+    import json
+
+    import b3py.qtable
+    import numpy as np
+
+    import b3py.batch
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "npc.json").write_text(json.dumps({"title": "npc", "root": "la", "nodes": {
+        "la": {"id": "la", "name": "LearningAction", "properties": {
+            "actions": "fight,flee", "state": "target.hp", "reward": "target.reward",
+            "perform": "target.act"}}}}))
+    trained = b3py.load("npc.json")
+    la = trained.find("la")
+    for hp in range(4):
+        la.q[(hp,)], la.n[(hp,)] = ([1.0, 0.0] if hp > 1 else [0.0, 1.0]), [1, 1]
+    b3py.qtable.save(trained, "npc.qtable.json")
+
+    class World:
+        def __init__(self, n):
+            self.hp, self.reward, self.done = np.arange(n) % 4, np.zeros(n), {}
+
+        def act(self, agents, actions):
+            self.done.update(zip(agents.tolist(), actions.tolist()))
+            return np.full(len(agents), int(b3py.SUCCESS), np.int8)
+
+    ns = {"names": {}, "world": World(100_000)}
+    exec(python_blocks("docs/learning.md")[-1], ns)
+    assert (ns["statuses"] == b3py.SUCCESS).all()
+    done = ns["world"].done
+    assert len(done) == 100_000 and done[2] == "fight" and done[5] == "flee"
