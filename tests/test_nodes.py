@@ -519,3 +519,35 @@ def test_a_copied_agent_memory_makes_its_own_tick():
     assert tm.tick is None and tm.flags is not mem.flags and tm.nodes is not mem.nodes
     assert tm.open_nodes == mem.open_nodes and tm.open_nodes[0] is tree.root
     assert tree.tick(None, twin) == RUNNING and bytes(tm.flags) == bytes(mem.flags)
+
+
+@pytest.mark.parametrize("order", ["tree first", "blackboard first", "blackboard alone"])
+def test_a_copied_agent_closes_the_nodes_of_the_tree_it_is_ticked_by(order):
+    import copy
+    closed = []
+
+    class Busy(b3py.Action):
+        def tick(self, tick):
+            return RUNNING
+
+        def close(self, tick):
+            closed.append(self)
+
+    class Alarm(b3py.Condition):
+        def tick(self, tick):
+            return SUCCESS if tick.target else FAILURE
+
+    tree = b3py.BehaviorTree(b3py.Priority([Alarm(), Busy()]))
+    bb = b3py.Blackboard()
+    tree.tick(False, bb)  # Busy runs, open
+    if order == "tree first":
+        ctree, cbb = copy.deepcopy((tree, bb))
+    elif order == "blackboard first":
+        cbb, ctree = copy.deepcopy((bb, tree))
+    else:
+        ctree, cbb = tree, copy.deepcopy(bb)
+    assert ctree.tick(True, cbb) == SUCCESS  # the alarm interrupts Busy: closed
+    assert closed == [ctree.root.children[1]]
+    if ctree is not tree:
+        assert closed[0] is not tree.root.children[1]
+    assert tree.tick(False, bb) == RUNNING and len(closed) == 1  # the original agent: as it was

@@ -18,6 +18,9 @@ def agent_seed(seed: Any, a: int) -> Any:
 def agent_generators(node: Any, agents: int, seed: Any) -> list[np.random.Generator]:
     """Each agent's generator of a learning node: the node's own in a tree loaded (or
     ``seed_tree``'d) with the agent's seed."""
+    from b3py.learning.nodes import _Learner
+    if getattr(type(node), "seed", None) is _Learner.seed:  # (the node's own rule, made here)
+        return [node.generator_for(agent_seed(seed, a)) for a in range(agents)]
     saved = node.rng
     out = []
     for a in range(agents):

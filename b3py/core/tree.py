@@ -236,6 +236,12 @@ class BehaviorTree:
             mem.index = self._index
             mem.coded = self._coded
             mem.tick = None
+            if any(n._tree is not self for n in mem.open_nodes):  # another tree's nodes (the
+                # agent's memory copied before this tree was copied from that one): this
+                # tree's nodes of the same ids
+                index = self._index
+                mem.open_nodes = [self._nodes[index[n.id]] for n in mem.open_nodes
+                                  if n.id in index]
         return mem
 
     def tick(self, target: Any = None, blackboard: Blackboard | None = None) -> Status:

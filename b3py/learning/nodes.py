@@ -406,13 +406,18 @@ class _Learner:
 
     def seed(self, seed: int | np.random.SeedSequence | None) -> None:
         """Derive this node's generator from a tree/run seed and the node's id."""
+        self.rng = self.generator_for(seed)
+
+    def generator_for(self, seed: int | np.random.SeedSequence | None) -> np.random.Generator:
+        """The generator ``seed(seed)`` gives the node (made, not set: a batch makes one per
+        agent)."""
         if isinstance(seed, np.random.SeedSequence):
             ss = seed
         else:
             ss = np.random.SeedSequence(seed)
         child = np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key,
                                                                zlib.crc32(self.id.encode())))
-        self.rng = np.random.default_rng(child)
+        return np.random.Generator(np.random.PCG64(child))  # (what default_rng(child) makes)
 
 
 class _Classic(_Learner):
