@@ -20,6 +20,9 @@ def agent_generators(node: Any, agents: int, seed: Any) -> list[np.random.Genera
     ``seed_tree``'d) with the agent's seed."""
     from b3py.learning.nodes import _Learner
     if getattr(type(node), "seed", None) is _Learner.seed:  # (the node's own rule, made here)
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0:
+            # SeedSequence(seed, spawn_key=(a,)) has that entropy and key: not made
+            return [node._generator_of(int(seed), (a,)) for a in range(agents)]
         return [node.generator_for(agent_seed(seed, a)) for a in range(agents)]
     saved = node.rng
     out = []

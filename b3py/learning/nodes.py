@@ -415,8 +415,13 @@ class _Learner:
             ss = seed
         else:
             ss = np.random.SeedSequence(seed)
-        child = np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key,
-                                                               zlib.crc32(self.id.encode())))
+        return self._generator_of(ss.entropy, ss.spawn_key)
+
+    def _generator_of(self, entropy: Any, spawn_key: tuple) -> np.random.Generator:
+        """``generator_for(SeedSequence(entropy, spawn_key=spawn_key))``, without making that
+        sequence (a batch of many agents makes one per agent: ``b3py.batch.seeds``)."""
+        child = np.random.SeedSequence(entropy, spawn_key=(*spawn_key,
+                                                            zlib.crc32(self.id.encode())))
         return np.random.Generator(np.random.PCG64(child))  # (what default_rng(child) makes)
 
 
