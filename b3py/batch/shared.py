@@ -37,8 +37,10 @@ def refusal(node: Any) -> str | None:
     return ("a learning node that learns (frozen is false) does not share its Q-table in a "
             "batch: in a loop over the agents, agent 2's decision sees the update agent 1's "
             "tick made after its action ran, one agent after another; learning='shared' runs "
-            "frozen nodes (node.frozen = True: a trained policy, greedy) and the random "
-            "baseline, learning='vectorised' gives each agent its own table")
+            "frozen nodes (a trained policy, greedy: the node's frozen property in the file, "
+            "or node.frozen = True on the loaded tree before BatchTree(tree, agents, "
+            "learning='shared')) and the random baseline, learning='vectorised' gives each "
+            "agent its own table")
 
 
 class SharedLearner(ArrayLearner):
