@@ -40,18 +40,15 @@ class TreeMemory:
 
     def __deepcopy__(self, memo: dict) -> TreeMemory:
         """The agent's memory copied (``copy.deepcopy(blackboard)``: a snapshot of the agent).
-        The tree's nodes it names (open nodes) and the tree's index are the tree's: their
-        copies where the tree was copied first in the same ``deepcopy`` (``(tree,
-        blackboard)``), else the tree's own (``BehaviorTree.memory`` maps them to a copied
-        tree's by id when the copy first ticks this agent)."""
+        The tree's nodes it names (open nodes) and the tree's index stay the tree's; a copy
+        of the tree maps them to its own by id when it first ticks this agent
+        (``BehaviorTree.memory``), whichever of the two was copied first."""
         import copy
         new = copy.copy(self)
         new.values = copy.deepcopy(self.values, memo)
         new.nodes = copy.deepcopy(self.nodes, memo)
         new.flags = bytearray(self.flags)
-        new.open_nodes = [memo.get(id(n), n) for n in self.open_nodes]
-        new.index = memo.get(id(self.index), self.index)
-        new.coded = memo.get(id(self.coded), self.coded)
+        new.open_nodes = list(self.open_nodes)
         return new
 
     def running_child(self, node_id: str) -> int | None:
