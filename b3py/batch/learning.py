@@ -306,12 +306,8 @@ class ArrayLearner:
     """One learning node's learning state for every agent of a batch, in arrays."""
 
     def __init__(self, bt: BatchTree, node: Any, generators: list[np.random.Generator]) -> None:
-        self.bt = bt
-        self.node = node
-        n = bt.agents
-        self.choices = tuple(node.choices)
-        self.width = width = max(1, len(self.choices))
-        self.codes = Codes(node, [name for _, name in node._state_src])
+        self._init_running(bt, node)
+        n, width = bt.agents, self.width
         self.cap = 8
         self.q = np.full((n, self.cap, width), float(node.q0))
         self.visits = np.zeros((n, self.cap, width), np.int64)
@@ -319,18 +315,8 @@ class ArrayLearner:
         self._views()
         self.serial = np.zeros(n, np.int64)
         self.decisions = np.full(n, node.decisions, np.int64)
-        self.choice = np.full(n, -1, np.int64)
-        self.start = np.zeros(n, np.int64)
-        self.ret = np.zeros(n, np.float64)
-        self.k = np.zeros(n, np.int64)
         self.streams = Streams(generators)
-        self._gk = [1.0]  # gamma ** k, as Python computes it (the scalar node's numbers)
-        self._gk_arr = np.ones(1)
-        self._afters = 0  # calls of ``after``: no agent's k is above it
         self._steps = np.empty(0)  # the visits schedule's step size by count (_visits_steps)
-        self._longer(2)
-        #: f(learner, agents, source values, choices) per decision
-        self.listeners: list[Any] = []
         everyone = np.arange(n)
         for key, row in node.q.items():  # the loaded table: every agent starts from it
             s = self.codes.encode_key(key)
@@ -338,6 +324,26 @@ class ArrayLearner:
             self._rows(everyone, np.full(n, s, np.int64))
             self.q[:, s, :] = row
             self.visits[:, s, :] = node.n.get(key, [0] * width)
+
+    def _init_running(self, bt: BatchTree, node: Any) -> None:
+        """The node's choices and state coding, and each agent's running choice, its start
+        state, return and tick count (a shared table's learner has these too)."""
+        self.bt = bt
+        self.node = node
+        n = bt.agents
+        self.choices = tuple(node.choices)
+        self.width = max(1, len(self.choices))
+        self.codes = Codes(node, [name for _, name in node._state_src])
+        self.choice = np.full(n, -1, np.int64)
+        self.start = np.zeros(n, np.int64)
+        self.ret = np.zeros(n, np.float64)
+        self.k = np.zeros(n, np.int64)
+        self._gk = [1.0]  # gamma ** k, as Python computes it (the scalar node's numbers)
+        self._gk_arr = np.ones(1)
+        self._afters = 0  # calls of ``after``: no agent's k is above it
+        self._longer(2)
+        #: f(learner, agents, source values, choices) per decision
+        self.listeners: list[Any] = []
 
     # ---- the arrays -------------------------------------------------------------------------
     def _grow(self, need: int) -> None:

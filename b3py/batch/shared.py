@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from b3py.base.errors import TreeError
-from b3py.batch.learning import ArrayLearner, Codes, _masked, _nth_true, _tie_counts, row_max
+from b3py.batch.learning import ArrayLearner, _masked, _nth_true, _tie_counts, row_max
 
 if TYPE_CHECKING:
     from b3py.batch.tree import BatchTree
@@ -48,24 +48,9 @@ class SharedLearner(ArrayLearner):
     for every agent, the agents' running choices in arrays."""
 
     def __init__(self, bt: BatchTree, node: Any) -> None:
-        self.bt = bt
-        self.node = node
-        n = bt.agents
-        self.choices = tuple(node.choices)
-        self.width = max(1, len(self.choices))
-        self.codes = Codes(node, [name for _, name in node._state_src])
+        self._init_running(bt, node)
         for key in node.q:  # (its states must be booleans and integers, as the batch's are)
             self.codes.encode_key(key)
-        self.choice = np.full(n, -1, np.int64)
-        self.start = np.zeros(n, np.int64)
-        self.ret = np.zeros(n, np.float64)
-        self.k = np.zeros(n, np.int64)
-        self._gk = [1.0]
-        self._gk_arr = np.ones(1)
-        self._afters = 0
-        self._longer(2)
-        #: f(learner, agents, source values, choices) per decision
-        self.listeners: list[Any] = []
 
     def _grow(self, need: int) -> None:
         """(No per-agent arrays to grow: the rows are the node's own.)"""
