@@ -15,15 +15,23 @@ def agent_seed(seed: Any, a: int) -> Any:
     return np.random.SeedSequence(seed, spawn_key=(a,))
 
 
+def _entropy_and_key(seed: Any, a: int) -> tuple[Any, tuple]:
+    """The entropy and spawn key of agent ``a``'s seed (``agent_seed``), without making its
+    SeedSequence where the seed is a whole number (that one would only be read)."""
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0:
+        return int(seed), (a,)
+    ss = agent_seed(seed, a)
+    if not isinstance(ss, np.random.SeedSequence):  # (a list of plain seeds)
+        ss = np.random.SeedSequence(ss)
+    return ss.entropy, ss.spawn_key
+
+
 def agent_generators(node: Any, agents: int, seed: Any) -> list[np.random.Generator]:
     """Each agent's generator of a learning node: the node's own in a tree loaded (or
     ``seed_tree``'d) with the agent's seed."""
     from b3py.learning.nodes import _Learner
     if getattr(type(node), "seed", None) is _Learner.seed:  # (the node's own rule, made here)
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0:
-            # SeedSequence(seed, spawn_key=(a,)) has that entropy and key: not made
-            return [node._generator_of(int(seed), (a,)) for a in range(agents)]
-        return [node.generator_for(agent_seed(seed, a)) for a in range(agents)]
+        return [node._generator_of(*_entropy_and_key(seed, a)) for a in range(agents)]
     saved = node.rng
     out = []
     for a in range(agents):

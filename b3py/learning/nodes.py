@@ -406,20 +406,12 @@ class _Learner:
 
     def seed(self, seed: int | np.random.SeedSequence | None) -> None:
         """Derive this node's generator from a tree/run seed and the node's id."""
-        self.rng = self.generator_for(seed)
-
-    def generator_for(self, seed: int | np.random.SeedSequence | None) -> np.random.Generator:
-        """The generator ``seed(seed)`` gives the node (made, not set: a batch makes one per
-        agent)."""
-        if isinstance(seed, np.random.SeedSequence):
-            ss = seed
-        else:
-            ss = np.random.SeedSequence(seed)
-        return self._generator_of(ss.entropy, ss.spawn_key)
+        ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+        self.rng = self._generator_of(ss.entropy, ss.spawn_key)
 
     def _generator_of(self, entropy: Any, spawn_key: tuple) -> np.random.Generator:
-        """``generator_for(SeedSequence(entropy, spawn_key=spawn_key))``, without making that
-        sequence (a batch of many agents makes one per agent: ``b3py.batch.seeds``)."""
+        """The generator ``seed(SeedSequence(entropy, spawn_key=spawn_key))`` gives the node,
+        made, not set (a batch makes one per agent: ``b3py.batch.seeds``)."""
         child = np.random.SeedSequence(entropy, spawn_key=(*spawn_key,
                                                             zlib.crc32(self.id.encode())))
         return np.random.Generator(np.random.PCG64(child))  # (what default_rng(child) makes)
