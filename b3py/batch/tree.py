@@ -147,10 +147,12 @@ class BatchTree:
         if learning not in (None, "per-agent", "vectorised", "shared"):
             raise TreeError(f"learning={learning!r}: expected 'per-agent', 'vectorised', "
                             "'shared' (or None)")
-        if isinstance(seed, (list, tuple)) and (learning == "shared" or len(seed) != agents):
-            raise TreeError(f"seed has {len(seed)} entries for {agents} agents" if
-                            learning != "shared" else "learning='shared' takes one seed (the "
-                            "tree's: its nodes' generators are every agent's), not a list")
+        if isinstance(seed, (list, tuple)):
+            if learning == "shared":
+                raise TreeError("learning='shared' takes one seed (the tree's: its nodes' "
+                                "generators are every agent's), not a list")
+            if len(seed) != agents:
+                raise TreeError(f"seed has {len(seed)} entries for {agents} agents")
         problems = []
         looped = _looped_learners(tree)
         for n in tree.nodes():
