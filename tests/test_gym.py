@@ -672,3 +672,49 @@ def test_a_masked_nodes_policy_key_holds_the_order_of_its_values():
         assert (policy_key([node]) != one) is apart, node
         node.q[(0,)] = [5.0, -3.0, -4.0]  # (the same order as the first: the same key)
         assert policy_key([node]) == one
+
+
+def test_a_merged_search_goes_deeper_than_the_interpreters_recursion():
+    # scoring an undertrained tree searched episodes thousands of ticks deep (the tree idles
+    # between steps) and raised RecursionError, a traceback from `b3py trials`, once an
+    # episode passed some 1,700 ticks: the search keeps its own stack now. Here every step
+    # follows 50 idle ticks, 100 steps an episode: 5,100 ticks deep, under a recursion limit
+    # the old search could not have gone 300 ticks under
+    import sys
+
+    from b3py.classic.registry import Registry
+    from b3py.core.node import Action
+    from b3py.core.status import RUNNING, SUCCESS
+    from b3py.runs.gym.nodes import NODES
+    from b3py.runs.gym.ties import merged_episode
+    from b3py.runs.gym.training import _ModelEnv
+
+    class Idle(Action):
+        """RUNNING for 50 ticks, then SUCCESS."""
+
+        def tick(self, tick):
+            mem = tick.memory(self)
+            mem["n"] = n = mem.get("n", 0) + 1
+            if n <= 50:
+                return RUNNING
+            mem["n"] = 0
+            return SUCCESS
+
+    doc = {"title": "idler", "root": "s", "nodes": {
+        "s": {"id": "s", "name": "MemSequence", "children": ["i", "r"]},
+        "i": {"id": "i", "name": "Idle"},
+        "r": {"id": "r", "name": "Step", "properties": {"action": "right"}}}}
+    tree = b3py.load(doc, Registry([*NODES, Idle]))
+    env, lay = layout_of("FrozenLake-v1", is_slippery=False)
+    assert lay.max_steps == 100
+    model = _ModelEnv(env, lay.max_steps)
+    world = GymWorld(lay, model)
+    old = sys.getrecursionlimit()
+    depth = len(__import__("inspect").stack(0))
+    sys.setrecursionlimit(depth + 900)
+    try:
+        # right along the top row, then into the wall until the time limit: no reward
+        assert merged_episode(tree, world, model, [], 0, budget=10_000) == 0.0
+    finally:
+        sys.setrecursionlimit(old)
+    assert world.steps == 100 and world.truncated

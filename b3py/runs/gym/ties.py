@@ -170,7 +170,6 @@ def merged_episode(tree: Any, world: GymWorld, model: Any, nodes: list, start: i
     that visits more than ``budget`` states. ``step_check(s, t, a)``: called for each action
     ``a`` the tree takes in state ``s`` at step ``t`` (``a`` None: it is stuck there), and may
     raise to end the search."""
-    import sys
     keep = {id(n): n for n in tree.nodes()}
     learners = frozenset(n.id for n in nodes)
     memo: dict = {}
@@ -191,48 +190,80 @@ def merged_episode(tree: Any, world: GymWorld, model: Any, nodes: list, start: i
         world._chan.update(chan)
         world._box[0] = box
 
-    def value(bb: Blackboard, ws: tuple, ms: tuple, idle: int) -> float:
+    def key_of(bb: Blackboard, ws: tuple, ms: tuple, idle: int) -> Any:
         try:
             key: Any = (ms, idle, tuple(ws[0].get(k) for k in _WORLD_KEY),
                         _freeze(ws[1]), ws[2], _board_key(bb, learners))
             hash(key)
         except TypeError:
-            key = None
-        if key is not None and key in memo:
-            return memo[key]
+            return None  # (visited again each time it is met)
+        return key
+
+    def expand(bb: Blackboard, ws: tuple, ms: tuple, idle: int) -> list:
+        """The state's ways, each run one tick: [(probability, (reward, next state or
+        None))]."""
         visited[0] += 1
         if visited[0] > budget:
             raise _TooMany
 
-        def tick() -> float:  # one tick from this state, and what the episode gains after it
+        def tick() -> tuple:
             b = _copy_board(bb, keep)
             restore(ws)
             model.s, model.t = ms
             r0 = world.episode_return
             world.begin_tick()
             tree.tick(world, b)
-            v = world.episode_return - r0
             nxt_idle = idle + 1 if world.chosen is None else 0
             if step_check is not None and (world.chosen is not None or
                                            nxt_idle >= FROZEN_IDLE):
                 step_check(ms[0], ms[1], world.chosen)
-            if not world.done and nxt_idle < FROZEN_IDLE:
-                v += value(b, world_state(), (model.s, model.t), nxt_idle)
-            return v
+            nxt = None if world.done or nxt_idle >= FROZEN_IDLE else \
+                (b, world_state(), (model.s, model.t), nxt_idle)
+            return world.episode_return - r0, nxt
         ways = every_tie_break(nodes, tick, None)
         assert ways is not None
-        total = sum(p * v for p, v in ways)
-        if key is not None:
-            memo[key] = total
-        return total
+        return ways
 
-    old = sys.getrecursionlimit()
-    sys.setrecursionlimit(max(old, 20 * world._max_steps + 1000))
     try:
-        model.start(start)
-        world.reset(None)
-        return value(Blackboard(), world_state(), (model.s, model.t), 0)
+        return _depth_first(expand, key_of, memo, world_state, model, world, start)
     except _TooMany:
         return None
-    finally:
-        sys.setrecursionlimit(old)
+
+
+def _depth_first(expand: Any, key_of: Any, memo: dict, world_state: Any, model: Any,
+                 world: GymWorld, start: int) -> float:
+    """``merged_episode``'s search, depth first on a stack of its own (an episode is up to
+    max_steps × FROZEN_IDLE ticks deep, more than the interpreter's recursion takes): a frame
+    is [the state's key, its ways, the next way to add, the sum so far]; a state's value is
+    kept once its ways are summed."""
+    model.start(start)
+    world.reset(None)
+    bb = Blackboard()
+    stack = [[None, expand(bb, world_state(), (model.s, model.t), 0), 0, 0.0]]
+    while True:
+        fr = stack[-1]
+        key, ways, i, total = fr
+        while i < len(ways):
+            p, (v, nxt) = ways[i]
+            if nxt is None:
+                total += p * v
+            else:
+                k = key_of(*nxt)
+                got = memo.get(k) if k is not None else None
+                if got is None:
+                    break  # (its value first)
+                total += p * (v + got)
+            i += 1
+        fr[2], fr[3] = i, total
+        if i < len(ways):
+            stack.append([k, expand(*ways[i][1][1]), 0, 0.0])
+            continue
+        stack.pop()
+        if key is not None:
+            memo[key] = total
+        if not stack:
+            return total
+        up = stack[-1]
+        p, (v, _) = up[1][up[2]]
+        up[3] += p * (v + total)
+        up[2] += 1
