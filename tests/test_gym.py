@@ -718,3 +718,66 @@ def test_a_merged_search_goes_deeper_than_the_interpreters_recursion():
     finally:
         sys.setrecursionlimit(old)
     assert world.steps == 100 and world.truncated
+
+
+def test_one_exact_score_searches_a_bounded_number_of_states(monkeypatch):
+    # a tree that has learnt little wanders, and each start of Taxi could search TIE_STATES
+    # states tick by tick: an undertrained tree's score took minutes. All the starts of one
+    # score share SCORE_STATES; past it a start is one draw of its ties, counted in `sampled`
+    from b3py.learning.nodes import learning_nodes
+    from b3py.runs.gym import training
+    from b3py.runs.gym.scenario import shipped_tree
+    env, lay = layout_of("Taxi-v4")
+    table = as_table(env)
+    starts = table.starts()[:20]
+    table.starts = lambda: starts
+    tree = b3py.gym.load(shipped_tree("Taxi-v4"), seed=1)
+    world = GymWorld(lay, env)
+    bb = Blackboard()
+    for e in range(100):  # (its ties meet: five starts searched tick by tick)
+        run_episode(tree, world, e, bb)
+    assert learning_nodes(tree)
+    searched = []
+    real = training.merged_episode
+
+    def counted(*a, **k):  # (what each search visits, added to its caller's count too)
+        args = list(a)
+        theirs = args.pop(7) if len(args) > 7 else k.pop("spent", None)
+        spent = [0]
+        out = real(*args, spent=spent, **k)
+        searched.append(spent[0])
+        if theirs is not None:
+            theirs[0] += spent[0]
+        return out
+    monkeypatch.setattr(training, "merged_episode", counted)
+    monkeypatch.setattr(training, "SCORE_STATES", 10**9)
+    full = exact_return(tree, env, lay, table)
+    assert len(searched) >= 3 and sum(searched) > 60 and full["sampled"] == 0, \
+        "the test needs starts that are searched tick by tick"
+    searched.clear()
+    monkeypatch.setattr(training, "SCORE_STATES", 60)
+    capped = exact_return(tree, env, lay, table)
+    assert 0 < sum(searched) <= 60
+    assert capped["sampled"] > 0
+
+
+def test_an_agents_memory_is_copied_as_deepcopy_copies_it():
+    # the tie search copies an agent's memory at every state it visits; its own copier (five
+    # times deepcopy's speed on plain values) gives what deepcopy gives: shared lists stay one,
+    # the tree's nodes are shared, anything else is deepcopy's
+    import copy
+
+    from b3py.runs.gym.ties import _copied
+    node = object()
+    shared = [1, 2]
+    v = {"a": shared, "b": shared, "t": (1, "x"), "u": (shared, 3), "n": node,
+         "arr": np.arange(3), "d": {"k": [None, 2.5]}}
+    got = _copied(v, {id(node): node})
+    assert got == {**v, "arr": got["arr"]} and (got["arr"] == v["arr"]).all()
+    assert got["a"] is got["b"] and got["a"] is not shared and got["u"][0] is got["a"]
+    assert got["t"] is v["t"] and got["n"] is node and got["arr"] is not v["arr"]
+    assert got["d"] is not v["d"] and got["d"]["k"] is not v["d"]["k"]
+    want = copy.deepcopy(v, {id(node): node})
+    assert repr(got) == repr(want)
+    got["a"].append(3)
+    assert shared == [1, 2]

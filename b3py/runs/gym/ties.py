@@ -103,6 +103,9 @@ def every_tie_break(nodes: list, run: Callable[[], Any], limit: int | None = TIE
 
 #: the most tick-start states ``merged_episode`` visits for one start state
 TIE_STATES = 20_000
+#: and for all the starts of one exact score (a tree that has learnt little wanders: without
+#: it an undertrained Taxi tree's score searched 20,000 states for each of 100 starts, minutes)
+SCORE_STATES = 50_000
 
 
 class _TooMany(Exception):
@@ -126,15 +129,50 @@ def _freeze(v: Any) -> Any:
     raise TypeError(t.__name__)
 
 
+_ATOMS = frozenset((int, float, str, bool, type(None), bytes, complex, frozenset))
+
+
+def _copied(v: Any, memo: dict) -> Any:
+    """``copy.deepcopy(v, memo)`` for an agent's memory, its common values (dicts, lists and
+    tuples of plain values) copied here, five times faster; ``memo`` maps the ids of what is
+    shared (the tree's nodes) and of what was copied already (a list met twice is one copy)."""
+    t = type(v)
+    if t in _ATOMS:
+        return v
+    got = memo.get(id(v))
+    if got is not None:
+        return got
+    if t is dict:
+        out: Any = {}
+        memo[id(v)] = out
+        for k, x in v.items():
+            out[k] = x if type(x) in _ATOMS else _copied(x, memo)
+        return out
+    if t is list:
+        out = []
+        memo[id(v)] = out
+        out.extend(x if type(x) in _ATOMS else _copied(x, memo) for x in v)
+        return out
+    if t is tuple:
+        for x in v:
+            if type(x) not in _ATOMS:
+                break
+        else:
+            return v  # (a tuple of plain values, as deepcopy gives it)
+        items = [x if type(x) in _ATOMS else _copied(x, memo) for x in v]
+        return v if all(a is b for a, b in zip(items, v)) else tuple(items)
+    import copy
+    return copy.deepcopy(v, memo)
+
+
 def _copy_board(bb: Blackboard, keep: dict) -> Blackboard:
     """An agent's blackboard copied, its nodes and the tree's own tables shared (``keep``)."""
-    import copy
     out = Blackboard()
-    out._base = copy.deepcopy(bb._base, dict(keep))
+    out._base = _copied(bb._base, dict(keep))
     for tid, m in bb._trees.items():
         c = out._tree(tid)
-        c.values = copy.deepcopy(m.values, dict(keep))
-        c.nodes = copy.deepcopy(m.nodes, dict(keep))
+        c.values = _copied(m.values, dict(keep))
+        c.nodes = _copied(m.nodes, dict(keep))
         c.flags = bytearray(m.flags)
         c.open_nodes = list(m.open_nodes)
         c.index, c.coded = m.index, m.coded
@@ -162,14 +200,15 @@ _WORLD_KEY = ("observation", "steps", "terminated", "truncated")
 
 
 def merged_episode(tree: Any, world: GymWorld, model: Any, nodes: list, start: int,
-                   budget: int = TIE_STATES, step_check: Any = None) -> float | None:
+                   budget: int = TIE_STATES, step_check: Any = None, spent: list | None = None
+                   ) -> float | None:
     """The frozen tree's expected return from ``start`` in a deterministic environment, every
     tie broken every way, each weighted by its chance: ``every_tie_break`` made tick by tick,
     the ways that reach the same state (the environment's, the agent's memory, the step count)
     merged, so that two shortest ways round a block cost two ticks, not two episodes. None when
     that visits more than ``budget`` states. ``step_check(s, t, a)``: called for each action
     ``a`` the tree takes in state ``s`` at step ``t`` (``a`` None: it is stuck there), and may
-    raise to end the search."""
+    raise to end the search. ``spent``: a one-item list the states visited are added to."""
     keep = {id(n): n for n in tree.nodes()}
     learners = frozenset(n.id for n in nodes)
     memo: dict = {}
@@ -228,6 +267,9 @@ def merged_episode(tree: Any, world: GymWorld, model: Any, nodes: list, start: i
         return _depth_first(expand, key_of, memo, world_state, model, world, start)
     except _TooMany:
         return None
+    finally:
+        if spent is not None:
+            spent[0] += min(visited[0], budget)
 
 
 def _depth_first(expand: Any, key_of: Any, memo: dict, world_state: Any, model: Any,

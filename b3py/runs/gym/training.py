@@ -25,6 +25,7 @@ from b3py.runs.gym.exact import Table, as_table, greedy_policy
 from b3py.runs.gym.flatq import FlatQ
 from b3py.runs.gym.ties import (  # noqa: F401  (every_tie_break, merged_episode: their old place)
     FROZEN_IDLE,
+    SCORE_STATES,
     TIE_EPISODES,
     TIE_STATES,
     _TieCount,
@@ -240,6 +241,7 @@ def exact_return(tree: Any, env: Any, layout: Layout, table: Table,
             sampled = 0
             prove = prove and _Proof.fits(table, horizon)
             proof = None
+            spent = [0]  # (the states the tick-by-tick searches visited, of SCORE_STATES)
             for s in table.starts():
                 stuck: list = []
 
@@ -248,14 +250,18 @@ def exact_return(tree: Any, env: Any, layout: Layout, table: Table,
                     return run_episode(tree, world, None, stuck=stuck)
                 leaves = every_tie_break(nodes, one, TIE_EPISODES) if enumerate_episodes \
                     else None
-                if leaves is None and enumerate_episodes:  # many ways: merged where they meet
-                    v = merged_episode(tree, world, model, nodes, int(s))
+                left = SCORE_STATES - spent[0]
+                if leaves is None and enumerate_episodes and left > 0:  # many ways: merged
+                    v = merged_episode(tree, world, model, nodes, int(s),  # where they meet
+                                       min(TIE_STATES, left), spent=spent)
                     if v is not None:
                         leaves = [(1.0, v)]
-                if leaves is None and enumerate_episodes and prove:  # still too many: every
-                    if proof is None:  # way optimal, if it can be proved
+                left = SCORE_STATES - spent[0]
+                if leaves is None and enumerate_episodes and prove and left > 0:  # still too
+                    if proof is None:  # many: every way optimal, if it can be proved
                         proof = _Proof(table, horizon)
-                    if proof.start(tree, world, model, nodes, int(s)):
+                    if proof.start(tree, world, model, nodes, int(s), min(TIE_STATES, left),
+                                   spent):
                         leaves = [(1.0, proof.value(int(s)))]
                 if leaves is None:  # one run, its ties drawn (and counted)
                     count = _TieCount()
@@ -338,10 +344,10 @@ class _Proof:
         return float(self.v[-1, s])
 
     def start(self, tree: Any, world: GymWorld, model: Any, nodes: list, s: int,
-              budget: int = TIE_STATES) -> bool | None:
+              budget: int = TIE_STATES, spent: list | None = None) -> bool | None:
         """Does the frozen tree step optimally from ``s``, every way? None past ``budget``."""
         try:
-            v = merged_episode(tree, world, model, nodes, s, budget, self.check)
+            v = merged_episode(tree, world, model, nodes, s, budget, self.check, spent)
         except _Suboptimal:
             return False
         return None if v is None else True
