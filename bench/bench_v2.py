@@ -2,7 +2,9 @@
 behavior3 1.3.0 on Node.js, side by side; and what an agent of a loaded v2 tree costs.
 
 Run from the repository root after the README's set-up:  .venv/bin/python bench/bench_v2.py
-Options: --seconds S (per row, default 3), --skip-js.
+Options: --seconds S (per row, default 3), --skip-js; --paired N: N rounds of b3py v2, b3py
+classic and behavior3 one after the other, each round's ratios and their medians (the
+machine's speed drifts over seconds: two best-of figures minutes apart need not compare).
 
 Rows (node executions per second, best of 4 rounds; the machine is shared):
 - sequence-1101: a Sequence of 100 Sequences of 10 leaves of the user's own class (each returns
@@ -83,10 +85,35 @@ def js_rate(seconds: float) -> float | None:
     return json.loads(out.stdout)["rate"]
 
 
+def paired(tree, classic, bb, pairs: int, seconds: float) -> None:
+    """``pairs`` rounds of the three, one after the other: each round's ratios compare them
+    under the same load."""
+    if js_rate(0.1) is None:
+        raise SystemExit("--paired needs node and tests/oracle's behavior3 (npm ci)")
+    vs_js, vs_cl = [], []
+    for i in range(pairs):
+        r_v2 = rate(tree.tick, seconds)
+        r_cl = rate(lambda: classic.tick(None, bb), seconds)
+        js = js_rate(seconds)
+        vs_js.append(r_v2 / js)
+        vs_cl.append(r_cl / r_v2)
+        print(f"  round {i + 1}: b3py v2 {r_v2 / 1e6:.2f} M, classic {r_cl / 1e6:.2f} M, "
+              f"behavior3 {js / 1e6:.2f} M: v2 ÷ behavior3 {vs_js[-1]:.2f}×, a v2 tick "
+              f"{vs_cl[-1]:.2f}× the classic one", flush=True)
+
+    def spread(xs: list[float]) -> str:
+        x = sorted(xs)
+        return f"median {x[len(x) // 2]:.2f}× (range {x[0]:.2f}–{x[-1]:.2f}×)"
+    print(f"\n{pairs} rounds of {seconds:g} s each: b3py v2 ÷ behavior3 {spread(vs_js)}; a v2 "
+          f"tick costs {spread(vs_cl)} the classic one")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seconds", type=float, default=3.0)
     ap.add_argument("--skip-js", action="store_true")
+    ap.add_argument("--paired", type=int, metavar="N",
+                    help="N rounds of the three one after the other, and the rounds' ratios")
     args = ap.parse_args()
     node = subprocess.run(["node", "--version"], capture_output=True, text=True).stdout.strip() \
         if shutil.which("node") else "no node"
@@ -100,6 +127,10 @@ def main() -> None:
                                                                   range(INNER)])
                                                    for _ in range(OUTER)]))
         bb = b3py.Blackboard()
+        if args.paired:
+            print("\nsequence-1101, the user's own leaves, rounds one after the other")
+            paired(tree, classic, bb, args.paired, args.seconds)
+            return
         js = None if args.skip_js else js_rate(args.seconds)
         r_v2 = rate(tree.tick, args.seconds)
         r_cl = rate(lambda: classic.tick(None, bb), args.seconds)

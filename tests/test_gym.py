@@ -781,3 +781,27 @@ def test_an_agents_memory_is_copied_as_deepcopy_copies_it():
     assert repr(got) == repr(want)
     got["a"].append(3)
     assert shared == [1, 2]
+
+
+def test_breaking_ties_every_way_gives_up_after_one_run_when_its_ties_alone_are_too_many():
+    # a run that meets ties of 2, 3 and 4 choices has at least 1 + 1 + 2 + 3 = 7 ways (each
+    # other choice at each tie starts another): past a limit of 6 that is known after one run;
+    # within it every way runs, and the answer is the same as running them all
+    from types import SimpleNamespace
+
+    from b3py.runs.gym.ties import every_tie_break
+    node = SimpleNamespace(_ties=None)
+    runs = []
+
+    def run():
+        got = tuple(node._ties.pick(node, k) for k in (2, 3, 4))
+        runs.append(got)
+        return sum(got)
+    assert every_tie_break([node], run, 6) is None and len(runs) == 1
+    runs.clear()
+    ways = every_tie_break([node], run, 24)
+    assert len(runs) == 24 == len(set(runs)) and len(ways) == 24
+    assert sum(p for p, _ in ways) == pytest.approx(1.0)
+    runs.clear()
+    assert every_tie_break([node], run, 23) is None and len(runs) == 23  # (7 ≤ 23 < 24)
+    assert node._ties is None

@@ -76,7 +76,8 @@ def every_tie_break(nodes: list, run: Callable[[], Any], limit: int | None = TIE
     """``run()`` once for every way the frozen ``nodes`` can break the ties they meet (each
     tie uniform among its choices, as the generator would break it), with that way's
     probability: [(probability, result)], the probabilities summing to 1. None when that
-    takes more than ``limit`` runs. ``run`` must start from the same state each time (the
+    takes more than ``limit`` runs (known after the first run where its ties alone make more
+    ways: each other choice at each of them starts another). ``run`` must start from the same state each time (the
     world and a fresh agent): the ties met then depend only on the choices before them."""
     rec = _TieScript()
     out: list[tuple[float, Any]] = []
@@ -86,6 +87,8 @@ def every_tie_break(nodes: list, run: Callable[[], Any], limit: int | None = TIE
         with _ties_broken_by(nodes, rec):
             v = run()
         seen = rec.seen
+        if not out and limit is not None and 1 + sum(seen) - len(seen) > limit:
+            return None  # (each other choice at each tie of this run is another way at least)
         p = 1.0
         for k in seen:
             p /= k
