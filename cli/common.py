@@ -69,9 +69,12 @@ def _limit(max_nodes: int | None) -> dict:
 
 def _warnings(tree: Any) -> None:
     """Print a loaded tree's warnings (grouped) to stderr: every command shows them."""
+    _show_warnings(getattr(tree, "warnings", None) or [])
+
+def _show_warnings(warnings: list) -> None:
+    """Print load warnings (grouped) to stderr."""
     from b3py.base.errors import summarize
-    ws = getattr(tree, "warnings", None) or []
-    for line in summarize(ws):
+    for line in summarize(warnings):
         click.echo(line, err=True)
 
 def _writable_file(path: str, what: str) -> Path:

@@ -9,6 +9,8 @@ import click
 
 from b3py.base.errors import ConfigError
 
+from .common import _show_warnings
+
 
 def _start(tree: Any, bb: Any, port: int, breakpoints: str | None, file: str,
            rerun: Callable) -> Any:
@@ -138,7 +140,8 @@ def debug_gym_trial(settings: Any, index: int, port: int, breakpoints: str | Non
     """Trial ``index`` of a gym scenario under the debugger: its learning episodes, each
     episode's end a closed line; what-if runs the trial again."""
     from b3py.runs.gym import training
-    data = training.prepare(settings)
+    data, warnings = training.prepare(settings)
+    _show_warnings(warnings)
     out = _debug_trial(lambda ticker: training.run_trial(settings, index, data, ticker=ticker),
                        settings.tree, port, breakpoints)
 

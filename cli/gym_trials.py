@@ -9,6 +9,8 @@ import click
 
 from b3py.base.errors import ConfigError
 
+from .common import _show_warnings
+
 
 def shipped_tree(env: str) -> str:
     from b3py.runs.gym.envs import EnvSpec
@@ -61,7 +63,7 @@ def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None
             done[0] += n
             if not quiet:
                 click.echo(f"trials: {done[0]}/{settings.trials} done", err=True)
-        result = run(settings, progress, jobs=jobs, cluster=cluster)
+        result = run(settings, progress, jobs=jobs, cluster=cluster, warned=_show_warnings)
         rep, written = report.write(result, out_dir, plots=not no_plot)
         od.finish(written)
     click.echo(report.markdown(rep), nl=False)

@@ -805,3 +805,24 @@ def test_breaking_ties_every_way_gives_up_after_one_run_when_its_ties_alone_are_
     runs.clear()
     assert every_tie_break([node], run, 23) is None and len(runs) == 23  # (7 ≤ 23 < 24)
     assert node._ties is None
+
+
+def test_a_gym_trials_load_warning_is_one_line_of_its_own(tmp_path):
+    # a property the node's class does not have is a warning: `b3py trials --scenario gym:`
+    # printed it as Python's warnings do (the loader's file and source line), once per
+    # process; it is the one grouped line every other command prints now
+    doc = json.loads((TREES / "frozenlake.json").read_text())
+    nid = next(k for k, n in doc["nodes"].items() if n["name"] == "LearningAction")
+    doc["nodes"][nid]["properties"]["alpah"] = 0.5
+    f = tmp_path / "typo.json"
+    f.write_text(json.dumps(doc))
+    for jobs in ("1", "2"):
+        p = run_cli("trials", str(f), "--scenario", "gym:FrozenLake-v1", "--episodes", "2",
+                    "--trials", "2", "--jobs", jobs, "-q", "--no-plot", "--out",
+                    str(tmp_path / f"out{jobs}"))
+        assert p.returncode == 0, p.stderr
+        lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
+        assert lines == [f"{f}:/nodes/{nid}/properties/alpah: warning: LearningAction has no "
+                         f"property 'alpah': nothing reads it" + lines[0].split(
+                             "nothing reads it", 1)[1]], p.stderr
+        assert "LoadWarning" not in p.stderr and "loader.py" not in p.stderr

@@ -77,8 +77,9 @@ def every_tie_break(nodes: list, run: Callable[[], Any], limit: int | None = TIE
     tie uniform among its choices, as the generator would break it), with that way's
     probability: [(probability, result)], the probabilities summing to 1. None when that
     takes more than ``limit`` runs (known after the first run where its ties alone make more
-    ways: each other choice at each of them starts another). ``run`` must start from the same state each time (the
-    world and a fresh agent): the ties met then depend only on the choices before them."""
+    ways: each other choice at each of them starts another). ``run`` must start from the same
+    state each time (the world and a fresh agent): the ties met then depend only on the
+    choices before them."""
     rec = _TieScript()
     out: list[tuple[float, Any]] = []
     script: list[int] = []

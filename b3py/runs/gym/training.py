@@ -565,18 +565,19 @@ def _flat_trial(tree: Any, env: Any, table: Table | None, layout: Layout, seeds:
             "cpu": time.process_time() - t0}
 
 
-def prepare(settings: GymSettings) -> Any:
-    """The tree's data with the overrides applied, every problem of the settings, the tree and
-    the environment found before the first trial."""
+def prepare(settings: GymSettings) -> tuple[Any, list]:
+    """The tree's data with the overrides applied, and its load warnings (for the caller to
+    show: not as Python warnings); every problem of the settings, the tree and the
+    environment found before the first trial."""
     settings.check()
     from b3py.classic.loader import read_document
     data = read_document(settings.tree).data
     if settings.overrides:
         from b3py.runs.trials import apply_overrides
         data = apply_overrides(data, settings.overrides, settings.tree, registry())
-    load(data, file=settings.tree)
+    tree = load(data, file=settings.tree, warn=False)
     EnvSpec.parse(settings.env).make()
-    return data
+    return data, list(tree.warnings)
 
 
 def _job(args: tuple) -> dict:
@@ -585,12 +586,14 @@ def _job(args: tuple) -> dict:
 
 
 def run(settings: GymSettings, progress: Any = None, jobs: int = 1,
-        cluster: str | None = None) -> dict:
+        cluster: str | None = None, warned: Any = None) -> dict:
     """Every trial; the summary the report shows. The trials run here, in ``jobs`` local
     worker processes or on the Dask scheduler ``cluster`` (``b3py.runs.pool``): the results
     are the same whatever runs them, since a trial's draws come from its seed and index."""
     from b3py.runs.pool import Pool
-    data = prepare(settings)
+    data, warnings = prepare(settings)
+    if warned is not None:
+        warned(warnings)
     spec = EnvSpec.parse(settings.env)
     done: dict[int, dict] = {}
     with Pool.open(jobs, cluster) as where:
