@@ -39,17 +39,25 @@ from .common import (
               show_default=True)
 @max_nodes_option
 @palette_option
+@click.option("--scenario", metavar="NAME",
+              help="Register a scenario's node classes too (fire-1, fire-2, gym:ENV_ID, "
+              "module:Class): its trees' own leaves, as trials and tick register them.")
 def validate(files: tuple[str, ...], nodes: tuple[str, ...], declared: bool, compat: str | None,
-             strict: bool, fmt: str, max_nodes: int | None, palette: str | None) -> None:
+             strict: bool, fmt: str, max_nodes: int | None, palette: str | None,
+             scenario: str | None) -> None:
     """Check editor files against the schemas and the node registry (Behavior3 v2 trees against
     their node palette; b3py's own Q-table, report, experiment and sweep files against theirs).
 
     Prints every problem as FILE:/json/pointer: message. Exit 0 when clean, 1 with warnings
     under --strict, 2 on errors.
 
-    Example: b3py validate trees/*.json --declared
+    Examples: b3py validate trees/*.json --declared
+              b3py validate trees/taxi-maxq.json --scenario gym:Taxi-v4
     """
     reg = _registry(nodes)
+    if scenario:
+        from b3py.runs import scenarios
+        reg.add_from(scenarios.make(scenario).nodes())
     all_errors, all_warnings, rows = [], [], []
     for f in files:
         own = _b3py_file(f) or _v2_side_file(f)

@@ -826,3 +826,18 @@ def test_a_gym_trials_load_warning_is_one_line_of_its_own(tmp_path):
                          f"property 'alpah': nothing reads it" + lines[0].split(
                              "nothing reads it", 1)[1]], p.stderr
         assert "LoadWarning" not in p.stderr and "loader.py" not in p.stderr
+
+
+def test_validate_registers_a_scenarios_own_nodes():
+    # the shipped gym trees use the gym scenarios' leaves (Step, TaxiAt, ObsIs): `b3py validate`
+    # alone does not know them and says how to register them; --scenario registers them
+    taxi = str(TREES / "taxi-maxq.json")
+    p = run_cli("validate", taxi)
+    assert p.returncode == 2 and "unknown node name 'TaxiAt'" in p.stdout
+    assert "--scenario NAME" in p.stdout
+    p = run_cli("validate", taxi, "--scenario", "gym:Taxi-v4")
+    assert p.returncode == 0 and p.stdout.strip() == f"{taxi}: ok (editor-0.3 tree)", p.stdout
+    fire = str(TREES / "fire-scenario-2.json")
+    assert run_cli("validate", fire, "--scenario", "fire-2").returncode == 0
+    p = run_cli("validate", fire, "--scenario", "fire-9")
+    assert p.returncode == 2 and "unknown scenario 'fire-9'" in p.stderr

@@ -196,7 +196,8 @@ def rule_node_class(t: _TreeCheck, key: str, ns: dict, name: str) -> tuple[Any, 
                     "registered for it; " + hint(
                         "pass names={" + repr(name) + ": YourClass}, or declared=True "
                         "for stand-ins", "register it with --nodes module:attr (or "
-                        "--nodes ./file.py:attr), or use --declared stand-ins"))
+                        "--nodes ./file.py:attr; a scenario's own nodes with --scenario NAME), "
+                        "or use --declared stand-ins"))
         elif hint_names:
             msg += "; did you mean " + " or ".join(repr(h) for h in hint_names) + "?"
         else:
