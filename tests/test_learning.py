@@ -925,3 +925,15 @@ def test_a_rule_set_on_the_node_itself_is_run():
         tree.tick(None, bb)
         assert bb.get("act") == "B"
     assert calls == [(i,) for i in range(5)] and node._fused is None
+
+
+def test_a_file_missing_several_required_keys_is_told_once(tmp_path):
+    # jsonschema reports each missing key of one "required" on its own; the message names them
+    # all, and was printed once per key (four identical lines for a file missing four keys)
+    from helpers import run_cli
+    f = tmp_path / "junk.json"
+    f.write_text('{"x": 1}')
+    p = run_cli("qtable", "show", str(f))
+    assert p.returncode == 2
+    assert p.stderr.strip().splitlines() == [
+        f"error: {f}:/: missing required keys 'format', 'version', 'tree', 'nodes'"], p.stderr

@@ -106,7 +106,8 @@ def _message(err: Any) -> str:
         return f"expected {want}, got {short_json(inst)}"
     if v == "required":
         missing = [k for k in err.validator_value if isinstance(inst, dict) and k not in inst]
-        return f"missing required key {', '.join(repr(m) for m in missing)}"
+        return (f"missing required key{'s' if len(missing) > 1 else ''} "
+                f"{', '.join(repr(m) for m in missing)}")
     if v == "const":
         return f"expected {short_json(err.validator_value)}, got {short_json(inst)}"
     if v == "enum":
@@ -127,7 +128,13 @@ def _message(err: Any) -> str:
 def _errors(v: Any, doc: Any, file: str, base: str) -> list[Problem]:
     from b3py.base.errors import pointer
     errs = sorted(v.iter_errors(doc), key=lambda e: list(map(str, e.absolute_path)))
-    return [Problem(file, base + pointer(*e.absolute_path), _message(e)) for e in errs]
+    out, seen = [], set()
+    for e in errs:  # (jsonschema reports each missing key of a "required" on its own, and
+        where, msg = base + pointer(*e.absolute_path), _message(e)  # the message names them
+        if (where, msg) not in seen:  # all: once)
+            seen.add((where, msg))
+            out.append(Problem(file, where, msg))
+    return out
 
 
 _TREE_FORMATS = {"editor-tree-0.1.schema.json", "editor-tree-0.3.schema.json",
