@@ -639,7 +639,7 @@ def test_a_checkpoint_with_the_greedy_choices_of_one_proved_optimal_is_not_score
     from b3py.runs.gym import training
     st = GymSettings(env="CliffWalking-v1", tree=str(TREES / "cliffwalking.json"), episodes=80,
                      trials=1, seed=1000, eval_every=10)
-    data = training.prepare(st)
+    data, _warnings = training.prepare(st)
     calls = []
     real = training.checkpoint_score
 
