@@ -19,6 +19,7 @@ from .common import (
     _registry,
     _v2_classes,
     _warnings,
+    _with_scenario,
     _writable_file,
     compat_option,
     declared_option,
@@ -56,8 +57,7 @@ def validate(files: tuple[str, ...], nodes: tuple[str, ...], declared: bool, com
     """
     reg = _registry(nodes)
     if scenario:
-        from b3py.runs import scenarios
-        reg.add_from(scenarios.make(scenario).nodes())
+        _with_scenario(reg, scenario)
     all_errors, all_warnings, rows = [], [], []
     for f in files:
         own = _b3py_file(f) or _v2_side_file(f)

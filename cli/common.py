@@ -23,6 +23,14 @@ def _registry(nodes: tuple[str, ...], plugins: bool = True) -> b3py.Registry:
         reg.add_module_attr(spec)
     return reg
 
+def _with_scenario(reg: b3py.Registry, scenario: str) -> Any:
+    """The scenario ``scenario`` made, its node classes added to ``reg`` (the leaves of its
+    trees, as every command that names a scenario registers them)."""
+    from b3py.runs import scenarios
+    scn = scenarios.make(scenario)
+    reg.add_from(scn.nodes())
+    return scn
+
 nodes_option = click.option("--nodes", "nodes", multiple=True, metavar="MODULE:ATTR",
                             help="Register custom node classes (a class, list, dict or Registry); "
                             "repeatable. Plugins of the b3py.nodes entry-point group load too.")

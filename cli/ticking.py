@@ -16,6 +16,7 @@ from .common import (
     _registry,
     _v2_classes,
     _warnings,
+    _with_scenario,
     _writable_file,
     compat_option,
     debug_options,
@@ -105,9 +106,7 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
     reg = _registry(nodes)
     new_world: Any = None
     if scenario:  # (a fire scenario, gym:ENV_ID or the user's own: a world from its seed)
-        from b3py.runs import scenarios
-        scn = scenarios.make(scenario)
-        reg.add_from(scn.nodes())
+        scn = _with_scenario(reg, scenario)
         if file is None:
             p = scn.tree_path()
             if p is None:

@@ -242,6 +242,9 @@ def exact_return(tree: Any, env: Any, layout: Layout, table: Table,
             prove = prove and _Proof.fits(table, horizon)
             proof = None
             spent = [0]  # (the states the tick-by-tick searches visited, of SCORE_STATES)
+
+            def share() -> int:  # the states the next search may visit
+                return max(0, min(TIE_STATES, SCORE_STATES - spent[0]))
             for s in table.starts():
                 stuck: list = []
 
@@ -250,18 +253,15 @@ def exact_return(tree: Any, env: Any, layout: Layout, table: Table,
                     return run_episode(tree, world, None, stuck=stuck)
                 leaves = every_tie_break(nodes, one, TIE_EPISODES) if enumerate_episodes \
                     else None
-                left = SCORE_STATES - spent[0]
-                if leaves is None and enumerate_episodes and left > 0:  # many ways: merged
+                if leaves is None and enumerate_episodes and share():  # many ways: merged
                     v = merged_episode(tree, world, model, nodes, int(s),  # where they meet
-                                       min(TIE_STATES, left), spent=spent)
+                                       share(), spent=spent)
                     if v is not None:
                         leaves = [(1.0, v)]
-                left = SCORE_STATES - spent[0]
-                if leaves is None and enumerate_episodes and prove and left > 0:  # still too
+                if leaves is None and enumerate_episodes and prove and share():  # still too
                     if proof is None:  # many: every way optimal, if it can be proved
                         proof = _Proof(table, horizon)
-                    if proof.start(tree, world, model, nodes, int(s), min(TIE_STATES, left),
-                                   spent):
+                    if proof.start(tree, world, model, nodes, int(s), share(), spent):
                         leaves = [(1.0, proof.value(int(s)))]
                 if leaves is None:  # one run, its ties drawn (and counted)
                     count = _TieCount()
