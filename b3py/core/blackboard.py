@@ -44,9 +44,16 @@ class TreeMemory:
         of the tree maps them to its own by id when it first ticks this agent
         (``BehaviorTree.memory``), whichever of the two was copied first."""
         import copy
-        new = copy.copy(self)
-        new.values = copy.deepcopy(self.values, memo)
-        new.nodes = copy.deepcopy(self.nodes, memo)
+        return self.snapshot(lambda v: copy.deepcopy(v, memo))
+
+    def snapshot(self, copied: Any) -> TreeMemory:
+        """A copy of this memory whose values and node memory are ``copied(...)`` of this
+        one's, its flags and open-node list its own, the tree's nodes and index shared
+        (``__deepcopy__``; a search that copies agents by the thousand, with its own
+        copier)."""
+        new = self.__copy__()
+        new.values = copied(self.values)
+        new.nodes = copied(self.nodes)
         new.flags = bytearray(self.flags)
         new.open_nodes = list(self.open_nodes)
         return new

@@ -174,12 +174,7 @@ def _copy_board(bb: Blackboard, keep: dict) -> Blackboard:
     out = Blackboard()
     out._base = _copied(bb._base, dict(keep))
     for tid, m in bb._trees.items():
-        c = out._tree(tid)
-        c.values = _copied(m.values, dict(keep))
-        c.nodes = _copied(m.nodes, dict(keep))
-        c.flags = bytearray(m.flags)
-        c.open_nodes = list(m.open_nodes)
-        c.index, c.coded = m.index, m.coded
+        out._trees[tid] = m.snapshot(lambda v: _copied(v, dict(keep)))
     return out
 
 
