@@ -85,7 +85,7 @@ def qtable_diff(a: str, b: str, tolerance: float) -> None:
     def out(text: str) -> None:
         click.echo(terminal_safe(text))
 
-    for nid in sorted(set(da["nodes"]) | set(db["nodes"])):
+    for nid in [*da["nodes"], *(n for n in db["nodes"] if n not in da["nodes"])]:
         ea, eb = da["nodes"].get(nid), db["nodes"].get(nid)
         label = qt.node_label(nid, ea or eb)
         if ea is None or eb is None:
@@ -99,7 +99,7 @@ def qtable_diff(a: str, b: str, tolerance: float) -> None:
         names = dict(zip(ea["actions"], ea.get("labels") or ea["actions"]))
         sa = {json.dumps(s["state"]): s for s in ea["states"]}
         sb = {json.dumps(s["state"]): s for s in eb["states"]}
-        for st in sorted(set(sa) | set(sb)):
+        for st in sorted(set(sa) | set(sb), key=lambda st: qt.state_order(json.loads(st))):
             xa, xb = sa.get(st), sb.get(st)
             slabel = qt.state_label(ea, (xa or xb)["state"])
             if xa is None or xb is None:

@@ -142,7 +142,7 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
 
       b3py trials trees/fire-scenario-2.json --scenario fire-2 --trials 30 --seed 0 --out out
 
-      b3py trials trees/experiment-fire-2.yaml
+      b3py trials examples/experiment-fire-2.yaml
 
       b3py trials --scenario gym:Taxi-v4 --episodes 1500 --baseline flat-q
     """

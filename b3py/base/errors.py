@@ -61,14 +61,14 @@ class Problem:
     """One defect found in a file: where it is and what was expected there."""
 
     file: str
-    pointer: str
+    pointer: str | None  # None: the file itself (missing, unreadable), not a place in it
     message: str
     severity: str = "error"  # "error" or "warning"
     group: str = ""  # a kind of problem that may repeat (e.g. "unknown node name") ...
     subject: str = ""  # ... and what it is about (e.g. "Log"), for grouped reports
 
     def __str__(self) -> str:
-        where = f"{self.file}:{self.pointer or '/'}"
+        where = self.file if self.pointer is None else f"{self.file}:{self.pointer or '/'}"
         tag = "" if self.severity == "error" else "warning: "
         return f"{where}: {tag}{self.message}"
 

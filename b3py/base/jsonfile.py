@@ -29,18 +29,18 @@ def read_source(source: Any, warnings: list | None = None) -> tuple[Any, str]:
         try:
             st = os.stat(path)
             if not stat.S_ISREG(st.st_mode) and not stat.S_ISDIR(st.st_mode):
-                raise LoadError([Problem(name, "", "not a regular file (a device, pipe or "
+                raise LoadError([Problem(name, None, "not a regular file (a device, pipe or "
                                          "socket): refused, it could block or never end")])
             if st.st_size > MAX_FILE_BYTES:
-                raise LoadError([Problem(name, "", f"{st.st_size:,} bytes: over the limit of "
+                raise LoadError([Problem(name, None, f"{st.st_size:,} bytes: over the limit of "
                                          f"{MAX_FILE_BYTES:,} for a JSON file")])
             text = path.read_text(encoding="utf-8-sig")
         except FileNotFoundError:
-            raise LoadError([Problem(name, "", "no such file")]) from None
+            raise LoadError([Problem(name, None, "no such file")]) from None
         except IsADirectoryError:
-            raise LoadError([Problem(name, "", "is a directory, expected a JSON file")]) from None
+            raise LoadError([Problem(name, None, "is a directory, expected a JSON file")]) from None
         except (OSError, UnicodeDecodeError) as e:
-            raise LoadError([Problem(name, "", f"cannot read: {e}")]) from None
+            raise LoadError([Problem(name, None, f"cannot read: {e}")]) from None
         return parse_json(text, name, warnings), name
     if isinstance(source, (str, bytes)):
         text = source.decode("utf-8", "replace") if isinstance(source, bytes) else source

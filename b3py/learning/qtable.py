@@ -394,10 +394,28 @@ def attach(tree: Any, path: str | os.PathLike | None = None, *, save_at_exit: bo
         atexit.register(save_all, tree, path)
 
 
+def _value_key(v: Any) -> tuple:
+    if v is None:
+        return (0, 0)
+    if isinstance(v, bool):
+        return (1, int(v))
+    if isinstance(v, (int, float)):
+        return (2, v)
+    if isinstance(v, str):
+        return (3, v)
+    return (4, json.dumps(v, sort_keys=True))
+
+
+def state_order(state: list) -> tuple:
+    """A sort key that puts states in the order a reader expects: numbers by value (2 before
+    10), false before true, then text; the same order in ``show`` and ``diff``."""
+    return tuple(_value_key(v) for v in state) if isinstance(state, list) else (_value_key(state),)
+
+
 def greedy(entry: dict) -> list[tuple[list, str, list[float]]]:
-    """(state, greedy action, Q-values) for each state of a node entry."""
+    """(state, greedy action, Q-values) for each state of a node entry, in ``state_order``."""
     out = []
-    for st in entry["states"]:
+    for st in sorted(entry["states"], key=lambda st: state_order(st["state"])):
         q = st["q"]
         best = max(q) if q else 0
         out.append((st["state"], entry["actions"][q.index(best)] if q else "", q))

@@ -1,0 +1,78 @@
+"""Points met by using b3py as a newcomer would (stop 36): each test failed before its fix."""
+
+from __future__ import annotations
+
+import re
+
+import click
+import pytest
+from b3py.cli.main import cli
+from click.testing import CliRunner
+from helpers import ROOT
+
+
+@pytest.fixture
+def runner():
+    return CliRunner()
+
+
+def _commands(group: click.Group, path: tuple[str, ...] = ()):
+    for name, cmd in group.commands.items():
+        yield (*path, name), cmd
+        if isinstance(cmd, click.Group):
+            yield from _commands(cmd, (*path, name))
+
+
+def test_every_file_a_help_example_names_ships(runner):
+    missing = []
+    for path, _cmd in _commands(cli):
+        out = runner.invoke(cli, [*path, "--help"], terminal_width=200).output
+        for name in re.findall(r"(?<![\w/.-])((?:trees|examples)/[\w.*-]+)", out):
+            if not list(ROOT.glob(name)):
+                missing.append((" ".join(path), name))
+    assert not missing, missing
+
+
+def test_a_missing_file_is_named_without_a_pointer(runner, tmp_path):
+    gone = str(tmp_path / "gone.json")
+    for args in (["show", gone], ["validate", gone], ["tick", gone],
+                 ["qtable", "show", gone]):
+        r = runner.invoke(cli, args)
+        assert r.exit_code == 2, (args, r.output)
+        assert f"{gone}: no such file" in r.output, (args, r.output)
+        assert f"{gone}:/" not in r.output, (args, r.output)
+
+
+def test_qtable_show_and_diff_list_states_in_value_order(runner, tmp_path):
+    """States were listed in the order the agent met them (show) or as JSON text (diff: 10
+    before 2); both now sort by value, and diff lists nodes in the file's order."""
+    import json
+
+    def doc(q10: float) -> dict:
+        hp = {"alpha": 0.3, "gamma": 0.9, "epsilon": 0.1}
+        return {"format": "b3py-qtable", "version": 1,
+                "tree": {"title": "T", "id": "t", "fingerprint": "sha256:" + "0" * 64},
+                "nodes": {
+                    "zz": {"name": "LearningAction", "title": "First", "kind": "actions",
+                           "actions": ["a", "b"], "state_names": ["target.n"],
+                           "hyperparameters": hp, "decisions": 3,
+                           "states": [{"state": [10], "q": [q10, 0.0], "n": [1, 0]},
+                                      {"state": [2], "q": [1.0, 0.0], "n": [1, 0]},
+                                      {"state": [True], "q": [1.0, 0.0], "n": [1, 0]}]},
+                    "aa": {"name": "LearningAction", "title": "Second", "kind": "actions",
+                           "actions": ["a", "b"], "state_names": ["target.n"],
+                           "hyperparameters": hp, "decisions": 1,
+                           "states": [{"state": [3], "q": [q10, 0.0], "n": [1, 0]}]}}}
+
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    a.write_text(json.dumps(doc(1.0)))
+    b.write_text(json.dumps(doc(2.0)))
+    r = runner.invoke(cli, ["qtable", "show", str(a)])
+    assert r.exit_code == 0, r.output
+    rows = [line.split()[0] for line in r.output.splitlines() if line.strip().startswith("n=")]
+    assert rows == ["n=true", "n=2", "n=10", "n=3"], r.output
+    r = runner.invoke(cli, ["qtable", "diff", str(a), str(b)])
+    assert r.exit_code == 1, r.output
+    lines = r.output.splitlines()
+    assert [line.split()[0] for line in lines] == ["First", "Second"], r.output
+    assert "[n=10]" in lines[0] and "[n=3]" in lines[1], r.output
