@@ -28,7 +28,8 @@ def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None
             eval_every: int | None, flat_episodes: int | None, seed: int | None,
             baseline: str | None, out: str | None, force: bool, no_plot: bool, quiet: bool,
             unsupported: dict, overrides: dict | None = None, debug: tuple | None = None,
-            jobs: int = 1, cluster: str | None = None) -> None:
+            jobs: int = 1, cluster: str | None = None,
+            eval_episodes: int | None = None) -> None:
     """``debug``: (trial, port, breakpoints): that trial under the debugger instead. ``jobs``,
     ``cluster``: where the trials run (``b3py.runs.pool``; the report is the same)."""
     from b3py.runs.gym import report
@@ -44,6 +45,7 @@ def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None
     settings = GymSettings(env=env, tree=tree or shipped_tree(env), episodes=episodes or 1000,
                            trials=trials or 5, seed=seed or 0, eval_every=eval_every or 50,
                            baseline=baseline, flat_episodes=flat_episodes,
+                           eval_episodes=eval_episodes or 100,
                            overrides=overrides or {})
     if flat_episodes is not None and baseline != "flat-q":
         raise click.UsageError("--flat-episodes goes with --baseline flat-q")

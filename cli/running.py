@@ -99,6 +99,9 @@ class _Progress:
               "[default: 1000].")
 @click.option("--eval-every", type=click.IntRange(min=1), help="gym: score the greedy policy "
               "exactly every N episodes [default: 50].")
+@click.option("--eval-episodes", type=click.IntRange(min=1), help="gym: an environment with "
+              "no transition table to score on exactly (CartPole...): each greedy return is the "
+              "mean of N seeded episodes [default: 100].")
 @click.option("--flat-episodes", type=click.IntRange(min=1), help="gym: the flat baseline's "
               "episodes [default: --episodes].")
 @click.option("--jobs", "-j", type=click.IntRange(min=1), help="Worker processes [default: 1].")
@@ -123,8 +126,8 @@ class _Progress:
 @declared_option
 def trials(source: str | None, scenario: str | None, trials: int | None, iterations: int | None,
            seed: int | None, out: str | None, force: bool, baseline: str | None,
-           episodes: int | None, eval_every: int | None, flat_episodes: int | None,
-           jobs: int | None,
+           episodes: int | None, eval_every: int | None, eval_episodes: int | None,
+           flat_episodes: int | None, jobs: int | None,
            cluster: str | None, no_plot: bool, batch: bool | None, trace_trial: int | None,
            quiet: bool,
            tick_budget: int | None,
@@ -190,10 +193,12 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
                  "--tree": tree_name or cfg.get("tree_name"), "--nodes": nodes,
                  "--declared": declared}, cfg.get("overrides") or {},
                 (trace_trial or 0, debug_port, breakpoints) if debug_port is not None else None,
-                jobs=jobs or cfg.get("jobs") or 1, cluster=cluster)
+                jobs=jobs or cfg.get("jobs") or 1, cluster=cluster,
+                eval_episodes=eval_episodes or cfg.get("eval_episodes"))
         return
-    if episodes is not None or eval_every is not None or flat_episodes is not None:
-        raise click.UsageError("--episodes, --eval-every and --flat-episodes are for "
+    if episodes is not None or eval_every is not None or flat_episodes is not None or \
+            eval_episodes is not None:
+        raise click.UsageError("--episodes, --eval-every, --eval-episodes and --flat-episodes are for "
                                "gym:ENV_ID scenarios")
     if baseline == "flat-q":
         raise click.UsageError("--baseline flat-q is for gym:ENV_ID scenarios (fire: random)")

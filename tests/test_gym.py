@@ -265,9 +265,11 @@ def test_trials_command_writes_the_report(tmp_path):
 @pytest.mark.parametrize("args, message", [
     (["--scenario", "gym:Taxi-v9"], "did you mean 'Taxi-v"),
     (["--scenario", "gym:Taxi-v4,is_rainy"], "'is_rainy' is not key=value"),
-    (["--scenario", "gym:Pendulum-v1"], "b3py ships no tree for Pendulum-v1"),
+    (["--scenario", "gym:CartPole-v1"], "b3py ships no tree for CartPole-v1"),
+    (["--scenario", "gym:Pendulum-v1"], "its action space is Box"),
     (["--scenario", "gym:Taxi-v4", "--iterations", "5"], "--iterations: not available with a"),
-    (["--scenario", "fire-2", "--episodes", "5"], "--episodes, --eval-every and --flat-episodes are"),
+    (["--scenario", "fire-2", "--episodes", "5"],
+     "--episodes, --eval-every, --eval-episodes and --flat-episodes"),
     # a keyword argument of the wrong type is refused, not handed on (Taxi took "maybe" as rainy)
     (["--scenario", "gym:Taxi-v4,is_rainy=maybe"],
      'is_rainy expects true or false (its default: false), got "maybe"'),
@@ -841,3 +843,79 @@ def test_validate_registers_a_scenarios_own_nodes():
     assert run_cli("validate", fire, "--scenario", "fire-2").returncode == 0
     p = run_cli("validate", fire, "--scenario", "fire-9")
     assert p.returncode == 2 and "unknown scenario 'fire-9'" in p.stderr
+
+
+def _one_state_tree(tmp_path, actions: str = "0,1"):
+    """A learning action over ``actions`` with no state: its greedy policy is one action."""
+    data = json.loads((TREES / "frozenlake.json").read_text())
+    props = data["nodes"][data["root"]]["properties"]
+    props.update(actions=actions, state="", epsilon=0.3)
+    data["properties"] = {}
+    path = tmp_path / "one.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+def test_an_array_observation_is_named_part_by_part():
+    env, lay = layout_of("CartPole-v1")
+    assert lay.parts == ("obs0", "obs1", "obs2", "obs3")
+    world = GymWorld(lay, env)
+    obs = world.reset(3)
+    assert (world.obs0, world.obs3) == (float(obs[0]), float(obs[3]))
+    assert isinstance(world.obs2, float)
+    p = run_cli("tick", str(TREES / "frozenlake.json"), "--scenario", "gym:CartPole-v1")
+    assert p.returncode == 1 and "has no 'row' (read as target.row)" in p.stderr, p.stderr
+
+
+def test_an_environment_without_a_table_is_scored_by_sampled_episodes(tmp_path):
+    """CartPole has no transition table: the report says its scores are sampled, and the final
+    one is the mean return of the frozen greedy tree over the trial's evaluation seeds."""
+    tree = _one_state_tree(tmp_path)
+    out = tmp_path / "out"
+    args = ("trials", str(tree), "--scenario", "gym:CartPole-v1", "--episodes", "30",
+            "--trials", "2", "--eval-every", "10", "--eval-episodes", "7", "-q", "--no-plot")
+    p = run_cli(*args, "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    assert "no transition table" in p.stdout and "sampled" in p.stdout, p.stdout
+    rep = json.loads((out / "report.json").read_text())
+    assert list(schemas.check(rep, "gym-report.schema.json", "report.json")) == []
+    assert rep["scoring"] == "sampled" and rep["optimum"] is None
+    assert (out / "curves.csv").read_text().splitlines()[0] == "arm,trial,episode,sampled_return"
+    for i, t in enumerate(rep["arms"]["tree"]["trials"]):
+        assert [e for e, _ in t["curve"]] == [10, 20, 30]
+        q = json.loads((out / "qtables" / f"trial-{i:03d}.json").read_text())
+        (entry,) = q["nodes"].values()
+        (state,) = entry["states"]
+        best = int(entry["actions"][int(np.argmax(state["q"]))])
+        assert len(set(state["q"])) == 2  # (no tie: the greedy policy is that one action)
+        # the trial's evaluation episodes: its seed sequence's fourth stream (docs/gym.md)
+        ss = np.random.SeedSequence(0, spawn_key=(i,))
+        ss.spawn(3)
+        seeds = [int(x) for x in ss.spawn(1)[0].generate_state(7, np.uint32)]
+        env = gym.make("CartPole-v1")
+        rets = []
+        for seed in seeds:
+            env.reset(seed=seed)
+            ret, done = 0.0, False
+            while not done:
+                _, r, term, trunc, _ = env.step(best)
+                ret, done = ret + r, term or trunc
+            rets.append(ret)
+        assert t["final"] == pytest.approx(np.mean(rets), abs=1e-12), (t, rets)
+        assert t["final_se"] == pytest.approx(np.std(rets, ddof=1) / 7 ** 0.5, abs=1e-12)
+    again = tmp_path / "again"  # one report, whatever runs it
+    assert run_cli(*args, "--out", str(again), "--jobs", "2").returncode == 0
+    rep2 = json.loads((again / "report.json").read_text())
+    for r in (rep, rep2):
+        for a in r["arms"].values():
+            a.pop("cpu_seconds")
+    assert rep == rep2
+
+
+def test_an_unknown_environment_is_named_before_any_tree_is_looked_for():
+    for args in (["tick", "--scenario", "gym:Taxy-v4"], ["trials", "--scenario", "gym:Taxy-v4"]):
+        p = run_cli(*args)
+        assert p.returncode == 2, p.stdout
+        assert "Environment `Taxy` doesn't exist" in p.stderr, p.stderr
+        assert "ships no tree" not in p.stderr and p.stderr.lower().count("did you mean") == 1, \
+            p.stderr

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import difflib
 import json
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -141,7 +142,8 @@ class EnvSpec:
             known = [k for k in gym.envs.registry if "/" not in k]
             close = difflib.get_close_matches(self.env_id, known, n=3, cutoff=0.6)
             hint = f"; did you mean {' or '.join(map(repr, close))}?" if close else ""
-            raise ScenarioError(f"gym:{self}: {e}{hint}") from None
+            told = re.sub(r"\s*Did you mean:? [^?]*\?", "", str(e)).rstrip(". ")  # (ours below)
+            raise ScenarioError(f"gym:{self}: {told}{hint}") from None
         except TypeError as e:
             raise ScenarioError(f"gym:{self}: {e}") from None
         from gymnasium import spaces
@@ -165,6 +167,8 @@ class Layout:
             self.parts: tuple[str, ...] = fam["parts"]
         elif isinstance(space, spaces.Tuple):
             self.parts = tuple(f"obs{i}" for i in range(len(space.spaces)))
+        elif _is_vector(space):  # (CartPole's 4 numbers: obs0 ... obs3)
+            self.parts = tuple(f"obs{i}" for i in range(space.shape[0]))
         else:
             self.parts = ("obs",)
         self.index = {a: i for i, a in enumerate(self.actions)}
@@ -177,6 +181,10 @@ class Layout:
             self.decode = lambda s: divmod(int(s), ncol)
         elif fam_name == "Blackjack" or isinstance(space, spaces.Tuple):
             self.decode = lambda s: tuple(int(x) for x in s)
+        elif _is_vector(space):
+            self.decode = lambda s: tuple(s.tolist())
+        elif isinstance(space, (spaces.Box, spaces.MultiDiscrete, spaces.MultiBinary)):
+            self.decode = lambda s: (tuple(s.ravel().tolist()),)  # (one hashable part: obs)
         else:
             self.decode = lambda s: (_plain(s),)
         if isinstance(space, (spaces.Discrete, spaces.Tuple)):  # (hashable observations)
@@ -224,6 +232,19 @@ def _remembered(decode: Any) -> Any:
                 seen[s] = got
         return got
     return remembered
+
+
+def _is_vector(space: Any) -> bool:
+    """A flat array observation of a few numbers (a Box, MultiDiscrete or MultiBinary of one
+    dimension): each number is a part of its own, obs0, obs1, ..."""
+    from gymnasium import spaces
+    return (isinstance(space, (spaces.Box, spaces.MultiDiscrete, spaces.MultiBinary))
+            and len(space.shape) == 1 and 0 < space.shape[0] <= MAX_PARTS)
+
+
+#: Most numbers of an array observation named one by one (obs0 ... obs63); a larger array is
+#: one part, ``obs``, a tuple of its numbers.
+MAX_PARTS = 64
 
 
 def _plain(v: Any) -> Any:

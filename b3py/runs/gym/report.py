@@ -54,6 +54,7 @@ def _arm(results: list[dict], key: str, optimum: float | None) -> dict | None:
                     "steps": r["steps"], "illegal": r["illegal"],
                     "curve": [[int(e), float(v)] for e, v in r["curve"]],
                     **({"markov": bool(r["markov"])} if r.get("markov") is not None else {}),
+                    **({"final_se": float(r["final_se"])} if "final_se" in r else {}),
                     **({"tie_draws": int(r["tie_draws"])} if "tie_draws" in r else {}),
                     **({"checkpoint_draws": int(r["checkpoint_draws"])}
                        if "checkpoint_draws" in r else {})}
@@ -68,6 +69,7 @@ def build(run: dict) -> dict:
             "settings": run["settings"], "optimum": _f(opt),
             "best_stationary": _f(res[0].get("stationary")) if res else None,
             "deterministic": bool(res[0].get("deterministic")) if res else False,
+            "scoring": res[0].get("scoring", "exact") if res else "exact",
             "arms": {key: a for key, _ in ARMS
                      for a in [_arm(res, key, opt)] if a is not None}}
 
@@ -79,9 +81,12 @@ def _num(v: Any, fmt: str = ".4f") -> str:
 def markdown(rep: dict) -> str:
     s = rep["settings"]
     flat = s.get("flat_episodes")
-    lines = [f"# {rep['env']}: {s['trials']} trials × {s['episodes']:,} episodes"
-             + (f" (flat Q-learning: {flat:,})" if flat else "") + f", seed {s['seed']}",
-             "",
+    sampled = rep.get("scoring") == "sampled"
+    head = [f"# {rep['env']}: {s['trials']} trials × {s['episodes']:,} episodes"
+            + (f" (flat Q-learning: {flat:,})" if flat else "") + f", seed {s['seed']}", ""]
+    if sampled:
+        return "\n".join(head + _sampled_markdown(rep))
+    lines = [*head,
              f"Optimum (value iteration on the environment's transition table, "
              f"{'within the time limit' if rep['optimum'] is not None else 'none: no table'}): "
              f"**{_num(rep['optimum'])}**"
@@ -128,8 +133,34 @@ def markdown(rep: dict) -> str:
     return "\n".join(lines)
 
 
+def _sampled_markdown(rep: dict) -> list[str]:
+    """The report of an environment with no transition table: its scores are sampled."""
+    s = rep["settings"]
+    n_eval = s.get("eval_episodes", 100)
+    lines = [f"{rep['env'].split(',')[0]} has no transition table (`env.unwrapped.P`) to score "
+             f"on: each greedy return below is the mean over {n_eval:,} seeded episodes of "
+             "the frozen greedy tree, the same episodes at every checkpoint of a trial. It "
+             "is an estimate, not exact, and there is no optimum to reach.", "",
+             "| | greedy return, sampled (mean, min–max) | standard error (mean) | "
+             "environment steps (mean) | CPU s |", "|---|---|---|---|---|"]
+    for key, label in ARMS:
+        a = rep["arms"].get(key)
+        if a is None:
+            continue
+        ses = [t["final_se"] for t in a["trials"] if "final_se" in t]
+        se = statistics.fmean(ses) if ses else None
+        lines.append(f"| {label} | {_num(a['final_mean'])} ({_num(a['final_min'])}–"
+                     f"{_num(a['final_max'])}) | {_num(se)} | {a['steps_mean']:,.0f} | "
+                     f"{a['cpu_seconds']:.1f} |")
+    lines += ["", f"The greedy policy is scored every {s['eval_every']} episodes and at the "
+              "end. The tree's learned Q-tables: `qtables/trial-NNN.json` "
+              "(`b3py.gym.load(tree, qtables=...)`).", ""]
+    return lines
+
+
 def curves_csv(rep: dict) -> str:
-    out = ["arm,trial,episode,exact_return"]
+    out = ["arm,trial,episode," + ("sampled_return" if rep.get("scoring") == "sampled"
+                                   else "exact_return")]
     for key, _ in ARMS:
         a = rep["arms"].get(key)
         if a is None:
@@ -162,10 +193,12 @@ def plot(rep: dict, out: Path) -> list[Path]:
         if rep["optimum"] is not None:
             ax.axhline(rep["optimum"], color="grey", linewidth=0.8, label="optimum")
         ax.set_xlabel("episode")
-        ax.set_ylabel("exact greedy return (mean over trials)")
+        ax.set_ylabel(("sampled" if rep.get("scoring") == "sampled" else "exact")
+                      + " greedy return (mean over trials)")
         ax.set_title(f"{rep['env']}: {rep['settings']['trials']} trials, seed "
                      f"{rep['settings']['seed']}", fontsize=10)
-        ax.legend(fontsize=8, frameon=False)
+        if ax.get_legend_handles_labels()[0]:  # (no checkpoint at all: nothing to name)
+            ax.legend(fontsize=8, frameon=False)
         ax.grid(alpha=0.3)
         fig.tight_layout()
         paths = save_figure(fig, out, "curves")

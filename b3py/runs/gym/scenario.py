@@ -1,6 +1,7 @@
 """A Gymnasium environment as a scenario of the registry (``gym:ENV_ID``), for ``b3py sweep``:
 a trial is ``episodes`` episodes, and its one score, ``return``, is the frozen greedy tree's
-exact expected return after them (docs/gym.md)."""
+exact expected return after them (sampled where the environment has no transition table:
+docs/gym.md)."""
 
 from __future__ import annotations
 
@@ -28,7 +29,10 @@ def shipped_tree(env: str) -> Path | None:
     if base == "Taxi" and spec.kwargs.get("is_rainy") is True:
         base = "TaxiRainy"
     name = SHIPPED.get(base)
-    return tree_path(name) if name else None
+    if name is None:  # (an id Gymnasium does not know is that error, not "no tree shipped")
+        spec.make().close()
+        return None
+    return tree_path(name)
 
 
 class GymScenario(Scenario):

@@ -10,6 +10,7 @@ the tree and the flat baseline), the tree's learning nodes and the baseline's ge
 
 from __future__ import annotations
 
+import statistics
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -284,6 +285,19 @@ def exact_return(tree: Any, env: Any, layout: Layout, table: Table,
                 "sampled": sampled}
 
 
+def sampled_return(tree: Any, env: Any, layout: Layout, seeds: list[int]) -> dict:
+    """An environment with no transition table (CartPole...): the frozen greedy tree's mean
+    return over the seeded episodes ``seeds``, and its standard error. Not exact: the report
+    says so, and there is no optimum to reach."""
+    with frozen(tree):
+        world = GymWorld(layout, env)
+        stuck: list = []
+        rets = [run_episode(tree, world, seed, stuck=stuck) for seed in seeds]
+    se = statistics.stdev(rets) / len(rets) ** 0.5 if len(rets) > 1 else 0.0
+    return {"return": statistics.fmean(rets), "se": se, "how": f"mean of {len(rets)} episodes",
+            "markov": None, "stuck": len(stuck), "sampled": 0}
+
+
 @dataclass
 class GymSettings:
     env: str
@@ -294,10 +308,13 @@ class GymSettings:
     eval_every: int = 50
     baseline: str | None = None  # "flat-q"
     flat_episodes: int | None = None  # the baseline's episodes (default: ``episodes``)
+    #: an environment with no transition table to score on (CartPole...): a greedy return is
+    #: the mean over this many seeded episodes, the same seeds at every checkpoint of a trial
+    eval_episodes: int = 100
     overrides: dict = field(default_factory=dict)  # node properties by title or id
 
     def check(self) -> None:
-        for key in ("episodes", "trials", "eval_every", "flat_episodes"):
+        for key in ("episodes", "trials", "eval_every", "flat_episodes", "eval_episodes"):
             if getattr(self, key) is not None and getattr(self, key) < 1:
                 raise ConfigError(f"{key} must be ≥ 1, got {getattr(self, key)}")
         if self.baseline not in (None, "flat-q"):
@@ -478,6 +495,8 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
     session = ticker(tree, bb) if ticker is not None else None
     marks = _checkpoints(settings.episodes, settings.eval_every)
     optimum = table.optimum(layout.max_steps) if table is not None else None
+    eval_seeds = None if table is not None else [  # (a fourth stream: the others unchanged)
+        int(x) for x in ss.spawn(1)[0].generate_state(settings.eval_episodes, np.uint32)]
     out: dict[str, Any] = {"trial": index}
     if isinstance(table, Table):  # the best stationary policy found, within the time limit
         out["stationary"] = _best_stationary(settings.env, table, layout.max_steps)
@@ -492,7 +511,9 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
     for e, seed in enumerate(seeds[:settings.episodes], 1):
         returns.append(run_episode(tree, world, seed, bb, session=session))
         steps += world.steps
-        if table is not None and e in marks and e < settings.episodes:
+        if table is None and e in marks and e < settings.episodes:
+            curve.append((e, sampled_return(tree, env, layout, eval_seeds)["return"]))
+        elif table is not None and e in marks and e < settings.episodes:
             key = policy_key(nodes) if optimum is not None else None
             if key is not None and key == proved[0]:  # the same greedy policy, proved optimal
                 score, ok, undecided = optimum, True, False
@@ -503,7 +524,8 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
             if not ok:
                 not_optimal.add(e)
             undecided_at += undecided
-    final = exact_return(tree, env, layout, table) if table is not None else None
+    final = exact_return(tree, env, layout, table) if table is not None else \
+        sampled_return(tree, env, layout, eval_seeds)
     if final is not None and settings.episodes in marks:
         curve.append((settings.episodes, final["return"]))
         if final.get("sampled"):
@@ -511,6 +533,7 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
     out["tree"] = {"curve": curve, "returns": returns, "steps": steps, "illegal": world.illegal,
                    "final": final["return"] if final else None,
                    "markov": final["markov"] if final else None,
+                   **({"final_se": final["se"]} if "se" in final else {}),
                    "tie_draws": final.get("sampled", 0) if final else 0,
                    "checkpoint_draws": undecided_at,
                    "first_optimal": _first_optimal(curve, optimum, not_optimal)
@@ -521,6 +544,7 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
         out["flat"] = _flat_trial(tree, env, table, layout, seeds[:flat_n],
                                   _checkpoints(flat_n, settings.eval_every), flat_ss, optimum)
     out["optimum"] = optimum
+    out["scoring"] = "exact" if table is not None else "sampled"
     out["deterministic"] = isinstance(table, Table) and table.deterministic
     return out
 

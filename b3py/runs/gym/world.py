@@ -33,6 +33,15 @@ def _putter(parts: tuple[str, ...]) -> Any:
     return f
 
 
+def _short(v: Any) -> str:
+    """A number as a reader wants it in a line of ticks: 4 significant digits for a float."""
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, tuple):
+        return "(" + ", ".join(map(_short, v)) + ")"
+    return repr(v)
+
+
 class GymWorld:
     """The target of one agent in one environment (``env`` None: the caller's own loop steps
     the environment, ``b3py.gym.Agent``; ``step`` then only records the action)."""
@@ -86,11 +95,14 @@ class GymWorld:
         out = []
         if self.chosen is not None:
             obs = self.observation
-            parts = ""
+            shown = "" if hasattr(obs, "shape") else repr(obs)  # (an array: its parts say it)
             if self._parts != ("obs",):  # (the named parts a tree reads, e.g. Taxi's four)
-                parts = " (" + ", ".join(f"{k} {v}" for k, v in zip(
-                    self._parts, self._decode(obs))) + ")"
-            out.append(f"  {self._layout.actions[self.chosen]} → {obs!r}{parts}, "
+                parts = ", ".join(f"{k} {_short(v)}" for k, v in zip(self._parts,
+                                                                    self._decode(obs)))
+                shown = f"{shown} ({parts})" if shown else parts
+            elif not shown:
+                shown = _short(self._decode(obs)[0])
+            out.append(f"  {self._layout.actions[self.chosen]} → {shown}, "
                        f"return so far {self.episode_return:g}")
         if self.done:
             self.episodes = getattr(self, "episodes", 0) + 1
