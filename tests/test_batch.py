@@ -333,6 +333,9 @@ def test_trees_the_batch_does_not_run_are_refused_with_every_reason():
     for bad in (0, -1, 2.5, True):
         with pytest.raises(b3py.TreeError, match="agents must be a whole number"):
             BatchTree(npc_tree(), bad)
+    # more agents than memory holds: a TreeError that says so, not numpy's MemoryError
+    with pytest.raises(b3py.TreeError, match="not enough memory for the batch"):
+        BatchTree(npc_tree(), 10 ** 13)
 
 
 def test_open_flags_of_nodes_whose_open_does_nothing_are_kept_only_when_asked():

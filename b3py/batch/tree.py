@@ -139,6 +139,14 @@ class BatchTree:
     def __init__(self, tree: BehaviorTree, agents: int, *, all_flags: bool = False,
                  learning: str | None = None, seed: Any = None,
                  heap_pad: int | None = None) -> None:
+        try:
+            self._setup(tree, agents, all_flags, learning, seed, heap_pad)
+        except MemoryError:
+            raise TreeError(f"agents={agents:,}: not enough memory for the batch's per-agent "
+                            "arrays; tick fewer agents a batch") from None
+
+    def _setup(self, tree: BehaviorTree, agents: int, all_flags: bool, learning: str | None,
+               seed: Any, heap_pad: int | None) -> None:
         if tree.compat is not None:
             raise TreeError("b3py.batch ticks trees in the default mode only: compat="
                             f"{tree.compat!r} is not batched (tick that tree agent by agent)")
