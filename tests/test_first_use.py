@@ -76,3 +76,21 @@ def test_qtable_show_and_diff_list_states_in_value_order(runner, tmp_path):
     lines = r.output.splitlines()
     assert [line.split()[0] for line in lines] == ["First", "Second"], r.output
     assert "[n=10]" in lines[0] and "[n=3]" in lines[1], r.output
+
+
+def test_a_v2_node_with_fewer_children_than_its_class_takes_is_found_by_validate(runner):
+    """The editors' sample test-vars.json has a Listen (a decorator: one child) with none. Its
+    palette entry does not say how many children Listen takes, so `validate` passed it, and
+    `tick` then failed at load with behavior3 1.3.0's own words and no place ("/")."""
+    from b3py import v2
+    from b3py.base.errors import LoadError
+    from helpers import DATA
+    f = DATA / "behavior3-v2-samples" / "codetypess-vscode-behavior3@c4779a0" / "sample" / \
+        "vars" / "test-vars.json"
+    r = runner.invoke(cli, ["validate", str(f)])
+    assert r.exit_code == 2, r.output
+    assert f"{f}:/root/children/9/children: Listen takes 1 child, got 0" in r.output, r.output
+    with pytest.raises(LoadError) as e:
+        v2.load(f, declared=True)
+    assert [p.pointer for p in e.value.problems] == ["/root/children/9/children"], e.value
+    assert v2.open_tree(f).problems == []  # (the editors' own check: they build it)

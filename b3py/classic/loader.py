@@ -235,7 +235,7 @@ def validate(source: Any, names: Any = None, *, compat: str | None = None,
         try:
             classes = _registry(names).v2_classes()  # (a class given is a palette entry)
             proj = v2.open_tree(source, palette, data=e.data, parse_warnings=e.parse_warnings,
-                                max_nodes=max_nodes, nodes=classes or None)
+                                max_nodes=max_nodes, nodes=classes or None, runtime=True)
         except LoadError as e2:
             return e2.problems, [], v2.FORMAT
         return proj.errors, proj.warnings, f"{v2.FORMAT} ({proj.tree.main.generation})"

@@ -51,11 +51,14 @@ class Project:
 def open_tree(path: str | Path, palette: str | Path | None = None,
               workdir: str | Path | None = None, *, data: Any = None,
               parse_warnings: list | None = None, max_nodes: int | None = None,
-              nodes: dict | None = None) -> Project:
+              nodes: dict | None = None, runtime: bool = False) -> Project:
     """Read and check a v2 tree file: the work folder, palette and workspace found as the
     editors find them (or given); LoadError when the file itself cannot be read. ``data``:
     the file's parse, when the caller has it (``loader.V2TreeFile``). ``nodes``: the user's node
-    classes (name → V2Node class), palette entries beside the palette file's."""
+    classes (name → V2Node class), palette entries beside the palette file's. ``runtime``:
+    also check it as it will run, against the node classes (the children a class takes where
+    the palette does not say: behavior3 1.3.0 throws making a node with fewer), as ``load``
+    and ``b3py validate`` do; the editors' own checks (``show``, ``build``) do not."""
     found_dir, found_pal, found_ws = find_workdir(path)
     wd = Path(workdir) if workdir is not None else found_dir
     probs: list[Problem] = []
@@ -78,12 +81,14 @@ def open_tree(path: str | Path, palette: str | Path | None = None,
     check_expr = bool(ws and ws.settings.get("checkExpr"))
     if pal is not None and nodes:
         pal = _with_classes(pal, nodes)
-    probs += check(res, pal, check_expr)
+    from b3py.v2.runtime import NODE_CLASSES
+    classes = {**NODE_CLASSES, **(nodes or {})} if runtime else None
+    probs += check(res, pal, check_expr, classes)
     if pal is None and pal_path is None:
         from b3py.v2.palette import builtin_palette
         pal = _with_classes(builtin_palette(), nodes or {})
         probs = [p for p in probs if p.group != "unknown node name"] + \
-            [p for p in check(res, pal, check_expr) if p not in probs]
+            [p for p in check(res, pal, check_expr, classes) if p not in probs]
         if not nodes:
             probs.append(Problem(tf.file, "", "no node palette (node-config.b3-setting) beside "
                                  "the tree or its workspace: checked against b3py's built-in "
@@ -122,7 +127,8 @@ def load(source: str | Path, context: Any = None, *, palette: str | Path | None 
     from b3py.v2.runtime import Context, Tree, V2Error
     if hasattr(nodes, "v2_classes"):  # a b3py.Registry: its v2 node classes
         nodes = nodes.v2_classes()
-    proj = open_tree(source, palette, data=data, max_nodes=max_nodes, nodes=nodes)
+    proj = open_tree(source, palette, data=data, max_nodes=max_nodes, nodes=nodes,
+                     runtime=True)
     if proj.errors:
         raise LoadError(proj.errors)
     data = build_tree(proj.tree, proj.palette, to_run=True)  # (export: false too)

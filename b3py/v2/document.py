@@ -406,6 +406,9 @@ class Context:
     groups: set | None  # the tree's enabled groups (None: the tree enables none)
     variables: set | None  # declared variables (None: the tree declares and imports none)
     check_expr: bool
+    #: the node classes the tree will run with (name -> class): the children a class takes,
+    #: where the palette does not say (a palette entry of Listen without ``children``)
+    classes: dict | None = None
 
 
 def _is_int(v: Any) -> bool:
@@ -451,6 +454,8 @@ def rule_group(n: Node, d: NodeDef | None, ctx: Context) -> list[Problem]:
 
 
 def rule_children(n: Node, d: NodeDef | None, ctx: Context) -> list[Problem]:
+    if (d is None or d.children is None) and ctx.classes:  # (the class says, as it will run)
+        return _class_children(n, ctx.classes.get(n.name))
     if d is None or d.children is None or d.children == -1:
         return []
     count = sum(1 for c in n.children if not c.data.get("disabled"))
@@ -579,6 +584,25 @@ def rule_slots(n: Node, d: NodeDef | None, ctx: Context) -> list[Problem]:
     return _slots(n, d, "input", ctx) + _slots(n, d, "output", ctx)
 
 
+def _class_children(n: Node, cls: Any) -> list[Problem]:
+    """The children a node class takes, checked as 1.3.0 checks them when it makes the node:
+    fewer is an error (it throws), more or any for a leaf a warning (it runs the first)."""
+    want = getattr(cls, "children", None)
+    if want is None or want == -1:
+        return []
+    count = sum(1 for c in n.children if not c.data.get("disabled"))
+    where = n.ptr + ("/path" if n.subtree else "/children")
+    if count < want:
+        return [Problem(n.file, where, f"{n.name} takes {want} child{'ren' if want != 1 else ''}"
+                        f", got {count}")]
+    if count > want:
+        return [Problem(n.file, where, f"{n.name} takes {want} child{'ren' if want != 1 else ''}"
+                        f", got {count}: " + ("they are not run" if want == 0 else
+                                              f"only the first {want} run" if want > 1 else
+                                              "only the first runs"), "warning")]
+    return []
+
+
 RULES = (rule_known, rule_group, rule_children, rule_args, rule_slots)
 
 
@@ -635,12 +659,14 @@ def declared_variables(res: Resolved) -> tuple[set | None, list[Problem]]:
     return (names if any_decl else None), probs
 
 
-def check(res: Resolved, palette: Palette | None, check_expr: bool = False) -> list[Problem]:
-    """Every problem of a resolved tree against the palette, in one pass (errors and warnings)."""
+def check(res: Resolved, palette: Palette | None, check_expr: bool = False,
+          classes: dict | None = None) -> list[Problem]:
+    """Every problem of a resolved tree against the palette, in one pass (errors and warnings);
+    ``classes``: the node classes it will run with (name -> class)."""
     groups = res.main.data.get("group")
     variables, import_problems = declared_variables(res)
     ctx = Context(palette, set(groups) if isinstance(groups, list) and groups else None,
-                  variables, check_expr)
+                  variables, check_expr, classes)
     out = list(res.problems) + list(res.warnings) + import_problems + unknown_override_targets(res)
     for tf in res.files.values():
         out += tf.warnings
