@@ -82,9 +82,10 @@ def test_a_v2_node_with_fewer_children_than_its_class_takes_is_found_by_validate
     """The editors' sample test-vars.json has a Listen (a decorator: one child) with none. Its
     palette entry does not say how many children Listen takes, so `validate` passed it, and
     `tick` then failed at load with behavior3 1.3.0's own words and no place ("/")."""
+    from helpers import DATA
+
     from b3py import v2
     from b3py.base.errors import LoadError
-    from helpers import DATA
     f = DATA / "behavior3-v2-samples" / "codetypess-vscode-behavior3@c4779a0" / "sample" / \
         "vars" / "test-vars.json"
     r = runner.invoke(cli, ["validate", str(f)])
