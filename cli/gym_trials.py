@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 
 import click
 
 from b3py.base.errors import ConfigError
 
-from .common import _show_warnings
+from .common import _DeferInterrupt, _show_warnings
 
 
 def shipped_tree(env: str) -> str:
@@ -66,9 +67,17 @@ def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None
             if not quiet:
                 click.echo(f"trials: {done[0]}/{settings.trials} done", err=True)
         result = run(settings, progress, jobs=jobs, cluster=cluster, warned=_show_warnings)
-        rep, written = report.write(result, out_dir, plots=not no_plot)
-        od.finish(written)
+        if result["interrupted"] and not result["results"]:
+            click.echo(f"interrupted before the first trial finished: nothing written ({out_dir} "
+                       "is as it was)", err=True)
+            sys.exit(130)
+        with _DeferInterrupt() as late:  # the report is written as a unit
+            rep, written = report.write(result, out_dir, plots=not no_plot)
+            od.finish(written)
     click.echo(report.markdown(rep), nl=False)
     plots = ", curves.png, curves.svg" if any(p.suffix == ".png" for p in written) else ""
     click.echo(f"\nwrote {out_dir}/report.json, report.md, curves.csv{plots}, qtables/  ·  "
                f"{_cpu() - t0:.2f} s CPU")
+    if result["interrupted"] or late.hit:
+        click.echo("interrupted: the report holds the finished trials only", err=True)
+        sys.exit(130)

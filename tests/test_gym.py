@@ -919,3 +919,32 @@ def test_an_unknown_environment_is_named_before_any_tree_is_looked_for():
         assert "Environment `Taxy` doesn't exist" in p.stderr, p.stderr
         assert "ships no tree" not in p.stderr and p.stderr.lower().count("did you mean") == 1, \
             p.stderr
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_ctrl_c_keeps_the_finished_gym_trials(tmp_path, jobs):
+    """`trials --help` says Ctrl-C keeps the finished trials; a gym run lost them all."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    out = tmp_path / "o"
+    code = ("import sys; from b3py.cli.main import main; sys.argv = ['b3py', 'trials', "
+            "'--scenario', 'gym:CliffWalking-v1', '--episodes', '40', '--trials', '100000', "
+            f"'--jobs', '{jobs}', '--no-plot', '--out', {str(out)!r}]; main()")
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, env={**os.environ}, cwd=tmp_path,
+                         start_new_session=True)
+    for line in p.stderr:  # some trials have finished
+        if line.startswith("trials: 2/"):
+            break
+    os.killpg(p.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
+    stdout, stderr = p.communicate(timeout=120)
+    assert p.returncode == 130, stderr
+    assert "Traceback" not in stderr and "the report holds the finished trials only" in stderr
+    rep = json.loads((out / "report.json").read_text())
+    assert list(schemas.check(rep, "gym-report.schema.json", "report.json")) == []
+    n = len(rep["arms"]["tree"]["trials"])
+    assert rep["interrupted"] is True and 2 <= n < 100000
+    assert f"(interrupted: {n} of 100000 trials finished)" in stdout
+    assert len(list((out / "qtables").glob("*.json"))) == n

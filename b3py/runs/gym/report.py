@@ -70,6 +70,7 @@ def build(run: dict) -> dict:
             "best_stationary": _f(res[0].get("stationary")) if res else None,
             "deterministic": bool(res[0].get("deterministic")) if res else False,
             "scoring": res[0].get("scoring", "exact") if res else "exact",
+            "interrupted": bool(run.get("interrupted")),
             "arms": {key: a for key, _ in ARMS
                      for a in [_arm(res, key, opt)] if a is not None}}
 
@@ -82,8 +83,11 @@ def markdown(rep: dict) -> str:
     s = rep["settings"]
     flat = s.get("flat_episodes")
     sampled = rep.get("scoring") == "sampled"
-    head = [f"# {rep['env']}: {s['trials']} trials × {s['episodes']:,} episodes"
-            + (f" (flat Q-learning: {flat:,})" if flat else "") + f", seed {s['seed']}", ""]
+    n = len((rep["arms"].get("tree") or {"trials": []})["trials"])
+    head = [f"# {rep['env']}: {n if rep.get('interrupted') else s['trials']} trials × "
+            f"{s['episodes']:,} episodes" + (f" (flat Q-learning: {flat:,})" if flat else "")
+            + f", seed {s['seed']}" + (f" (interrupted: {n} of {s['trials']} trials finished)"
+                                       if rep.get("interrupted") else ""), ""]
     if sampled:
         return "\n".join(head + _sampled_markdown(rep))
     lines = [*head,

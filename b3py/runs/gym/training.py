@@ -613,18 +613,23 @@ def run(settings: GymSettings, progress: Any = None, jobs: int = 1,
         cluster: str | None = None, warned: Any = None) -> dict:
     """Every trial; the summary the report shows. The trials run here, in ``jobs`` local
     worker processes or on the Dask scheduler ``cluster`` (``b3py.runs.pool``): the results
-    are the same whatever runs them, since a trial's draws come from its seed and index."""
+    are the same whatever runs them, since a trial's draws come from its seed and index.
+    KeyboardInterrupt stops the run; the finished trials are kept and ``interrupted`` is set."""
     from b3py.runs.pool import Pool
     data, warnings = prepare(settings)
     if warned is not None:
         warned(warnings)
     spec = EnvSpec.parse(settings.env)
     done: dict[int, dict] = {}
-    with Pool.open(jobs, cluster) as where:
-        for i, r in where.run(_job, [(settings, i, data) for i in range(settings.trials)]):
-            done[i] = r
-            if progress is not None:
-                progress(1)
+    interrupted = False
+    try:
+        with Pool.open(jobs, cluster) as where:
+            for i, r in where.run(_job, [(settings, i, data) for i in range(settings.trials)]):
+                done[i] = r
+                if progress is not None:
+                    progress(1)
+    except KeyboardInterrupt:  # (Ctrl-C: the finished trials are kept)
+        interrupted = True
     results = [done[i] for i in sorted(done)]
     return {"settings": settings.__dict__, "env": str(spec), "results": results,
-            "optimum": results[0]["optimum"] if results else None}
+            "optimum": results[0]["optimum"] if results else None, "interrupted": interrupted}
