@@ -31,9 +31,11 @@ def _with_scenario(reg: b3py.Registry, scenario: str) -> Any:
     reg.add_from(scn.nodes())
     return scn
 
-nodes_option = click.option("--nodes", "nodes", multiple=True, metavar="MODULE:ATTR",
-                            help="Register custom node classes (a class, list, dict or Registry); "
-                            "repeatable. Plugins of the b3py.nodes entry-point group load too.")
+nodes_option = click.option("--nodes", "nodes", multiple=True, metavar="MODULE[:ATTR]",
+                            help="Register custom node classes: MODULE:ATTR names a class, list, "
+                            "dict or Registry; a module or ./file.py alone gives its NODES, else "
+                            "every node class it defines. Repeatable. Plugins of the b3py.nodes "
+                            "entry-point group load too.")
 
 declared_option = click.option("--declared", is_flag=True,
                                help="Accept the file's custom_nodes declarations as stand-ins for "

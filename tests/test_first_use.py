@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 
 import click
@@ -95,3 +96,32 @@ def test_a_v2_node_with_fewer_children_than_its_class_takes_is_found_by_validate
         v2.load(f, declared=True)
     assert [p.pointer for p in e.value.problems] == ["/root/children/9/children"], e.value
     assert v2.open_tree(f).problems == []  # (the editors' own check: they build it)
+
+
+def test_nodes_takes_a_module_or_file_alone(runner, tmp_path, monkeypatch):
+    """`--nodes soldier_nodes.py` was refused (expected module:attribute): a file of node
+    classes alone now gives its NODES, or else every node class it defines."""
+    import shutil
+    ex = ROOT / "examples"
+    for f in ("soldier.json", "soldier_nodes.py", "near.json"):
+        shutil.copy(ex / f, tmp_path / f)
+    monkeypatch.chdir(tmp_path)
+    r = runner.invoke(cli, ["tick", "soldier.json", "--nodes", "soldier_nodes.py", "-n", "2",
+                            "--target", "near.json"])
+    assert r.exit_code == 0, r.output
+    (tmp_path / "mine.py").write_text(
+        "import b3py\n"
+        "from b3py import Action as Base\n"  # (an imported class is not one of the module's)
+        "class Hop(b3py.Action):\n"
+        "    def tick(self, tick):\n        return b3py.FAILURE\n"
+        "class Helper:\n    pass\n")
+    tree = tmp_path / "hop.json"
+    tree.write_text(json.dumps({"title": "t", "root": "a", "nodes": {
+        "a": {"id": "a", "name": "Hop", "properties": {}}}}))
+    r = runner.invoke(cli, ["tick", str(tree), "--nodes", "mine"])
+    assert r.exit_code == 0 and "tick 1: FAILURE" in r.output, r.output
+    r = runner.invoke(cli, ["nodes", "--nodes", "./mine.py"])
+    assert r.exit_code == 0 and "Hop" in r.output and "Helper" not in r.output, r.output
+    (tmp_path / "empty.py").write_text("x = 1\n")
+    r = runner.invoke(cli, ["validate", str(tree), "--nodes", "empty.py"])
+    assert r.exit_code == 2 and "'empty.py' defines no node class" in r.output, r.output

@@ -129,17 +129,34 @@ class Registry:
 
     def add_module_attr(self, spec: str) -> None:
         """Register what ``module:attr`` names (e.g. ``mygame.ai:NODES``): an importable module,
-        a module in the current folder, or a file path (``./mynodes.py:NODES``)."""
+        a module in the current folder, or a file path (``./mynodes.py:NODES``). A module alone
+        (``./mynodes.py``, ``mygame.ai``) gives its ``NODES``, else every node class it
+        defines."""
         mod, _, attr = spec.rpartition(":")
+        if ":" not in spec:
+            self._add_module(spec)
+            return
         if not mod or not attr:
             raise RegistryError(f"{spec!r}: expected module:attribute, e.g. mygame.nodes:NODES "
-                                "or ./mynodes.py:NODES")
+                                "or ./mynodes.py:NODES (or the module alone: its node classes)")
         m = import_user_module(mod)
         try:
             obj = getattr(m, attr)
         except AttributeError:
             raise RegistryError(f"module {mod!r} has no attribute {attr!r}") from None
         self.add_from(obj, spec)
+
+    def _add_module(self, mod: str) -> None:
+        m = import_user_module(mod)
+        obj = getattr(m, "NODES", None)
+        if obj is None:
+            obj = [v for v in vars(m).values()
+                   if isinstance(v, type) and v.__module__ == m.__name__
+                   and (issubclass(v, BaseNode) or _is_v2_class(v))]
+            if not obj:
+                raise RegistryError(f"{mod!r} defines no node class (no subclass of b3py's "
+                                    "Action, Condition, Composite or Decorator) and no NODES")
+        self.add_from(obj, mod)
 
     def add_entry_points(self, group: str = ENTRY_POINT_GROUP) -> list[str]:
         """Register the classes that installed packages publish under the ``b3py.nodes`` group."""
