@@ -763,6 +763,60 @@ def test_one_exact_score_searches_a_bounded_number_of_states(monkeypatch):
     assert capped["sampled"] > 0
 
 
+def _searched_taxi(monkeypatch):
+    """A Taxi tree trained 100 episodes, its first 20 starts, and a count of each tick-by-tick
+    search's states."""
+    from b3py.runs.gym import training
+    from b3py.runs.gym.scenario import shipped_tree
+    env, lay = layout_of("Taxi-v4")
+    table = as_table(env)
+    starts = table.starts()[:20]
+    table.starts = lambda: starts
+    tree = b3py.gym.load(shipped_tree("Taxi-v4"), seed=1)
+    world = GymWorld(lay, env)
+    bb = Blackboard()
+    for e in range(100):
+        run_episode(tree, world, e, bb)
+    searched = []
+    real = training.merged_episode
+
+    def counted(*a, **k):
+        out = real(*a, **k)
+        searched.append(out is not None)
+        return out
+    monkeypatch.setattr(training, "merged_episode", counted)
+    return tree, env, lay, table, searched
+
+
+def test_a_start_that_needs_a_larger_search_gets_it_in_a_later_pass(monkeypatch):
+    # each start is first searched with a small share, and the starts that needed more again
+    # with four times as much: the score is the one a single large search gives, exactly
+    from b3py.runs.gym import training
+    tree, env, lay, table, searched = _searched_taxi(monkeypatch)
+    whole = exact_return(tree, env, lay, table)
+    assert whole["sampled"] == 0 and any(searched)
+    once = len(searched)
+    searched.clear()
+    monkeypatch.setattr(training, "FIRST_SEARCH", 8)  # (1/4 of what any start needs, at most)
+    monkeypatch.setattr(training, "HOPELESS", (10**9, 1))
+    staged = exact_return(tree, env, lay, table)
+    assert staged == whole
+    assert len(searched) > once and not all(searched)  # (first searches failed, later found)
+
+
+def test_the_search_stops_when_its_first_tries_mostly_fail(monkeypatch):
+    # a tree that has learnt little wanders: its searches fail and each failure costs its whole
+    # share; after HOPELESS[0] tries finding fewer than 1 in HOPELESS[1], the rest are drawn
+    from b3py.runs.gym import training
+    tree, env, lay, table, searched = _searched_taxi(monkeypatch)
+    monkeypatch.setattr(training, "TIE_STATES", 2)  # (every search fails)
+    monkeypatch.setattr(training, "FIRST_SEARCH", 2)
+    monkeypatch.setattr(training, "HOPELESS", (3, 4))
+    r = exact_return(tree, env, lay, table, prove=False)
+    assert searched == [False] * 3
+    assert r["sampled"] >= 3
+
+
 def test_an_agents_memory_is_copied_as_deepcopy_copies_it():
     # the tie search copies an agent's memory at every state it visits; its own copier (five
     # times deepcopy's speed on plain values) gives what deepcopy gives: shared lists stay one,
@@ -787,25 +841,33 @@ def test_an_agents_memory_is_copied_as_deepcopy_copies_it():
 
 def test_breaking_ties_every_way_gives_up_after_one_run_when_its_ties_alone_are_too_many():
     # a run that meets ties of 2, 3 and 4 choices has at least 1 + 1 + 2 + 3 = 7 ways (each
-    # other choice at each tie starts another): past a limit of 6 that is known after one run;
-    # within it every way runs, and the answer is the same as running them all
+    # other choice at each tie starts another): past a limit of 6 that is known at the third
+    # tie of the first run, which stops there (an undertrained tree's first episode was run to
+    # its end first); within it every way runs, and the answer is the same as running them all
     from types import SimpleNamespace
 
     from b3py.runs.gym.ties import every_tie_break
     node = SimpleNamespace(_ties=None)
     runs = []
+    picks = []
 
     def run():
-        got = tuple(node._ties.pick(node, k) for k in (2, 3, 4))
-        runs.append(got)
+        got = []
+        for k in (2, 3, 4):
+            got.append(node._ties.pick(node, k))
+            picks.append(k)
+        runs.append(tuple(got))
         return sum(got)
-    assert every_tie_break([node], run, 6) is None and len(runs) == 1
+    assert every_tie_break([node], run, 6) is None and runs == [] and picks == [2, 3]
+    assert node._ties is None
     runs.clear()
     ways = every_tie_break([node], run, 24)
     assert len(runs) == 24 == len(set(runs)) and len(ways) == 24
     assert sum(p for p, _ in ways) == pytest.approx(1.0)
     runs.clear()
-    assert every_tie_break([node], run, 23) is None and len(runs) == 23  # (7 ≤ 23 < 24)
+    # at a limit of 23, once 21 ways have run, the choices not yet taken at the ties of the
+    # 21st make 3 more at least: 24 > 23 is known there, without running the 22nd and 23rd
+    assert every_tie_break([node], run, 23) is None and len(runs) == 21
     assert node._ties is None
 
 

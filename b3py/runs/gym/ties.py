@@ -22,19 +22,30 @@ from b3py.runs.gym.world import GymWorld
 FROZEN_IDLE = 100
 
 
+class _TooManyWays(Exception):
+    pass
+
+
 class _TieScript:
     """The tie-breaks of one run of frozen learning nodes: the i-th tie takes choice
-    ``script[i]`` (the first past the script's end); ``seen`` records each tie's size."""
+    ``script[i]`` (the first past the script's end); ``seen`` records each tie's size.
+    ``cap``: the run stops (``_TooManyWays``) as soon as its ties make more ways than that."""
 
-    __slots__ = ("script", "seen")
+    __slots__ = ("script", "seen", "cap", "ways")
 
     def __init__(self) -> None:
         self.script: list[int] = []
         self.seen: list[int] = []
+        self.cap: int | None = None
+        self.ways = 1
 
     def pick(self, node: Any, k: int) -> int:
         i = len(self.seen)
         self.seen.append(k)
+        if self.cap is not None:
+            self.ways += k - 1  # (each other choice at each tie is another way at least)
+            if self.ways > self.cap:
+                raise _TooManyWays
         return self.script[i] if i < len(self.script) else 0
 
 
@@ -83,18 +94,24 @@ def every_tie_break(nodes: list, run: Callable[[], Any], limit: int | None = TIE
     rec = _TieScript()
     out: list[tuple[float, Any]] = []
     script: list[int] = []
+    rec.cap = limit  # (the first run stops at the tie past the limit: no need to end it)
     while True:
         rec.script, rec.seen = script, []
-        with _ties_broken_by(nodes, rec):
-            v = run()
+        try:
+            with _ties_broken_by(nodes, rec):
+                v = run()
+        except _TooManyWays:
+            return None
+        rec.cap = None
         seen = rec.seen
-        if not out and limit is not None and 1 + sum(seen) - len(seen) > limit:
-            return None  # (each other choice at each tie of this run is another way at least)
         p = 1.0
         for k in seen:
             p /= k
         out.append((p, v))
         nxt = [script[i] if i < len(script) else 0 for i in range(len(seen))]
+        if limit is not None and \
+                len(out) + sum(k - 1 - c for k, c in zip(seen, nxt)) > limit:
+            return None  # (each choice not yet taken at each tie of this run: one more way)
         while nxt and nxt[-1] + 1 >= seen[len(nxt) - 1]:  # (an odometer over the ties)
             nxt.pop()
         if not nxt:

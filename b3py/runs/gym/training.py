@@ -243,34 +243,61 @@ def exact_return(tree: Any, env: Any, layout: Layout, table: Table,
             prove = prove and _Proof.fits(table, horizon)
             proof = None
             spent = [0]  # (the states the tick-by-tick searches visited, of SCORE_STATES)
+            starts = [int(s) for s in table.starts()]
+            stuck: dict[int, list] = {s: [] for s in starts}
 
-            def share() -> int:  # the states the next search may visit
-                return max(0, min(TIE_STATES, SCORE_STATES - spent[0]))
-            for s in table.starts():
-                stuck: list = []
-
-                def one(s: int = s, stuck: list = stuck) -> float:
-                    model.start(s)
-                    return run_episode(tree, world, None, stuck=stuck)
-                leaves = every_tie_break(nodes, one, TIE_EPISODES) if enumerate_episodes \
-                    else None
-                if leaves is None and enumerate_episodes and share():  # many ways: merged
-                    v = merged_episode(tree, world, model, nodes, int(s),  # where they meet
-                                       share(), spent=spent)
-                    if v is not None:
-                        leaves = [(1.0, v)]
-                if leaves is None and enumerate_episodes and prove and share():  # still too
-                    if proof is None:  # many: every way optimal, if it can be proved
-                        proof = _Proof(table, horizon)
-                    if proof.start(tree, world, model, nodes, int(s), share(), spent):
-                        leaves = [(1.0, proof.value(int(s)))]
-                if leaves is None:  # one run, its ties drawn (and counted)
-                    count = _TieCount()
-                    with _ties_broken_by(nodes, count):
-                        leaves = [(1.0, one())]
-                    sampled += count.n > 0
-                total += table.isd[s] * sum(p * v for p, v in leaves)
-                stuck_at += bool(stuck)
+            def one(s: int) -> float:
+                model.start(s)
+                return run_episode(tree, world, None, stuck=stuck[s])
+            leaves: dict[int, list] = {}
+            pending = []  # the starts with too many ways to run each once
+            for s in starts:
+                got = every_tie_break(nodes, lambda s=s: one(s), TIE_EPISODES) \
+                    if enumerate_episodes else None
+                if got is None:
+                    pending.append(s)
+                else:
+                    leaves[s] = got
+            # searched tick by tick where the ways meet (or proved optimal), each pending start
+            # with a small share of SCORE_STATES first, then a larger one for those that
+            # needed more: a start that cannot be searched within TIE_STATES no longer takes
+            # the shares of the starts after it (it took 20,000 states and failed; a start
+            # that needs 1,000 was then left to a draw)
+            share = FIRST_SEARCH
+            tried = found = 0
+            while pending and enumerate_episodes and spent[0] < SCORE_STATES:
+                left = []
+                for s in pending:
+                    if tried >= HOPELESS[0] and found * HOPELESS[1] < tried:
+                        left.append(s)  # (the searches mostly fail: a tree far from trained)
+                        continue
+                    tried += 1
+                    b = min(share, SCORE_STATES - spent[0])
+                    v = merged_episode(tree, world, model, nodes, s, b, spent=spent) \
+                        if b > 0 else None
+                    b = min(share, SCORE_STATES - spent[0])
+                    if v is None and prove and b > 0:  # still too many: every way optimal,
+                        if proof is None:  # if it can be proved
+                            proof = _Proof(table, horizon)
+                        if proof.start(tree, world, model, nodes, s, b, spent):
+                            v = proof.value(s)
+                    if v is None:
+                        left.append(s)
+                    else:
+                        found += 1
+                        leaves[s] = [(1.0, v)]
+                pending = left
+                if share >= TIE_STATES:
+                    break
+                share = min(TIE_STATES, share * 4)
+            for s in pending:  # one run, its ties drawn (and counted)
+                count = _TieCount()
+                with _ties_broken_by(nodes, count):
+                    leaves[s] = [(1.0, one(s))]
+                sampled += count.n > 0
+            for s in starts:
+                total += table.isd[s] * sum(p * v for p, v in leaves[s])
+                stuck_at += bool(stuck[s])
             return {"return": total, "how": "every start state run", "markov": True,
                     "stuck": stuck_at, "sampled": sampled}
         pi, sampled = probe_policy(tree, layout, range(table.n_states))
@@ -324,6 +351,15 @@ class GymSettings:
 class _Suboptimal(Exception):
     pass
 
+
+#: the states the first tick-by-tick search of a start may visit (then 4 times more, up to
+#: TIE_STATES, for the starts that needed more, while SCORE_STATES lasts)
+FIRST_SEARCH = 1_250
+
+#: once (n, k): n first searches are made and fewer than 1 in k found the start's value, the
+#: other starts are drawn (a tree that has learnt little wanders: its searches fail, and
+#: each failure costs its whole share)
+HOPELESS = (8, 4)
 
 #: the most Q* values by steps left (horizon × states × actions) a proof keeps (160 MB)
 PROOF_CELLS = 20_000_000
