@@ -23,8 +23,8 @@ from .common import (
               help="With --serve (0: any free port).")
 def view(trace: str, out: str | None, serve: bool, port: int) -> None:
     """Write a self-contained HTML page that replays a trace: the tree, a tick slider with
-    play/step (← → space Home End), node colours per tick, open nodes, the blackboard, learning
-    decisions, breakpoints. No network: open it from file://.
+    play/step (← → space Home End; f fits the whole tree), node colours per tick, open nodes,
+    the blackboard, learning decisions, breakpoints. No network: open it from file://.
 
     Example: b3py tick --scenario fire-2 -n 200 --trace run.jsonl && b3py view run.jsonl
     """

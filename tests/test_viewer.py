@@ -427,3 +427,40 @@ def test_a_masked_decision_shows_which_actions_were_not_allowed(tmp_path, page_o
             r".replace(/\s+/g, ' ').trim())")
         assert got == want, (t, got)
     assert not errors, errors
+
+
+def test_a_big_tree_is_drawn_readable_and_follows_the_tick(tmp_path, page_of):
+    """The 57-node Taxi tree was shrunk to fit the window: boxes some 16 px high, titles
+    unreadable. It is drawn at a readable zoom, the deepest node each tick reaches kept in
+    sight; "fit" (f) shows the whole tree and back."""
+    trace = tmp_path / "taxi.jsonl"
+    r = CliRunner().invoke(cli, ["tick", "--scenario", "gym:Taxi-v4", "--ticks", "30",
+                                 "--trace", str(trace)])
+    assert r.exit_code == 0, r.output
+    lines = [json.loads(x) for x in trace.read_text().splitlines()]
+    html = tmp_path / "taxi.html"
+    assert CliRunner().invoke(cli, ["view", str(trace), "-o", str(html)]).exit_code == 0
+    page, _requests, errors = page_of(html)
+    svg = page.locator("#svg").bounding_box()
+    parent = {c: n["id"] for n in lines[0]["tree"]["nodes"] for c in n["children"]}
+
+    def depth(nid):
+        return 0 if nid not in parent else 1 + depth(parent[nid])
+
+    def inside(nid):
+        b = page.locator(f'g.node[data-id="{nid}"] rect').first.bounding_box()
+        return (b["height"] >= 27 and svg["y"] <= b["y"] and b["y"] + b["height"] <= svg["y"] + svg["height"]
+                and svg["x"] <= b["x"] and b["x"] + b["width"] <= svg["x"] + svg["width"])
+    for t in (1, 12, 30):
+        page.evaluate(f"b3pyViewer.show({t})")
+        deepest = max(statuses(lines[t]), key=depth)
+        assert inside(deepest), (t, deepest)
+    page.keyboard.press("f")  # the whole tree: every box inside, small
+    boxes = [page.locator(f'g.node[data-id="{n["id"]}"] rect').first.bounding_box()
+             for n in lines[0]["tree"]["nodes"]]
+    assert all(svg["y"] - 1 <= b["y"] and b["y"] + b["height"] <= svg["y"] + svg["height"] + 1
+               for b in boxes)
+    assert max(b["height"] for b in boxes) < 27
+    page.keyboard.press("f")
+    assert inside(max(statuses(lines[30]), key=depth))
+    assert not errors, errors
