@@ -13,12 +13,16 @@ from b3py.base.errors import B3Error, ConfigError
 from .common import (
     _OWN_KINDS,
     _own_kind,
+    _registry,
+    _with_scenario,
+    declared_option,
+    nodes_option,
 )
 
 
 @click.group()
 def qtable() -> None:
-    """Inspect, compare and reset Q-table files."""
+    """Inspect, compare, reset and rebind Q-table files."""
 
 def _read_qtable(file: str) -> dict:
     """A Q-table file, or a clear word on what else the file is."""
@@ -133,3 +137,34 @@ def qtable_reset(file: str, node_id: str | None) -> None:
     ids = qt.reset(file, node_id)
     click.echo(f"reset {len(ids)} node(s): " + ", ".join(
         f"{data['nodes'][i].get('title') or i} ({i})" for i in ids))
+
+
+@qtable.command("rebind")
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--tree", "tree_file", required=True, type=click.Path(dir_okay=False),
+              metavar="TREE", help="The edited tree the table is for.")
+@click.option("--scenario", metavar="NAME", help="Register a scenario's node classes (fire-1, "
+              "fire-2, gym:ENV_ID, module:Class), as trials and tick do.")
+@nodes_option
+@declared_option
+def qtable_rebind(file: str, tree_file: str, scenario: str | None, nodes: tuple[str, ...],
+                  declared: bool) -> None:
+    """Make a Q-table file fit a tree that was edited since: the tree's fingerprint, the tables
+    of its learning nodes that did not change (same id and actions) kept, the others empty,
+    the nodes it no longer has dropped (atomic; the file's mode kept).
+
+    Example: b3py qtable rebind qtables.json --tree trees/fire-scenario-2.json --scenario fire-2
+    """
+    from b3py.learning import qtable as qt
+    _read_qtable(file)  # (a readable Q-table file, or its error, before the tree is loaded)
+    reg = _registry(nodes)
+    if scenario:
+        _with_scenario(reg, scenario)
+    tree = b3py.load(tree_file, reg, declared=declared, qtables=False, warn=False)
+    got = qt.rebind(file, tree)
+    titles = {n.id: n.title or n.id for n in qt._learners(tree)}
+    for what in ("kept", "emptied"):
+        if got[what]:
+            click.echo(f"{what} {len(got[what])}: " + ", ".join(titles[i] for i in got[what]))
+    if got["dropped"]:
+        click.echo(f"dropped {len(got['dropped'])} (not in the tree): " + ", ".join(got["dropped"]))

@@ -125,3 +125,46 @@ def test_nodes_takes_a_module_or_file_alone(runner, tmp_path, monkeypatch):
     (tmp_path / "empty.py").write_text("x = 1\n")
     r = runner.invoke(cli, ["validate", str(tree), "--nodes", "empty.py"])
     assert r.exit_code == 2 and "'empty.py' defines no node class" in r.output, r.output
+
+
+def test_a_q_table_of_an_edited_tree_is_rebound_keeping_what_did_not_change(runner, tmp_path):
+    """The fingerprint error said "reset it with `b3py qtable reset`", which keeps the old
+    fingerprint: the same error again. `qtable rebind` gives the file the edited tree's
+    fingerprint, keeping the tables of the learning nodes that did not change."""
+    from b3py.learning import qtable as qt
+    from b3py.runs.trees import tree_path
+    old = tmp_path / "q.json"
+    r = runner.invoke(cli, ["tick", "--scenario", "fire-2", "-n", "60", "--qtables", str(old)])
+    assert r.exit_code == 0, r.output
+    before = json.loads(old.read_text())
+    data = json.loads(tree_path("fire-scenario-2.json").read_text())
+    root = data["nodes"][data["root"]]
+    root["children"] = root["children"][:2]  # (the composite loses a choice)
+    edited = tmp_path / "edited.json"
+    edited.write_text(json.dumps(data))
+    tick = ["tick", str(edited), "--scenario", "fire-2", "-n", "3", "--qtables", str(old)]
+    r = runner.invoke(cli, tick)
+    assert r.exit_code == 2 and "`b3py qtable rebind FILE --tree TREE`" in r.output, r.output
+    old.chmod(0o640)
+    r = runner.invoke(cli, ["qtable", "rebind", str(old), "--tree", str(edited), "--scenario",
+                            "fire-2"])
+    assert r.exit_code == 0, r.output
+    assert "kept 1: Use extinguisher" in r.output and "emptied 1: Choose a behaviour" in r.output
+    after = json.loads(old.read_text())
+    assert old.stat().st_mode & 0o777 == 0o640
+    (kept,) = [i for i, e in after["nodes"].items() if e["title"] == "Use extinguisher"]
+    (emptied,) = [i for i, e in after["nodes"].items() if e["title"] == "Choose a behaviour"]
+    assert after["nodes"][kept]["states"] == before["nodes"][kept]["states"] != []
+    assert after["nodes"][emptied]["states"] == [] and after["nodes"][emptied]["decisions"] == 0
+    assert after["tree"]["fingerprint"] != before["tree"]["fingerprint"]
+    assert runner.invoke(cli, tick).exit_code == 0
+    # from Python: the same, and the hint says so
+    import b3py
+    from b3py.runs.scenarios.fire import FireScenario
+    tree = b3py.load(edited, b3py.Registry(FireScenario(2).nodes()))
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps(before))
+    with pytest.raises(qt.QTableError, match=r"b3py\.qtable\.rebind\(path, tree\)"):
+        qt.load(tree, other)
+    assert qt.rebind(other, tree) == {"kept": [kept], "emptied": [emptied], "dropped": []}
+    qt.load(tree, other)

@@ -263,8 +263,12 @@ def load(tree: Any, path: str | os.PathLike, *, check_fingerprint: bool = True,
     if check_fingerprint and data["tree"]["fingerprint"] != fp:
         probs.append(f"{name}:/tree/fingerprint: the table belongs to another tree structure "
                      f"(file {data['tree']['fingerprint'][:19]}…, tree {fp[:19]}…); "
-                     + hint("reset it with b3py.qtable.reset(), or load with "
-                            "check_fingerprint=False", "reset it with `b3py qtable reset`"))
+                     + hint("the tree was edited since the table was written: "
+                            "b3py.qtable.rebind(path, tree) keeps the tables of the learning "
+                            "nodes that did not change (or load with check_fingerprint=False)",
+                            "the tree was edited since the table was written: `b3py qtable "
+                            "rebind FILE --tree TREE` keeps the tables of the learning nodes "
+                            "that did not change (or remove the file to start over)"))
     live = {n.id: n for n in (_learners(tree) if nodes is None else nodes)}
     staged = []
     for nid, entry in data["nodes"].items():
@@ -312,6 +316,28 @@ def reset(path: str | os.PathLike, node: str | None = None) -> list[str]:
         data["nodes"][nid]["decisions"] = 0
     write_json(path, data)
     return ids
+
+
+def rebind(path: str | os.PathLike, tree: Any) -> dict[str, list[str]]:
+    """Make a Q-table file fit ``tree`` after the tree was edited: the tree's fingerprint, and
+    for each of its learning nodes the file's table where a node of that id had the same
+    actions, else an empty one; the file's nodes the tree no longer has are dropped. Atomic,
+    mode kept. Returns the node ids {"kept": ..., "emptied": ..., "dropped": ...}."""
+    data = read(path)
+    old = data["nodes"]
+    doc = to_document(tree)
+    kept, emptied = [], []
+    for nid, entry in doc["nodes"].items():
+        was = old.get(nid)
+        if was is not None and was["actions"] == entry["actions"]:
+            entry["states"] = was["states"]
+            entry["decisions"] = was.get("decisions", 0)
+            kept.append(nid)
+        else:
+            entry["states"], entry["decisions"] = [], 0
+            emptied.append(nid)
+    write_json(path, doc)
+    return {"kept": kept, "emptied": emptied, "dropped": [n for n in old if n not in doc["nodes"]]}
 
 
 def state_label(entry: dict, state: list) -> str:
