@@ -168,3 +168,20 @@ def test_a_q_table_of_an_edited_tree_is_rebound_keeping_what_did_not_change(runn
         qt.load(tree, other)
     assert qt.rebind(other, tree) == {"kept": [kept], "emptied": [emptied], "dropped": []}
     qt.load(tree, other)
+
+
+def test_a_v2_expression_b3py_cannot_compile_is_an_error_where_it_is(runner, tmp_path):
+    """validate called a bad Check expression a warning (the editors' checkExpr is off), and
+    tick then refused the tree at load, at the pointer "/", the message said twice."""
+    f = tmp_path / "t.json"
+    f.write_text(json.dumps({"name": "t", "root": {"id": 1, "name": "Sequence", "children": [
+        {"id": 2, "name": "Check", "args": {"value": "a +* 2"}},
+        {"id": 3, "name": "Log", "args": {"message": "hi"}}]}}))
+    where = f"{f}:/root/children/0/args/value: Check.value (expr): not enough operands"
+    for args in (["validate", str(f)], ["tick", str(f)]):
+        r = runner.invoke(cli, args)
+        assert r.exit_code == 2 and where in r.output, (args, r.output)
+        assert "invalid expression: a +* 2 (invalid expression" not in r.output, r.output
+    r = runner.invoke(cli, ["show", str(f)])  # (the editors' own check: a warning)
+    assert r.exit_code == 0 and f"{f}:/root/children/0/args/value: warning: Check.value" in \
+        r.output, r.output

@@ -168,7 +168,9 @@ def test_every_problem_in_one_pass_with_pointers(tmp_path):
             "bad.json:/root/children/1/args/time: Wait.time (float?): expected a number, got \"soon\"",
             "bad.json:/root/children/2/args/time: Wait.time (float?): give either this argument "
             "or the input '等待时间', exactly one of them (both are set: input 't')",
-            "bad.json:/root/children/3/args/value: warning: Check.value (expr): not enough "
+            # (an error: b3py's Check compiles its expression when the node is made, and tick
+            # refused the tree that validate passed with a warning)
+            "bad.json:/root/children/3/args/value: Check.value (expr): not enough "
             "operands for the binary operator '>'",
             "bad.json:/root/children/4/children: IfElse takes 3 children, got 1",
             "bad.json:/root/children/5/args/level: Log.level (string): \"loud\" is not one of its "

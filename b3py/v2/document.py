@@ -510,13 +510,17 @@ def rule_args(n: Node, d: NodeDef | None, ctx: Context) -> list[Problem]:
                     probs.append(Problem(file, where, f"{label}: {short_json(x)} is not one of "
                                          f"its options ({', '.join(map(short_json, allowed))})"))
         if a.type == "expr":
+            # (checked as it will run: b3py's own node classes compile their expressions when
+            # the node is made, and refuse a bad one, whatever the workspace's checkExpr says)
+            cls = ctx.classes.get(n.name) if ctx.classes else None
+            fatal = ctx.check_expr or (cls is not None and cls.__module__.startswith("b3py."))
             for j, x in enumerate(values):
                 if isinstance(x, str) and x:
                     why = _expr.dry_run(x)
                     if why:
                         probs.append(Problem(file, where + (f"/{j}" if a.array else ""),
                                              f"{label}: {why}",
-                                             "error" if ctx.check_expr else "warning"))
+                                             "error" if fatal else "warning"))
                     if ctx.variables is not None:
                         for name in _expr.variables(x):
                             if name not in ctx.variables:

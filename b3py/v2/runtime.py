@@ -207,7 +207,9 @@ class Context:
             try:
                 ev = Evaluator(code)
             except ExprError as e:
-                raise V2Error(f"invalid expression: {code} ({e})") from None
+                msg = str(e)  # (the evaluator's message may name the expression already)
+                raise V2Error(msg if msg.startswith("invalid expression") else
+                              f"invalid expression: {code} ({msg})") from None
             self._evaluators[code] = ev
         return ev
 
