@@ -148,7 +148,7 @@ def test_trials_experiment_yaml(runner, tmp_path):
 
 
 @pytest.mark.parametrize("text,needle", [
-    ("scenario: fire-2\ntrails: 3\n", "unexpected key(s): 'trails'"),
+    ("scenario: fire-2\ntrails: 3\n", "unexpected key 'trails' (did you mean 'trials'?)"),
     ("scenario: fire-2\ntrials: -1\n", "/trials: must be ≥ 1"),
     ("scenario: fire-2\noverrides:\n  Nope:\n    epsilon: 0.1\n",
      "/overrides/Nope: no node has the title or id 'Nope'"),

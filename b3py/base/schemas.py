@@ -114,7 +114,17 @@ def _message(err: Any) -> str:
         opts = ", ".join(short_json(x) for x in err.validator_value)
         return f"expected one of {opts}, got {short_json(inst)}"
     if v == "additionalProperties":
-        return f"unexpected key(s): {err.message.split('(')[-1].rstrip(')')}"
+        known = list((err.schema or {}).get("properties") or {})
+        extra = sorted(k for k in inst if k not in known) if isinstance(inst, dict) else []
+        if not extra or (err.schema or {}).get("patternProperties"):
+            return f"unexpected key(s): {err.message.split('(')[-1].rstrip(')')}"
+        import difflib
+        parts = []
+        for k in extra:
+            close = difflib.get_close_matches(str(k), known, n=1, cutoff=0.6)
+            parts.append(repr(k) + (f" (did you mean {close[0]!r}?)" if close else ""))
+        return (f"unexpected key{'s' if len(extra) > 1 else ''} {', '.join(parts)}"
+                + (f"; expected keys: {', '.join(known)}" if len(known) <= 24 else ""))
     if v in ("minimum", "exclusiveMinimum", "maximum", "exclusiveMaximum"):
         op = {"minimum": "≥", "exclusiveMinimum": ">", "maximum": "≤", "exclusiveMaximum": "<"}[v]
         return f"must be {op} {err.validator_value}, got {short_json(inst)}"
