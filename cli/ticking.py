@@ -205,7 +205,9 @@ def _tick_classic(tree: Any, ticks: int, target: Any, bb: Any, world: Any, fh: A
                 why = "" if target is not None else (
                     " (the command ticks with no target: give --scenario or --target FILE.json, "
                     "or --declared stand-ins for nodes that read tick.target)")
-                raise b3py.TreeError(f"tick {i}: a node raised {type(e).__name__}: {e}{why}"
+                from b3py.core.node import where_raised
+                raise b3py.TreeError(f"tick {i}: a node raised {type(e).__name__}: {e}"
+                                     f"{where_raised(e)}{why}"
                                      ) from None
             click.echo(f"tick {i}: {status_name(s)}")
             report = getattr(world, "after_tick", None)

@@ -185,3 +185,28 @@ def test_a_v2_expression_b3py_cannot_compile_is_an_error_where_it_is(runner, tmp
     r = runner.invoke(cli, ["show", str(f)])  # (the editors' own check: a warning)
     assert r.exit_code == 0 and f"{f}:/root/children/0/args/value: warning: Check.value" in \
         r.output, r.output
+
+
+def test_a_node_that_raises_or_forgets_its_return_is_named(runner, tmp_path, monkeypatch):
+    """A tick that raised was reported as "a node raised KeyError" (which node?), and a tick
+    without its return printed "tick 1: None" and exit 0."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mine.py").write_text(
+        "import b3py\n"
+        "class Boom(b3py.Action):\n    def tick(self, tick):\n        return {}['x']\n"
+        "class Quiet(b3py.Action):\n    def tick(self, tick):\n        tick.target\n")
+
+    def tree(leaf):
+        f = tmp_path / f"{leaf}.json"
+        f.write_text(json.dumps({"title": "t", "root": "a", "nodes": {
+            "a": {"id": "a", "name": "Sequence", "children": ["b"]},
+            "b": {"id": "b", "name": leaf, "title": "the leaf"}}}))
+        return str(f)
+    r = runner.invoke(cli, ["tick", tree("Boom"), "--nodes", "mine.py"])
+    assert r.exit_code == 1 and "raised KeyError: 'x' in <Boom 'the leaf' id=b> at /nodes/b" \
+        in r.output, r.output
+    r = runner.invoke(cli, ["trials", tree("Boom"), "--nodes", "mine.py", "--scenario", "fire-2",
+                            "--trials", "1", "--iterations", "2", "-q", "--out", "o"])
+    assert r.exit_code == 1 and "in <Boom 'the leaf' id=b> at /nodes/b" in r.output, r.output
+    r = runner.invoke(cli, ["tick", tree("Quiet"), "--nodes", "mine.py"])
+    assert r.exit_code == 1 and "returned None, not a status" in r.output, r.output

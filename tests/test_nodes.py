@@ -312,10 +312,20 @@ class TestFixes:
         assert bb.get("openNodes", tree.id) == []
 
     def test_status_returned_as_is_even_if_not_a_status(self):
+        # behavior3js passes a tick's undefined up as is, and its tree returns it (compat);
+        # by default the tree's tick says so (fix I: a Python tick without its return)
         class Weird(b3py.Action):
             def tick(self, tick):
                 return None
-        assert run(b3py.Priority([Weird(), b3py.Succeeder()])) == [None]
+        tree = b3py.Priority([Weird(), b3py.Succeeder()])
+        assert run(tree, compat="behavior3js") == [None]
+        with pytest.raises(b3py.TreeError, match="tick returned None, not a status.*forget"):
+            run(b3py.Priority([Weird(), b3py.Succeeder()]))
+
+        class Numbered(b3py.Action):  # (a number equal to a status is one, as in behavior3js)
+            def tick(self, tick):
+                return 1
+        assert run(b3py.Sequence([Numbered()])) == [1]
 
 
 class TestCustomNodes:

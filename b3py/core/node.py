@@ -271,6 +271,28 @@ class SubTree(BaseNode):
         return ex(tick)
 
 
+def raised_in(exc: BaseException) -> BaseNode | None:
+    """The deepest node whose own method the exception ``exc`` came through (its traceback's
+    frames with a node as ``self``), to name it in the error; None when no node's did."""
+    found = None
+    tb = exc.__traceback__
+    while tb is not None:
+        me = tb.tb_frame.f_locals.get("self")
+        if isinstance(me, BaseNode):
+            found = me
+        tb = tb.tb_next
+    return found
+
+
+def where_raised(exc: BaseException) -> str:
+    """`` in <node> (its pointer)`` for the node ``exc`` came from, or ""."""
+    n = raised_in(exc)
+    if n is None:
+        return ""
+    ptr = getattr(n, "_source_ptr", "") or ""
+    return f" in {n!r}" + (f" at {ptr}" if ptr else "")
+
+
 def _new_id() -> str:
     import uuid
     return str(uuid.uuid4())

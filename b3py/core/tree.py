@@ -43,6 +43,17 @@ def _shared(last: list, curr: list) -> int:
     return p
 
 
+_STATUS_VALUES = frozenset(Status)
+
+
+def _is_status(v: Any) -> bool:
+    """A status, or a plain number equal to one (``return 1``, as behavior3js code does)."""
+    try:
+        return v in _STATUS_VALUES
+    except TypeError:  # (unhashable: a list, a dict)
+        return False
+
+
 class BehaviorTree:
     """A tree of node instances. It holds no per-agent state: that is in the Blackboard.
 
@@ -276,6 +287,10 @@ class BehaviorTree:
                 state = self._budget_exhausted(tick)
             elif self.exhausted is not None:
                 self.exhausted = None
+            if state.__class__ is not Status and self.compat is None and not _is_status(state):
+                raise TreeError(f"the tree's tick returned {state!r}, not a status: a node's "
+                                "tick returned it (a tick returns b3py.SUCCESS, FAILURE, RUNNING "
+                                "or ERROR: did one forget its return?)")
             last = mem.open_nodes
             curr = tick._stack
             if self.compat is None:

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from b3py.base.errors import B3Error, ConfigError, TreeError
+from b3py.core.node import where_raised
 from b3py.learning.nodes import labels, learning_nodes
 
 
@@ -108,7 +109,8 @@ def run_arm(settings: Any, data: Any, arm: str) -> list[dict]:
             raise TreeError(f"--batch ({arm}), iteration {it + 1}: {e}") from None
         except Exception as e:  # the user's node or world code: report it, no traceback
             raise TreeError(f"--batch ({arm}), iteration {it + 1}: the tree or the "
-                            f"{settings.scenario} world raised {type(e).__name__}: {e}") from None
+                            f"{settings.scenario} world raised {type(e).__name__}: {e}"
+                            f"{where_raised(e)}") from None
         if len(bt.exhausted):
             spent[bt.exhausted] += 1
             for a in bt.exhausted.tolist():

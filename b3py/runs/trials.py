@@ -244,8 +244,10 @@ def _iterate(tree: Any, world: Any, bb: Blackboard, iterations: int, tick_no: li
         except B3Error as e:
             raise TreeError(f"trial {index} ({arm}), iteration {i + 1}: {e}") from None
         except Exception as e:  # node or world code is the user's: report it, no traceback
+            from b3py.core.node import where_raised
             raise TreeError(f"trial {index} ({arm}), iteration {i + 1}: the tree or the "
-                            f"{scenario} world raised {type(e).__name__}: {e}") from None
+                            f"{scenario} world raised {type(e).__name__}: {e}"
+                            f"{where_raised(e)}") from None
         if tree.exhausted is not None:
             exhausted += 1
             why = why or tree.exhausted
