@@ -265,7 +265,7 @@ def nodes_cmd(name: str | None, nodes: tuple[str, ...], fmt: str, include_builti
             raise click.UsageError(f"no node named {name!r}" + (
                 f"; did you mean {' or '.join(map(repr, hint))}?" if hint else ""))
         click.echo(f"{name}  ({cls.category}, {'built-in' if cls.builtin else 'custom'})")
-        doc = " ".join((cls.__doc__ or "").split())
+        doc = " ".join((cls.__doc__ or "").split()).replace("``", "")  # (reST literals, plain)
         if doc:
             click.echo(f"  {doc}")
         if cls.title:
