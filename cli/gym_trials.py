@@ -30,7 +30,7 @@ def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None
             baseline: str | None, out: str | None, force: bool, no_plot: bool, quiet: bool,
             unsupported: dict, overrides: dict | None = None, debug: tuple | None = None,
             jobs: int = 1, cluster: str | None = None,
-            eval_episodes: int | None = None) -> None:
+            eval_episodes: int | None = None, trace_trial: int | None = None) -> None:
     """``debug``: (trial, port, breakpoints): that trial under the debugger instead. ``jobs``,
     ``cluster``: where the trials run (``b3py.runs.pool``; the report is the same)."""
     from b3py.runs.gym import report
@@ -50,6 +50,9 @@ def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None
                            overrides=overrides or {})
     if flat_episodes is not None and baseline != "flat-q":
         raise click.UsageError("--flat-episodes goes with --baseline flat-q")
+    if trace_trial is not None and trace_trial >= settings.trials:
+        raise click.BadParameter(f"{trace_trial} is not a trial of this run (0 to "
+                                 f"{settings.trials - 1})", param_hint="--trace-trial")
     if debug is not None and (jobs > 1 or cluster):
         raise click.UsageError("--debug runs one trial here: not with --jobs or --cluster")
     if debug is not None:
@@ -73,9 +76,14 @@ def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None
             sys.exit(130)
         with _DeferInterrupt() as late:  # the report is written as a unit
             rep, written = report.write(result, out_dir, plots=not no_plot)
+            if trace_trial is not None and not result["interrupted"]:
+                from b3py.runs.gym.training import trace_trial as trace
+                written.append(trace(settings, trace_trial, out_dir))
             od.finish(written)
     click.echo(report.markdown(rep), nl=False)
     plots = ", curves.png, curves.svg" if any(p.suffix == ".png" for p in written) else ""
+    if trace_trial is not None and not result["interrupted"]:
+        plots += f", trace-trial-{trace_trial:03d}.jsonl"
     click.echo(f"\nwrote {out_dir}/report.json, report.md, curves.csv{plots}, qtables/  ·  "
                f"{_cpu() - t0:.2f} s CPU")
     if result["interrupted"] or late.hit:

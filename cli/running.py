@@ -188,13 +188,13 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
                 seed if seed is not None else cfg.get("seed"), baseline or cfg.get("baseline"),
                 out or (str(base / cfg["out"]) if "out" in cfg else None), force, no_plot, quiet,
                 {"--iterations": iterations,
-                 "--trace-trial": trace_trial is not None and debug_port is None,
                  "--tick-budget": tick_budget, "--max-nodes": max_nodes,
                  "--tree": tree_name or cfg.get("tree_name"), "--nodes": nodes,
                  "--declared": declared}, cfg.get("overrides") or {},
                 (trace_trial or 0, debug_port, breakpoints) if debug_port is not None else None,
                 jobs=jobs or cfg.get("jobs") or 1, cluster=cluster,
-                eval_episodes=eval_episodes or cfg.get("eval_episodes"))
+                eval_episodes=eval_episodes or cfg.get("eval_episodes"),
+                trace_trial=trace_trial if debug_port is None else None)
         return
     if episodes is not None or eval_every is not None or flat_episodes is not None or \
             eval_episodes is not None:

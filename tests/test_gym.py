@@ -1010,3 +1010,32 @@ def test_ctrl_c_keeps_the_finished_gym_trials(tmp_path, jobs):
     assert rep["interrupted"] is True and 2 <= n < 100000
     assert f"(interrupted: {n} of 100000 trials finished)" in stdout
     assert len(list((out / "qtables").glob("*.json"))) == n
+
+
+def test_trace_trial_writes_the_reports_trial_of_a_gym_scenario(tmp_path):
+    """--trace-trial N was "not available with a gym scenario": it now writes trial N's
+    learning episodes (each episode's end a closed line), the report's very trial."""
+    args = ("trials", "--scenario", "gym:CliffWalking-v1", "--episodes", "20", "--trials", "2",
+            "--eval-every", "10", "-q", "--no-plot")
+    p = run_cli(*args, "--trace-trial", "1", "--out", str(tmp_path / "t"))
+    assert p.returncode == 0, p.stderr
+    assert "trace-trial-001.jsonl" in p.stdout
+    lines = [json.loads(x) for x in (tmp_path / "t" / "trace-trial-001.jsonl").read_text()
+             .splitlines()]
+    assert lines[0]["format"] == "b3py-trace"
+    assert sum(1 for x in lines[1:] if x.get("closed")) == 20  # (one closed line an episode)
+    q = json.loads((tmp_path / "t" / "qtables" / "trial-001.json").read_text())
+    (node,) = q["nodes"].values()
+    decisions = sum(len(x.get("decisions", [])) for x in lines[1:])
+    assert decisions == node["decisions"] > 0  # (the scores' ticks are not in it)
+    rep = json.loads((tmp_path / "t" / "report.json").read_text())
+    steps = rep["arms"]["tree"]["trials"][1]["steps"]
+    assert len([x for x in lines[1:] if not x.get("closed")]) == steps
+    assert run_cli(*args, "--out", str(tmp_path / "u")).returncode == 0
+    plain = json.loads((tmp_path / "u" / "report.json").read_text())
+    for r in (rep, plain):
+        for a in r["arms"].values():
+            a.pop("cpu_seconds")
+    assert rep == plain  # (tracing changed nothing)
+    p = run_cli(*args, "--trace-trial", "2", "--out", str(tmp_path / "v"))
+    assert p.returncode == 2 and "2 is not a trial of this run (0 to 1)" in p.stderr

@@ -87,12 +87,17 @@ def frozen(tree: Any):
     restored afterwards: scoring the policy changes nothing of the training run."""
     nodes = learning_nodes(tree)
     saved = [(n.frozen, n.rng.bit_generator.state, n.decisions, list(n.listeners)) for n in nodes]
+    tracer = getattr(tree, "tracer", None)  # (a traced trial: its scores are not in the trace)
     try:
+        if tracer is not None:
+            tree.trace(None)
         for n in nodes:
             n.frozen = True
             n.listeners.clear()
         yield
     finally:
+        if tracer is not None:
+            tree.trace(tracer)
         for n, (f, st, d, ls) in zip(nodes, saved):
             n.frozen = f
             n.rng.bit_generator.state = st
@@ -513,9 +518,67 @@ def _best_stationary(env: str, table: Table, horizon: int) -> float:
     return v
 
 
+class _Traced:
+    """A session that ticks the learning episodes with each tick's line written to a trace
+    (``b3py trials --trace-trial N``), each episode's end a closed line."""
+
+    def __init__(self, tree: Any, bb: Blackboard, path: str, file: str | None) -> None:
+        from b3py.traces.trace import Tracer, TraceWriter
+        self.tree, self.bb = tree, bb
+        self.tracer = Tracer()
+        tree.trace(self.tracer)
+        self.fh = open(path, "w", encoding="utf-8")  # noqa: SIM115  (closed by finish)
+        self.writer = TraceWriter(self.fh, tree, bb, file)
+        self.n = 0
+
+    def tick(self, world: Any) -> Any:
+        self.n += 1
+        status = self.tree.tick(world, self.bb)
+        self.writer.write(self.n, status, self.tracer)
+        return status
+
+    def close(self, world: Any, bb: Any) -> None:
+        self.tree.close(world, bb)
+        self.n += 1
+        self.writer.write(self.n, None, self.tracer, closed=True)
+
+    def finish(self) -> None:
+        self.tree.trace(None)
+        self.fh.close()
+
+
+def trace_trial(settings: GymSettings, index: int, out: Any, data: Any = None) -> Any:
+    """Run trial ``index`` again with the trace of its learning episodes written to
+    ``out/trace-trial-NNN.jsonl`` (atomically): the same trial as in the report, decision for
+    decision (the scores tick an untraced tree). Returns the path."""
+    import os
+    from pathlib import Path
+    if data is None:
+        data, _ = prepare(settings)
+    path = Path(out) / f"trace-trial-{index:03d}.jsonl"
+    tmp = path.with_name(f".{path.name}.b3py-tmp-{os.getpid()}-trace")
+    sessions: list = []
+
+    def traced(tree: Any, bb: Blackboard) -> _Traced:
+        sessions.append(_Traced(tree, bb, str(tmp), settings.tree))
+        return sessions[-1]
+    try:
+        run_trial(settings, index, data, ticker=traced)
+        for t in sessions:
+            t.finish()
+        os.replace(tmp, path)
+    finally:
+        for t in sessions:
+            if not t.fh.closed:
+                t.fh.close()
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
 def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) -> dict:
     """One trial; ``ticker(tree, blackboard)``: the session that ticks the learning episodes
-    (``b3py trials --debug``; the exact scores tick the tree itself)."""
+    (``b3py trials --debug``, ``--trace-trial``; the exact scores tick the tree itself)."""
     spec = EnvSpec.parse(settings.env)
     env = spec.make()
     layout = Layout(spec, env)
