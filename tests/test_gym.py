@@ -1039,3 +1039,28 @@ def test_trace_trial_writes_the_reports_trial_of_a_gym_scenario(tmp_path):
     assert rep == plain  # (tracing changed nothing)
     p = run_cli(*args, "--trace-trial", "2", "--out", str(tmp_path / "v"))
     assert p.returncode == 2 and "2 is not a trial of this run (0 to 1)" in p.stderr
+
+
+def test_an_agent_refuses_a_second_act_and_warns_of_another_environment():
+    import warnings
+
+    from b3py.runs.gym.scenario import shipped_tree
+    env = gym.make("Taxi-v4")
+    tree = b3py.gym.load(shipped_tree("Taxi-v4"))
+    agent = b3py.gym.Agent(tree, env, seed=0)
+    obs, _ = env.reset(seed=1)
+    agent.reset(obs)
+    obs, r, term, trunc, _ = env.step(agent.act(obs))
+    with pytest.raises(b3py.TreeError, match=r"act\(\) again before observe\(\)"):
+        agent.act(obs)
+    agent.observe(r, term, trunc, obs)
+    agent.act(obs)  # (after its observe: fine)
+    agent.close()
+    with warnings.catch_warnings(record=True) as got:
+        warnings.simplefilter("always")
+        b3py.gym.Agent(tree, gym.make("Taxi-v4", is_rainy=True))  # (a variant: no warning)
+        assert got == []
+        b3py.gym.Agent(tree, gym.make("CliffWalking-v1"))
+    assert [w.category for w in got] == [b3py.LoadWarning]
+    assert "is for Taxi-v4 (its env property), the environment given is CliffWalking-v1" in \
+        str(got[0].message)

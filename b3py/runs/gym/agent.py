@@ -70,6 +70,15 @@ class Agent:
                                   "tree file names no code to import; give Agent(tree, env)")
         spec = EnvSpec.parse(env) if isinstance(env, str) else EnvSpec(env.spec.id,
                                                                        dict(env.spec.kwargs))
+        meant = tree.properties.get("env")
+        if isinstance(meant, str) and meant and \
+                EnvSpec.parse(meant).env_id.split("-")[0] != spec.env_id.split("-")[0]:
+            import warnings
+
+            from b3py.classic.loader import LoadWarning
+            warnings.warn(f"the tree {tree.title!r} is for {meant} (its env property), the "
+                          f"environment given is {spec.env_id}: its nodes may read what this "
+                          "environment's observation does not have", LoadWarning, stacklevel=2)
         self.layout = Layout(spec, env if not isinstance(env, str) else spec.make())
         self.tree = tree
         self.world = _Held(self.layout, self)
@@ -87,6 +96,7 @@ class Agent:
         self._threads = _greenlet is None  # hand over between threads instead
         self._held = False  # a tick waits at its step
         self._ending = False
+        self._acted = False  # an action given, its outcome (observe) not yet
 
     # ---- the loop's side ----------------------------------------------------------------
     def reset(self, observation: Any) -> None:
@@ -98,13 +108,19 @@ class Agent:
         w.steps = 0
         w.episode_return = 0.0
         w.show(observation)
+        self._acted = False
 
     def act(self, observation: Any) -> int:
         """The tree's action (its index) at ``observation``."""
+        if self._acted:
+            raise TreeError("act() again before observe(): give the last action's outcome "
+                            "first, agent.observe(reward, terminated, truncated) (its reward "
+                            "would be lost, and the learning nodes would learn without it)")
         self.world.show(observation)
         self._run_tree()
         if self._why != "action":
             raise TreeError("the tree ended without taking an action")
+        self._acted = True
         return self.world.chosen  # type: ignore[return-value]
 
     def observe(self, reward: float, terminated: bool = False, truncated: bool = False,
@@ -114,6 +130,7 @@ class Agent:
         observation part None); give a truncated one's last ``observation``, which the
         learning nodes bootstrap from (without it they see the state before the step)."""
         w = self.world
+        self._acted = False
         w.add_reward(float(reward))
         w.steps += 1
         w.episode_return += float(reward)
