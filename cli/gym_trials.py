@@ -50,6 +50,13 @@ def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None
                            overrides=overrides or {})
     if flat_episodes is not None and baseline != "flat-q":
         raise click.UsageError("--flat-episodes goes with --baseline flat-q")
+    if eval_episodes is not None:
+        from b3py.runs.gym.envs import EnvSpec
+        from b3py.runs.gym.exact import as_table
+        if as_table(EnvSpec.parse(env).make()) is not None:
+            raise click.UsageError(f"--eval-episodes: gym:{env} is scored exactly (on its "
+                                   "transition table, or Blackjack's rules); sampled episodes "
+                                   "are for an environment without one")
     if trace_trial is not None and trace_trial >= settings.trials:
         raise click.BadParameter(f"{trace_trial} is not a trial of this run (0 to "
                                  f"{settings.trials - 1})", param_hint="--trace-trial")

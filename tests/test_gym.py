@@ -267,6 +267,8 @@ def test_trials_command_writes_the_report(tmp_path):
     (["--scenario", "gym:Taxi-v4,is_rainy"], "'is_rainy' is not key=value"),
     (["--scenario", "gym:CartPole-v1"], "b3py ships no tree for CartPole-v1"),
     (["--scenario", "gym:Pendulum-v1"], "its action space is Box"),
+    (["--scenario", "gym:Taxi-v4", "--eval-episodes", "5"],
+     "--eval-episodes: gym:Taxi-v4 is scored exactly"),
     (["--scenario", "gym:Taxi-v4", "--iterations", "5"], "--iterations: not available with a"),
     (["--scenario", "fire-2", "--episodes", "5"],
      "--episodes, --eval-every, --eval-episodes and --flat-episodes"),
