@@ -183,6 +183,21 @@ def _v2_classes(nodes: tuple[str, ...]) -> dict:
     """V2Node classes named by --nodes and by b3py.nodes plugins (the same registry)."""
     return _registry(nodes).v2_classes()
 
+def _write_report(od: Any, out_dir: Any, finished: bool, write: Any) -> tuple[Any, list, bool]:
+    """A trials run's report written as a unit (``write()`` -> (report, files), then the output
+    folder finished; a Ctrl-C meanwhile waits until every file is in place): (report, files,
+    whether a Ctrl-C came meanwhile). A run interrupted before any trial ``finished`` writes
+    nothing and exits 130."""
+    if not finished:
+        click.echo(f"interrupted before the first trial finished: nothing written ({out_dir} "
+                   "is as it was)", err=True)
+        sys.exit(130)
+    with _DeferInterrupt() as late:
+        rep, written = write()
+        od.finish(written)
+    return rep, written, late.hit
+
+
 class _DeferInterrupt:
     """Ctrl-C while the report is written waits until every file of it is in place."""
 

@@ -5,12 +5,13 @@ from __future__ import annotations
 import os
 import sys
 from pathlib import Path
+from typing import Any
 
 import click
 
 from b3py.base.errors import ConfigError
 
-from .common import _DeferInterrupt, _show_warnings
+from .common import _show_warnings, _write_report
 
 
 def shipped_tree(env: str) -> str:
@@ -77,22 +78,20 @@ def run_gym(env: str, tree: str | None, trials: int | None, episodes: int | None
             if not quiet:
                 click.echo(f"trials: {done[0]}/{settings.trials} done", err=True)
         result = run(settings, progress, jobs=jobs, cluster=cluster, warned=_show_warnings)
-        if result["interrupted"] and not result["results"]:
-            click.echo(f"interrupted before the first trial finished: nothing written ({out_dir} "
-                       "is as it was)", err=True)
-            sys.exit(130)
-        with _DeferInterrupt() as late:  # the report is written as a unit
+        def write() -> tuple[Any, list]:
             rep, written = report.write(result, out_dir, plots=not no_plot)
             if trace_trial is not None and not result["interrupted"]:
                 from b3py.runs.gym.training import trace_trial as trace
                 written.append(trace(settings, trace_trial, out_dir))
-            od.finish(written)
+            return rep, written
+        rep, written, late = _write_report(
+            od, out_dir, not result["interrupted"] or bool(result["results"]), write)
     click.echo(report.markdown(rep), nl=False)
     plots = ", curves.png, curves.svg" if any(p.suffix == ".png" for p in written) else ""
     if trace_trial is not None and not result["interrupted"]:
         plots += f", trace-trial-{trace_trial:03d}.jsonl"
     click.echo(f"\nwrote {out_dir}/report.json, report.md, curves.csv{plots}, qtables/  ·  "
                f"{_cpu() - t0:.2f} s CPU")
-    if result["interrupted"] or late.hit:
+    if result["interrupted"] or late:
         click.echo("interrupted: the report holds the finished trials only", err=True)
         sys.exit(130)

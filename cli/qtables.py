@@ -160,7 +160,12 @@ def qtable_rebind(file: str, tree_file: str, scenario: str | None, nodes: tuple[
     reg = _registry(nodes)
     if scenario:
         _with_scenario(reg, scenario)
-    tree = b3py.load(tree_file, reg, declared=declared, qtables=False, warn=False)
+    from b3py import v2
+    data, _ = b3py.loader.read_source(tree_file)
+    if v2.is_v2(data):  # (a Behavior3 v2 tree's learning nodes keep Q-tables too)
+        tree = v2.load(tree_file, nodes=reg, declared=declared, data=data)
+    else:
+        tree = b3py.load(tree_file, reg, declared=declared, qtables=False, warn=False)
     got = qt.rebind(file, tree)
     titles = {n.id: n.title or n.id for n in qt._learners(tree)}
     for what in ("kept", "emptied"):

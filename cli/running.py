@@ -14,8 +14,8 @@ from b3py.base.errors import B3Error, ConfigError
 
 from .common import (
     SEEDS,
-    _DeferInterrupt,
     _not_b3py_file,
+    _write_report,
     debug_options,
     declared_option,
     max_nodes_option,
@@ -235,16 +235,15 @@ def trials(source: str | None, scenario: str | None, trials: int | None, iterati
         total = settings.trials * (2 if settings.baseline else 1)
         with _Progress(total, quiet) as progress:
             result = tr.run(settings, progress, prepared, pool)
-        if result["interrupted"] and not any(r["arm"] == "learning" for r in result["results"]):
-            click.echo(f"interrupted before the first trial finished: nothing written ({out_dir} "
-                       "is as it was)", err=True)
-            sys.exit(130)
-        with _DeferInterrupt() as late:  # the report is written as a unit
+        def write() -> tuple[Any, list]:
             rep, written = report.write(result, out_dir, plots=not no_plot)
             if trace_trial is not None and not result["interrupted"]:
                 written.append(tr.trace_trial(settings, trace_trial, out_dir, prepared[0]))
-            od.finish(written)
-    if late.hit:
+            return rep, written
+        rep, written, late = _write_report(
+            od, out_dir, not result["interrupted"] or
+            any(r["arm"] == "learning" for r in result["results"]), write)
+    if late:
         result["interrupted"] = True
     click.echo(report.markdown(rep), nl=False)
     spent = [r for r in result["results"] if r.get("exhausted_ticks")]

@@ -724,12 +724,8 @@ def test_a_merged_search_goes_deeper_than_the_interpreters_recursion():
     assert world.steps == 100 and world.truncated
 
 
-def test_one_exact_score_searches_a_bounded_number_of_states(monkeypatch):
-    # a tree that has learnt little wanders, and each start of Taxi could search TIE_STATES
-    # states tick by tick: an undertrained tree's score took minutes. All the starts of one
-    # score share SCORE_STATES; past it a start is one draw of its ties, counted in `sampled`
-    from b3py.learning.nodes import learning_nodes
-    from b3py.runs.gym import training
+def _trained_taxi():
+    """A Taxi tree trained 100 episodes (seed 1), and a table of its first 20 starts."""
     from b3py.runs.gym.scenario import shipped_tree
     env, lay = layout_of("Taxi-v4")
     table = as_table(env)
@@ -738,8 +734,18 @@ def test_one_exact_score_searches_a_bounded_number_of_states(monkeypatch):
     tree = b3py.gym.load(shipped_tree("Taxi-v4"), seed=1)
     world = GymWorld(lay, env)
     bb = Blackboard()
-    for e in range(100):  # (its ties meet: five starts searched tick by tick)
+    for e in range(100):
         run_episode(tree, world, e, bb)
+    return tree, env, lay, table
+
+
+def test_one_exact_score_searches_a_bounded_number_of_states(monkeypatch):
+    # a tree that has learnt little wanders, and each start of Taxi could search TIE_STATES
+    # states tick by tick: an undertrained tree's score took minutes. All the starts of one
+    # score share SCORE_STATES; past it a start is one draw of its ties, counted in `sampled`
+    from b3py.learning.nodes import learning_nodes
+    from b3py.runs.gym import training
+    tree, env, lay, table = _trained_taxi()  # (its ties meet: five starts searched tick by tick)
     assert learning_nodes(tree)
     searched = []
     real = training.merged_episode
@@ -766,19 +772,9 @@ def test_one_exact_score_searches_a_bounded_number_of_states(monkeypatch):
 
 
 def _searched_taxi(monkeypatch):
-    """A Taxi tree trained 100 episodes, its first 20 starts, and a count of each tick-by-tick
-    search's states."""
+    """``_trained_taxi``, and whether each tick-by-tick search found its start's value."""
     from b3py.runs.gym import training
-    from b3py.runs.gym.scenario import shipped_tree
-    env, lay = layout_of("Taxi-v4")
-    table = as_table(env)
-    starts = table.starts()[:20]
-    table.starts = lambda: starts
-    tree = b3py.gym.load(shipped_tree("Taxi-v4"), seed=1)
-    world = GymWorld(lay, env)
-    bb = Blackboard()
-    for e in range(100):
-        run_episode(tree, world, e, bb)
+    tree, env, lay, table = _trained_taxi()
     searched = []
     real = training.merged_episode
 

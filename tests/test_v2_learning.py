@@ -298,3 +298,28 @@ def test_an_interrupted_masked_choice_bootstraps_from_what_is_allowed():
         chosen = next(i for i, v in enumerate(la.n[(0,)]) if v)
         assert chosen in (1, 2)  # (B or C: what the first mask allowed)
         assert la.q[(0,)][chosen] == pytest.approx(want), mask
+
+
+def test_rebind_fits_a_v2_tree_s_q_table_to_its_edited_tree(tmp_path):
+    # `b3py qtable rebind` reads v2 trees too: the learning action whose actions changed starts
+    # empty, the composite whose choices did not keeps its table
+    import json
+
+    from b3py.cli.main import cli
+    from click.testing import CliRunner
+    f = tmp_path / "learn.json"
+    f.write_text(json.dumps(LEARN_TREE))
+    q = tmp_path / "q.json"
+    run = CliRunner().invoke
+    assert run(cli, ["tick", str(f), "--ticks", "30", "--qtables", str(q)]).exit_code == 0
+    before = json.loads(q.read_text())
+    bad = json.loads(json.dumps(LEARN_TREE))
+    bad["root"]["children"][1]["children"][1]["args"]["actions"] = ["A", "B", "C"]
+    f.write_text(json.dumps(bad))
+    r = run(cli, ["qtable", "rebind", str(q), "--tree", str(f)])
+    assert r.exit_code == 0 and "kept 1" in r.output and "emptied 1" in r.output, r.output
+    after = json.loads(q.read_text())
+    assert after["nodes"]["1"]["states"] == before["nodes"]["1"]["states"] != []
+    assert after["nodes"]["5"]["states"] == [] and after["nodes"]["5"]["actions"] == ["A", "B", "C"]
+    r = run(cli, ["tick", str(f), "--ticks", "1", "--qtables", str(q)])
+    assert r.exit_code == 0, r.output
