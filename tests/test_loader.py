@@ -58,8 +58,13 @@ class TestSamples:
         path = sample("handwritten_behavior3js-test-serialization_load-custom-nodes.json")
         with pytest.raises(b3py.LoadError, match="Condition"):
             b3py.load(path)
+        # the base Condition's tick returns nothing, as in JS: compat mode returns it, as
+        # behavior3js does; the default mode says so (fix I)
+        tree = b3py.load(path, {"Condition": b3py.Condition}, compat="behavior3js")
+        assert tick_once(tree) is None
         tree = b3py.load(path, {"Condition": b3py.Condition})
-        assert tick_once(tree) is None  # the base Condition's tick returns nothing, as in JS
+        with pytest.raises(b3py.TreeError, match="returned None, not a status"):
+            tick_once(tree)
 
     def test_all_builtin_nodes(self):
         tree = b3py.load(sample("editor-0.3.0_tree_all-builtin-nodes.json"))
