@@ -464,3 +464,23 @@ def test_a_big_tree_is_drawn_readable_and_follows_the_tick(tmp_path, page_of):
     page.keyboard.press("f")
     assert inside(max(statuses(lines[30]), key=depth))
     assert not errors, errors
+
+
+def test_a_node_titled_by_its_name_shows_its_arguments(tmp_path, page_of):
+    """v2 nodes without a desc were boxes all reading "Log" or "Wait": which one is which?"""
+    trace = tmp_path / "v2.jsonl"
+    r = CliRunner().invoke(cli, ["tick", str(V2_SAMPLE), "--ticks", "2", "--trace", str(trace)])
+    assert r.exit_code == 0, r.output
+    head = json.loads(trace.read_text().splitlines()[0])
+    html = tmp_path / "v2.html"
+    assert CliRunner().invoke(cli, ["view", str(trace), "-o", str(html)]).exit_code == 0
+    page, _requests, errors = page_of(html)
+    plain = [n for n in head["tree"]["nodes"] if n["title"] == n["name"] and
+             any(isinstance(v, (int, float, str)) and v != "" for v in n["properties"].values())]
+    assert plain, "the sample needs a node titled by its name, with an argument"
+    for n in plain:
+        sub = page.locator(f'g.node[data-id="{n["id"]}"] text.name').text_content()
+        k, v = next((k, v) for k, v in n["properties"].items()
+                    if isinstance(v, (int, float, str)) and v != "")
+        assert sub.startswith(f'{n["name"]} · {k}='), sub
+    assert not errors, errors
