@@ -135,6 +135,8 @@ def _b3py_file(path: str) -> tuple[list, list, str] | None:
         return qtable.check(data, path), [], "b3py Q-table"
     if kind == "b3py-sweep":
         return list(schemas.check(data, "sweep-result.schema.json", path)), [], "b3py sweep result"
+    if kind == "b3py-gym-report":
+        return list(schemas.check(data, "gym-report.schema.json", path)), [], "b3py gym report"
     return list(schemas.check(data, "report.schema.json", path)), [], "b3py report"
 
 def _trace_problems(path: str) -> list:

@@ -138,6 +138,8 @@ _OWN_KINDS = {"b3py-trace": ("a b3py trace", "b3py view FILE (b3py validate FILE
               "b3py-qtable": ("a b3py Q-table file", "b3py qtable show FILE"),
               "b3py-report": ("a b3py trials report", "read report.md beside it, or b3py validate "
                               "FILE"),
+              "b3py-gym-report": ("a b3py trials report of a gym scenario", "read report.md "
+                                  "beside it, or b3py validate FILE"),
               "experiment": ("a b3py experiment file", "b3py trials FILE (b3py validate FILE "
                              "checks it)"),
               "sweep-file": ("a b3py sweep file", "b3py sweep FILE (b3py validate FILE checks "
@@ -171,7 +173,7 @@ def _own_file(path: str) -> tuple[str, Any] | None:
     except B3Error:
         return None
     if isinstance(data, dict) and data.get("format") in ("b3py-qtable", "b3py-report",
-                                                         "b3py-sweep"):
+                                                         "b3py-gym-report", "b3py-sweep"):
         return data["format"], data
     return None
 

@@ -210,3 +210,24 @@ def test_a_node_that_raises_or_forgets_its_return_is_named(runner, tmp_path, mon
     assert r.exit_code == 1 and "in <Boom 'the leaf' id=b> at /nodes/b" in r.output, r.output
     r = runner.invoke(cli, ["tick", tree("Quiet"), "--nodes", "mine.py"])
     assert r.exit_code == 1 and "returned None, not a status" in r.output, r.output
+
+
+def test_validate_checks_a_gym_report(runner, tmp_path):
+    """`validate` of a gym trials report said "not a Behavior3 file"; its schema ships."""
+    out = tmp_path / "o"
+    r = runner.invoke(cli, ["trials", "--scenario", "gym:CliffWalking-v1", "--episodes", "5",
+                            "--trials", "1", "--eval-every", "5", "--out", str(out), "-q",
+                            "--no-plot"])
+    assert r.exit_code == 0, r.output
+    rep = out / "report.json"
+    r = runner.invoke(cli, ["validate", str(rep)])
+    assert r.exit_code == 0 and "ok (b3py gym report)" in r.output, r.output
+    data = json.loads(rep.read_text())
+    data["arms"]["tree"]["final_mean"] = "x"
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(data))
+    r = runner.invoke(cli, ["validate", str(bad)])
+    assert r.exit_code == 2 and f"{bad}:/arms/tree/final_mean: expected number or null" in \
+        r.output, r.output
+    r = runner.invoke(cli, ["show", str(rep)])
+    assert r.exit_code == 2 and "this is a b3py trials report of a gym scenario" in r.output
