@@ -1062,3 +1062,20 @@ def test_an_agent_refuses_a_second_act_and_warns_of_another_environment():
     assert [w.category for w in got] == [b3py.LoadWarning]
     assert "is for Taxi-v4 (its env property), the environment given is CliffWalking-v1" in \
         str(got[0].message)
+
+
+def test_a_sweep_of_an_environment_without_a_table_writes_a_best_yaml_that_runs(tmp_path):
+    """best.yaml always said `baseline: flat-q`, which CartPole's array observation refuses:
+    the sweep's own experiment did not run."""
+    tree = _one_state_tree(tmp_path)
+    sweep = tmp_path / "s.yaml"
+    sweep.write_text(f"scenario: gym:CartPole-v1\ntree: {tree.name}\nepisodes: 4\n"
+                     "trials_per_point: 1\nseed: 0\nbudget: {points: 2}\nobjective: return\n"
+                     "train_seeds: [0]\nholdout_seeds: {from: 1, to: 1}\nholdout_trials: 1\n"
+                     "space:\n  Move:\n    alpha: {low: 0.1, high: 1.0}\n")
+    p = run_cli("sweep", str(sweep), "--out", str(tmp_path / "sw"), "--no-plot")
+    assert p.returncode == 0, p.stderr
+    best = (tmp_path / "sw" / "best.yaml").read_text()
+    assert "baseline" not in best, best
+    p = run_cli("trials", str(tmp_path / "sw" / "best.yaml"), "-q", "--no-plot")
+    assert p.returncode == 0 and "no transition table" in p.stdout, p.stderr

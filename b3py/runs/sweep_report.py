@@ -59,9 +59,14 @@ def best_yaml(result: dict, out: Path) -> str | None:
     if s.get("tree_name"):
         doc["tree_name"] = s["tree_name"]
     gym = s["scenario"].startswith("gym:")  # (its trials are episodes; its baseline flat-q)
+    baseline: str | None = "random"
+    if gym:  # (where flat Q-learning can learn a table over the observations)
+        from b3py.runs.gym.envs import EnvSpec
+        from b3py.runs.gym.training import flat_fits
+        baseline = "flat-q" if flat_fits(EnvSpec.parse(s["scenario"][4:]).make()) else None
     doc.update({"trials": s["holdout_trials"], ("episodes" if gym else "iterations"):
                 s["iterations"], "seed": s["holdout_seeds"][0],
-                "baseline": "flat-q" if gym else "random",
+                **({"baseline": baseline} if baseline else {}),
                 "out": "best-trials", "overrides": best["overrides"]})
     head = (f"# The best point of the sweep (point {best['number']}, objective "
             f"{_f(best['value'])} on the training seeds).\n# b3py trials {out / 'best.yaml'}\n")
@@ -70,7 +75,8 @@ def best_yaml(result: dict, out: Path) -> str | None:
 
 def _objective(s: dict) -> str:
     if s["scenario"].startswith("gym:"):
-        return "the greedy tree's exact return after the episodes (mean over trials)"
+        return ("the greedy tree's return after the episodes, exact (sampled where the "
+                "environment has no transition table; mean over trials)")
     return "the mean of the accuracies" if s["objective"] == "mean" else md(s["objective"])
 
 

@@ -648,6 +648,16 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
     return out
 
 
+def flat_fits(env: Any, table: Any = False) -> bool:
+    """Can flat Q-learning (``--baseline flat-q``) learn a table over the environment's
+    observations: a discrete observation space, or a table of its own (Blackjack's)?
+    ``table``: ``as_table(env)`` when the caller has it."""
+    from gymnasium import spaces
+    if table is False:
+        table = as_table(env)
+    return table is not None or isinstance(env.observation_space, spaces.Discrete)
+
+
 def _flat_trial(tree: Any, env: Any, table: Table | None, layout: Layout, seeds: list[int],
                 marks: list[int], flat_ss: Any, optimum: float | None) -> dict:
     nodes = learning_nodes(tree)
@@ -655,10 +665,8 @@ def _flat_trial(tree: Any, env: Any, table: Table | None, layout: Layout, seeds:
     if ref is None:
         raise ConfigError("--baseline flat-q takes α, γ and ε from the tree's learning nodes: "
                           "the tree has none")
-    from gymnasium import spaces
-
     from b3py.runs.gym.blackjack import Score
-    if table is None and not isinstance(env.observation_space, spaces.Discrete):
+    if not flat_fits(env, table):
         raise ConfigError(f"--baseline flat-q learns a table over the observation: "
                           f"{env.observation_space} is not one discrete space")
     n_states = table.n_states if table is not None else int(env.observation_space.n)
