@@ -1079,3 +1079,17 @@ def test_a_sweep_of_an_environment_without_a_table_writes_a_best_yaml_that_runs(
     assert "baseline" not in best, best
     p = run_cli("trials", str(tmp_path / "sw" / "best.yaml"), "-q", "--no-plot")
     assert p.returncode == 0 and "no transition table" in p.stdout, p.stderr
+
+
+def test_a_keyword_argument_may_be_a_json_list():
+    """`gym:FrozenLake-v1,desc=["SF","FG"]` (a map of one's own) was split at the list's
+    comma: "'"FG"]' is not key=value"."""
+    spec = EnvSpec.parse('FrozenLake-v1,desc=["SF", "FG"],is_slippery=false')
+    assert spec.kwargs == {"desc": ["SF", "FG"], "is_slippery": False}
+    assert EnvSpec.parse(str(spec)).kwargs == spec.kwargs
+    assert EnvSpec.parse('Taxi-v4,name="a,b"').kwargs == {"name": "a,b"}
+    env = spec.make()
+    assert env.unwrapped.desc.shape == (2, 2)
+    p = run_cli("tick", "--scenario", 'gym:FrozenLake-v1,desc=["SF","FG"],is_slippery=false',
+                "--ticks", "3")
+    assert p.returncode == 0 and "(row 1, col 1)" in p.stdout, p.stdout + p.stderr

@@ -49,7 +49,7 @@ class EnvSpec:
 
     @classmethod
     def parse(cls, text: str) -> EnvSpec:
-        env_id, *rest = [p.strip() for p in text.split(",")]
+        env_id, *rest = [p.strip() for p in _split_args(text)]
         if not env_id:
             raise ScenarioError(f"gym:{text}: give an environment id, e.g. gym:Taxi-v4")
         kw: dict[str, Any] = {}
@@ -151,6 +151,31 @@ class EnvSpec:
             raise ScenarioError(f"gym:{self}: its action space is {env.action_space}: b3py's "
                                 "learning nodes choose among discrete actions")
         return env
+
+
+def _split_args(text: str) -> list[str]:
+    """``ENV_ID,key=value,...`` split at the commas outside JSON brackets and strings (a
+    value may be a list: ``desc=["SF","FG"]``)."""
+    parts, depth, quoted, start, i = [], 0, False, 0, 0
+    while i < len(text):
+        c = text[i]
+        if quoted:
+            if c == "\\":
+                i += 1
+            elif c == '"':
+                quoted = False
+        elif c == '"':
+            quoted = True
+        elif c in "[{":
+            depth += 1
+        elif c in "]}":
+            depth = max(0, depth - 1)
+        elif c == "," and depth == 0:
+            parts.append(text[start:i])
+            start = i + 1
+        i += 1
+    parts.append(text[start:])
+    return parts
 
 
 class Layout:
