@@ -59,13 +59,14 @@ def build(source: str, out: str, palette: str | None) -> None:
         trees = [t for t in trees if out_dir.resolve() not in t.resolve().parents]
     errors: list = []
     warnings: list = []
-    built = skipped = 0
+    built = skipped = unread = 0
     for t in trees:
         parse_warnings: list = []
         try:
             data, _ = b3py.loader.read_source(str(t), parse_warnings)
         except B3Error as e:
             errors += getattr(e, "problems", [])
+            unread += 1  # (counted among the files: its errors are)
             continue
         if not v2.is_v2(data):
             continue  # not a tree (a palette, a settings file)
@@ -74,6 +75,7 @@ def build(source: str, out: str, palette: str | None) -> None:
                                 parse_warnings=parse_warnings)
         except B3Error as e:
             errors += getattr(e, "problems", [])
+            unread += 1
             continue
         errors += proj.errors
         warnings += proj.warnings
@@ -95,7 +97,9 @@ def build(source: str, out: str, palette: str | None) -> None:
         click.echo(f"build: {dest}")
     for line in summarize(list(dict.fromkeys(errors + warnings))):
         click.echo(line, err=True)
-    click.echo(f"built {built} tree(s), skipped {skipped}; "
-               + count_line(len(set(errors)), len(set(warnings)), built + skipped), err=True)
+    click.echo(f"built {built} tree(s), skipped {skipped}"
+               + (f", {unread} not read (errors above)" if unread else "") + "; "
+               + count_line(len(set(errors)), len(set(warnings)), built + skipped + unread),
+               err=True)
     if errors:
         sys.exit(2)

@@ -231,3 +231,19 @@ def test_validate_checks_a_gym_report(runner, tmp_path):
         r.output, r.output
     r = runner.invoke(cli, ["show", str(rep)])
     assert r.exit_code == 2 and "this is a b3py trials report of a gym scenario" in r.output
+
+
+def test_build_counts_a_tree_it_could_not_read(runner, tmp_path):
+    """A workspace with an unreadable tree said "2 errors ... in 5 files" for six files."""
+    import shutil
+
+    from helpers import DATA
+    ws = tmp_path / "ws"
+    shutil.copytree(DATA / "behavior3-v2-samples" / "zhandouxiaojiji-behavior3editor@9d0261f" /
+                    "sample", ws)
+    (ws / "vars" / "broken.json").write_text('{"name": "x", "root": {')
+    r = runner.invoke(cli, ["build", str(ws / "workspace.b3-workspace"), "-o", str(tmp_path / "o")])
+    assert r.exit_code == 2, r.output
+    assert "built 5 tree(s), skipped 0, 1 not read (errors above); 1 error, 0 warnings in 6 " \
+        "files" in r.output, r.output
+    assert f"{ws / 'vars' / 'broken.json'}:/: invalid JSON" in r.output
