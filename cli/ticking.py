@@ -29,6 +29,22 @@ from .common import (
 )
 
 
+def _save_qtables(tree: Any, qtables: str | None, v2: bool = False) -> None:
+    """The tree's Q-tables saved after the last tick (``--qtables``, or its nodes' own files),
+    each file said; with --qtables and no learning node, that is said instead of nothing."""
+    from b3py.learning import qtable
+    if qtables and not qtable._learners(tree):
+        click.echo(f"no Q-table written to {qtables}: the tree has no learning node", err=True)
+        return
+    if v2:
+        if qtables:
+            b3py.qtable.save(tree, qtables)
+            click.echo(f"saved Q-tables to {qtables}")
+        return
+    for p in b3py.qtable.save_all(tree, qtables):
+        click.echo(f"saved Q-tables to {p}")
+
+
 def _json_object(path: str, what: str) -> dict:
     from b3py.base.errors import LoadError
     try:
@@ -161,8 +177,7 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
             return new_tree(t), tt, w, new_blackboard(), t
         debug_classic((tree, target, world, bb, now), again, ticks, clock_step, file,
                       debug_port, breakpoints, trace_path, _tick_classic)
-        for p in b3py.qtable.save_all(tree, qtables):
-            click.echo(f"saved Q-tables to {p}")
+        _save_qtables(tree, qtables)
         return
     tracer = Tracer() if trace_path else None
     if tracer:
@@ -180,8 +195,7 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
             raise
         from b3py.base.errors import WriteError
         raise WriteError(trace_path, e, stream=True) from None
-    for p in b3py.qtable.save_all(tree, qtables):
-        click.echo(f"saved Q-tables to {p}")
+    _save_qtables(tree, qtables)
 
 def _tick_classic(tree: Any, ticks: int, target: Any, bb: Any, world: Any, fh: Any,
                   tracer: Any, file: str, clock_step: int | None, now: list,
@@ -279,9 +293,7 @@ def _tick_v2(file: str, ticks: int, dt: float, seed: int, bb_file: str | None,
         finally:
             if recorder is not None:
                 recorder.__exit__(None, None, None)
-    if qtables:
-        b3py.qtable.save(tree, qtables)
-        click.echo(f"saved Q-tables to {qtables}")
+    _save_qtables(tree, qtables, v2=True)
 
 def _v2_ticks(tree: Any, ticks: int, dt: float, recorder: Any, ticker: Any = None) -> None:
     """``ticker()``: how a tick is made (a debugger's session), else the recorder or the tree."""

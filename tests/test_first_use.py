@@ -247,3 +247,23 @@ def test_build_counts_a_tree_it_could_not_read(runner, tmp_path):
     assert "built 5 tree(s), skipped 0, 1 not read (errors above); 1 error, 0 warnings in 6 " \
         "files" in r.output, r.output
     assert f"{ws / 'vars' / 'broken.json'}:/: invalid JSON" in r.output
+
+
+def test_tick_says_when_qtables_has_nothing_to_save(runner, tmp_path):
+    """`tick --qtables q.json` of a tree without learning nodes said nothing and wrote nothing
+    (classic), or wrote an empty table (v2)."""
+    from helpers import DATA
+    tree = tmp_path / "t.json"
+    tree.write_text(json.dumps({"title": "t", "root": "a", "nodes": {
+        "a": {"id": "a", "name": "Succeeder"}}}))
+    v2_tree = DATA / "behavior3-v2-samples" / "zhongfq-behavior3-ts@f905669" / "example" / \
+        "test-parallel.json"
+    for f in (tree, v2_tree):
+        q = tmp_path / "q.json"
+        r = runner.invoke(cli, ["tick", str(f), "--qtables", str(q)])
+        assert r.exit_code == 0, r.output
+        assert f"no Q-table written to {q}: the tree has no learning node" in r.output, r.output
+        assert not q.exists()
+    q = tmp_path / "q.json"
+    r = runner.invoke(cli, ["tick", "--scenario", "fire-2", "--qtables", str(q)])
+    assert r.exit_code == 0 and f"saved Q-tables to {q}" in r.output and q.exists()
