@@ -267,3 +267,21 @@ def test_tick_says_when_qtables_has_nothing_to_save(runner, tmp_path):
     q = tmp_path / "q.json"
     r = runner.invoke(cli, ["tick", "--scenario", "fire-2", "--qtables", str(q)])
     assert r.exit_code == 0 and f"saved Q-tables to {q}" in r.output and q.exists()
+
+
+def test_a_file_that_is_not_json_text_says_so(runner, tmp_path):
+    """A PNG gave Python's codec message; a CSV "Expecting value" at line 1, column 1."""
+    png = tmp_path / "a.png"
+    png.write_bytes(b"\x89PNG\r\n\x1a\n")
+    csv = tmp_path / "points.csv"
+    csv.write_text("number,value\n0,1\n")
+    r = runner.invoke(cli, ["validate", str(png), str(csv)])
+    assert r.exit_code == 2, r.output
+    assert f"{png}: not UTF-8 text (byte 0x89 at offset 0): expected a JSON file" in r.output
+    assert "codec" not in r.output
+    assert f"{csv}:/: invalid JSON at line 1, column 1: Expecting value (it does not start " \
+        "like JSON, with { or [: is it a JSON file?)" in r.output, r.output
+    bad = tmp_path / "t.json"
+    bad.write_text('{"a": 1,}')  # (a JSON file with a defect: no such hint)
+    r = runner.invoke(cli, ["validate", str(bad)])
+    assert "line 1, column 9" in r.output and "does not start like JSON" not in r.output

@@ -39,7 +39,10 @@ def read_source(source: Any, warnings: list | None = None) -> tuple[Any, str]:
             raise LoadError([Problem(name, None, "no such file")]) from None
         except IsADirectoryError:
             raise LoadError([Problem(name, None, "is a directory, expected a JSON file")]) from None
-        except (OSError, UnicodeDecodeError) as e:
+        except UnicodeDecodeError as e:
+            raise LoadError([Problem(name, None, f"not UTF-8 text (byte 0x{e.object[e.start]:02x} "
+                                     f"at offset {e.start}): expected a JSON file")]) from None
+        except OSError as e:
             raise LoadError([Problem(name, None, f"cannot read: {e}")]) from None
         return parse_json(text, name, warnings), name
     if isinstance(source, (str, bytes)):
@@ -142,8 +145,11 @@ def parse_json(text: str, name: str, warnings: list | None = None) -> Any:
             data = json.loads(text, parse_constant=no_constants, object_pairs_hook=pairs,
                               **hooks)
     except json.JSONDecodeError as e:
+        head = text.lstrip()[:1]
+        what = "" if head in ("{", "[") or e.pos > len(text) - len(text.lstrip()) else (
+            " (it does not start like JSON, with { or [: is it a JSON file?)")
         raise LoadError([Problem(name, "", f"invalid JSON at line {e.lineno}, column {e.colno}: "
-                                 f"{e.msg}")]) from None
+                                 f"{e.msg}{what}")]) from None
     except (ValueError, RecursionError) as e:
         raise LoadError([Problem(name, "", f"invalid JSON: {e}")]) from None
     probs: list[Problem] = []
