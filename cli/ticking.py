@@ -126,7 +126,8 @@ def tick(file: str | None, ticks: int, scenario: str | None, target_file: str | 
         if file is None:
             p = scn.tree_path()
             if p is None:
-                raise ConfigError(f"scenario {scenario!r} ships no tree: give FILE")
+                raise ConfigError(f"b3py ships no tree for {scenario}: give one (b3py tick "
+                                  f"TREE --scenario {scenario})")
             file = str(p)
 
         def new_world() -> Any:

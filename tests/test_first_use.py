@@ -285,3 +285,9 @@ def test_a_file_that_is_not_json_text_says_so(runner, tmp_path):
     bad.write_text('{"a": 1,}')  # (a JSON file with a defect: no such hint)
     r = runner.invoke(cli, ["validate", str(bad)])
     assert "line 1, column 9" in r.output and "does not start like JSON" not in r.output
+
+
+def test_tick_without_a_tree_for_its_scenario_says_how_to_give_one(runner):
+    r = runner.invoke(cli, ["tick", "--scenario", "gym:CartPole-v1"])
+    assert r.exit_code == 2 and "b3py ships no tree for gym:CartPole-v1: give one (b3py tick " \
+        "TREE --scenario gym:CartPole-v1)" in r.output, r.output
