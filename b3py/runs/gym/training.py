@@ -270,6 +270,9 @@ def exact_return(tree: Any, env: Any, layout: Layout, table: Table,
             # that needs 1,000 was then left to a draw)
             share = FIRST_SEARCH
             tried = found = 0
+
+            def budget() -> int:  # what the next search may visit: its share, while it lasts
+                return min(share, SCORE_STATES - spent[0])
             while pending and enumerate_episodes and spent[0] < SCORE_STATES:
                 left = []
                 for s in pending:
@@ -277,14 +280,12 @@ def exact_return(tree: Any, env: Any, layout: Layout, table: Table,
                         left.append(s)  # (the searches mostly fail: a tree far from trained)
                         continue
                     tried += 1
-                    b = min(share, SCORE_STATES - spent[0])
-                    v = merged_episode(tree, world, model, nodes, s, b, spent=spent) \
-                        if b > 0 else None
-                    b = min(share, SCORE_STATES - spent[0])
-                    if v is None and prove and b > 0:  # still too many: every way optimal,
-                        if proof is None:  # if it can be proved
+                    v = merged_episode(tree, world, model, nodes, s, budget(), spent=spent) \
+                        if budget() > 0 else None
+                    if v is None and prove and budget() > 0:  # still too many: every way
+                        if proof is None:  # optimal, if it can be proved
                             proof = _Proof(table, horizon)
-                        if proof.start(tree, world, model, nodes, s, b, spent):
+                        if proof.start(tree, world, model, nodes, s, budget(), spent):
                             v = proof.value(s)
                     if v is None:
                         left.append(s)
@@ -610,9 +611,11 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
     for e, seed in enumerate(seeds[:settings.episodes], 1):
         returns.append(run_episode(tree, world, seed, bb, session=session))
         steps += world.steps
-        if table is None and e in marks and e < settings.episodes:
+        if e not in marks or e == settings.episodes:  # (the end is scored below)
+            continue
+        if table is None:
             curve.append((e, sampled_return(tree, env, layout, eval_seeds)["return"]))
-        elif table is not None and e in marks and e < settings.episodes:
+        else:
             key = policy_key(nodes) if optimum is not None else None
             if key is not None and key == proved[0]:  # the same greedy policy, proved optimal
                 score, ok, undecided = optimum, True, False
@@ -625,15 +628,14 @@ def run_trial(settings: GymSettings, index: int, data: Any, ticker: Any = None) 
             undecided_at += undecided
     final = exact_return(tree, env, layout, table) if table is not None else \
         sampled_return(tree, env, layout, eval_seeds)
-    if final is not None and settings.episodes in marks:
+    if settings.episodes in marks:
         curve.append((settings.episodes, final["return"]))
         if final.get("sampled"):
             not_optimal.add(settings.episodes)
     out["tree"] = {"curve": curve, "returns": returns, "steps": steps, "illegal": world.illegal,
-                   "final": final["return"] if final else None,
-                   "markov": final["markov"] if final else None,
+                   "final": final["return"], "markov": final["markov"],
                    **({"final_se": final["se"]} if "se" in final else {}),
-                   "tie_draws": final.get("sampled", 0) if final else 0,
+                   "tie_draws": final.get("sampled", 0),
                    "checkpoint_draws": undecided_at,
                    "first_optimal": _first_optimal(curve, optimum, not_optimal)
                    if optimum is not None else None, "cpu": time.process_time() - t0}
