@@ -13,6 +13,8 @@ import json
 import os
 import re
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -57,7 +59,12 @@ def clean_stale(path: Path) -> list[Path]:
     return gone
 
 
-def write_text(path: str | os.PathLike, text: str) -> None:
+@contextmanager
+def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
+    """A temp file's path in ``path``'s folder, for the caller to write however it writes (a
+    text, a trace line by line, a plot); when the block ends, it is fsynced, given the old
+    file's mode (a new file: the umask's), and renamed over ``path``. On any error it is
+    removed and ``path`` is as it was (an OSError becomes a WriteError naming ``path``)."""
     path = Path(path)
     if path.is_symlink():
         path = Path(os.path.realpath(path))
@@ -70,21 +77,24 @@ def write_text(path: str | os.PathLike, text: str) -> None:
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.b3py-tmp-{os.getpid()}-", suffix="",
                                    dir=path.parent)
+        os.close(fd)
     except OSError as e:
         raise WriteError(path, e) from None
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-            fh.flush()
-            if old is not None:
-                os.chmod(tmp, old.st_mode & 0o7777)
-                try:
-                    os.chown(tmp, -1, old.st_gid)
-                except OSError:
-                    pass
-            else:
-                os.chmod(tmp, 0o666 & ~_umask())
-            os.fsync(fh.fileno())
+        yield Path(tmp)
+        if old is not None:
+            os.chmod(tmp, old.st_mode & 0o7777)
+            try:
+                os.chown(tmp, -1, old.st_gid)
+            except OSError:
+                pass
+        else:
+            os.chmod(tmp, 0o666 & ~_umask())
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
         os.replace(tmp, path)
     except BaseException as e:
         try:
@@ -102,6 +112,11 @@ def write_text(path: str | os.PathLike, text: str) -> None:
             os.close(dfd)
     except OSError:
         pass
+
+
+def write_text(path: str | os.PathLike, text: str) -> None:
+    with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+        fh.write(text)
 
 
 def write_json(path: str | os.PathLike, data: Any, indent: int | None = 2) -> None:

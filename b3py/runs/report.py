@@ -246,14 +246,13 @@ def plot(rep: dict, out: Path) -> list[Path]:
 def save_figure(fig: Any, out: Path, stem: str) -> list[Path]:
     """``stem.png`` and ``stem.svg``, each through a temp file in the folder, without the dates
     and versions that would make the same figure differ byte for byte."""
-    import os
+    from b3py.base.atomic import atomic_path
     paths = []
     meta = {"png": {"Software": None}, "svg": {"Date": None, "Creator": None}}
     for ext in ("png", "svg"):
         p = out / f"{stem}.{ext}"
-        tmp = out / f".{stem}.{ext}.b3py-tmp-{os.getpid()}-plot"
-        fig.savefig(tmp, format=ext, metadata=meta[ext])
-        tmp.replace(p)
+        with atomic_path(p) as tmp:
+            fig.savefig(tmp, format=ext, metadata=meta[ext])
         paths.append(p)
     return paths
 

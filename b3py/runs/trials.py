@@ -273,18 +273,14 @@ def trace_trial(settings: Settings, index: int, out: Any, data: Any = None) -> A
     """Run learning trial ``index`` of the experiment again with its trace written to
     ``out/trace-trial-NNN.jsonl`` (atomically); the trial is the report's, decision for
     decision. ``data``: what ``prepare`` returned, when it already ran. Returns the path."""
-    import os
     from pathlib import Path
+
+    from b3py.base.atomic import atomic_path
     if data is None:
         data, _ = prepare(settings)
     path = Path(out) / f"trace-trial-{index:03d}.jsonl"
-    tmp = path.with_name(f".{path.name}.b3py-tmp-{os.getpid()}-trace")
-    try:
+    with atomic_path(path) as tmp:
         run_trial(*_args(settings, data, index, "learning"), trace=str(tmp))
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return path
 
 

@@ -523,13 +523,12 @@ class _Traced:
     """A session that ticks the learning episodes with each tick's line written to a trace
     (``b3py trials --trace-trial N``), each episode's end a closed line."""
 
-    def __init__(self, tree: Any, bb: Blackboard, path: str, file: str | None) -> None:
+    def __init__(self, tree: Any, bb: Blackboard, fh: Any, file: str | None) -> None:
         from b3py.traces.trace import Tracer, TraceWriter
         self.tree, self.bb = tree, bb
         self.tracer = Tracer()
         tree.trace(self.tracer)
-        self.fh = open(path, "w", encoding="utf-8")  # noqa: SIM115  (closed by finish)
-        self.writer = TraceWriter(self.fh, tree, bb, file)
+        self.writer = TraceWriter(fh, tree, bb, file)
         self.n = 0
 
     def tick(self, world: Any) -> Any:
@@ -543,37 +542,21 @@ class _Traced:
         self.n += 1
         self.writer.write(self.n, None, self.tracer, closed=True)
 
-    def finish(self) -> None:
-        self.tree.trace(None)
-        self.fh.close()
 
 
 def trace_trial(settings: GymSettings, index: int, out: Any, data: Any = None) -> Any:
     """Run trial ``index`` again with the trace of its learning episodes written to
     ``out/trace-trial-NNN.jsonl`` (atomically): the same trial as in the report, decision for
     decision (the scores tick an untraced tree). Returns the path."""
-    import os
     from pathlib import Path
+
+    from b3py.base.atomic import atomic_path
     if data is None:
         data, _ = prepare(settings)
     path = Path(out) / f"trace-trial-{index:03d}.jsonl"
-    tmp = path.with_name(f".{path.name}.b3py-tmp-{os.getpid()}-trace")
-    sessions: list = []
-
-    def traced(tree: Any, bb: Blackboard) -> _Traced:
-        sessions.append(_Traced(tree, bb, str(tmp), settings.tree))
-        return sessions[-1]
-    try:
-        run_trial(settings, index, data, ticker=traced)
-        for t in sessions:
-            t.finish()
-        os.replace(tmp, path)
-    finally:
-        for t in sessions:
-            if not t.fh.closed:
-                t.fh.close()
-        if tmp.exists():
-            tmp.unlink()
+    with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
+        run_trial(settings, index, data,
+                  ticker=lambda tree, bb: _Traced(tree, bb, fh, settings.tree))
     return path
 
 
